@@ -1,0 +1,154 @@
+"""A batch of realisations of one run: state, noise, integrator and estimator.
+
+No I/O and no MPI here: :mod:`fvk.run` drives an :class:`Ensemble`, reports progress,
+writes checkpoints and reduces results over ranks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import RunConfig
+from .correlator import MultiTau, StaticAccumulator, levels_for
+from .integrators import Stepper, get_scheme
+from .lattice import Lattice
+from .noise import NoiseSource
+
+__all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "GUARD_FACTOR"]
+
+#: a state with max |n||ξ_n| above GUARD_FACTOR x max(1, initial value) counts as exploding
+#: (in the steady state |n||ξ_n| is O(1) for every g, see model.md §5)
+GUARD_FACTOR = 1e4
+
+
+class Divergence(RuntimeError):
+    """The state became non-finite or exploded."""
+
+    def __init__(self, step, time, mode, realisation, value, dt, safe_dt):
+        self.step, self.time, self.mode, self.realisation = step, time, mode, realisation
+        self.value, self.dt, self.safe_dt = value, dt, safe_dt
+        what = "non-finite" if not np.isfinite(value) else f"exploding (|n||xi_n| = {value:.3g})"
+        super().__init__(
+            f"state diverged at step {step} (t = {time:.6g}): mode n = ({mode[0]}, {mode[1]}) of "
+            f"realisation {realisation} is {what}; dt = {dt:g} is too large for this integrator, "
+            f"try dt <= {safe_dt:.3g}")
+
+
+def lattice_of(cfg: RunConfig) -> Lattice:
+    return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.M)
+
+
+def predicted_dt_max(cfg: RunConfig) -> float:
+    """Predicted explicit stability limit c / (Γ_max − g n_max^4 ... ) of the scheme.
+
+    The exactly integrated rate λ does not limit dt; the explicit remainder does, and its
+    stiffest rate is estimated by the lattice SCE Γ at the top of the lattice minus the
+    part integrated exactly.  ``c`` is the scheme's registered constant.
+    """
+    from . import sce
+
+    scheme = get_scheme(cfg.integrator)
+    lat = lattice_of(cfg)
+    gam = sce.solve_compact(lat, cfg.g)
+    bare = cfg.g * lat.k2.astype(float) ** 2
+    explicit = gam - bare if scheme.linear == "bare" else np.abs(gam - bare)
+    rate = np.max(np.where(lat.mask, explicit, 0.0))
+    if scheme.linear == "sce":
+        rate = max(rate, 1e-300)
+    if cfg.scene == "linear" and scheme.linear == "bare":
+        return math.inf
+    return scheme.stability / max(rate, 1e-300)
+
+
+class Ensemble:
+    """Realisations ``indices`` of the run ``cfg``.
+
+    Attributes
+    ----------
+    xi : complex ndarray, shape (R, 2K+1, K+1)   state, compact layout
+    step : int                                   steps taken
+    """
+
+    def __init__(self, cfg: RunConfig, indices, backend: str | None = None):
+        self.cfg = cfg
+        self.indices = [int(i) for i in indices]
+        self.R = R = len(self.indices)
+        self.lat = lat = lattice_of(cfg)
+        self.scheme = scheme = get_scheme(cfg.integrator)
+        gamma_lin = None
+        if scheme.linear == "sce":
+            from . import sce
+            gamma_lin = sce.solve_compact(lat, cfg.g)
+        self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
+                               gamma_lin=gamma_lin, backend=backend)
+        self.noise = NoiseSource(lat, cfg.seed, self.indices)
+        self.xi = np.zeros((R,) + lat.shape, np.complex128)
+        self.sel = lat.independent
+        self.m = int(self.sel.sum())
+        self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],
+                               np.broadcast_to(lat.ky, lat.shape)[self.sel]], axis=1)
+        absn = np.sqrt(lat.k2.astype(float))
+        if cfg.init_amplitude > 0:
+            for r, i in enumerate(self.indices):
+                rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(cfg.seed, spawn_key=(i, 1))))
+                z = rng.standard_normal((2,) + lat.shape)
+                self.xi[r] = (z[0] + 1j * z[1]) * math.sqrt(0.5) * cfg.init_amplitude / np.where(absn > 0, absn, 1)
+            self.xi *= lat.mask
+            lat.hermitian_column(self.xi)
+        self._absn_sel = absn[self.sel]
+        initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
+        self.guard_bound = GUARD_FACTOR * max(1.0, initial)
+        measured = cfg.n_steps - cfg.burn_steps
+        if cfg.observables == "dynamic":
+            max_lag = measured / cfg.sample_every / 10.0
+            self.estimator = MultiTau(R, self.m, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level)
+        else:
+            self.estimator = StaticAccumulator(R, self.m)
+        self.step = 0
+        self._sample_buf = np.empty((R, self.m), np.complex128)
+
+    # ------------------------------------------------------------------ stepping
+    def _maybe_sample(self):
+        cfg = self.cfg
+        k = self.step - cfg.burn_steps
+        if k >= 0 and k % cfg.sample_every == 0:
+            s = self._sample_buf
+            s[...] = self.xi[:, self.sel]
+            self.estimator.push(s.view(np.float64))
+
+    def advance(self, n: int) -> None:
+        """Take ``n`` steps (sampling the estimator on its schedule)."""
+        scheme, st, xi, noise = self.scheme, self.stepper, self.xi, self.noise
+        if self.step == 0:
+            self._maybe_sample()
+        for _ in range(n):
+            scheme.step(st, xi, noise.next())
+            self.step += 1
+            self._maybe_sample()
+
+    def check(self) -> None:
+        """Raise :class:`Divergence` if the state is non-finite or exploding."""
+        a = np.abs(self.xi[:, self.sel]) * self._absn_sel
+        bad = ~np.isfinite(a)
+        if bad.any():
+            r, j = np.argwhere(bad)[0]
+            value = math.nan
+        else:
+            r, j = np.unravel_index(np.argmax(a), a.shape)
+            value = float(a[r, j])
+            if value <= self.guard_bound:
+                return
+        cfg = self.cfg
+        try:
+            safe = 0.5 * min(predicted_dt_max(cfg), cfg.dt)
+        except Exception:                      # never let the estimate hide the message
+            safe = cfg.dt / 4
+        raise Divergence(self.step, self.step * cfg.dt, tuple(int(v) for v in self.modes[j]),
+                         self.indices[r], value, cfg.dt, safe)
+
+    def result(self):
+        """(lags in steps, sums (R, Q, m), counts (Q,)) of the estimator."""
+        lags, sums, counts = self.estimator.result()
+        return lags * self.cfg.sample_every, sums, counts

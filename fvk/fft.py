@@ -1,0 +1,88 @@
+"""FFT plans between fixed arrays: pyfftw (FFTW) when installed, numpy otherwise.
+
+Every transform here is *unnormalised* (FFTW's convention); callers fold the 1/M²
+of the forward transform into their kernels.  A plan is made once per shape and then
+executed on the same arrays in place of allocations in the time loop.
+
+The planner effort comes from ``FVK_FFTW_EFFORT`` (default ``FFTW_MEASURE``); results
+were checked to be bit-identical across batch sizes and re-plannings (tests/test_fft.py),
+which is what makes MPI runs independent of the number of ranks.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+try:  # pragma: no cover - depends on the environment
+    import pyfftw
+
+    HAVE_FFTW = True
+except ImportError:  # pragma: no cover
+    pyfftw = None
+    HAVE_FFTW = False
+
+__all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name"]
+
+_EFFORT = os.environ.get("FVK_FFTW_EFFORT", "FFTW_MEASURE")
+
+
+def backend_name(backend: str | None = None) -> str:
+    b = backend or ("fftw" if HAVE_FFTW else "numpy")
+    if b == "fftw" and not HAVE_FFTW:
+        raise RuntimeError("pyfftw is not installed; use backend='numpy'")
+    if b not in ("fftw", "numpy"):
+        raise ValueError(f"unknown FFT backend {b!r} (fftw or numpy)")
+    return b
+
+
+def empty(shape, dtype, backend="numpy"):
+    if backend == "fftw":
+        return pyfftw.empty_aligned(shape, dtype)
+    return np.empty(shape, dtype)
+
+
+def zeros(shape, dtype, backend="numpy"):
+    a = empty(shape, dtype, backend)
+    a[...] = 0
+    return a
+
+
+class Plan:
+    """An unnormalised transform ``src -> dst`` over ``axes``.
+
+    kind : 'r2c' (forward real), 'c2r' (backward to real, last axis length ``n``),
+           'c2c_f' / 'c2c_b' (complex forward / backward).
+    ``src`` is preserved by every kind except 'c2r' over two axes (FFTW destroys it).
+    """
+
+    def __init__(self, src, dst, axes, kind, backend="numpy", n=None):
+        self.src, self.dst, self.axes, self.kind, self.n = src, dst, tuple(axes), kind, n
+        self.backend = backend
+        if backend == "fftw":
+            direction = "FFTW_FORWARD" if kind in ("r2c", "c2c_f") else "FFTW_BACKWARD"
+            flags = [_EFFORT]
+            if kind == "c2r" and len(self.axes) > 1:
+                flags.append("FFTW_DESTROY_INPUT")
+            self._p = pyfftw.FFTW(src, dst, axes=self.axes, direction=direction,
+                                  flags=tuple(flags), threads=1)
+        else:
+            self._p = None
+
+    def __call__(self):
+        if self._p is not None:
+            self._p.execute()
+            return
+        s, d, ax = self.src, self.dst, self.axes
+        if self.kind == "r2c":
+            d[...] = np.fft.rfftn(s, axes=ax)
+        elif self.kind == "c2c_f":
+            d[...] = np.fft.fftn(s, axes=ax)
+        elif self.kind == "c2c_b":
+            d[...] = np.fft.ifftn(s, axes=ax, norm="forward")
+        elif self.kind == "c2r":
+            shape = [s.shape[a] for a in ax[:-1]] + [self.n]
+            d[...] = np.fft.irfftn(s, s=shape, axes=ax, norm="forward")
+        else:  # pragma: no cover
+            raise ValueError(self.kind)

@@ -1,0 +1,180 @@
+"""Time integrators for dξ_n/dt = −g|n|^4 ξ_n − N_n[ξ] + η_n, as data plus a registry.
+
+Every scheme splits the right-hand side into a linear rate λ_n, integrated exactly,
+and an explicit remainder F:
+
+    dξ_n/dt = −λ_n ξ_n − F_n[ξ] + η_n,    F_n = N_n − (λ_n − g|n|^4) ξ_n
+
+with λ_n = g|n|^4 ("bare") or the lattice SCE rate Γ_n ("sce", model.md §6).  With
+z = λ dt the exact-OU coefficients are
+
+    E  = e^{−z},  h1 = dt φ1(z),  h2 = dt φ2(z),  σ_n = |n| sqrt(dt φ1(2z)),
+    φ1(z) = (1 − e^{−z})/z,  φ2(z) = (e^{−z} − 1 + z)/z²,
+
+so the linear scene (F = 0) is the exact Ornstein–Uhlenbeck update for any dt.
+Schemes are registered with :func:`register`; the tests parametrize over
+:data:`REGISTRY`, so a new scheme is tested the moment it is registered.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .lattice import Lattice
+from .nonlinear import CubicTerm
+
+__all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2"]
+
+#: below this z the φ-functions use their Taylor series (relative error < 1e-16)
+SERIES_Z = 1e-4
+
+
+def phi1(z):
+    """(1 − e^{−z})/z, accurate for z → 0."""
+    z = np.asarray(z, float)
+    small = np.abs(z) < SERIES_Z
+    zs = np.where(small, 1.0, z)
+    return np.where(small, 1 - z / 2 + z**2 / 6, -np.expm1(-zs) / zs)
+
+
+def phi2(z):
+    """(e^{−z} − 1 + z)/z², accurate for z → 0."""
+    z = np.asarray(z, float)
+    small = np.abs(z) < SERIES_Z
+    zs = np.where(small, 1.0, z)
+    return np.where(small, 0.5 - z / 6 + z**2 / 24, (np.expm1(-zs) + zs) / zs**2)
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """A registered scheme: ``step(st, xi, z)`` advances ``xi`` in place by one dt."""
+
+    name: str
+    step: Callable
+    evals: int          #: cubic-term evaluations per step
+    stability: float    #: c in the predicted limit dt_max = c / Γ_max (model.md §6)
+    linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
+    doc: str
+
+
+REGISTRY: dict[str, Scheme] = {}
+
+
+def register(scheme: Scheme) -> Scheme:
+    if scheme.name in REGISTRY:
+        raise ValueError(f"scheme {scheme.name!r} is registered already")
+    REGISTRY[scheme.name] = scheme
+    return scheme
+
+
+def get_scheme(name: str) -> Scheme:
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown integrator {name!r} (choose from {', '.join(sorted(REGISTRY))})") from None
+
+
+class Stepper:
+    """Coefficients and buffers of one scheme for a batch of R realisations.
+
+    Parameters
+    ----------
+    lattice : Lattice
+    R : int
+    g, dt : float
+    scheme : Scheme
+    nonlinear : bool
+        False for the linear scene (N switched off, its FFTs skipped).
+    gamma_lin : ndarray, shape (2K+1, K+1), optional
+        Linear rate λ for ``scheme.linear == "sce"`` (compact layout).
+    backend : FFT backend for the cubic term.
+    """
+
+    def __init__(self, lattice: Lattice, R: int, g: float, dt: float, scheme: Scheme,
+                 nonlinear: bool = True, gamma_lin=None, backend=None):
+        self.lat, self.R, self.g, self.dt, self.scheme = lattice, R, g, dt, scheme
+        mask = lattice.mask
+        k2 = lattice.k2.astype(float)
+        bare = g * k2**2
+        if scheme.linear == "sce":
+            if gamma_lin is None:
+                raise ValueError(f"integrator {scheme.name!r} needs the SCE rates (gamma_lin)")
+            lam = np.where(mask, np.asarray(gamma_lin, float), 0.0)
+        else:
+            lam = bare
+        z = lam * dt
+        self.lam = lam
+        self.E = np.exp(-z) * mask
+        self.h1 = dt * phi1(z) * mask
+        self.h2 = dt * phi2(z) * mask
+        self.sigma = np.sqrt(k2 * dt * phi1(2 * z)) * mask
+        self.shift = (lam - bare) * mask                # F = N − shift ξ
+        self.has_shift = bool(np.any(self.shift != 0))
+        self.N = CubicTerm(lattice, R, backend=backend) if nonlinear else None
+        self.explicit = self.N is not None or self.has_shift
+        shape = (R,) + lattice.shape
+        self.f0 = np.zeros(shape, np.complex128)
+        self.f1 = np.zeros(shape, np.complex128)
+        self.a = np.zeros(shape, np.complex128)
+
+    def F(self, xi, out):
+        """Explicit part F[ξ] = N[ξ] − shift ξ into ``out``."""
+        if self.N is not None:
+            self.N(xi, out)
+            if self.has_shift:
+                out -= self.shift * xi
+        else:
+            np.multiply(xi, -self.shift, out=out)
+        return out
+
+
+# ---------------------------------------------------------------------- schemes
+def _eem_step(st: Stepper, xi, z):
+    # ξ ← E ξ − h1 F[ξ] + σ Z
+    if st.explicit:
+        f = st.F(xi, st.f0)
+        np.multiply(f, st.h1, out=f)
+        np.multiply(xi, st.E, out=xi)
+        np.subtract(xi, f, out=xi)
+    else:
+        np.multiply(xi, st.E, out=xi)
+    np.multiply(z, st.sigma, out=st.f1)
+    np.add(xi, st.f1, out=xi)
+    st.lat.hermitian_column(xi)
+
+
+def _etd2_step(st: Stepper, xi, z):
+    # a = E ξ − h1 F[ξ] + σ Z;   ξ ← a − h2 (F[a] − F[ξ])
+    if not st.explicit:
+        return _eem_step(st, xi, z)
+    f0 = st.F(xi, st.f0)
+    a = st.a
+    np.multiply(f0, st.h1, out=a)
+    np.multiply(xi, st.E, out=xi)
+    np.subtract(xi, a, out=a)
+    np.multiply(z, st.sigma, out=xi)        # xi is free now; reuse it for σZ
+    np.add(a, xi, out=a)
+    f1 = st.F(a, st.f1)
+    np.subtract(f1, f0, out=f1)
+    np.multiply(f1, st.h2, out=f1)
+    np.subtract(a, f1, out=xi)
+    st.lat.hermitian_column(xi)
+
+
+register(Scheme(
+    name="eem", step=_eem_step, evals=1, stability=0.5, linear="bare",
+    doc="Exponential Euler–Maruyama, linear part and OU noise exact "
+        "(Lord & Rougemont 2004; Jentzen & Kloeden 2009)."))
+
+register(Scheme(
+    name="etd2", step=_etd2_step, evals=2, stability=0.5, linear="bare",
+    doc="Exponential stochastic Heun: ETD2RK corrector (Cox & Matthews 2002) on an EEM "
+        "predictor; weak order 2 for additive noise as g→0 (Kloeden & Platen 1992, §15.1)."))
+
+register(Scheme(
+    name="eem-sce", step=_eem_step, evals=1, stability=1.0, linear="sce",
+    doc="Exponential Euler–Maruyama with the lattice SCE Γ_n as the exact linear part "
+        "and N − (Γ_n − g|n|^4)ξ explicit (model.md §6)."))

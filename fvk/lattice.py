@@ -1,0 +1,215 @@
+"""Lattice of Fourier modes and the real-space grid that makes the cubic term exact.
+
+Layouts
+-------
+Three layouts of the same Hermitian field ξ_n (ξ_{-n} = conj ξ_n, ξ_0 = 0) appear:
+
+*centred*  shape (2K+1, 2K+1), ``a[K + nx, K + ny] = ξ_n`` — the user-facing layout
+           of :func:`fvk.nonlinear_term` and of the output files (dims ``nx, ny``).
+*compact*  shape (..., 2K+1, K+1), the half plane ny >= 0 with rows in FFT order
+           (row i holds nx = i for i <= K and nx = i - (2K+1) for i > K).  This is the
+           simulation state; Hermitian symmetry is only a constraint on column ny = 0.
+*grid*     shape (..., M, M//2+1), the rfft2 layout of an M x M real-space grid.
+
+Normalisation (model.md §2): ξ(r_j) = Σ_n ξ_n e^{i n·r_j} is the *unnormalised* inverse
+transform of the grid array; coefficients of a real-space product f are rfft2(f)/M².
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Lattice", "fast_grid_size", "min_exact_grid"]
+
+#: prime factors whose FFTs FFTW handles with its fast codelets
+FAST_PRIMES = (2, 3, 5, 7)
+
+
+def min_exact_grid(K: int) -> int:
+    """Smallest grid M with no aliasing in P = ξxx ξyy − ξxy² and in [ξ, χ] (model.md §2)."""
+    return 4 * K + 1
+
+
+def _is_smooth(m: int) -> bool:
+    for p in FAST_PRIMES:
+        while m % p == 0:
+            m //= p
+    return m == 1
+
+
+def fast_grid_size(lower: int) -> int:
+    """Smallest even 7-smooth integer ``>= lower``.
+
+    Even sizes give rfft layouts without a lone odd column and, measured with FFTW on
+    this project's machines, an 84-point grid is ~1.4x faster than the minimal 81
+    (benchmarks/RESULTS.md).  The choice is deterministic on purpose: every MPI rank and
+    every resumed run must pick the same M, or results stop being reproducible.
+    """
+    m = max(2, int(lower))
+    while not (m % 2 == 0 and _is_smooth(m)):
+        m += 1
+    return m
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """Modes |nx|, |ny| <= K (``cutoff="square"``) or |n| <= n_max (``cutoff="disk"``).
+
+    Parameters
+    ----------
+    K : int
+        Half-width of the square of modes; the state has (2K+1) x (K+1) complex entries.
+    cutoff : {"square", "disk"}
+    n_max : float, optional
+        Disk radius (default K); ignored for the square, whose n_max is K√2.
+    M : int, optional
+        Real-space grid per axis.  Default: :func:`fast_grid_size` of 4K+1.
+    aliased : bool
+        Allow M < 4K+1 (the cubic term is then *not* the triple sum; for studies only).
+    """
+
+    K: int
+    cutoff: str = "square"
+    n_max: float | None = None
+    M: int | None = None
+    aliased: bool = False
+    # derived, filled in __post_init__
+    kx: np.ndarray = field(init=False, repr=False, compare=False)
+    ky: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        K = self.K
+        if not isinstance(K, (int, np.integer)) or K < 1:
+            raise ValueError(f"K must be an integer >= 1, got {K!r}")
+        if self.cutoff not in ("square", "disk"):
+            raise ValueError(f"cutoff must be 'square' or 'disk', got {self.cutoff!r}")
+        if self.cutoff == "square":
+            n_max = K * math.sqrt(2.0)
+        else:
+            n_max = float(K if self.n_max is None else self.n_max)
+            if not (1.0 <= n_max <= K * math.sqrt(2.0)):
+                raise ValueError(f"n_max must lie in [1, K*sqrt(2)] = [1, {K*math.sqrt(2):.4g}], got {n_max}")
+        object.__setattr__(self, "n_max", n_max)
+        M = fast_grid_size(min_exact_grid(K)) if self.M is None else int(self.M)
+        if M < min_exact_grid(K) and not self.aliased:
+            raise ValueError(
+                f"grid M={M} is below 4K+1={min_exact_grid(K)}: the cubic term would alias "
+                "(ask for the aliased variant explicitly to allow this)")
+        if M < 2 * K + 2:
+            raise ValueError(f"grid M={M} cannot hold the lattice (need M >= 2K+2 = {2*K+2})")
+        object.__setattr__(self, "M", M)
+        kx = np.fft.fftfreq(2 * K + 1, 1.0 / (2 * K + 1)).round().astype(np.int64)[:, None]
+        ky = np.arange(K + 1, dtype=np.int64)[None, :]
+        object.__setattr__(self, "kx", kx)
+        object.__setattr__(self, "ky", ky)
+
+    # ------------------------------------------------------------------ compact layout
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Shape of the compact (half-plane) state of one realisation."""
+        return (2 * self.K + 1, self.K + 1)
+
+    @property
+    def k2(self) -> np.ndarray:
+        """|n|², compact layout, int64."""
+        return self.kx**2 + self.ky**2
+
+    @property
+    def mask(self) -> np.ndarray:
+        """True on modes that evolve: inside the cutoff, not the origin; ny = 0 with nx < 0
+        included (they mirror nx > 0).  Compact layout, bool."""
+        k2 = self.k2
+        m = k2 > 0
+        if self.cutoff == "disk":
+            m &= k2 <= self.n_max**2 * (1 + 1e-12)
+        return m
+
+    @property
+    def weight(self) -> np.ndarray:
+        """Multiplicity of each compact entry in a sum over the full lattice
+        (2 for ny > 0, standing for ±n; 1 on the ny = 0 column; 0 off the lattice)."""
+        w = np.where(self.ky > 0, 2.0, 1.0) * self.mask
+        return w
+
+    @property
+    def independent(self) -> np.ndarray:
+        """True on one representative of each ±n pair (ny > 0, or ny = 0 and nx > 0)."""
+        return self.mask & ((self.ky > 0) | (self.kx > 0))
+
+    @property
+    def n_modes(self) -> int:
+        """Number of evolving modes in the full lattice (both members of each ±n pair)."""
+        return int(self.weight.sum())
+
+    def hermitian_column(self, a: np.ndarray) -> None:
+        """Impose ξ_{(-nx,0)} = conj ξ_{(nx,0)} and ξ_0 = 0 in place (compact layout)."""
+        K = self.K
+        col = a[..., :, 0]
+        col[..., K + 1:] = np.conj(col[..., K:0:-1])
+        col[..., 0] = 0.0
+
+    # ------------------------------------------------------------------ conversions
+    def to_compact(self, centred: np.ndarray) -> np.ndarray:
+        """(…, 2K+1, 2K+1) centred -> (…, 2K+1, K+1) compact."""
+        K = self.K
+        c = np.asarray(centred)
+        if c.shape[-2:] != (2 * K + 1, 2 * K + 1):
+            raise ValueError(f"expected trailing shape {(2*K+1, 2*K+1)}, got {c.shape[-2:]}")
+        rows = (self.kx[:, 0] + K)
+        return c[..., rows, K:]
+
+    def to_centred(self, compact: np.ndarray, hermitian: bool = True) -> np.ndarray:
+        """(…, 2K+1, K+1) compact -> (…, 2K+1, 2K+1) centred.
+
+        ``hermitian=True`` fills ny < 0 with conj(ξ_{-n}) (a field); ``False`` mirrors the
+        values without conjugation (a real, even observable such as S_n).
+        """
+        K = self.K
+        c = np.asarray(compact)
+        out = np.zeros(c.shape[:-2] + (2 * K + 1, 2 * K + 1), dtype=c.dtype)
+        rows = self.kx[:, 0] + K
+        out[..., rows, K:] = c
+        # ny < 0: value at (nx, ny) = f(value at (-nx, -ny))
+        upper = out[..., :, K + 1:]                       # ny = 1..K
+        mirrored = upper[..., ::-1, ::-1]                 # (-nx, -ny) for ny = -K..-1
+        out[..., :, :K] = np.conj(mirrored) if hermitian else mirrored
+        return out
+
+    def centred_coords(self) -> np.ndarray:
+        """Integer coordinates −K..K of the centred layout."""
+        return np.arange(-self.K, self.K + 1)
+
+    # ------------------------------------------------------------------ shells
+    def shells(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Distinct |n|² of the lattice.
+
+        Returns
+        -------
+        n : ndarray, shape (S,)   shell radii |n|
+        index : ndarray, shape (2K+1, K+1)  shell index of each compact entry (−1 off lattice)
+        n_modes : ndarray, shape (S,)  number of lattice modes (full plane) in each shell
+        """
+        k2 = self.k2
+        w = self.weight
+        vals = np.unique(k2[w > 0])
+        index = np.full(k2.shape, -1, dtype=np.int64)
+        pos = np.searchsorted(vals, k2)
+        on = w > 0
+        index[on] = pos[on]
+        n_modes = np.bincount(index[on], weights=w[on], minlength=len(vals)).round().astype(np.int64)
+        return np.sqrt(vals.astype(float)), index, n_modes
+
+    def shell_average(self, values: np.ndarray) -> np.ndarray:
+        """Mode-count weighted shell average of (…, 2K+1, K+1) -> (…, S)."""
+        n, index, n_modes = self.shells()
+        w = self.weight
+        on = w > 0
+        v = np.asarray(values)[..., on] * w[on]
+        out = np.zeros(v.shape[:-1] + (len(n),))
+        idx = index[on]
+        for s in range(len(n)):             # S is small (≈ K²/2); vectorised over leading dims
+            out[..., s] = v[..., idx == s].sum(axis=-1)
+        return out / n_modes

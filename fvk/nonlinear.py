@@ -1,0 +1,193 @@
+"""The cubic term N_n = ½ Σ V ξ ξ ξ of the FvK equation, pseudo-spectrally and exactly.
+
+    P   = ξ_xx ξ_yy − ξ_xy²                      (modes up to 2K per axis)
+    χ_q = P_q / |q|^4,  χ_0 = 0
+    N   = ξ_xx χ_yy + ξ_yy χ_xx − 2 ξ_xy χ_xy   truncated to the lattice
+
+On an M x M grid with M >= 4K+1 no product aliases, so this equals the triple sum with
+kernel V = δ_{n,l1+l2+l3} |n×l1|² |l2×l3|² / |n−l1|^4 to round-off (tests/test_nonlinear.py).
+
+Cost per evaluation: 3 inverse transforms of ξ's second derivatives and 1 forward
+transform of N, both *pruned* (ξ occupies K+1 of the M//2+1 columns, N is needed only
+there: the column stage runs on K+1 columns), plus 1 forward (P) and 3 inverse (χ's
+derivatives) full 2-D real transforms.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .fft import Plan, backend_name, empty, zeros
+from .lattice import Lattice
+
+__all__ = ["CubicTerm", "nonlinear_term", "stretching_energy"]
+
+
+class CubicTerm:
+    """Batched evaluator of N[ξ] with preallocated buffers and FFT plans.
+
+    Parameters
+    ----------
+    lattice : Lattice
+    R : int
+        Number of realisations evaluated together.
+    backend : {"fftw", "numpy"}, optional
+
+    Call ``term(xi, out)`` with ``xi, out : complex ndarray, shape (R, 2K+1, K+1)``
+    (compact layout, :mod:`fvk.lattice`).
+    """
+
+    def __init__(self, lattice: Lattice, R: int, backend: str | None = None):
+        self.lat = lat = lattice
+        self.R = R
+        self.backend = b = backend_name(backend)
+        K, M = lat.K, lat.M
+        Mh = M // 2 + 1
+        self.M, self.Mh = M, Mh
+        c16, f8 = np.complex128, np.float64
+        kx, ky = lat.kx.astype(f8), lat.ky.astype(f8)
+
+        # ξ's second derivatives: multipliers (−kx², −ky², −kx ky), compact layout
+        self._dmult = np.stack(np.broadcast_arrays(-kx**2, -ky**2, -kx * ky)).astype(f8)
+        # stage 1 (column transforms along x on K+1 columns) keeps its input: the rows
+        # off the lattice are zero once and stay zero
+        self._xs = zeros((3, R, M, K + 1), c16, b)
+        self._xmid = zeros((3, R, M, Mh), c16, b)          # columns > K stay zero
+        self._xreal = empty((3, R, M, M), f8, b)
+        self._p1 = Plan(self._xs.reshape(3 * R, M, K + 1), self._xmid.reshape(3 * R, M, Mh)[:, :, :K + 1],
+                        axes=(1,), kind="c2c_b", backend=b)
+        self._p2 = Plan(self._xmid.reshape(3 * R, M, Mh), self._xreal.reshape(3 * R, M, M),
+                        axes=(2,), kind="c2r", backend=b, n=M)
+        # P and its forward transform
+        self._preal = empty((R, M, M), f8, b)
+        self._pspec = empty((R, M, Mh), c16, b)
+        self._p3 = Plan(self._preal, self._pspec, axes=(1, 2), kind="r2c", backend=b)
+        # χ's derivatives (rewritten whole each call, so the c2r may destroy its input)
+        self._cspec = empty((3, R, M, Mh), c16, b)
+        self._creal = empty((3, R, M, M), f8, b)
+        self._p4 = Plan(self._cspec.reshape(3 * R, M, Mh), self._creal.reshape(3 * R, M, M),
+                        axes=(1, 2), kind="c2r", backend=b, n=M)
+        # N: rows along y on the full grid, then columns along x on K+1 columns only
+        self._nreal = empty((R, M, M), f8, b)
+        self._nmid = empty((R, M, Mh), c16, b)
+        self._nout = empty((R, M, K + 1), c16, b)
+        self._p5 = Plan(self._nreal, self._nmid, axes=(2,), kind="r2c", backend=b)
+        self._p6 = Plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f", backend=b)
+        self._tmp = empty((R, M, M), f8, b)
+
+        # kernels on the grid of q, with the forward 1/M² folded in; the −2 of the
+        # ξ_xy χ_xy term is folded into the third kernel
+        qx = np.fft.fftfreq(M, 1.0 / M).round()[:, None]
+        qy = np.arange(Mh, dtype=f8)[None, :]
+        q4 = (qx**2 + qy**2) ** 2
+        with np.errstate(divide="ignore"):
+            inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
+        self._ckern = np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv, 2.0 * qx * qy * inv))
+        self._pscale = 1.0 / M**2
+        # output scaling and lattice mask (disk cutoff), compact layout
+        self._nscale = lat.mask / M**2
+        self.n_fft = 8
+
+    # -------------------------------------------------------------- pieces
+    def _derivatives(self, xi):
+        """ξ_xx, ξ_yy, ξ_xy on the grid -> self._xreal (3, R, M, M)."""
+        K, M = self.lat.K, self.M
+        xs = self._xs
+        np.multiply(self._dmult[:, None, :K + 1], xi[None, :, :K + 1], out=xs[:, :, :K + 1])
+        np.multiply(self._dmult[:, None, K + 1:], xi[None, :, K + 1:], out=xs[:, :, M - K:])
+        self._p1()
+        self._p2()
+        return self._xreal
+
+    def _p_real(self, xi):
+        d = self._derivatives(xi)
+        np.multiply(d[0], d[1], out=self._preal)
+        np.multiply(d[2], d[2], out=self._tmp)
+        np.subtract(self._preal, self._tmp, out=self._preal)
+        return d
+
+    def __call__(self, xi: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """N[ξ] for a batch: ``xi, out`` complex, shape (R, 2K+1, K+1)."""
+        K, M = self.lat.K, self.M
+        d = self._p_real(xi)
+        self._p3()
+        np.multiply(self._ckern[:, None], self._pspec[None], out=self._cspec)
+        self._p4()
+        c = self._creal
+        n, t = self._nreal, self._tmp
+        np.multiply(d[0], c[1], out=n)
+        np.multiply(d[1], c[0], out=t)
+        np.add(n, t, out=n)
+        np.multiply(d[2], c[2], out=t)
+        np.add(n, t, out=n)
+        self._p5()
+        self._p6()
+        no = self._nout
+        np.multiply(no[:, :K + 1], self._nscale[:K + 1], out=out[:, :K + 1])
+        np.multiply(no[:, M - K:], self._nscale[K + 1:], out=out[:, K + 1:])
+        self.lat.hermitian_column(out)
+        return out
+
+    def stretching_energy(self, xi: np.ndarray) -> np.ndarray:
+        """½ Σ_{q≠0} |P_q|²/|q|^4 over the full q plane, per realisation, shape (R,)."""
+        self._p_real(xi)
+        self._p3()
+        M, Mh = self.M, self.Mh
+        P = self._pspec * self._pscale
+        qx = np.fft.fftfreq(M, 1.0 / M).round()[:, None]
+        qy = np.arange(Mh)[None, :]
+        q4 = ((qx**2 + qy**2) ** 2).astype(float)
+        w = np.where(qy == 0, 1.0, 2.0) * (q4 > 0)
+        if M % 2 == 0:
+            w[:, -1] = np.where(q4[:, -1] > 0, 1.0, 0.0)
+        return 0.5 * np.sum(w * np.abs(P) ** 2 / np.where(q4 > 0, q4, 1.0), axis=(-2, -1))
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_term(K, cutoff, n_max, M, backend):
+    return CubicTerm(Lattice(K, cutoff=cutoff, n_max=n_max, M=M), R=1, backend=backend)
+
+
+def _compact_input(xi, cutoff, n_max, M, backend):
+    xi = np.asarray(xi)
+    if xi.ndim != 2 or xi.shape[0] != xi.shape[1] or xi.shape[0] % 2 != 1:
+        raise ValueError(f"xi must have shape (2K+1, 2K+1), got {xi.shape}")
+    K = (xi.shape[0] - 1) // 2
+    term = _cached_term(K, cutoff, n_max, M, backend_name(backend))
+    lat = term.lat
+    scale = max(np.abs(xi).max(), 1e-300)
+    if np.abs(xi - np.conj(xi[::-1, ::-1])).max() > 1e-12 * scale or abs(xi[K, K]) > 1e-12 * scale:
+        raise ValueError("xi must be Hermitian (xi[K-nx, K-ny] == conj xi[K+nx, K+ny]) with xi[K, K] == 0")
+    c = np.ascontiguousarray(lat.to_compact(xi), dtype=np.complex128)[None] * lat.mask
+    return term, c
+
+
+def nonlinear_term(xi: np.ndarray, cutoff: str = "square", n_max: float | None = None,
+                   M: int | None = None, backend: str | None = None) -> np.ndarray:
+    """The cubic term N[ξ] of one Hermitian field, by the production code path.
+
+    Parameters
+    ----------
+    xi : complex ndarray, shape (2K+1, 2K+1)
+        ``xi[K+nx, K+ny] = ξ_n``, Hermitian, ``xi[K, K] = 0``.
+    cutoff, n_max : lattice truncation (see :class:`fvk.lattice.Lattice`); modes outside
+        the cutoff are ignored in the input and zero in the output.
+    M : real-space grid (default: the fastest exact size).
+
+    Returns
+    -------
+    complex ndarray, shape (2K+1, 2K+1), same layout.
+    """
+    term, c = _compact_input(xi, cutoff, n_max, M, backend)
+    out = np.empty_like(c)
+    term(c, out)
+    return term.lat.to_centred(out[0])
+
+
+def stretching_energy(xi: np.ndarray, cutoff: str = "square", n_max: float | None = None,
+                      M: int | None = None, backend: str | None = None) -> float:
+    """½ Σ_{q≠0} |P_q|²/|q|^4 for one Hermitian field in the centred layout."""
+    term, c = _compact_input(xi, cutoff, n_max, M, backend)
+    return float(term.stretching_energy(c)[0])

@@ -1,0 +1,67 @@
+"""Independent reference implementations (dense sums), used only by the tests."""
+
+import numpy as np
+
+
+def lattice_modes(K, cutoff="square", n_max=None):
+    r = np.arange(-K, K + 1)
+    nx, ny = np.meshgrid(r, r, indexing="ij")
+    keep = np.ones_like(nx, bool)
+    if cutoff == "disk":
+        n_max = K if n_max is None else n_max
+        keep = nx**2 + ny**2 <= n_max**2 * (1 + 1e-12)
+    return nx[keep], ny[keep]
+
+
+def cross(ax, ay, bx, by):
+    return ax * by - ay * bx
+
+
+def triple_sum(xi, cutoff="square", n_max=None):
+    """N_n = ½ Σ_{l1≠n} Σ_{l2} Σ_{l3} V ξ_l1 ξ_l2 ξ_l3, V = δ |n×l1|²|l2×l3|²/|n−l1|^4,
+    every l in the lattice; centred layout in and out."""
+    K = (xi.shape[0] - 1) // 2
+    mx, my = lattice_modes(K, cutoff, n_max)
+    inlat = np.zeros(xi.shape, bool)
+    inlat[mx + K, my + K] = True
+    inlat[K, K] = True  # ξ_0 = 0 anyway
+    out = np.zeros_like(xi)
+    for nx, ny in zip(mx, my):
+        # l1, l2 over the lattice; l3 = n − l1 − l2 must lie in it
+        l1x, l2x = np.meshgrid(mx, mx, indexing="ij")
+        l1y, l2y = np.meshgrid(my, my, indexing="ij")
+        l3x, l3y = nx - l1x - l2x, ny - l1y - l2y
+        ok = (np.abs(l3x) <= K) & (np.abs(l3y) <= K)
+        ok[ok] = inlat[l3x[ok] + K, l3y[ok] + K]
+        ok &= ~((l1x == nx) & (l1y == ny))
+        l1x, l1y, l2x, l2y, l3x, l3y = (a[ok] for a in (l1x, l1y, l2x, l2y, l3x, l3y))
+        dx, dy = nx - l1x, ny - l1y
+        V = cross(nx, ny, l1x, l1y) ** 2 * cross(l2x, l2y, l3x, l3y) ** 2 / (dx**2 + dy**2) ** 2
+        out[nx + K, ny + K] = 0.5 * np.sum(V * xi[l1x + K, l1y + K] * xi[l2x + K, l2y + K] * xi[l3x + K, l3y + K])
+    return out
+
+
+def random_hermitian(K, rng, cutoff="square", n_max=None, scale=1.0):
+    """A random Hermitian field (centred layout) with ξ_0 = 0, zero off the cutoff."""
+    a = rng.standard_normal((2 * K + 1, 2 * K + 1)) + 1j * rng.standard_normal((2 * K + 1, 2 * K + 1))
+    a = 0.5 * (a + np.conj(a[::-1, ::-1])) * scale
+    a[K, K] = 0
+    mx, my = lattice_modes(K, cutoff, n_max)
+    keep = np.zeros(a.shape, bool)
+    keep[mx + K, my + K] = True
+    return np.where(keep, a, 0)
+
+
+def sce_rhs_dense(gamma, K, g, cutoff="square", n_max=None):
+    """g|n|^4 + ½ Σ_{l≠n} |l|² |n×l|^4 / (Γ_l |n−l|^4), O(N²) over the lattice (dict by mode)."""
+    mx, my = lattice_modes(K, cutoff, n_max)
+    nz = (mx != 0) | (my != 0)
+    mx, my = mx[nz], my[nz]
+    G = gamma[mx + K, my + K]
+    out = np.full(gamma.shape, np.nan)
+    for nx, ny in zip(mx, my):
+        d2 = (nx - mx) ** 2 + (ny - my) ** 2
+        ok = d2 > 0
+        term = (mx**2 + my**2) * cross(nx, ny, mx, my) ** 4 / (G * np.where(ok, d2, 1) ** 2)
+        out[nx + K, ny + K] = g * (nx**2 + ny**2) ** 2 + 0.5 * np.sum(term[ok])
+    return out
