@@ -44,6 +44,9 @@ class MultiTau:
     p : int          lags per level (even)
     """
 
+    #: state arrays with a realisation axis (name: axis); the rest is shared
+    PER_REALISATION = {"buf": 2, "acc": 2}
+
     def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P):
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
@@ -121,6 +124,8 @@ class MultiTau:
 
 class StaticAccumulator:
     """Σ_samples |ξ_n|² per realisation (lag 0 only)."""
+
+    PER_REALISATION = {"acc": 0}
 
     def __init__(self, R: int, m: int):
         self.R, self.m = R, m

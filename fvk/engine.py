@@ -123,10 +123,11 @@ class Ensemble:
         scheme, st, xi, noise = self.scheme, self.stepper, self.xi, self.noise
         if self.step == 0:
             self._maybe_sample()
-        for _ in range(n):
-            scheme.step(st, xi, noise.next())
-            self.step += 1
-            self._maybe_sample()
+        with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
+            for _ in range(n):
+                scheme.step(st, xi, noise.next())
+                self.step += 1
+                self._maybe_sample()
 
     def check(self) -> None:
         """Raise :class:`Divergence` if the state is non-finite or exploding."""
@@ -147,6 +148,32 @@ class Ensemble:
             safe = cfg.dt / 4
         raise Divergence(self.step, self.step * cfg.dt, tuple(int(v) for v in self.modes[j]),
                          self.indices[r], value, cfg.dt, safe)
+
+    # ------------------------------------------------------------------ checkpoints
+    def get_state(self) -> dict:
+        """{"step", "shared": {...}, "realisations": {index: {"xi", "rng", "est"}}}."""
+        est = self.estimator.get_state()
+        per = self.estimator.PER_REALISATION
+        rng = self.noise.get_state()
+        recs = {}
+        for r, i in enumerate(self.indices):
+            recs[i] = {"xi": self.xi[r].copy(), "rng": rng[r],
+                       "est": {k: np.take(est[k], r, axis=ax).copy() for k, ax in per.items()}}
+        shared = {k: np.asarray(v).copy() for k, v in est.items() if k not in per}
+        shared["step"] = np.int64(self.step)
+        return {"step": self.step, "shared": shared, "realisations": recs}
+
+    def set_state(self, payload: dict) -> None:
+        per = self.estimator.PER_REALISATION
+        recs = payload["realisations"]
+        est = {k: np.asarray(v) for k, v in payload["shared"].items() if k != "step"}
+        for k, ax in per.items():
+            est[k] = np.stack([np.asarray(recs[i]["est"][k]) for i in self.indices], axis=ax)
+        self.estimator.set_state(est)
+        self.noise.set_state([recs[i]["rng"] for i in self.indices])
+        for r, i in enumerate(self.indices):
+            self.xi[r] = recs[i]["xi"]
+        self.step = int(payload["step"])
 
     def result(self):
         """(lags in steps, sums (R, Q, m), counts (Q,)) of the estimator."""

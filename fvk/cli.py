@@ -1,0 +1,211 @@
+"""Command line: ``fvk simulate``, ``fvk theory`` (and the workflow's helpers).
+
+Every invalid input ends with one line ``fvk <cmd>: error: <option>: <reason>`` on
+stderr and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+from .config import ConfigError, RunConfig, load_yaml_options
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _fail(prog, msg, code=EXIT_USAGE):
+    print(f"fvk {prog}: error: {msg}", file=sys.stderr, flush=True)
+    return code
+
+
+def _add_simulate(sub):
+    p = sub.add_parser("simulate", help="run an ensemble, write one NetCDF file",
+                       description="Simulate the dynamic FvK equation with conserved noise and measure S_n(t). "
+                                   "Run under `mpiexec -n P` to spread realisations over P ranks.")
+    d = RunConfig()
+    p.add_argument("--config", metavar="FILE.yaml", help="YAML file of options (keys as below, - or _)")
+    p.add_argument("--K", type=int, help=f"lattice half-width (default {d.K})")
+    p.add_argument("--g", type=float, help=f"bending parameter g >= 0 (default {d.g})")
+    p.add_argument("--dt", type=float, help=f"time step (default {d.dt})")
+    p.add_argument("--t-total", type=float, help=f"simulated time incl. burn-in (default {d.t_total})")
+    p.add_argument("--t-burn", type=float, help=f"burn-in time (default {d.t_burn})")
+    p.add_argument("--realisations", type=int, help=f"independent realisations (default {d.realisations})")
+    p.add_argument("--seed", type=int, help=f"run seed (default {d.seed})")
+    p.add_argument("--integrator", help=f"scheme name (default {d.integrator}; see `fvk integrators`)")
+    p.add_argument("--scene", help="full | linear (cubic term off)")
+    p.add_argument("--observables", help="dynamic (S_n(t)) | static (S_n(0) only)")
+    p.add_argument("--cutoff", help="square | disk")
+    p.add_argument("--n-max", type=float, help="disk radius (default K)")
+    p.add_argument("--M", type=int, help="real-space grid per axis (default: fastest size >= 4K+1)")
+    p.add_argument("--sample-every", type=int, help="correlator sampling interval in steps (default 1)")
+    p.add_argument("--lags-per-level", type=int, help="multi-tau lags per level (default 16)")
+    p.add_argument("--init-amplitude", type=float, help="random initial amplitude (default 0: flat)")
+    p.add_argument("--out", required=True, metavar="RUN.nc", help="output NetCDF file")
+    p.add_argument("--checkpoint", metavar="PATH.h5", help="checkpoint file (default: RUN.nc.ckpt.h5)")
+    p.add_argument("--no-checkpoint", action="store_true", help="never write a checkpoint")
+    p.add_argument("--checkpoint-every", type=float, default=300.0, metavar="SECONDS",
+                   help="wall seconds between checkpoints (default 300)")
+    p.add_argument("--restart", action="store_true", help="discard an existing checkpoint and start over")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--progress-every", type=float, metavar="SECONDS", help="seconds between progress lines")
+    p.set_defaults(func=cmd_simulate)
+    return p
+
+
+SIM_KEYS = ("K", "g", "dt", "t_total", "t_burn", "realisations", "seed", "integrator", "scene", "observables",
+            "cutoff", "n_max", "M", "sample_every", "lags_per_level", "init_amplitude")
+
+
+def config_from_args(args) -> RunConfig:
+    opts = load_yaml_options(args.config) if args.config else {}
+    for k in SIM_KEYS:
+        v = getattr(args, k)
+        if v is not None:
+            opts[k] = v
+    return RunConfig.from_options(opts)
+
+
+def cmd_simulate(args) -> int:
+    from . import checkpoint as ckpt
+    from .engine import Divergence, predicted_dt_max
+    from .io import check_writable
+    from .run import EXIT_DIVERGED, EXIT_INTERRUPTED, Interrupted, run, world
+
+    try:
+        cfg = config_from_args(args)
+    except ConfigError as e:
+        return _fail("simulate", str(e))
+    if not (math.isfinite(args.checkpoint_every) and args.checkpoint_every > 0):
+        return _fail("simulate", f"--checkpoint-every: must be > 0 seconds, got {args.checkpoint_every}")
+    try:
+        comm = world()
+    except Exception as e:  # pragma: no cover - broken MPI installation
+        return _fail("simulate", f"MPI: cannot initialise ({e})")
+    rank, size = comm.Get_rank(), comm.Get_size()
+    if size > cfg.realisations:
+        return _fail("simulate", f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks")
+    if rank == 0:
+        try:
+            check_writable(args.out)
+            if args.checkpoint:
+                check_writable(args.checkpoint)
+        except OSError as e:
+            return _fail("simulate", f"--out: cannot write {args.out}: {e.strerror or e}")
+    if args.progress_every is not None and not (math.isfinite(args.progress_every) and args.progress_every > 0):
+        return _fail("simulate", f"--progress-every: must be > 0 seconds, got {args.progress_every}")
+    checkpoint = None if args.no_checkpoint else (args.checkpoint or "auto")
+    if rank == 0:
+        try:
+            limit = predicted_dt_max(cfg)
+            if cfg.dt > limit:
+                print(f"fvk simulate: warning: dt = {cfg.dt:g} exceeds the predicted stability limit "
+                      f"{limit:.3g} of integrator {cfg.integrator!r} (K = {cfg.K}, g = {cfg.g:g}); "
+                      "the run may diverge", file=sys.stderr, flush=True)
+        except Exception:
+            pass
+    try:
+        run(cfg, out=args.out, comm=comm, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every,
+            restart=args.restart, progress=not args.quiet,
+            progress_every=args.progress_every)
+    except Divergence as e:
+        if rank == 0:
+            return _fail("simulate", str(e), EXIT_DIVERGED)
+        return EXIT_DIVERGED
+    except Interrupted as e:
+        if rank == 0:
+            print(f"fvk simulate: {e}", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except ckpt.CheckpointError as e:
+        return _fail("simulate", f"--checkpoint: {e}") if rank == 0 else EXIT_USAGE
+    if rank == 0 and not args.quiet:
+        print(f"fvk simulate: wrote {args.out}", file=sys.stderr, flush=True)
+    return 0
+
+
+def _add_theory(sub):
+    p = sub.add_parser("theory", help="lattice SCE solution and the asymptotic formula",
+                       description="Solve the SCE equation for Gamma_n on the lattice and fit the paper's "
+                                   "asymptotic form.")
+    p.add_argument("--K", type=int, required=True)
+    p.add_argument("--g", type=float, required=True)
+    p.add_argument("--cutoff", default="square", help="square | disk")
+    p.add_argument("--n-max", type=float, help="disk radius (default K)")
+    p.add_argument("--out", required=True, metavar="THEORY.nc")
+    p.set_defaults(func=cmd_theory)
+
+
+def cmd_theory(args) -> int:
+    from .io import check_writable, write_dataset
+    from .theory import theory_dataset
+
+    if args.K is None or args.K < 1:
+        return _fail("theory", f"--K: must be an integer >= 1, got {args.K}")
+    if args.K > 512:
+        return _fail("theory", f"--K: {args.K} is beyond what the solver is built for (<= 512)")
+    if not (math.isfinite(args.g) and args.g >= 0):
+        return _fail("theory", f"--g: must be a finite number >= 0, got {args.g}")
+    if args.cutoff not in ("square", "disk"):
+        return _fail("theory", f"--cutoff: must be 'square' or 'disk', got {args.cutoff!r}")
+    if args.n_max is not None:
+        if args.cutoff != "disk":
+            return _fail("theory", "--n-max: only applies to --cutoff disk")
+        if not (math.isfinite(args.n_max) and 1 <= args.n_max <= args.K * math.sqrt(2)):
+            return _fail("theory", f"--n-max: must lie in [1, K*sqrt(2)], got {args.n_max}")
+    try:
+        check_writable(args.out)
+    except OSError as e:
+        return _fail("theory", f"--out: cannot write {args.out}: {e.strerror or e}")
+    ds, enc = theory_dataset(args.K, args.g, args.cutoff, args.n_max)
+    write_dataset(ds, args.out, enc)
+    return 0
+
+
+def _add_integrators(sub):
+    p = sub.add_parser("integrators", help="list the registered integrators")
+    p.set_defaults(func=cmd_integrators)
+
+
+def cmd_integrators(args) -> int:
+    from .integrators import REGISTRY
+
+    for s in REGISTRY.values():
+        print(f"{s.name:10s} evals/step={s.evals}  c={s.stability:g}  {s.doc}")
+    return 0
+
+
+def build_parser():
+    from . import __version__
+
+    p = _Parser(prog="fvk", description="Randomly driven thin elastic sheets: simulation, SCE theory, sweeps.")
+    p.add_argument("--version", action="version", version=f"fvk {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_simulate(sub)
+    _add_theory(sub)
+    _add_integrators(sub)
+    try:
+        from . import workflow_cli
+        workflow_cli.add_commands(sub)
+    except ImportError:  # pragma: no cover
+        pass
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print(f"fvk {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

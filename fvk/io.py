@@ -1,0 +1,139 @@
+"""The one place that builds and writes NetCDF datasets (per-run files, theory files).
+
+Attributes are attached where a variable is built; encodings are passed at write time;
+files are written atomically (temporary file in the same directory, fsync, rename), so
+a reader never sees a half-written output.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import functools
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+__all__ = ["run_dataset", "write_dataset", "provenance", "check_writable", "git_commit"]
+
+
+@functools.lru_cache(maxsize=1)
+def git_commit() -> str:
+    """Commit of the fvk source tree, or 'unknown' outside a git checkout."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        out = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        if out.returncode == 0:
+            dirty = subprocess.run(["git", "-C", here, "status", "--porcelain", "--untracked-files=no"],
+                                   capture_output=True, text=True, timeout=5).stdout.strip()
+            return out.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return "unknown"
+
+
+def provenance(command: str | None = None) -> dict:
+    from . import __version__
+
+    cmd = command if command is not None else " ".join(sys.argv)
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return {"Conventions": "CF-1.8", "fvk_version": __version__, "git_commit": git_commit(),
+            "history": f"{now} fvk {__version__} ({git_commit()}): {cmd}"}
+
+
+def _attr(v):
+    """netCDF attributes cannot be None or bool."""
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return int(v)
+    return v
+
+
+def check_writable(path: str) -> None:
+    """Raise OSError with a clear reason if ``path`` cannot be created (parents are made)."""
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    if os.path.isdir(path):
+        raise OSError(f"{path} is a directory")
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".fvk-probe-")
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def write_dataset(ds, path: str, encoding: dict | None = None) -> None:
+    """Write ``ds`` to ``path`` atomically (netCDF4 format)."""
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding or {})
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _enc(ds):
+    return {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
+
+
+def run_dataset(lat, t, S_compact, counts, cfg, meta: dict):
+    """Dataset of one run.
+
+    Parameters
+    ----------
+    lat : Lattice
+    t : ndarray, shape (Q,)           lag times, t[0] = 0
+    S_compact : ndarray, shape (Q, 2K+1, K+1)   S_n(t), compact layout
+    counts : ndarray, shape (Q,)      samples (t0 values) per realisation behind each lag
+    cfg : RunConfig
+    meta : dict                       run facts (steps, wall time, ranks, ...)
+    """
+    import xarray as xr
+
+    K = lat.K
+    r = lat.centred_coords()
+    S_c = np.where(lat.mask, S_compact, np.nan)
+    S_full = lat.to_centred(S_c, hermitian=False)            # (Q, 2K+1, 2K+1)
+    S_full[:, K, K] = np.nan
+    n, _, n_modes = lat.shells()
+    S_shell = lat.shell_average(np.nan_to_num(S_c))          # (Q, S)
+    ds = xr.Dataset(
+        {
+            "S": (("nx", "ny", "t"), np.moveaxis(S_full, 0, -1),
+                  {"long_name": "dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>", "units": "1",
+                   "comment": "t = 0 is the static structure factor S_n(0); NaN off the lattice"}),
+            "S_shell": (("n", "t"), S_shell.T,
+                        {"long_name": "shell average of S over modes of equal |n|", "units": "1"}),
+            "n_modes": (("n",), n_modes, {"long_name": "lattice modes in the shell (both of each +-n pair)",
+                                          "units": "1"}),
+            "n_samples": (("t",), np.asarray(counts, np.int64),
+                          {"long_name": "time origins t0 averaged per realisation at this lag", "units": "1"}),
+        },
+        coords={
+            "nx": ("nx", r, {"long_name": "wavevector component n_x", "units": "1"}),
+            "ny": ("ny", r, {"long_name": "wavevector component n_y", "units": "1"}),
+            "t": ("t", np.asarray(t, float), {"long_name": "lag time", "units": "1",
+                                               "comment": "dimensionless time of model.md"}),
+            "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
+        },
+    )
+    attrs = provenance()
+    attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
+    attrs["config"] = json.dumps(cfg.as_dict(), sort_keys=True)
+    for k, v in cfg.as_dict().items():
+        attrs[k] = _attr(v)
+    attrs["n_max_lattice"] = float(lat.n_max)
+    attrs["grid_M"] = int(lat.M)
+    for k, v in meta.items():
+        attrs[k] = _attr(v)
+    ds.attrs.update(attrs)
+    return ds, _enc(ds)

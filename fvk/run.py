@@ -1,0 +1,275 @@
+"""Drive a run: ensembles over MPI ranks, progress, divergence guard, checkpoints, output.
+
+Realisations 0..R−1 are split into contiguous blocks over the ranks; each rank batches
+its block.  All ranks advance in blocks of :data:`BLOCK` steps (one noise chunk) and meet
+in an ``allreduce`` after each, where they agree on stopping, checkpointing and
+divergence.  Results are gathered to rank 0 *per realisation* and summed in realisation
+order, so the output is bit-for-bit the same for any number of ranks.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+import time
+
+import numpy as np
+
+from . import checkpoint as ckpt
+from .config import RunConfig
+from .engine import Divergence, Ensemble
+from .noise import DEFAULT_CHUNK
+
+__all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "SerialComm", "world"]
+
+#: steps between synchronisation points (== the noise chunk, so checkpoints fall on
+#: chunk boundaries)
+BLOCK = DEFAULT_CHUNK
+#: exit code after SIGTERM/SIGINT with a checkpoint written
+EXIT_INTERRUPTED = 3
+#: exit code after a divergence
+EXIT_DIVERGED = 4
+#: default seconds between progress lines
+PROGRESS_EVERY = float(os.environ.get("FVK_PROGRESS_EVERY", "10"))
+
+
+class Interrupted(RuntimeError):
+    """Stopped by a signal after writing a checkpoint."""
+
+
+class SerialComm:
+    """The subset of an mpi4py communicator used here, for one process."""
+
+    rank, size = 0, 1
+
+    def allreduce(self, x, op=None):
+        return x
+
+    def gather(self, x, root=0):
+        return [x]
+
+    def scatter(self, xs, root=0):
+        return xs[0]
+
+    def bcast(self, x, root=0):
+        return x
+
+    def Get_rank(self):
+        return 0
+
+    def Get_size(self):
+        return 1
+
+
+def _launched_by_mpi() -> bool:
+    keys = ("PMI_RANK", "PMI_SIZE", "PMIX_RANK", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALRANKID", "HYDRA_CONTROL_FD")
+    return any(k in os.environ for k in keys)
+
+
+def world():
+    """MPI.COMM_WORLD when launched by mpiexec/srun, else a :class:`SerialComm`."""
+    if not _launched_by_mpi():
+        return SerialComm()
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    comm.rank, comm.size = comm.Get_rank(), comm.Get_size()
+    return comm
+
+
+def _max(comm):
+    if isinstance(comm, SerialComm):
+        return None
+    from mpi4py import MPI
+
+    return MPI.MAX
+
+
+class Progress:
+    """Progress lines on stderr: steps, simulated time, steps/s, ETA."""
+
+    def __init__(self, cfg: RunConfig, start_step: int, enabled: bool, every: float = PROGRESS_EVERY,
+                 stream=None):
+        self.cfg, self.enabled, self.every = cfg, enabled, every
+        self.stream = stream or sys.stderr
+        self.t0 = time.monotonic()
+        self.s0 = start_step
+        self.last = self.t0
+
+    def __call__(self, step: int, force: bool = False):
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not force and now - self.last < self.every:
+            return
+        self.last = now
+        total = self.cfg.n_steps
+        rate = (step - self.s0) / max(now - self.t0, 1e-9)
+        eta = (total - step) / rate if rate > 0 else math.inf
+        eta_s = "?" if not math.isfinite(eta) else time.strftime("%H:%M:%S", time.gmtime(eta)) if eta < 86400 \
+            else f"{eta / 86400:.1f} d"
+        print(f"fvk: step {step}/{total} ({100.0 * step / total:5.1f}%)  t = {step * self.cfg.dt:.6g}/"
+              f"{self.cfg.t_total:g}  {rate:.4g} steps/s  ETA {eta_s}", file=self.stream, flush=True)
+
+
+class _Signals:
+    """Turns SIGTERM/SIGINT into a flag checked at the next synchronisation point."""
+
+    def __init__(self):
+        self.caught = None
+        self._old = {}
+
+    def __enter__(self):
+        for s in (signal.SIGTERM, signal.SIGINT):
+            try:
+                self._old[s] = signal.signal(s, self._handler)
+            except ValueError:          # not the main thread
+                pass
+        return self
+
+    def _handler(self, signum, frame):
+        self.caught = signum
+
+    def __exit__(self, *exc):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+
+
+def split(R: int, size: int) -> list[np.ndarray]:
+    """Contiguous blocks of realisation indices, one per rank."""
+    return np.array_split(np.arange(R), size)
+
+
+def default_checkpoint(out: str | None) -> str | None:
+    return None if out is None else out + ".ckpt.h5"
+
+
+def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | None = "auto",
+        checkpoint_every: float = 300.0, restart: bool = False, progress: bool = True,
+        backend: str | None = None, log=None, progress_every: float | None = None):
+    """Run ``cfg``; returns the dataset on rank 0 (None elsewhere), writing ``out`` if given.
+
+    Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
+    written) or :class:`fvk.checkpoint.CheckpointError`.
+    """
+    from .engine import lattice_of
+    from .io import run_dataset, write_dataset
+
+    comm = comm or SerialComm()
+    rank, size = comm.Get_rank(), comm.Get_size()
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    if size > cfg.realisations:
+        raise ValueError(f"{size} MPI ranks but only {cfg.realisations} realisations: "
+                         f"use at most {cfg.realisations} ranks or more --realisations")
+    if checkpoint == "auto":
+        checkpoint = default_checkpoint(out)
+    mine = split(cfg.realisations, size)[rank]
+    ens = Ensemble(cfg, mine, backend=backend)
+
+    # ---------------------------------------------------------------- resume
+    payload = None
+    status = None
+    if rank == 0 and checkpoint and os.path.exists(checkpoint):
+        if restart:
+            os.unlink(checkpoint)
+            log(f"fvk: --restart: removed {checkpoint}")
+        else:
+            try:
+                payload = ckpt.load(checkpoint, cfg)
+            except ckpt.CheckpointError as e:
+                status = str(e)
+    status = comm.bcast(status, root=0)
+    if status:
+        raise ckpt.CheckpointError(status)
+    if size > 1 and comm.bcast(payload is not None, root=0):
+        parts = None
+        if rank == 0:
+            parts = [{"step": payload["step"], "shared": payload["shared"],
+                      "realisations": {int(i): payload["realisations"][int(i)] for i in idx}}
+                     for idx in split(cfg.realisations, size)]
+        payload = comm.scatter(parts, root=0)
+    if payload is not None:
+        ens.set_state(payload)
+        if rank == 0:
+            log(f"fvk: resumed from {checkpoint} at step {ens.step}/{cfg.n_steps}")
+
+    # ---------------------------------------------------------------- loop
+    prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
+                    every=PROGRESS_EVERY if progress_every is None else progress_every)
+    wall0 = time.monotonic()
+    last_ckpt = time.monotonic()
+    op = _max(comm)
+
+    def write_checkpoint():
+        states = comm.gather(ens.get_state(), root=0)
+        if rank == 0:
+            merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}}
+            for s in states:
+                merged["realisations"].update(s["realisations"])
+            ckpt.save(checkpoint, merged, cfg)
+
+    with _Signals() as sig:
+        while ens.step < cfg.n_steps:
+            n = min(BLOCK - ens.step % BLOCK, cfg.n_steps - ens.step)
+            ens.advance(n)
+            diverged = 0
+            try:
+                ens.check()
+            except Divergence as e:
+                diverged, div_msg = 1, e
+            due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
+            flags = (diverged, 1 if sig.caught else 0, due)
+            if size > 1:
+                flags = tuple(comm.allreduce(np.array(flags), op=op))
+            if flags[0]:
+                msgs = comm.gather(str(div_msg) if diverged else None, root=0)
+                if diverged and size == 1:
+                    raise div_msg
+                raise _Remote(next(m for m in msgs if m) if rank == 0 else "diverged on another rank")
+            if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
+                write_checkpoint()
+                last_ckpt = time.monotonic()
+            if flags[1]:
+                if rank == 0:
+                    prog(ens.step, force=True)
+                raise Interrupted(f"interrupted by signal at step {ens.step}"
+                                  + (f"; checkpoint written to {checkpoint}" if checkpoint else
+                                     "; no checkpoint (none requested)"))
+            prog(ens.step)
+    prog(ens.step, force=True)
+    wall = time.monotonic() - wall0
+
+    # ---------------------------------------------------------------- reduce, write
+    lags, sums, counts = ens.result()
+    gathered = comm.gather(sums, root=0)
+    walls = comm.gather(wall, root=0)
+    if rank != 0:
+        return None
+    allsums = np.concatenate(gathered, axis=0)              # (R, Q, m) in realisation order
+    total = allsums.sum(axis=0)                             # fixed order: rank-independent
+    S_sel = total / (cfg.realisations * counts[:, None])
+    lat = lattice_of(cfg)
+    S = np.zeros((len(lags),) + lat.shape)
+    S[:, ens.sel] = S_sel
+    # ny = 0, nx < 0 mirror nx > 0 (S is even in n)
+    K = lat.K
+    S[:, K + 1:, 0] = S[:, K:0:-1, 0]
+    meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),
+            "ranks": int(size), "wall_time_s": float(max(walls)),
+            "sampling_interval": float(cfg.sample_every * cfg.dt), "fft_backend": ens.stepper.N.backend
+            if ens.stepper.N is not None else "none"}
+    ds, enc = run_dataset(lat, lags * cfg.dt, S, counts, cfg, meta)
+    if out:
+        write_dataset(ds, out)
+        if checkpoint and os.path.exists(checkpoint):
+            os.unlink(checkpoint)
+    return ds
+
+
+class _Remote(Divergence):
+    """A divergence reported to rank 0 by another rank (message only)."""
+
+    def __init__(self, msg):
+        RuntimeError.__init__(self, msg)

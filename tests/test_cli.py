@@ -1,0 +1,101 @@
+"""The CLI: one-line errors with exit code 2, NetCDF output with attributes, divergence exit."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+FVK = [sys.executable, "-m", "fvk.cli"]
+TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.5", "--t-burn", "0.1", "--realisations", "2"]
+
+
+def fvk(*args, **kw):
+    return subprocess.run(FVK + list(args), capture_output=True, text=True, timeout=120, **kw)
+
+
+@pytest.mark.parametrize("bad, option", [
+    (["--dt", "0"], "--dt"),
+    (["--dt", "-1e-3"], "--dt"),
+    (["--K", "0"], "--K"),
+    (["--g", "-0.5"], "--g"),
+    (["--t-burn", "0.5"], "--t-burn"),
+    (["--integrator", "rk99"], "--integrator"),
+    (["--scene", "cubic"], "--scene"),
+    (["--dt", "abc"], "--dt"),
+    (["--M", "8"], "--M"),
+])
+def test_bad_input_one_line_exit_2(bad, option, tmp_path):
+    out = tmp_path / "r.nc"
+    r = fvk("simulate", *TINY, *bad, "--out", str(out))
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and option in lines[0] and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_unwritable_out(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = fvk("simulate", *TINY, "--out", str(blocker / "sub" / "r.nc"))
+    assert r.returncode == 2 and "--out" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_unknown_config_key(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("K: 3\ndtt: 1e-3\n")
+    r = fvk("simulate", "--config", str(cfg), "--out", str(tmp_path / "r.nc"))
+    assert r.returncode == 2 and "dtt" in r.stderr and "unknown option" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_simulate_writes_complete_netcdf(tmp_path):
+    out = tmp_path / "r.nc"
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("K: 3\ng: 0.1\ndt: 1.0e-3\n")
+    r = fvk("simulate", "--config", str(cfg), "--t-total", "0.5", "--t-burn", "0.1", "--realisations", "2",
+            "--seed", "5", "--out", str(out), "--progress-every", "0.01")
+    assert r.returncode == 0, r.stderr
+    assert "steps/s" in r.stderr and "ETA" in r.stderr
+    ds = xr.open_dataset(out)
+    assert ds.S.dims == ("nx", "ny", "t") and ds.S.dtype == np.float64
+    assert ds.S.shape[:2] == (7, 7) and float(ds.t[0]) == 0.0
+    assert ds.S_shell.dims == ("n", "t") and int(ds.n_modes.sum()) == 48
+    for v in list(ds.data_vars) + list(ds.coords):
+        assert "units" in ds[v].attrs and "long_name" in ds[v].attrs, v
+    for key in ("K", "g", "dt", "t_total", "t_burn", "integrator", "scene", "seed", "realisations", "ranks",
+                "steps", "wall_time_s", "fvk_version", "git_commit"):
+        assert key in ds.attrs, key
+    assert ds.attrs["K"] == 3 and ds.attrs["seed"] == 5 and ds.attrs["steps"] == 500
+    assert json.loads(ds.attrs["config"])["dt"] == 1e-3
+    S = ds.S.values
+    assert np.allclose(S, S[::-1, ::-1], equal_nan=True)             # S_{-n} = S_n
+    assert np.isnan(S[3, 3]).all()
+    assert not os.path.exists(str(out) + ".ckpt.h5")
+
+
+def test_static_observables_store_only_S0(tmp_path):
+    out = tmp_path / "r.nc"
+    r = fvk("simulate", *TINY, "--observables", "static", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert xr.open_dataset(out).sizes["t"] == 1
+
+
+def test_divergence_exit_and_no_output(tmp_path):
+    out = tmp_path / "r.nc"
+    r = fvk("simulate", "--K", "6", "--g", "0.1", "--dt", "5e-3", "--t-total", "5", "--t-burn", "0.5",
+            "--realisations", "2", "--out", str(out))
+    assert r.returncode == 4
+    assert "warning: dt" in r.stderr
+    err = [ln for ln in r.stderr.splitlines() if "error" in ln]
+    assert len(err) == 1 and "diverged at step" in err[0] and "try dt <=" in err[0]
+    assert "Traceback" not in r.stderr and "RuntimeWarning" not in r.stderr
+    assert not out.exists() and not list(tmp_path.glob("*.tmp"))
+
+
+def test_integrators_listed():
+    r = fvk("integrators")
+    assert r.returncode == 0 and "eem" in r.stdout and "etd2" in r.stdout

@@ -1,0 +1,70 @@
+"""Multi-tau correlator against brute-force sums over a stored series."""
+
+import numpy as np
+import pytest
+
+from fvk.correlator import MultiTau, StaticAccumulator, levels_for
+
+
+def brute(x, p, L):
+    """Decimated estimator: level k uses y = x[::2^k]; lag j uses Σ_s y[s]·y[s−j] (re·re + im·im)."""
+    out = {}
+    for k in range(L):
+        y = x[:: 2**k]
+        for j in range(0 if k == 0 else p // 2, p):
+            if j < len(y):
+                prod = (y[j:] * y[: len(y) - j]).reshape(len(y) - j, y.shape[1], -1, 2).sum(-1)
+                out.setdefault(j * 2**k, (prod.sum(0), len(y) - j))
+    return out
+
+
+@pytest.mark.parametrize("nsamp", [5, 16, 17, 100, 333])
+def test_matches_brute_force(nsamp):
+    rng = np.random.default_rng(nsamp)
+    R, m, p = 2, 3, 8
+    x = rng.standard_normal((nsamp, R, 2 * m))
+    L = levels_for(nsamp, p)
+    c = MultiTau(R, m, L, p)
+    for s in x:
+        c.push(s)
+    lags, sums, counts = c.result()
+    ref = brute(x, p, L)
+    assert sorted(ref) == list(lags)
+    for q, lag in enumerate(lags):
+        assert counts[q] == ref[lag][1]
+        assert np.allclose(sums[:, q], ref[lag][0], rtol=1e-13, atol=1e-13)
+
+
+def test_levels_cover_requested_lag():
+    for want in (1, 15, 16, 1000, 10**6):
+        L = levels_for(want, 16)
+        assert 15 * 2 ** (L - 1) >= want
+
+
+def test_state_round_trip_continues_identically():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((200, 2, 4))
+    a = MultiTau(2, 2, 5, 8)
+    for s in x:
+        a.push(s)
+    b = MultiTau(2, 2, 5, 8)
+    for s in x[:77]:
+        b.push(s)
+    st = {k: np.array(v) for k, v in b.get_state().items()}
+    c = MultiTau(2, 2, 5, 8)
+    c.set_state(st)
+    for s in x[77:]:
+        c.push(s)
+    for u, v in zip(a.result(), c.result()):
+        assert np.array_equal(u, v)
+
+
+def test_static_accumulator():
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((50, 2, 6))
+    s = StaticAccumulator(2, 3)
+    for v in x:
+        s.push(v)
+    lags, sums, counts = s.result()
+    assert list(lags) == [0] and counts[0] == 50
+    assert np.allclose(sums[:, 0], (x**2).reshape(50, 2, 3, 2).sum((0, 3)))
