@@ -34,7 +34,12 @@ def levels_for(max_lag_samples: float, p: int = DEFAULT_P) -> int:
 
 
 class MultiTau:
-    """Decimating multiple-tau correlator for a batch.
+    """Decimating multiple-tau correlator for a batch, evaluated in blocks.
+
+    Level k keeps the last p samples it saw plus a block of up to B_k = max(1, B >> k)
+    new ones; when the block is full, every lag's products over the block are summed at
+    once (``einsum``, columns in cache-sized chunks) — the same products as a
+    sample-by-sample update at a fraction of the memory traffic.
 
     Parameters
     ----------
@@ -42,24 +47,26 @@ class MultiTau:
     m : int          complex values per sample (modes)
     levels : int
     p : int          lags per level (even)
+    block : int      level-0 block length B
     """
 
-    #: state arrays with a realisation axis (name: axis); the rest is shared
-    PER_REALISATION = {"buf": 2, "acc": 2}
+    #: columns per einsum call (fits the level-0 block in L2 cache)
+    CHUNK = 2048
 
-    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P):
+    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64):
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
         self.R, self.m, self.L, self.p = R, m, int(levels), p
-        w = 2 * m
-        # doubled ring per level: sample s lives at slot s % p and s % p + p, so the
-        # newest p samples are a contiguous (reversed) slice
-        self.buf = np.zeros((self.L, 2 * p, R, w))
+        self.w = w = 2 * m
+        self.B = [max(1, block >> k) for k in range(self.L)]
+        # history: rows 0..p-1 the last p samples before the block, rows p.. the block
+        self.H = [np.zeros((p + b, R, w)) for b in self.B]
+        self.fill = np.zeros(self.L, np.int64)       # samples in the current block
         self.acc = np.zeros((self.L, p, R, w))
         self.count = np.zeros((self.L, p), np.int64)
         self.seen = np.zeros(self.L, np.int64)       # samples received per level
         self.n = 0                                   # samples pushed
-        self._tmp = np.empty((p, R, w))
+        self.PER_REALISATION = {f"H{k}": 1 for k in range(self.L)} | {"acc": 2}
 
     def lags(self) -> np.ndarray:
         """Lag of each (level, j) in units of the sampling interval, shape (L, p); −1 unused."""
@@ -74,47 +81,69 @@ class MultiTau:
         """Add one sample ``x`` (float view, shape (R, 2m))."""
         k = 0
         while k < self.L and self.n % (1 << k) == 0:
-            self._push_level(k, x)
+            f = int(self.fill[k])
+            self.H[k][self.p + f] = x
+            self.fill[k] = f + 1
+            self.seen[k] += 1
+            if f + 1 == self.B[k]:
+                self._flush(k, self.acc[k], self.count[k])
+                self._shift(k)
             k += 1
         self.n += 1
 
-    def _push_level(self, k: int, x: np.ndarray) -> None:
-        p = self.p
-        s = int(self.seen[k])
-        slot = s % p
-        b = self.buf[k]
-        b[slot] = x
-        b[slot + p] = x
-        self.seen[k] = s + 1
-        have = min(s + 1, p)                    # lags 0..have−1 available
-        j0 = 0 if k == 0 else p // 2
-        if have <= j0:
+    def _flush(self, k, acc, count):
+        """Add the products of level k's current block to ``acc`` (p, R, w) and ``count``."""
+        p, b = self.p, int(self.fill[k])
+        if b == 0:
             return
-        # newest-first: lag j lives at slot + p − j
-        window = b[slot + p - have + 1: slot + p + 1][::-1]      # lags 0..have−1
-        t = self._tmp[: have - j0]
-        np.multiply(window[j0:have], x, out=t)
-        self.acc[k, j0:have] += t
-        self.count[k, j0:have] += 1
+        H = self.H[k].reshape(p + self.B[k], -1)
+        first = int(self.seen[k]) - b                # global index of the block's first sample
+        j0 = 0 if k == 0 else p // 2
+        D = H.shape[1]
+        acc2 = acc.reshape(p, -1)
+        for j in range(j0, p):
+            valid = first + b - max(first, j)
+            if valid <= 0:
+                continue
+            for c in range(0, D, self.CHUNK):
+                cs = slice(c, min(c + self.CHUNK, D))
+                acc2[j, cs] += np.einsum("sd,sd->d", H[p:p + b, cs], H[p - j:p - j + b, cs])
+            count[j] += valid
+
+    def _shift(self, k):
+        b = int(self.fill[k])
+        H = self.H[k]
+        H[: self.p] = H[b:b + self.p].copy()
+        H[self.p:] = 0
+        self.fill[k] = 0
 
     def result(self):
-        """(lags, sums, counts): lags (Q,) in samples, sums (R, Q, m) of Re products, counts (Q,)."""
+        """(lags, sums, counts): lags (Q,) in samples, sums (R, Q, m) of Re products, counts (Q,).
+
+        Partial blocks are included without changing the correlator's state.
+        """
+        acc, count = self.acc.copy(), self.count.copy()
+        for k in range(self.L):
+            self._flush(k, acc[k], count[k])
         lag = self.lags()
-        use = (lag >= 0) & (self.count > 0)
+        use = (lag >= 0) & (count > 0)
         order = np.argsort(lag[use], kind="stable")
         lags = lag[use][order]
-        sums = self.acc[use][order]                                  # (Q, R, 2m)
+        sums = acc[use][order]                                       # (Q, R, 2m)
         sums = sums.reshape(len(lags), self.R, self.m, 2).sum(-1)    # Re(a conj b)
-        return lags, np.moveaxis(sums, 1, 0), self.count[use][order]
+        return lags, np.moveaxis(sums, 1, 0), count[use][order]
 
     # ------------------------------------------------------------------ checkpoints
     def get_state(self) -> dict:
-        return {"buf": self.buf, "acc": self.acc, "count": self.count, "seen": self.seen,
-                "n": np.int64(self.n)}
+        st = {f"H{k}": h for k, h in enumerate(self.H)}
+        st.update({"acc": self.acc, "count": self.count, "seen": self.seen, "fill": self.fill,
+                   "n": np.int64(self.n)})
+        return st
 
     def set_state(self, st: dict) -> None:
-        for key in ("buf", "acc", "count", "seen"):
-            a = getattr(self, key)
+        arrays = {f"H{k}": h for k, h in enumerate(self.H)}
+        arrays.update({"acc": self.acc, "count": self.count, "seen": self.seen, "fill": self.fill})
+        for key, a in arrays.items():
             v = np.asarray(st[key])
             if v.shape != a.shape:
                 raise ValueError(f"correlator state {key}: shape {v.shape} != {a.shape}")

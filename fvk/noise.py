@@ -49,17 +49,13 @@ class NoiseSource:
         self.chunk = int(chunk)
         self.gens = [realisation_generator(seed, i) for i in self.indices]
         self._shape = (len(self.indices),) + lattice.shape
-        self._buf = np.empty((self.chunk,) + self._shape, np.complex128)
+        # realisation-major, so each generator fills one contiguous block in place
+        self._buf = np.empty((len(self.indices), self.chunk) + lattice.shape, np.complex128)
         self._pos = self.chunk          # buffer empty
-        self._chunk_states = None       # generator states at the start of the current chunk
 
     def _refill(self):
-        self._chunk_states = [g.bit_generator.state for g in self.gens]
-        s = self.lat.shape
         for r, g in enumerate(self.gens):
-            raw = g.standard_normal((self.chunk, 2) + s)
-            self._buf[:, r].real = raw[:, 0]
-            self._buf[:, r].imag = raw[:, 1]
+            g.standard_normal(out=self._buf[r].view(np.float64))      # (re, im) interleaved
         self._buf *= np.sqrt(0.5)
         self.lat.hermitian_column(self._buf)
         self._pos = 0
@@ -68,7 +64,7 @@ class NoiseSource:
         """Z for one step, complex, shape (R, 2K+1, K+1). Valid until the next call."""
         if self._pos == self.chunk:
             self._refill()
-        z = self._buf[self._pos]
+        z = self._buf[:, self._pos]
         self._pos += 1
         return z
 

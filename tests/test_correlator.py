@@ -24,7 +24,7 @@ def test_matches_brute_force(nsamp):
     R, m, p = 2, 3, 8
     x = rng.standard_normal((nsamp, R, 2 * m))
     L = levels_for(nsamp, p)
-    c = MultiTau(R, m, L, p)
+    c = MultiTau(R, m, L, p, block=8)
     for s in x:
         c.push(s)
     lags, sums, counts = c.result()
