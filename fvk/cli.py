@@ -91,7 +91,8 @@ def cmd_simulate(args) -> int:
         return _fail("simulate", f"MPI: cannot initialise ({e})")
     rank, size = comm.Get_rank(), comm.Get_size()
     if size > cfg.realisations:
-        return _fail("simulate", f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks")
+        return _fail("simulate", f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks") \
+            if rank == 0 else EXIT_USAGE
     if rank == 0:
         try:
             check_writable(args.out)
@@ -125,6 +126,12 @@ def cmd_simulate(args) -> int:
         return EXIT_INTERRUPTED
     except ckpt.CheckpointError as e:
         return _fail("simulate", f"--checkpoint: {e}") if rank == 0 else EXIT_USAGE
+    except BaseException:
+        if size > 1:                  # never leave the other ranks waiting in a collective
+            import traceback
+            traceback.print_exc()
+            comm.Abort(1)
+        raise
     if rank == 0 and not args.quiet:
         print(f"fvk simulate: wrote {args.out}", file=sys.stderr, flush=True)
     return 0

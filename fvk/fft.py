@@ -4,9 +4,11 @@ Every transform here is *unnormalised* (FFTW's convention); callers fold the 1/M
 of the forward transform into their kernels.  A plan is made once per shape and then
 executed on the same arrays in place of allocations in the time loop.
 
-The planner effort comes from ``FVK_FFTW_EFFORT`` (default ``FFTW_MEASURE``); results
-were checked to be bit-identical across batch sizes and re-plannings (tests/test_fft.py),
-which is what makes MPI runs independent of the number of ranks.
+The planner effort comes from ``FVK_FFTW_EFFORT``.  The default ``FFTW_ESTIMATE`` picks
+plans deterministically, and its results are bit-identical across batch sizes, so a run
+gives the same bits on any number of MPI ranks and after any resume (tests/test_mpi.py).
+``FFTW_MEASURE`` is ~20 % faster at K = 20 but chooses plans by timing, so concurrent or
+later processes may pick different algorithms and differ in the last bits.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ except ImportError:  # pragma: no cover
 
 __all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name"]
 
-_EFFORT = os.environ.get("FVK_FFTW_EFFORT", "FFTW_MEASURE")
+_EFFORT = os.environ.get("FVK_FFTW_EFFORT", "FFTW_ESTIMATE")
 
 
 def backend_name(backend: str | None = None) -> str:

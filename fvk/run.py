@@ -75,7 +75,6 @@ def world():
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
-    comm.rank, comm.size = comm.Get_rank(), comm.Get_size()
     return comm
 
 
@@ -222,7 +221,10 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
             flags = (diverged, 1 if sig.caught else 0, due)
             if size > 1:
-                flags = tuple(comm.allreduce(np.array(flags), op=op))
+                send = np.array(flags, np.int64)
+                recv = np.empty_like(send)
+                comm.Allreduce(send, recv, op=op)
+                flags = tuple(int(v) for v in recv)
             if flags[0]:
                 msgs = comm.gather(str(div_msg) if diverged else None, root=0)
                 if diverged and size == 1:

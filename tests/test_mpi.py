@@ -1,0 +1,149 @@
+"""MPI ensembles and resumable runs: rank invariance, SIGKILL/SIGTERM and resume, refusals."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+BIN = os.path.dirname(sys.executable)
+MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
+FVK = [sys.executable, "-m", "fvk.cli", "simulate"]
+RUN = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "1", "--t-burn", "0.1", "--realisations", "3",
+       "--seed", "2", "--quiet"]
+LONG = ["--K", "6", "--g", "0.1", "--dt", "2e-4", "--t-total", "4", "--t-burn", "0.2", "--realisations", "2",
+        "--seed", "9", "--quiet"]
+
+needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found (pip install mpich)")
+
+
+def mpirun(n, args, **kw):
+    return subprocess.run([MPIEXEC, "-n", str(n)] + FVK + args, capture_output=True, text=True, timeout=300, **kw)
+
+
+def same(a, b):
+    A, B = xr.open_dataset(a), xr.open_dataset(b)
+    return np.array_equal(A.S.values, B.S.values, equal_nan=True) and \
+        np.array_equal(A.S_shell.values, B.S_shell.values, equal_nan=True)
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_rank_invariance_bit_for_bit(tmp_path):
+    outs = []
+    for n in (1, 2, 3):
+        out = tmp_path / f"p{n}.nc"
+        r = mpirun(n, RUN + ["--out", str(out)])
+        assert r.returncode == 0, r.stderr
+        assert xr.open_dataset(out).attrs["ranks"] == n
+        outs.append(out)
+    serial = tmp_path / "serial.nc"
+    assert subprocess.run(FVK + RUN + ["--out", str(serial)], timeout=300).returncode == 0
+    for o in outs:
+        assert same(serial, o)
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_more_ranks_than_realisations(tmp_path):
+    r = mpirun(4, RUN + ["--out", str(tmp_path / "x.nc")])
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if "error" in ln]
+    assert len(lines) == 1 and "fewer than the 4 MPI ranks" in lines[0]
+
+
+def _wait_for(path, proc, timeout=60):
+    t0 = time.time()
+    while not os.path.exists(path):
+        assert proc.poll() is None, "run ended before writing a checkpoint"
+        assert time.time() - t0 < timeout, "no checkpoint appeared"
+        time.sleep(0.05)
+
+
+def test_sigkill_then_resume_is_identical(tmp_path):
+    ref = tmp_path / "ref.nc"
+    assert subprocess.run(FVK + LONG + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
+    out = tmp_path / "run.nc"
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + LONG + ["--out", str(out), "--checkpoint-every", "0.3"])
+    _wait_for(ck, p)
+    time.sleep(0.5)                                   # an arbitrary moment after a checkpoint
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    assert not out.exists()
+    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "resumed from" in r.stderr
+    assert same(ref, out)
+    assert not os.path.exists(ck), "checkpoint must be removed once the output is complete"
+
+
+def test_sigterm_writes_checkpoint_and_exits_3(tmp_path):
+    out = tmp_path / "run.nc"
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + LONG + ["--out", str(out), "--checkpoint-every", "1000"],
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 3, err
+    assert os.path.exists(ck) and not out.exists()
+    assert "checkpoint written" in err
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_resume_on_another_rank_count(tmp_path):
+    ref = tmp_path / "ref.nc"
+    assert subprocess.run(FVK + LONG + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
+    out = tmp_path / "run.nc"
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen([MPIEXEC, "-n", "2"] + FVK + LONG + ["--out", str(out), "--checkpoint-every", "0.3"])
+    _wait_for(ck, p)
+    time.sleep(0.4)
+    p.send_signal(signal.SIGTERM)                     # mpiexec forwards it to the ranks
+    p.wait(timeout=60)
+    assert os.path.exists(ck) and not out.exists()
+    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert same(ref, out)
+
+
+def _make_checkpoint(tmp_path):
+    out = tmp_path / "run.nc"
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + LONG + ["--out", str(out), "--checkpoint-every", "0.2"])
+    _wait_for(ck, p)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    return out, ck
+
+
+def test_mismatched_checkpoint_refused(tmp_path):
+    out, ck = _make_checkpoint(tmp_path)
+    args = [a if a != "0.1" else "0.2" for a in LONG]            # --g 0.2
+    r = subprocess.run(FVK + args + ["--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert "g: checkpoint 0.1, now 0.2" in r.stderr and "--restart" in r.stderr
+    assert os.path.exists(ck) and not out.exists()              # nothing overwritten
+    r = subprocess.run(FVK + args + ["--out", str(out), "--restart"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and out.exists()
+
+
+def test_corrupt_checkpoint_refused(tmp_path):
+    out, ck = _make_checkpoint(tmp_path)
+    with open(ck, "r+b") as f:                                   # flip bytes in the middle
+        f.seek(os.path.getsize(ck) // 2)
+        f.write(b"\x00garbage\xff" * 8)
+    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "corrupt" in r.stderr and "--restart" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    with open(ck, "wb") as f:
+        f.write(b"not hdf5")
+    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "corrupt" in r.stderr
