@@ -21,6 +21,9 @@ __all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "GUARD_FA
 #: a state with max |n||ξ_n| above GUARD_FACTOR x max(1, initial value) counts as exploding
 #: (in the steady state |n||ξ_n| is O(1) for every g, see model.md §5)
 GUARD_FACTOR = 1e4
+#: steps between divergence checks (an exploding mode grows by orders of magnitude per
+#: step, so a sparse check would mostly see NaN and lose the mode that started it)
+GUARD_EVERY = 8
 
 
 class Divergence(RuntimeError):
@@ -128,13 +131,18 @@ class Ensemble:
                 scheme.step(st, xi, noise.next())
                 self.step += 1
                 self._maybe_sample()
+                if self.step % GUARD_EVERY == 0:
+                    self.check()
 
     def check(self) -> None:
         """Raise :class:`Divergence` if the state is non-finite or exploding."""
         a = np.abs(self.xi[:, self.sel]) * self._absn_sel
         bad = ~np.isfinite(a)
         if bad.any():
-            r, j = np.argwhere(bad)[0]
+            # report the non-finite mode of largest |n| (the stiff ones go first)
+            rs, js = np.nonzero(bad)
+            pick = np.argmax(self._absn_sel[js])
+            r, j = rs[pick], js[pick]
             value = math.nan
         else:
             r, j = np.unravel_index(np.argmax(a), a.shape)

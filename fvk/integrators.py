@@ -55,7 +55,8 @@ class Scheme:
     name: str
     step: Callable
     evals: int          #: cubic-term evaluations per step
-    stability: float    #: c in the predicted limit dt_max = c / Γ_max (model.md §6)
+    stability: float    #: c in the predicted limit dt_max = c / rate_max (fvk.engine.predicted_dt_max);
+                        #: measured at K = 6, g = 0: eem diverges at c = 0.5, etd2 and eem-sce at 0.87
     linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
     doc: str
 
@@ -165,16 +166,16 @@ def _etd2_step(st: Stepper, xi, z):
 
 
 register(Scheme(
-    name="eem", step=_eem_step, evals=1, stability=0.5, linear="bare",
+    name="eem", step=_eem_step, evals=1, stability=0.4, linear="bare",
     doc="Exponential Euler–Maruyama, linear part and OU noise exact "
         "(Lord & Rougemont 2004; Jentzen & Kloeden 2009)."))
 
 register(Scheme(
-    name="etd2", step=_etd2_step, evals=2, stability=0.5, linear="bare",
+    name="etd2", step=_etd2_step, evals=2, stability=0.6, linear="bare",
     doc="Exponential stochastic Heun: ETD2RK corrector (Cox & Matthews 2002) on an EEM "
         "predictor; weak order 2 for additive noise as g→0 (Kloeden & Platen 1992, §15.1)."))
 
 register(Scheme(
-    name="eem-sce", step=_eem_step, evals=1, stability=1.0, linear="sce",
+    name="eem-sce", step=_eem_step, evals=1, stability=0.6, linear="sce",
     doc="Exponential Euler–Maruyama with the lattice SCE Γ_n as the exact linear part "
         "and N − (Γ_n − g|n|^4)ξ explicit (model.md §6)."))
