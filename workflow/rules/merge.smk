@@ -1,0 +1,15 @@
+# All runs -> S(g, seed, n, t) and S_mode(g, seed, nx, ny, t).
+
+
+rule merge:
+    input:
+        all_runs(),
+    output:
+        f"{RESULTS}/merged/S.nc",
+    log:
+        f"{RESULTS}/logs/merge.log",
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    shell:
+        "fvk merge {input} --out {output} > {log} 2>&1"

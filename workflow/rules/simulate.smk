@@ -1,0 +1,25 @@
+# One simulation per (g, seed); an MPI job over config["ranks"] ranks.  A job cut off
+# mid-run leaves its checkpoint (not an output, so Snakemake keeps it); re-running the
+# same command resumes it (add --rerun-incomplete after a hard kill of snakemake).
+
+
+rule simulate:
+    output:
+        run=f"{RESULTS}/runs/g{{g}}/seed{{seed}}.nc",
+    log:
+        f"{RESULTS}/logs/simulate/g{{g}}_seed{{seed}}.log",
+    params:
+        options=simulate_options(),
+        checkpoint=lambda wc: f"{RESULTS}/checkpoints/g{wc.g}_seed{wc.seed}.h5",
+        every=config.get("checkpoint_every", 300),
+        launch=lambda wc, resources: "" if resources.tasks <= 1 else f"{resources.mpi} -n {resources.tasks}",
+    threads: config["ranks"]
+    resources:
+        tasks=config["ranks"],
+        mpi="mpiexec",
+        mem_mb=2000,
+        runtime=60,
+    shell:
+        "{params.launch} fvk simulate {params.options} --g {wildcards.g} --seed {wildcards.seed} "
+        "--checkpoint {params.checkpoint} --checkpoint-every {params.every} --progress-every 30 "
+        "--out {output.run} > {log} 2>&1"

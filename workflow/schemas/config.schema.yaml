@@ -1,0 +1,29 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: fvk sweep configuration (config/config.yaml)
+type: object
+additionalProperties: false
+properties:
+  g:
+    type: array
+    items: {type: number, minimum: 0}
+    minItems: 1
+    description: bending parameters
+  seeds:
+    oneOf:
+      - {type: integer, minimum: 1}
+      - {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true}
+    description: number of seeds (0..N-1) or explicit list
+  K: {type: integer, minimum: 1, maximum: 512, description: lattice half-width}
+  dt: {type: number, exclusiveMinimum: 0, description: time step}
+  t_total: {type: number, exclusiveMinimum: 0, description: simulated time incl. burn-in}
+  t_burn: {type: number, minimum: 0, description: burn-in}
+  realisations: {type: integer, minimum: 1, description: realisations per run}
+  ranks: {type: integer, minimum: 1, description: MPI ranks per simulate job}
+  integrator: {type: string, description: registered integrator name}
+  scene: {type: string, enum: [full, linear]}
+  observables: {type: string, enum: [dynamic, static]}
+  cutoff: {type: string, enum: [square, disk]}
+  sample_every: {type: integer, minimum: 1}
+  checkpoint_every: {type: number, exclusiveMinimum: 0}
+  results: {type: string}
+required: [g, seeds, K, dt, t_total, t_burn, realisations, ranks]
