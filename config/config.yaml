@@ -1,6 +1,7 @@
 # Embedded default sweep: the paper's shape (4 g x 10 seeds) on a 13 x 13 lattice with
 # short runs, so that `snakemake --cores 2` finishes in minutes on a 2-core machine.
-# Top-level keys can be overridden on the command line: snakemake --config K=8 seeds=3
+# Top-level keys can be overridden on the command line: snakemake --config Kmax=8 seeds=3
+# (Kmax is K: snakemake's --config parser refuses one-letter keys)
 
 g: [0, 0.01, 0.1, 1]      # bending parameters, one simulate job per (g, seed)
 seeds: 10                 # a count (seeds 0..N-1) or a list of seeds

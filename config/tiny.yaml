@@ -6,7 +6,7 @@ dt: 5.0e-4
 t_total: 3.0
 t_burn: 0.5
 realisations: 2
-ranks: 1
+ranks: 2
 integrator: eem
 scene: full
 observables: dynamic

@@ -1,10 +1,16 @@
 # Config validation, the sweep's grid, and the targets of rule all.
+import os
 import re
 
 from snakemake.utils import validate
 
 
 validate(config, schema="../schemas/config.schema.yaml")
+
+# `snakemake --config K=8` is refused by snakemake's own parser (keys need two characters),
+# so K can also be given as Kmax, which wins when both are set
+if "Kmax" in config:
+    config["K"] = config.pop("Kmax")
 
 RESULTS = config.get("results", "results")
 
@@ -28,6 +34,19 @@ if config["ranks"] > config["realisations"]:
 wildcard_constraints:
     g="|".join(re.escape(g) for g in G),
     seed="|".join(str(s) for s in SEEDS),
+
+
+#: how rules call the package: this checkout's fvk with the environment's python
+_ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
+FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
+ENV = "../envs/fvk.yaml"
+
+
+def fvk_launch(ranks, mpi):
+    """The fvk command, under the MPI launcher when there is more than one rank."""
+    if ranks <= 1:
+        return FVK
+    return f"PYTHONPATH={_ROOT} {mpi} -n {ranks} python -m fvk.cli"
 
 
 def run_file(g, seed):

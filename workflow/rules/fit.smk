@@ -9,8 +9,12 @@ rule fit:
         f"{RESULTS}/fits/gamma.nc",
     log:
         f"{RESULTS}/logs/fit.log",
+    params:
+        fvk=FVK,
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ENV
     shell:
-        "fvk fit --merged {input.merged} --theory {input.theory} --out {output} > {log} 2>&1"
+        "{params.fvk} fit --merged {input.merged} --theory {input.theory} --out {output} > {log} 2>&1"

@@ -8,8 +8,12 @@ rule merge:
         f"{RESULTS}/merged/S.nc",
     log:
         f"{RESULTS}/logs/merge.log",
+    params:
+        fvk=FVK,
     resources:
         mem_mb=4000,
         runtime=10,
+    conda:
+        ENV
     shell:
-        "fvk merge {input} --out {output} > {log} 2>&1"
+        "{params.fvk} merge {input} --out {output} > {log} 2>&1"

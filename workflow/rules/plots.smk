@@ -15,10 +15,13 @@ rule plots:
     log:
         f"{RESULTS}/logs/plots.log",
     params:
-        outdir=f"{RESULTS}/figures",
+        fvk=FVK,
+        outdir=lambda wc, output: os.path.dirname(output.fig1),
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ENV
     shell:
-        "fvk plot --merged {input.merged} --fits {input.fits} --outdir {params.outdir} "
+        "{params.fvk} plot --merged {input.merged} --fits {input.fits} --outdir {params.outdir} "
         "--summary {output.summary} > {log} 2>&1"

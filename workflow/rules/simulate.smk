@@ -12,14 +12,16 @@ rule simulate:
         options=simulate_options(),
         checkpoint=lambda wc: f"{RESULTS}/checkpoints/g{wc.g}_seed{wc.seed}.h5",
         every=config.get("checkpoint_every", 300),
-        launch=lambda wc, resources: "" if resources.tasks <= 1 else f"{resources.mpi} -n {resources.tasks}",
+        fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
     threads: config["ranks"]
     resources:
         tasks=config["ranks"],
         mpi="mpiexec",
         mem_mb=2000,
         runtime=60,
+    conda:
+        ENV
     shell:
-        "{params.launch} fvk simulate {params.options} --g {wildcards.g} --seed {wildcards.seed} "
+        "{params.fvk} simulate {params.options} --g {wildcards.g} --seed {wildcards.seed} "
         "--checkpoint {params.checkpoint} --checkpoint-every {params.every} --progress-every 30 "
         "--out {output.run} > {log} 2>&1"

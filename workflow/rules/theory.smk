@@ -7,10 +7,13 @@ rule theory:
     log:
         f"{RESULTS}/logs/theory/g{{g}}.log",
     params:
+        fvk=FVK,
         K=config["K"],
         cutoff=config.get("cutoff", "square"),
     resources:
         mem_mb=2000,
         runtime=10,
+    conda:
+        ENV
     shell:
-        "fvk theory --K {params.K} --g {wildcards.g} --cutoff {params.cutoff} --out {output} > {log} 2>&1"
+        "{params.fvk} theory --K {params.K} --g {wildcards.g} --cutoff {params.cutoff} --out {output} > {log} 2>&1"

@@ -14,6 +14,7 @@ properties:
       - {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true}
     description: number of seeds (0..N-1) or explicit list
   K: {type: integer, minimum: 1, maximum: 512, description: lattice half-width}
+  Kmax: {type: integer, minimum: 1, maximum: 512, description: alias of K for --config (snakemake rejects one-letter keys there)}
   dt: {type: number, exclusiveMinimum: 0, description: time step}
   t_total: {type: number, exclusiveMinimum: 0, description: simulated time incl. burn-in}
   t_burn: {type: number, minimum: 0, description: burn-in}

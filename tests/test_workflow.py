@@ -1,0 +1,115 @@
+"""The Snakemake sweep: lint, dry-run DAG, schema, a tiny end-to-end sweep, kill and resume."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SNAKEMAKE = shutil.which("snakemake", path=os.path.dirname(sys.executable)) or shutil.which("snakemake")
+pytestmark = pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed")
+
+
+def env():
+    e = dict(os.environ)
+    e["PATH"] = os.path.dirname(sys.executable) + os.pathsep + e.get("PATH", "")
+    return e
+
+
+def smk(workdir, *args, timeout=600, **kw):
+    return subprocess.run([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory", str(workdir),
+                           *args], capture_output=True, text=True, timeout=timeout, env=env(), **kw)
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    shutil.copytree(os.path.join(REPO, "config"), tmp_path / "config")
+    return tmp_path
+
+
+def test_lint_clean(workdir):
+    r = smk(workdir, "--lint")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Lints for" not in r.stdout + r.stderr
+
+
+def test_default_dry_run_has_40_simulations(workdir):
+    r = smk(workdir, "-n", "--cores", "2")
+    assert r.returncode == 0, r.stderr
+    table = r.stdout + r.stderr
+    line = next(ln for ln in table.splitlines() if ln.split()[:1] == ["simulate"])
+    assert line.split()[1] == "40"
+    assert "merge" in table and "fit" in table and "plots" in table
+
+
+def test_config_override_of_K(workdir):
+    r = smk(workdir, "-n", "--cores", "2", "--config", "Kmax=3", "seeds=2")
+    assert r.returncode == 0, r.stderr
+    line = next(ln for ln in (r.stdout + r.stderr).splitlines() if ln.split()[:1] == ["simulate"])
+    assert line.split()[1] == "8"
+    assert "--K 3" in subprocess.run([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory",
+                                      str(workdir), "-n", "-p", "--cores", "2", "--config", "Kmax=3"],
+                                     capture_output=True, text=True, env=env(), timeout=120).stdout
+
+
+@pytest.mark.parametrize("override, key", [("Kk=3", "Kk"), ("Kmax=0", "Kmax"), ("scene=cubic", "cubic")])
+def test_schema_rejects_bad_config(workdir, override, key):
+    r = smk(workdir, "-n", "--cores", "1", "--config", override)
+    assert r.returncode != 0
+    assert key in r.stdout + r.stderr
+    assert not (workdir / "results").exists()
+
+
+def test_tiny_sweep_end_to_end(workdir):
+    t0 = time.time()
+    r = smk(workdir, "--cores", "2", "--configfile", "config/tiny.yaml")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    res = workdir / "results" / "tiny"
+    m = xr.open_dataset(res / "merged" / "S.nc")
+    assert m.S.dims == ("g", "seed", "n", "t") and m.sizes["g"] == 2 and m.sizes["seed"] == 2
+    assert m.S_mode.dims == ("g", "seed", "nx", "ny", "t") and m.sizes["nx"] == 9
+    assert list(m.g.values) == [0.0, 0.1] and list(m.seed.values) == [0, 1]
+    assert "units" in m.S.attrs and "units" in m.t.attrs
+    # the merged data are the run files' data
+    run = xr.open_dataset(res / "runs" / "g0.1" / "seed1.nc")
+    assert np.array_equal(m.S.sel(g=0.1, seed=1).values, run.S_shell.values, equal_nan=True)
+    f = xr.open_dataset(res / "fits" / "gamma.nc")
+    for v in ("gamma_dyn", "gamma_dyn_err", "gamma_stat", "gamma_stat_err", "gamma_sce", "C",
+              "ratio_stat_dyn", "ratio_dyn_sce"):
+        assert v in f and f[v].dims[0] == "g"
+    low = f.ratio_stat_dyn.isel(n=slice(0, 3)).values
+    assert np.all(np.isfinite(low)) and np.all(np.abs(low - 1) < 0.5)
+    for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce"):
+        assert (res / "figures" / f"{name}.png").stat().st_size > 1000
+    assert time.time() - t0 < 120
+    # nothing left to do
+    r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
+    assert "Nothing to be done" in r.stdout + r.stderr
+
+
+def test_sweep_killed_and_resumed(workdir):
+    args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "checkpoint_every=0.5",
+            "seeds=1"]
+    res = workdir / "results" / "tiny"
+    p = subprocess.Popen([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory", str(workdir), *args],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env(), start_new_session=True)
+    t0 = time.time()
+    while not list((res / "checkpoints").glob("*.h5")) if (res / "checkpoints").exists() else True:
+        assert p.poll() is None and time.time() - t0 < 120
+        time.sleep(0.1)
+    time.sleep(1.0)
+    os.killpg(p.pid, signal.SIGKILL)                       # snakemake and its jobs, no clean-up
+    p.wait(timeout=30)
+    assert not (res / "merged" / "S.nc").exists()
+    assert smk(workdir, *args, "--unlock").returncode == 0          # the lock a SIGKILL leaves behind
+    r = smk(workdir, *args, "--rerun-incomplete")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    logs = "".join(p.read_text() for p in (res / "logs" / "simulate").glob("*.log"))
+    assert "resumed from" in logs
+    assert (res / "merged" / "S.nc").exists() and not list((res / "checkpoints").glob("*.h5"))
