@@ -100,3 +100,14 @@ def test_theory_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "fvk.cli", "theory", "--K", "6", "--g", "-1", "--out", str(out)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--g" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_fitted_A_B_reproduce_paper_series_at_small_g():
+    """The paper's A(0) = 0.137, B(0) = −0.265 came from the same equation in the continuum;
+    the disk-lattice fit must land near them (|ΔA| < 0.02, |ΔB| < 0.05), with a few % residuals."""
+    K = 20
+    gam = sce.solve(K, 0.0, "disk", n_max=20.0)
+    n, gs, _ = sce.shell_average(gam.values, K)
+    fit = sce.fit_asymptotic(n, gs, 20.0)
+    assert abs(fit["A"] - sce.A_series(0)) < 0.02 and abs(fit["B"] - sce.B_series(0)) < 0.05
+    assert fit["rms"] < 0.03
