@@ -65,3 +65,22 @@ def sce_rhs_dense(gamma, K, g, cutoff="square", n_max=None):
         term = (mx**2 + my**2) * cross(nx, ny, mx, my) ** 4 / (G * np.where(ok, d2, 1) ** 2)
         out[nx + K, ny + K] = g * (nx**2 + ny**2) ** 2 + 0.5 * np.sum(term[ok])
     return out
+
+
+def ou_zscores(ds, g, dt, realisations, it):
+    """z = (S − S_exact)/σ at lag index ``it`` for one mode of each ±n pair, exact OU reference.
+
+    S_exact = e^{−λt}/(2 g n²) with λ = g n^4.  For a complex OU mode the product
+    Re ξ(t0) ξ*(t0+t) has variance S(0)²(1+c²)/2 (c = e^{−λt}); samples dt apart are
+    correlated with ρ ≈ e^{−2λ dt}, so an average over N samples and R realisations has
+    σ = S(0) sqrt((1+c²)/2 · (1+ρ)/((1−ρ) N R)).
+    """
+    nx, ny = np.meshgrid(ds.nx.values, ds.ny.values, indexing="ij")
+    one = (ny > 0) | ((ny == 0) & (nx > 0))
+    k2 = (nx**2 + ny**2)[one].astype(float)
+    lam = g * k2**2
+    S0 = 1 / (2 * g * k2)
+    rho = np.exp(-2 * lam * dt)
+    c = np.exp(-lam * float(ds.t[it]))
+    sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * realisations))
+    return (ds.S.values[:, :, it][one] - S0 * c) / sig

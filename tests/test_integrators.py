@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from oracles import random_hermitian
+from oracles import ou_zscores, random_hermitian
 
 from fvk import Lattice, RunConfig
 from fvk.engine import Ensemble, predicted_dt_max
@@ -118,18 +118,9 @@ def test_linear_scene_exact_ou(scheme):
                     integrator=scheme, scene="linear")
     assert cfg.g * 32**2 * cfg.dt >= 100
     ds = run(cfg, progress=False)
-    nx, ny = np.meshgrid(ds.nx.values, ds.ny.values, indexing="ij")
-    one_of_pair = (ny > 0) | ((ny == 0) & (nx > 0))
-    k2 = (nx**2 + ny**2)[one_of_pair].astype(float)
-    lam = cfg.g * k2**2
-    S0 = 1 / (2 * cfg.g * k2)
-    rho = np.exp(-2 * lam * cfg.dt)
     for it in (0, 1, 3):
-        t = float(ds.t[it])
-        c = np.exp(-lam * t)
-        sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * cfg.realisations))
-        z = (ds.S.values[:, :, it][one_of_pair] - S0 * c) / sig
-        assert np.all(np.abs(z) < 4.5), (t, np.abs(z).max())
+        z = ou_zscores(ds, cfg.g, cfg.dt, cfg.realisations, it)
+        assert np.all(np.abs(z) < 4.5), (float(ds.t[it]), np.abs(z).max())
         if it == 0:
             assert abs(np.mean(z**2) - 1) < 3 * math.sqrt(2 / len(z))
 

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from oracles import ou_zscores
 
 from fvk import RunConfig
 from fvk.engine import Divergence, Ensemble, predicted_dt_max
@@ -20,15 +21,8 @@ def test_stiff_full_scene_matches_ou():
     cfg = RunConfig(K=4, g=1e4, dt=1e-5, t_total=0.05, t_burn=0.005, realisations=2, seed=11)
     assert cfg.g * 32**2 * cfg.dt >= 100
     ds = run(cfg, progress=False)
-    nx, ny = np.meshgrid(ds.nx.values, ds.ny.values, indexing="ij")
-    one = (ny > 0) | ((ny == 0) & (nx > 0))
-    k2 = (nx**2 + ny**2)[one].astype(float)
-    lam = cfg.g * k2**2
-    S0 = 1 / (2 * cfg.g * k2)
-    rho = np.exp(-2 * lam * cfg.dt)
-    sig = S0 * np.sqrt((1 + rho) / (1 - rho) / (int(ds.n_samples[0]) * cfg.realisations))
-    z = (ds.S.values[:, :, 0][one] - S0) / sig
-    assert np.all(np.isfinite(ds.S.values[:, :, 0][one])) and np.all(np.abs(z) < 4.5)
+    z = ou_zscores(ds, cfg.g, cfg.dt, cfg.realisations, 0)
+    assert np.all(np.isfinite(z)) and np.all(np.abs(z) < 4.5)
 
 
 def test_K1_smallest_lattice():
