@@ -7,6 +7,7 @@ stderr and exit code 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -60,8 +61,7 @@ def _add_simulate(sub):
     return p
 
 
-SIM_KEYS = ("K", "g", "dt", "t_total", "t_burn", "realisations", "seed", "integrator", "scene", "observables",
-            "cutoff", "n_max", "M", "sample_every", "lags_per_level", "init_amplitude")
+SIM_KEYS = tuple(f.name for f in dataclasses.fields(RunConfig))
 
 
 def config_from_args(args) -> RunConfig:

@@ -44,24 +44,21 @@ def lattice_of(cfg: RunConfig) -> Lattice:
 
 
 def predicted_dt_max(cfg: RunConfig) -> float:
-    """Predicted explicit stability limit c / (Γ_max − g n_max^4 ... ) of the scheme.
+    """Predicted explicit stability limit c / rate_max of the run's scheme.
 
-    The exactly integrated rate λ does not limit dt; the explicit remainder does, and its
-    stiffest rate is estimated by the lattice SCE Γ at the top of the lattice minus the
-    part integrated exactly.  ``c`` is the scheme's registered constant.
+    The exactly integrated rate λ does not limit dt; the explicit remainder does.  Its
+    stiffest rate is estimated from the lattice SCE Γ as max_n |Γ_n − λ_n| (λ = g|n|^4
+    for "bare" schemes, Γ for "sce" ones, whose remainder is N − (Γ − g|n|^4)ξ: rate
+    |Γ − g|n|^4| as well).  ``c`` is the scheme's registered constant.
     """
     from . import sce
 
     scheme = get_scheme(cfg.integrator)
-    lat = lattice_of(cfg)
-    gam = sce.solve_compact(lat, cfg.g)
-    bare = cfg.g * lat.k2.astype(float) ** 2
-    explicit = gam - bare if scheme.linear == "bare" else np.abs(gam - bare)
-    rate = np.max(np.where(lat.mask, explicit, 0.0))
-    if scheme.linear == "sce":
-        rate = max(rate, 1e-300)
     if cfg.scene == "linear" and scheme.linear == "bare":
         return math.inf
+    lat = lattice_of(cfg)
+    gam = sce.solve_compact(lat, cfg.g)
+    rate = float(np.max(np.where(lat.mask, np.abs(gam - cfg.g * lat.k2.astype(float) ** 2), 0.0)))
     return scheme.stability / max(rate, 1e-300)
 
 
