@@ -91,6 +91,11 @@ def test_tiny_sweep_end_to_end(workdir):
     # nothing left to do
     r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
     assert "Nothing to be done" in r.stdout + r.stderr
+    # a self-contained report with the five figures
+    r = smk(workdir, "--configfile", "config/tiny.yaml", "--report", "report.html")
+    assert r.returncode == 0, r.stderr[-2000:]
+    html = (workdir / "report.html").read_text(errors="replace")
+    assert all(f"fig{i}" in html for i in range(1, 6))
 
 
 def test_sweep_killed_and_resumed(workdir):
