@@ -44,9 +44,6 @@ class SerialComm:
 
     rank, size = 0, 1
 
-    def allreduce(self, x, op=None):
-        return x
-
     def gather(self, x, root=0):
         return [x]
 
@@ -74,8 +71,7 @@ def world():
         return SerialComm()
     from mpi4py import MPI
 
-    comm = MPI.COMM_WORLD
-    return comm
+    return MPI.COMM_WORLD
 
 
 def _max(comm):
@@ -212,11 +208,11 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     with _Signals() as sig:
         while ens.step < cfg.n_steps:
             n = min(BLOCK - ens.step % BLOCK, cfg.n_steps - ens.step)
-            ens.advance(n)
             diverged = 0
-            try:
+            try:                    # advance() checks every GUARD_EVERY steps; check() the block's end
+                ens.advance(n)
                 ens.check()
-            except Divergence as e:
+            except Divergence as e:  # caught here so that every rank still meets the Allreduce
                 diverged, div_msg = 1, e
             due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
             flags = (diverged, 1 if sig.caught else 0, due)
@@ -264,7 +260,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             if ens.stepper.N is not None else "none"}
     ds, enc = run_dataset(lat, lags * cfg.dt, S, counts, cfg, meta)
     if out:
-        write_dataset(ds, out)
+        write_dataset(ds, out, enc)
         if checkpoint and os.path.exists(checkpoint):
             os.unlink(checkpoint)
     return ds

@@ -147,3 +147,16 @@ def test_corrupt_checkpoint_refused(tmp_path):
         f.write(b"not hdf5")
     r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "corrupt" in r.stderr
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_divergence_under_mpi_stops_every_rank(tmp_path):
+    """A rank that diverges inside a block must not leave the others waiting in a collective."""
+    out = tmp_path / "x.nc"
+    r = mpirun(2, ["--K", "6", "--g", "0.1", "--dt", "5e-3", "--t-total", "5", "--t-burn", "0.5",
+                   "--realisations", "2", "--no-checkpoint", "--out", str(out)], )
+    assert r.returncode == 4
+    errs = [ln for ln in r.stderr.splitlines() if "error" in ln]
+    assert len(errs) == 1 and "diverged at step" in errs[0]
+    assert not out.exists()
