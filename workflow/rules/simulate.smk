@@ -15,8 +15,10 @@ rule simulate:
         fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
     threads: config["ranks"]
     resources:
+        # tasks: MPI ranks; mpi: the launcher (workflow/profiles/slurm replaces it by srun)
         tasks=config["ranks"],
-        mpi="mpiexec",
+        mpi="mpiexec" if config["ranks"] > 1 else "",
+        cpus_per_task=1,
         mem_mb=2000,
         runtime=60,
     conda:
