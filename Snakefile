@@ -15,6 +15,7 @@ include: "workflow/rules/theory.smk"
 include: "workflow/rules/merge.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/plots.smk"
+include: "workflow/rules/studies.smk"
 
 
 rule all:

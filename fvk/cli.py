@@ -48,6 +48,8 @@ def _add_simulate(sub):
     p.add_argument("--sample-every", type=int, help="correlator sampling interval in steps (default 1)")
     p.add_argument("--lags-per-level", type=int, help="multi-tau lags per level (default 16)")
     p.add_argument("--init-amplitude", type=float, help="random initial amplitude (default 0: flat)")
+    p.add_argument("--precision", help="double (default) | single: float32 state and FFTs, ~1.4x faster "
+                                       "(statistics agree with double, README)")
     p.add_argument("--out", required=True, metavar="RUN.nc", help="output NetCDF file")
     p.add_argument("--checkpoint", metavar="PATH.h5", help="checkpoint file (default: RUN.nc.ckpt.h5)")
     p.add_argument("--no-checkpoint", action="store_true", help="never write a checkpoint")

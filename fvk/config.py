@@ -43,6 +43,8 @@ class RunConfig:
     sample_every: int = 1            #: correlator sampling interval in steps
     lags_per_level: int = 16         #: multi-tau lags per level
     init_amplitude: float = 0.0      #: initial ξ_n = amplitude·|n|^-1·Z (0: flat sheet)
+    precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
+                                     #: state and FFTs; correlator sums stay float64; docs/README)
 
     # ------------------------------------------------------------------ derived
     @property
@@ -106,6 +108,8 @@ class RunConfig:
              f"({self.n_steps - self.burn_steps} steps)")
         need(isinstance(self.lags_per_level, int) and self.lags_per_level >= 4 and self.lags_per_level % 2 == 0,
              "--lags-per-level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
+        need(self.precision in ("double", "single"), "--precision",
+             f"must be 'double' or 'single', got {self.precision!r}")
         need(finite(self.init_amplitude) and self.init_amplitude >= 0, "--init-amplitude",
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
         return self

@@ -81,10 +81,11 @@ class Ensemble:
         if scheme.linear == "sce":
             from . import sce
             gamma_lin = sce.solve_compact(lat, cfg.g)
+        real = np.float32 if cfg.precision == "single" else np.float64
         self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
-                               gamma_lin=gamma_lin, backend=backend)
+                               gamma_lin=gamma_lin, backend=backend, dtype=real)
         self.noise = NoiseSource(lat, cfg.seed, self.indices)
-        self.xi = np.zeros((R,) + lat.shape, np.complex128)
+        self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
         self.m = int(self.sel.sum())
         self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],

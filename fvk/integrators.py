@@ -95,7 +95,7 @@ class Stepper:
     """
 
     def __init__(self, lattice: Lattice, R: int, g: float, dt: float, scheme: Scheme,
-                 nonlinear: bool = True, gamma_lin=None, backend=None):
+                 nonlinear: bool = True, gamma_lin=None, backend=None, dtype=np.float64):
         self.lat, self.R, self.g, self.dt, self.scheme = lattice, R, g, dt, scheme
         mask = lattice.mask
         k2 = lattice.k2.astype(float)
@@ -108,18 +108,21 @@ class Stepper:
             lam = bare
         z = lam * dt
         self.lam = lam
-        self.E = np.exp(-z) * mask
-        self.h1 = dt * phi1(z) * mask
-        self.h2 = dt * phi2(z) * mask
-        self.sigma = np.sqrt(k2 * dt * phi1(2 * z)) * mask
-        self.shift = (lam - bare) * mask                # F = N − shift ξ
+        # coefficients computed in float64, stored in the state's precision
+        real = np.dtype(dtype)
+        cplx = np.result_type(real, np.complex64)
+        self.E = (np.exp(-z) * mask).astype(real)
+        self.h1 = (dt * phi1(z) * mask).astype(real)
+        self.h2 = (dt * phi2(z) * mask).astype(real)
+        self.sigma = (np.sqrt(k2 * dt * phi1(2 * z)) * mask).astype(real)
+        self.shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
         self.has_shift = bool(np.any(self.shift != 0))
-        self.N = CubicTerm(lattice, R, backend=backend) if nonlinear else None
+        self.N = CubicTerm(lattice, R, backend=backend, dtype=real) if nonlinear else None
         self.explicit = self.N is not None or self.has_shift
         shape = (R,) + lattice.shape
-        self.f0 = np.zeros(shape, np.complex128)
-        self.f1 = np.zeros(shape, np.complex128)
-        self.a = np.zeros(shape, np.complex128)
+        self.f0 = np.zeros(shape, cplx)
+        self.f1 = np.zeros(shape, cplx)
+        self.a = np.zeros(shape, cplx)
 
     def F(self, xi, out):
         """Explicit part F[ξ] = N[ξ] − shift ξ into ``out``."""

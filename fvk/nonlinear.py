@@ -39,14 +39,18 @@ class CubicTerm:
     (compact layout, :mod:`fvk.lattice`).
     """
 
-    def __init__(self, lattice: Lattice, R: int, backend: str | None = None):
+    def __init__(self, lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64):
         self.lat = lat = lattice
         self.R = R
         self.backend = b = backend_name(backend)
         K, M = lat.K, lat.M
         Mh = M // 2 + 1
         self.M, self.Mh = M, Mh
-        c16, f8 = np.complex128, np.float64
+        f8 = np.dtype(dtype)
+        if f8 not in (np.float64, np.float32):
+            raise ValueError(f"dtype must be float64 or float32, not {f8}")
+        c16 = np.result_type(f8, np.complex64)
+        self.dtype = f8
         kx, ky = lat.kx.astype(f8), lat.ky.astype(f8)
 
         # ξ's second derivatives: multipliers (−kx², −ky², −kx ky), compact layout
@@ -84,10 +88,10 @@ class CubicTerm:
         q4 = (qx**2 + qy**2) ** 2
         with np.errstate(divide="ignore"):
             inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
-        self._ckern = np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv, 2.0 * qx * qy * inv))
+        self._ckern = np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv, 2.0 * qx * qy * inv)).astype(f8)
         self._pscale = 1.0 / M**2
         # output scaling and lattice mask (disk cutoff), compact layout
-        self._nscale = lat.mask / M**2
+        self._nscale = (lat.mask / M**2).astype(f8)
         self.n_fft = 8
 
     # -------------------------------------------------------------- pieces

@@ -71,5 +71,5 @@ def all_targets():
 def simulate_options():
     """The run's options, the same for every (g, seed)."""
     keys = ["K", "dt", "t_total", "t_burn", "realisations", "integrator", "scene", "observables", "cutoff",
-            "sample_every"]
+            "sample_every", "precision"]
     return " ".join(f"--{k.replace('_', '-')} {config[k]}" for k in keys if k in config)

@@ -25,6 +25,8 @@ properties:
   observables: {type: string, enum: [dynamic, static]}
   cutoff: {type: string, enum: [square, disk]}
   sample_every: {type: integer, minimum: 1}
+  precision: {type: string, enum: [double, single], description: "float64 (default) or float32 state and FFTs"}
   checkpoint_every: {type: number, exclusiveMinimum: 0}
   results: {type: string}
+  studies_config: {type: string, description: parameters of the studies target (default config/studies.yaml)}
 required: [g, seeds, K, dt, t_total, t_burn, realisations, ranks]

@@ -1,0 +1,48 @@
+"""Studies: the coupled noise of the dt ladders is exact, and the stability cases end cleanly."""
+
+import numpy as np
+
+from fvk import RunConfig
+from fvk.engine import Ensemble, predicted_dt_max
+from fvk.studies import CoupledNoise, ladder, stability_case
+
+
+def _ens(dt, scene="linear", integrator="eem", R=2):
+    cfg = RunConfig(K=4, g=0.1, dt=dt, t_total=1.0, t_burn=0.0, realisations=R, scene=scene,
+                    integrator=integrator, seed=5)
+    return Ensemble(cfg, range(R))
+
+
+def test_factor_one_is_the_plain_stream():
+    a, b = _ens(1e-3), _ens(1e-3)
+    b.noise = CoupledNoise(b.lat, 5, range(2), b.stepper.lam, 1e-3, 1)
+    a.advance(50)
+    b.advance(50)
+    assert np.allclose(a.xi, b.xi, rtol=1e-14, atol=0)
+
+
+def test_coarse_step_is_two_exact_fine_ou_steps():
+    """Linear scene, eem = exact OU: one coupled step of 4h equals four steps of h on the same path."""
+    fine, coarse = _ens(1e-3), _ens(4e-3)
+    coarse.noise = CoupledNoise(coarse.lat, 5, range(2), coarse.stepper.lam, 1e-3, 4)
+    fine.advance(400)
+    coarse.advance(100)
+    scale = np.abs(fine.xi).max()
+    assert np.abs(fine.xi - coarse.xi).max() < 1e-12 * scale
+    assert np.abs(fine.xi).max() > 0
+
+
+def test_coupled_ladder_bias_is_small_and_sharp():
+    """Full scene: the paired differences have errors far below the errors of the values."""
+    res = ladder(4, 0.1, "eem", 1e-4, 2, t_total=0.5, t_burn=0.1, R=3, progress=False)
+    r = res["S0"]
+    assert np.all(r["diff"][0] == 0)
+    assert np.all(np.isfinite(r["diff"][1])) and np.all(r["diff_err"][1] < r["err"][1])
+
+
+def test_stability_case_outcomes():
+    cfg = RunConfig(K=4, g=0.1, dt=1.0, t_total=2.0, t_burn=0.0, realisations=1)
+    dtp = predicted_dt_max(cfg)
+    assert stability_case(4, 0.1, "eem", 0.5 * dtp, 300)[0] == "stable"
+    outcome, msg = stability_case(4, 0.1, "eem", 3.0 * dtp, 300)
+    assert outcome == "diverged" and "try dt <=" in msg

@@ -1,0 +1,49 @@
+# Studies: error against run time and the stability map (snakemake --cores 2 studies).
+# Parameters: config/studies.yaml (its own file; the sweep's config is not involved).
+STUDIES = f"{RESULTS}/studies"
+STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
+STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
+               "stability": "stability"}
+
+
+rule study:
+    input:
+        STUDY_CONFIG,
+    output:
+        f"{STUDIES}/{{study}}.nc",
+    log:
+        f"{STUDIES}/logs/{{study}}.log",
+    wildcard_constraints:
+        study="|".join(STUDY_FILES.values()),
+    params:
+        kind=lambda wc: next(k for k, v in STUDY_FILES.items() if v == wc.study),
+        root=_ROOT,
+    resources:
+        mem_mb=2000,
+        runtime=120,
+    conda:
+        ENV
+    shell:
+        "PYTHONPATH={params.root} python -m fvk.studies {params.kind} --config {input} --out {output} > {log} 2>&1"
+
+
+rule studies:
+    input:
+        [f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("error", "linear", "statistics", "stability")],
+    output:
+        report(f"{STUDIES}/work_precision.png", caption="../report/studies.rst", category="Studies"),
+        report(f"{STUDIES}/stability_map.png", caption="../report/studies.rst", category="Studies"),
+        report(f"{STUDIES}/stat_error_vs_T.png", caption="../report/studies.rst", category="Studies"),
+        summary=f"{STUDIES}/summary.md",
+    log:
+        f"{STUDIES}/logs/report.log",
+    params:
+        root=_ROOT,
+        outdir=lambda wc, output: os.path.dirname(output.summary),
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        ENV
+    shell:
+        "PYTHONPATH={params.root} python -m fvk.studies report --inputs {input} --out {params.outdir} > {log} 2>&1"
