@@ -6,7 +6,7 @@ Measures, in this process, the median CPU time per realisation-step at the paper
 registered integrator (R = the paper's realisations per run, and R = 8 batched), then prints the
 projection  runs × steps per run × realisations × cost / cores  for
   (a) the paper's own choice (its integrator and dt),
-  (b) each integrator at 80 % of its predicted stability limit (the largest dt one would use),
+  (b) each integrator at 70 % of its predicted stability limit (the largest dt safe in long runs),
   (c) the studies' recommendation, if results/studies/error_vs_runtime.nc exists,
 with every input printed.  Also measures the peak resident memory of a K = 20, R = 8 run at two
 run lengths (it must not grow with the run length).
@@ -17,29 +17,20 @@ import os
 import resource
 import subprocess
 import sys
-import time
 
-import numpy as np
 import yaml
 
 from fvk import RunConfig
-from fvk.engine import Ensemble, predicted_dt_max
+from fvk.engine import predicted_dt_max
 from fvk.integrators import REGISTRY
+from fvk.studies import step_cost
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def cost(K, integrator, R, steps, repeat, dt=1e-7):
-    cfg = RunConfig(K=K, g=0.1, dt=dt, t_total=dt * steps * (repeat + 2), t_burn=0.0, realisations=R,
-                    integrator=integrator)
-    ens = Ensemble(cfg, range(R))
-    ens.advance(steps // 4)
-    ts = []
-    for _ in range(repeat):
-        t = time.process_time()
-        ens.advance(steps)
-        ts.append(time.process_time() - t)
-    return float(np.median(ts)) / (steps * R)
+def cost(K, integrator, R, steps, repeat, precision="double"):
+    return step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=R, integrator=integrator, precision=precision),
+                     steps, repeat)
 
 
 def peak_rss(steps):
@@ -73,14 +64,17 @@ def main():
     for name in REGISTRY:
         costs[name] = (cost(K, name, R, a.steps, a.repeat), cost(K, name, 8, a.steps // 2, a.repeat))
         print(f"{name:10s} {costs[name][0] * 1e6:10.1f} {costs[name][1] * 1e6:10.1f}")
+    single = cost(K, p["integrator"], R, a.steps, a.repeat, precision="single")
+    print(f"{p['integrator'] + ' single':10s} {single * 1e6:10.1f}             (precision: single)")
     c_paper = costs[p["integrator"]][0]
     print(f"\n(a) paper's choice: {p['integrator']}, dt = {dt:g}: {hours(runs, T / dt, R, c_paper, a.cores):.1f} h "
           f"(= {runs} x {T / dt:.3g} x {R} x {c_paper * 1e6:.0f} us / {a.cores})")
-    print("(b) at 80 % of each integrator's predicted limit at the largest g (the stiffest case is g = 0):")
+    print(f"    same with precision: single: {hours(runs, T / dt, R, single, a.cores):.1f} h")
+    print("(b) at 70 % of each integrator's predicted limit at the largest g (the stiffest case is g = 0):")
     for name in REGISTRY:
         lim = min(predicted_dt_max(RunConfig(K=K, g=float(g), dt=1.0, t_total=2.0, t_burn=0.0, integrator=name))
                   for g in p["g"])
-        d = 0.8 * lim
+        d = 0.7 * lim
         print(f"    {name:8s} dt = {d:.3g} (limit {lim:.3g}): {hours(runs, T / d, R, costs[name][0], a.cores):.1f} h")
     f = os.path.join(ROOT, "results", "studies", "error_vs_runtime.nc")
     if os.path.exists(f):

@@ -29,11 +29,11 @@ import time
 
 import numpy as np
 
+from .analysis import fit_decay
 from .config import RunConfig
 from .engine import Divergence, Ensemble, lattice_of, predicted_dt_max
 from .integrators import phi1
 from .noise import NoiseSource
-from .analysis import fit_decay
 
 __all__ = ["CoupledNoise", "ladder", "step_cost", "stability_case", "stability_map", "representative_shells"]
 
@@ -159,18 +159,19 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     return out
 
 
-def step_cost(K, g, integrator, dt, R, steps=200, repeats=3):
-    """Median CPU seconds per realisation-step of the ordinary engine (after a warm-up)."""
-    cfg = RunConfig(K=K, g=g, dt=dt, t_total=dt * (steps * (repeats + 1) + 1), t_burn=0.0, realisations=R,
-                    integrator=integrator)
-    ens = Ensemble(cfg, range(R))
+def step_cost(cfg, steps=200, repeats=3):
+    """Median CPU seconds per realisation-step of ``cfg``'s ordinary engine (after a warm-up)."""
+    import dataclasses
+
+    cfg = dataclasses.replace(cfg, t_total=cfg.dt * (steps * (repeats + 1) + 1), t_burn=0.0)
+    ens = Ensemble(cfg, range(cfg.realisations))
     ens.advance(steps // 4)
     times = []
     for _ in range(repeats):
         c0 = time.process_time()
         ens.advance(steps)
         times.append(time.process_time() - c0)
-    return float(np.median(times)) / (steps * R)
+    return float(np.median(times)) / (steps * cfg.realisations)
 
 
 # ---------------------------------------------------------------------- stability
@@ -270,7 +271,9 @@ def error_study(spec, progress=True):
             dt[a, b, :L] = res["dt"]
             for j in range(L):
                 if not res["diverged"][j]:
-                    cost[a, b, j] = step_cost(K, g, name, float(res["dt"][j]), int(case["realisations"])) / res["dt"][j]
+                    cfg = RunConfig(K=K, g=g, dt=float(res["dt"][j]), realisations=int(case["realisations"]),
+                                    integrator=name)
+                    cost[a, b, j] = step_cost(cfg) / res["dt"][j]
             top = rep[a, 2]
             for o in OBSERVABLES:
                 r = res[o]
@@ -373,7 +376,7 @@ def precision_study(spec, progress=True):
         t0 = time.monotonic()
         ens.advance(cfg.n_steps)
         reps[prec], n = _observables(ens)
-        cost[prec] = min(step_cost_cfg(cfg) for _ in range(3))
+        cost[prec] = step_cost(cfg, steps=100)
         if progress:
             print(f"  precision {prec}: {cfg.n_steps} steps x {R} in {time.monotonic() - t0:.1f} s, "
                   f"{cost[prec] * 1e6:.0f} us per realisation-step", file=sys.stderr, flush=True)
@@ -384,21 +387,12 @@ def precision_study(spec, progress=True):
         dd, de = _jackknife(reps["single"][o] - reps["double"][o])
         ds[f"{o}_double"], ds[f"{o}_double_err"] = ("n", vd), ("n", ed)
         ds[f"{o}_single"], ds[f"{o}_single_err"] = ("n", vs), ("n", es)
-        ds[f"{o}_diff"] = ("n", dd, {"long_name": f"single − double, same noise"})
+        ds[f"{o}_diff"] = ("n", dd, {"long_name": "single − double, same noise"})
         ds[f"{o}_diff_err"] = ("n", de, {"long_name": "paired jackknife error of the difference"})
     ds.attrs.update({"K": K, "g": g, "dt": dt, "integrator": case["integrator"], "realisations": R,
                      "cost_double_s": cost["double"], "cost_single_s": cost["single"],
                      "speedup": cost["double"] / cost["single"]})
     return ds
-
-
-def step_cost_cfg(cfg, steps=100):
-    """CPU seconds per realisation-step of ``cfg``'s engine (one timing after a warm-up)."""
-    ens = Ensemble(cfg, range(cfg.realisations))
-    ens.advance(steps // 4)
-    c0 = time.process_time()
-    ens.advance(steps)
-    return (time.process_time() - c0) / (steps * cfg.realisations)
 
 
 def stability_dataset(spec, progress=True):
@@ -450,7 +444,7 @@ def recommend(err_ds, target=0.01):
     return out
 
 
-def report(err_ds, lin_ds, stat_ds, stab_ds, outdir, paper_dt=1e-6):
+def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
     """Figures and summary.md of the studies."""
     import matplotlib
 
@@ -532,7 +526,8 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, outdir, paper_dt=1e-6):
         d = lin_ds.sel(integrator=name)
         for j in d.level.values:
             e, s = d.S0_rel_error.sel(level=j).values, d.S0_rel_sigma.sel(level=j).values
-            lines.append(f"* {name}, dt = {float(d.dt.sel(level=j)):.3g}: max |err| {100 * np.nanmax(np.abs(e)):.2f} %, "
+            lines.append(f"* {name}, dt = {float(d.dt.sel(level=j)):.3g}: "
+                         f"max |err| {100 * np.nanmax(np.abs(e)):.2f} %, "
                          f"max |z| {np.nanmax(np.abs(e / s)):.1f}")
     # --- statistics
     fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -580,6 +575,18 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, outdir, paper_dt=1e-6):
     bad = int((stab_ds.stable == 0).sum())
     lines += ["", f"{int(stab_ds.stable.size)} cases: {bad} stopped with the divergence message, "
               f"{int(stab_ds.stable.sum())} stable with finite output; none wrote NaN or a torn file."]
+    # --- precision
+    lines += ["", f"## Single against double precision (K = {prec_ds.attrs['K']}, dt = {prec_ds.attrs['dt']:g}, "
+              f"same noise)", "",
+              f"step cost: single is {float(prec_ds.attrs['speedup']):.2f} x faster "
+              f"({float(prec_ds.attrs['cost_single_s']) * 1e6:.0f} vs {float(prec_ds.attrs['cost_double_s']) * 1e6:.0f}"
+              " us per realisation-step)", ""]
+    for o in OBSERVABLES:
+        d = prec_ds[f"{o}_diff"].values
+        e = np.hypot(prec_ds[f"{o}_double_err"].values, prec_ds[f"{o}_single_err"].values)
+        rel = np.abs(d) / np.abs(prec_ds[f"{o}_double"].values)
+        lines.append(f"* {o}: max |single − double| / (statistical error) = {np.nanmax(np.abs(d) / e):.3f}; "
+                     f"max relative difference {100 * np.nanmax(rel):.4f} %")
     with open(os.path.join(outdir, "summary.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     return "\n".join(lines)
@@ -596,15 +603,15 @@ def main(argv=None) -> int:
     p.add_argument("study", choices=["error", "linear", "statistics", "precision", "stability", "report"])
     p.add_argument("--config", default="config/studies.yaml", help="study parameters (YAML)")
     p.add_argument("--out", required=True, help="NetCDF file to write (report: the output folder)")
-    p.add_argument("--inputs", nargs=4, metavar=("ERROR", "LINEAR", "STATISTICS", "STABILITY"),
-                   help="report: the four study files")
+    p.add_argument("--inputs", nargs=5, metavar=("ERROR", "LINEAR", "STATISTICS", "STABILITY", "PRECISION"),
+                   help="report: the five study files")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     if a.study == "report":
         import xarray as xr
 
         if not a.inputs:
-            p.error("report needs --inputs ERROR LINEAR STATISTICS STABILITY")
+            p.error("report needs --inputs ERROR LINEAR STATISTICS STABILITY PRECISION")
         dss = [xr.open_dataset(f) for f in a.inputs]
         print(report(*dss, a.out))
         return 0

@@ -151,7 +151,8 @@ def test_slurm_sweep_equals_local_and_resumes_after_scancel(cluster, tmp_path):
     run = xr.open_dataset(remote / "results" / "tiny" / "runs" / "g0.1" / "seed1.nc")
     assert int(run.attrs["ranks"]) == 2
     for f in ("merged/S.nc", "fits/gamma.nc"):
-        with xr.open_dataset(local / "results" / "tiny" / f) as a, xr.open_dataset(remote / "results" / "tiny" / f) as b:
+        res = "results/tiny/" + f
+        with xr.open_dataset(local / res) as a, xr.open_dataset(remote / res) as b:
             same_data(a, b)
     print(f"local sweep {t_local:.0f} s, slurm sweep incl. cancel and resume {t_slurm:.0f} s")
 

@@ -55,7 +55,6 @@ def test_single_precision_rank_invariant_and_resumable(tmp_path):
     """--precision single from the CLI: 2 MPI ranks give the serial run's bits; a run stopped at a
     checkpoint and resumed does too (float32 state stored and restored exactly)."""
     import subprocess
-    import sys
 
     import xarray as xr
     from test_mpi import FVK, MPIEXEC, RUN, mpirun, same

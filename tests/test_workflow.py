@@ -118,3 +118,13 @@ def test_sweep_killed_and_resumed(workdir):
     logs = "".join(p.read_text() for p in (res / "logs" / "simulate").glob("*.log"))
     assert "resumed from" in logs
     assert (res / "merged" / "S.nc").exists() and not list((res / "checkpoints").glob("*.h5"))
+
+
+def test_studies_target_dry_run(workdir):
+    """`snakemake studies` plans the five study files and the report, from config/studies.yaml."""
+    r = smk(workdir, "-n", "--cores", "2", "studies")
+    assert r.returncode == 0, r.stderr
+    table = r.stdout + r.stderr
+    line = next(ln for ln in table.splitlines() if ln.split()[:1] == ["study"])
+    assert line.split()[1] == "5"
+    assert "simulate" not in table

@@ -3,7 +3,7 @@
 STUDIES = f"{RESULTS}/studies"
 STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
 STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
-               "stability": "stability"}
+               "precision": "precision", "stability": "stability"}
 
 
 rule study:
@@ -29,7 +29,7 @@ rule study:
 
 rule studies:
     input:
-        [f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("error", "linear", "statistics", "stability")],
+        [f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("error", "linear", "statistics", "stability", "precision")],
     output:
         report(f"{STUDIES}/work_precision.png", caption="../report/studies.rst", category="Studies"),
         report(f"{STUDIES}/stability_map.png", caption="../report/studies.rst", category="Studies"),
