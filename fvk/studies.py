@@ -111,7 +111,8 @@ def _jackknife(reps):
     return full, np.sqrt((R - 1) / R * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
 
 
-def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="full", progress=True):
+def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="full", progress=True,
+           init_amplitude=0.0):
     """Coupled runs at dt0 · 2^j, j = 0..levels-1.
 
     Returns dict with n (S,), dt (J,), per-observable "value" (J, S), "err" (J, S) and
@@ -122,7 +123,7 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     n = None
     for j, dt in enumerate(out["dt"]):
         cfg = RunConfig(K=K, g=g, dt=float(dt), t_total=t_total, t_burn=t_burn, realisations=R, seed=seed,
-                        integrator=integrator, scene=scene)
+                        integrator=integrator, scene=scene, init_amplitude=init_amplitude)
         ens = Ensemble(cfg, range(R))
         ens.noise = CoupledNoise(ens.lat, seed, range(R), ens.stepper.lam, dt0, 2**j)
         t0 = time.monotonic()
@@ -308,7 +309,10 @@ def error_study(spec, progress=True):
 
 
 def linear_check(spec, progress=True):
-    """Linear scene against the exact OU values: z-scores of S(0) and the bias for every integrator."""
+    """Linear scene against the exact OU values: z-scores of S(0) and the bias for every integrator.
+
+    Runs start in the exact stationary law (init amplitude 1/sqrt(2g): S_n = 1/(2 g n²)), so the
+    slow shells (relaxation time 1/(g n^4) = 10 at n = 1, g = 0.1) need no burn-in."""
     import xarray as xr
 
     g = float(spec["g"])
@@ -317,13 +321,15 @@ def linear_check(spec, progress=True):
     rows = []
     for name in spec["integrators"]:
         res = ladder(K, g, name, float(case["dt0"]), L, float(case["t_total"]), float(case["t_burn"]),
-                     int(case["realisations"]), scene="linear", progress=progress)
+                     int(case["realisations"]), scene="linear", progress=progress,
+                     init_amplitude=1.0 / math.sqrt(2 * g))
         exact = 1.0 / (2 * g * res["n"] ** 2)
         r = res["S0"]
         rows.append(((r["value"] - exact) / exact, r["err"] / exact, res["dt"]))
     rel = np.array([x[0] for x in rows])
     err = np.array([x[1] for x in rows])
-    ds = xr.Dataset(coords={"integrator": list(spec["integrators"]), "level": np.arange(L), "n": res["n"]})
+    ds = xr.Dataset(coords={"integrator": list(spec["integrators"]), "level": np.arange(L), "n": res["n"]},
+                    attrs={"realisations": int(case["realisations"]), "K": K, "g": g})
     ds["dt"] = (("integrator", "level"), np.array([x[2] for x in rows]))
     ds["S0_rel_error"] = (("integrator", "level", "n"), rel, {"long_name": "S(0)/S_exact − 1, linear scene"})
     ds["S0_rel_sigma"] = (("integrator", "level", "n"), err, {"long_name": "statistical σ of S0_rel_error"})
@@ -412,10 +418,12 @@ def stability_dataset(spec, progress=True):
 
 
 # ---------------------------------------------------------------------- report
-def recommend(err_ds, target=0.01):
-    """Per K: the cheapest (integrator, dt) of the ladder whose bias of S(0), Γ^dyn and Γ^stat is
-    below ``target`` (relative) at 2σ in every shell whose bias is resolved (σ_bias < target/2).
-    Returns a list of dicts (K, integrator, dt, cost, worst, unresolved shells)."""
+def recommend(err_ds, target=0.01, observables=OBSERVABLES):
+    """Per K: the cheapest (integrator, dt) of the ladder whose estimated bias of S(0), Γ^dyn and
+    Γ^stat is below ``target`` (relative) in every shell where it is resolved (σ_bias < target/2).
+    (A 2σ upper bound below 1 % is out of reach for Γ^dyn: its fit window moves with dt, a ~0.3 %
+    jitter per shell that the coupled noise does not remove.)
+    Returns a list of dicts (K, integrator, dt, cost, worst, worst 2σ bound, unresolved shells)."""
     out = []
     for K in err_ds.K.values:
         best = None
@@ -425,21 +433,22 @@ def recommend(err_ds, target=0.01):
                 dj = d.sel(level=j)
                 if not np.isfinite(float(dj.cost)):
                     continue
-                worst, unresolved, ok = 0.0, set(), True
-                for o in OBSERVABLES:
+                worst, bound, unresolved, ok = 0.0, 0.0, set(), True
+                for o in observables:
                     val = np.abs(dj[o].values)
                     rel = np.abs(dj[f"{o}_bias"].values) / val
                     sig = dj[f"{o}_bias_err"].values / val
                     use = np.isfinite(rel) & np.isfinite(sig)
                     res = use & (sig < target / 2)
-                    unresolved |= set(np.nonzero(use & ~res)[0].tolist())
-                    if np.any(rel[res] + 2 * sig[res] > target):
+                    unresolved |= {float(v) for v in dj.n.values[use & ~res]}
+                    if np.any(rel[res] > target):
                         ok = False
                     if res.any():
                         worst = max(worst, float(np.max(rel[res])))
+                        bound = max(bound, float(np.max(rel[res] + 2 * sig[res])))
                 if ok and (best is None or float(dj.cost) < best["cost"]):
                     best = {"K": int(K), "integrator": str(name), "dt": float(dj.dt), "cost": float(dj.cost),
-                            "worst": worst, "unresolved": sorted(unresolved)}
+                            "worst": worst, "bound": bound, "unresolved": sorted(unresolved)}
         out.append(best or {"K": int(K), "integrator": None})
     return out
 
@@ -461,13 +470,15 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
             ax = axes[a, b]
             for name in err_ds.integrator.values:
                 d = err_ds.sel(K=K, integrator=name)
-                rel = np.abs(d[f"{o}_bias"].isel(shell=reps)) / np.abs(d[o].isel(shell=reps))
-                y = rel.max("shell").values
+                val = np.abs(d[o].isel(shell=reps))
+                rel = np.abs(d[f"{o}_bias"].isel(shell=reps)) / val
+                resolved = d[f"{o}_bias_err"].isel(shell=reps) / val < 0.005      # as in recommend()
+                y = rel.where(resolved).max("shell").values
                 p = float(d[f"{o}_order"])
                 ax.loglog(d.cost.values, y, "o-", label=f"{name} (p = {p:.2f})")
             ax.axhline(0.01, color="k", lw=0.8, ls=":")
             ax.set_xlabel("CPU s per unit simulated time per realisation")
-            ax.set_ylabel(f"max relative bias of {o} (low/mid/top shells)")
+            ax.set_ylabel(f"max relative bias of {o}\n(low/mid/top shells where resolved)")
             ax.set_title(f"K = {K}, g = {float(err_ds.attrs['g']):g}")
             ax.legend(fontsize=8)
     fig.tight_layout()
@@ -498,13 +509,17 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
         f"Γdyn {float(err_ds.gamma_dyn_order.sel(K=K, integrator=name)):.2f}"
         for K in err_ds.K.values for name in err_ds.integrator.values), ""]
     lines += ["## Recommended for 1 % accuracy (every shell whose bias is resolved)", ""]
-    for r in recommend(err_ds):
+    recs = [("S(0), Γstat", r) for r in recommend(err_ds, observables=("S0", "gamma_stat"))]
+    recs += [("S(0), Γstat, Γdyn", r) for r in recommend(err_ds)]
+    for what, r in recs:
         if r.get("integrator") is None:
-            lines.append(f"* K = {r['K']}: no ladder entry meets 1 % — use a smaller dt")
+            lines.append(f"* K = {r['K']} ({what}): no ladder entry meets 1 % — use a smaller dt")
             continue
-        lines.append(f"* K = {r['K']}: **{r['integrator']}, dt = {r['dt']:.3g}** — {r['cost']:.3g} CPU s per "
-                     f"unit time per realisation, worst resolved bias {100 * r['worst']:.2f} %"
-                     + (f"; shells {r['unresolved']} not resolved at this run length" if r["unresolved"] else ""))
+        un = ", ".join(f"{v:.2f}" for v in r["unresolved"])
+        lines.append(f"* K = {r['K']} ({what}): **{r['integrator']}, dt = {r['dt']:.3g}** — {r['cost']:.3g} CPU s per "
+                     f"unit time per realisation; worst resolved bias {100 * r['worst']:.2f} % "
+                     f"(2σ bound {100 * r['bound']:.2f} %)" + (f"; |n| = {un} not resolved at this run length"
+                                                              if un else ""))
     if 20 in err_ds.K.values:
         d = err_ds.sel(K=20)
         name = "eem"
@@ -521,14 +536,16 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
                   + " / ".join(f"{100 * x * scale:.3f} %" for x in b), ""]
     # --- linear scene
     lines += ["## Linear scene against exact OU", "",
-              "max |S(0)/S_exact − 1| over shells, and its largest |z| = error/σ:", ""]
+              "max |S(0)/S_exact − 1| over shells, its largest |z| = error/σ and the mean z² (σ a jackknife over "
+              f"R = {int(lin_ds.attrs.get('realisations', 0))} realisations, so z is Student-t with R − 1 dof: "
+              "mean z² ≈ (R−1)/(R−3) for an exact scheme, 3 at R = 4; the largest of 60 shells ~5):", ""]
     for name in lin_ds.integrator.values:
         d = lin_ds.sel(integrator=name)
         for j in d.level.values:
             e, s = d.S0_rel_error.sel(level=j).values, d.S0_rel_sigma.sel(level=j).values
             lines.append(f"* {name}, dt = {float(d.dt.sel(level=j)):.3g}: "
                          f"max |err| {100 * np.nanmax(np.abs(e)):.2f} %, "
-                         f"max |z| {np.nanmax(np.abs(e / s)):.1f}")
+                         f"max |z| {np.nanmax(np.abs(e / s)):.1f}, mean z² {np.nanmean((e / s) ** 2):.2f}")
     # --- statistics
     fig, ax = plt.subplots(figsize=(6, 4.5))
     T = stat_ds["T"].values
