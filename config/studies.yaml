@@ -1,5 +1,5 @@
 # Studies (snakemake --cores 2 studies): error against run time, and the stability map.
-# Sized for a 2-core machine (~20 min in all); scale t_total / realisations up for sharper numbers.
+# Sized for a 2-core machine (~35 min in all); scale t_total / realisations up for sharper numbers.
 error:
   g: 0.1
   seed: 0
@@ -9,9 +9,9 @@ error:
   cases:
     - {K: 10, dt0: 3.0e-6, levels: 4, t_total: 0.6, t_burn: 0.2, realisations: 2}
     - {K: 20, dt0: 4.0e-7, levels: 3, t_total: 0.03, t_burn: 0.01, realisations: 2}
-  linear:   {K: 10, dt0: 1.0e-5, levels: 3, t_total: 2.0, t_burn: 0.5, realisations: 2}
-  statistics: {K: 10, dt: 2.0e-5, integrator: eem, t_measure: [0.25, 0.5, 1.0, 2.0], t_burn: 0.3,
-               realisations: 4}
+  linear:   {K: 10, dt0: 1.0e-5, levels: 3, t_total: 2.0, t_burn: 0.0, realisations: 4}   # starts stationary
+  statistics: {K: 10, dt: 2.4e-5, integrator: eem, t_measure: [0.5, 1.0, 2.0, 4.0], t_burn: 1.0,
+               realisations: 8}
   # single (float32) against double precision on the same noise
   precision: {K: 10, dt: 2.0e-5, integrator: eem, t_total: 2.5, t_burn: 0.5, realisations: 4}
 stability:
