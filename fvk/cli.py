@@ -74,6 +74,11 @@ def config_from_args(args) -> RunConfig:
     return RunConfig.from_options(opts)
 
 
+#: long runs above this fraction of the predicted limit get a warning (a 10^4-step run at K = 10,
+#: g = 0.1 diverged at 1.0 x the limit although 3000-step runs there were stable up to 1.0 x)
+SAFE_FRACTION = 0.7
+
+
 def cmd_simulate(args) -> int:
     from . import checkpoint as ckpt
     from .engine import Divergence, predicted_dt_max
@@ -111,6 +116,10 @@ def cmd_simulate(args) -> int:
                 print(f"fvk simulate: warning: dt = {cfg.dt:g} exceeds the predicted stability limit "
                       f"{limit:.3g} of integrator {cfg.integrator!r} (K = {cfg.K}, g = {cfg.g:g}); "
                       "the run may diverge", file=sys.stderr, flush=True)
+            elif cfg.dt > SAFE_FRACTION * limit and cfg.n_steps > 10**4:
+                print(f"fvk simulate: warning: dt = {cfg.dt:g} is above {SAFE_FRACTION:g} x the predicted "
+                      f"stability limit {limit:.3g}; long runs this close to it can diverge on a rare "
+                      "excursion (README, stability map)", file=sys.stderr, flush=True)
         except Exception:
             pass
     try:

@@ -557,6 +557,22 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
             slope = np.polyfit(np.log(T), np.log(e), 1)[0] if np.all(np.isfinite(e)) else math.nan
             lines.append(f"* {o}, |n| = {float(stat_ds.n[i]):.2f}: relative error {100 * e[0]:.2f} % at T = {T[0]:g} "
                          f"→ {100 * e[-1]:.2f} % at T = {T[-1]:g}; log-log slope {slope:.2f} (T^−1/2: −0.5)")
+    # where the statistical error of Γ^stat falls to the time-step bias of the same integrator and dt
+    # (the error study's ladder entry nearest in dt, same K): T* = T (σ(T)/|bias|)², from the longest T
+    K, name, dt = int(stat_ds.attrs["K"]), str(stat_ds.attrs["integrator"]), float(stat_ds.attrs["dt"])
+    if K in err_ds.K.values and name in err_ds.integrator.values:
+        d = err_ds.sel(K=K, integrator=name)
+        j = int(np.nanargmin(np.abs(np.log(d.dt.values / dt))))
+        dj = d.isel(level=j)
+        lines.append(f"\nBias = statistical error (Γstat, {name}, K = {K}, bias at dt = {float(dj.dt):.3g}, "
+                     f"σ ∝ T^−1/2 from T = {T[-1]:g}):")
+        for i in [len(stat_ds.n) // 2, len(stat_ds.n) - 1]:
+            nn = float(stat_ds.n[i])
+            k = int(np.argmin(np.abs(dj.n.values - nn)))
+            bias = abs(float(dj.gamma_stat_bias[k] / dj.gamma_stat[k]))
+            sig = float((stat_ds.gamma_stat_err / np.abs(stat_ds.gamma_stat)).isel(n=i)[-1])
+            lines.append(f"* |n| = {nn:.2f}: bias {100 * bias:.2f} %, σ {100 * sig:.2f} % at T = {T[-1]:g} → "
+                         f"T* = {T[-1] * (sig / bias) ** 2:.3g} (x {int(stat_ds.attrs['realisations'])} realisations)")
     ax.loglog(T, 0.05 * (T / T[0]) ** -0.5, "k:", label="T^-1/2")
     ax.set_xlabel("measured simulated time T")
     ax.set_ylabel("relative statistical error (jackknife)")
