@@ -128,3 +128,19 @@ def test_studies_target_dry_run(workdir):
     line = next(ln for ln in table.splitlines() if ln.split()[:1] == ["study"])
     assert line.split()[1] == "5"
     assert "simulate" not in table
+
+
+def test_studies_target_end_to_end_tiny(workdir):
+    """The studies target at toy size: five study files, three figures and the summary."""
+    r = smk(workdir, "--cores", "2", "studies", "--config", "studies_config=config/studies_tiny.yaml",
+            "results=results/tiny")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    res = workdir / "results" / "tiny" / "studies"
+    for f in ("work_precision", "stability_map", "stat_error_vs_T"):
+        assert (res / f"{f}.png").stat().st_size > 1000
+    summary = (res / "summary.md").read_text()
+    for part in ("Time-step bias", "Recommended", "Linear scene", "Statistical error", "Stability",
+                 "Single against double"):
+        assert part in summary
+    st = xr.open_dataset(res / "stability.nc")
+    assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
