@@ -568,7 +568,7 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
                      f"σ ∝ T^−1/2 from T = {T[-1]:g}):")
         for i in [len(stat_ds.n) // 2, len(stat_ds.n) - 1]:
             nn = float(stat_ds.n[i])
-            k = int(np.argmin(np.abs(dj.n.values - nn)))
+            k = int(np.nanargmin(np.abs(dj.n.values - nn)))
             bias = abs(float(dj.gamma_stat_bias[k] / dj.gamma_stat[k]))
             sig = float((stat_ds.gamma_stat_err / np.abs(stat_ds.gamma_stat)).isel(n=i)[-1])
             lines.append(f"* |n| = {nn:.2f}: bias {100 * bias:.2f} %, σ {100 * sig:.2f} % at T = {T[-1]:g} → "
