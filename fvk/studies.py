@@ -418,39 +418,44 @@ def stability_dataset(spec, progress=True):
 
 
 # ---------------------------------------------------------------------- report
+def _entries(err_ds):
+    """(K, integrator, ladder entry) for every time step of the error study's ladders."""
+    for K in err_ds.K.values:
+        for name in err_ds.integrator.values:
+            d = err_ds.sel(K=K, integrator=name)
+            for j in d.level.values:
+                dj = d.sel(level=j)
+                if np.isfinite(float(dj.dt)):
+                    yield int(K), str(name), dj
+
+
 def recommend(err_ds, target=0.01, observables=OBSERVABLES):
     """Per K: the cheapest (integrator, dt) of the ladder whose estimated bias of S(0), Γ^dyn and
     Γ^stat is below ``target`` (relative) in every shell where it is resolved (σ_bias < target/2).
     (A 2σ upper bound below 1 % is out of reach for Γ^dyn: its fit window moves with dt, a ~0.3 %
     jitter per shell that the coupled noise does not remove.)
     Returns a list of dicts (K, integrator, dt, cost, worst, worst 2σ bound, unresolved shells)."""
-    out = []
-    for K in err_ds.K.values:
-        best = None
-        for name in err_ds.integrator.values:
-            d = err_ds.sel(K=K, integrator=name)
-            for j in d.level.values:
-                dj = d.sel(level=j)
-                if not np.isfinite(float(dj.cost)):
-                    continue
-                worst, bound, unresolved, ok = 0.0, 0.0, set(), True
-                for o in observables:
-                    val = np.abs(dj[o].values)
-                    rel = np.abs(dj[f"{o}_bias"].values) / val
-                    sig = dj[f"{o}_bias_err"].values / val
-                    use = np.isfinite(rel) & np.isfinite(sig)
-                    res = use & (sig < target / 2)
-                    unresolved |= {float(v) for v in dj.n.values[use & ~res]}
-                    if np.any(rel[res] > target):
-                        ok = False
-                    if res.any():
-                        worst = max(worst, float(np.max(rel[res])))
-                        bound = max(bound, float(np.max(rel[res] + 2 * sig[res])))
-                if ok and (best is None or float(dj.cost) < best["cost"]):
-                    best = {"K": int(K), "integrator": str(name), "dt": float(dj.dt), "cost": float(dj.cost),
-                            "worst": worst, "bound": bound, "unresolved": sorted(unresolved)}
-        out.append(best or {"K": int(K), "integrator": None})
-    return out
+    best = {int(K): {"K": int(K), "integrator": None} for K in err_ds.K.values}
+    for K, name, dj in _entries(err_ds):
+        if not np.isfinite(float(dj.cost)):
+            continue
+        worst, bound, unresolved, ok = 0.0, 0.0, set(), True
+        for o in observables:
+            val = np.abs(dj[o].values)
+            rel = np.abs(dj[f"{o}_bias"].values) / val
+            sig = dj[f"{o}_bias_err"].values / val
+            use = np.isfinite(rel) & np.isfinite(sig)
+            res = use & (sig < target / 2)
+            unresolved |= {float(v) for v in dj.n.values[use & ~res]}
+            if np.any(rel[res] > target):
+                ok = False
+            if res.any():
+                worst = max(worst, float(np.max(rel[res])))
+                bound = max(bound, float(np.max(rel[res] + 2 * sig[res])))
+        if ok and (best[K]["integrator"] is None or float(dj.cost) < best[K]["cost"]):
+            best[K] = {"K": K, "integrator": name, "dt": float(dj.dt), "cost": float(dj.cost),
+                       "worst": worst, "bound": bound, "unresolved": sorted(unresolved)}
+    return list(best.values())
 
 
 def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
@@ -488,22 +493,16 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
     lines += ["## Time-step bias (coupled Brownian paths, Richardson reference)", "",
               "| K | integrator | dt | CPU s / unit time | S(0) bias low/mid/top | Γdyn bias low/mid/top |",
               "|---|---|---|---|---|---|"]
-    for K in err_ds.K.values:
+    for K, name, dj in _entries(err_ds):
         reps = err_ds.representative.sel(K=K).values
-        for name in err_ds.integrator.values:
-            d = err_ds.sel(K=K, integrator=name)
-            for j in d.level.values:
-                dj = d.sel(level=j)
-                if not np.isfinite(float(dj.dt)):
-                    continue
-                cells = []
-                for o in ("S0", "gamma_dyn"):
-                    v = np.abs(dj[o].values[reps])
-                    b, e = dj[f"{o}_bias"].values[reps] / v, dj[f"{o}_bias_err"].values[reps] / v
-                    cells.append(" / ".join(f"{100 * x:+.2f}±{100 * y:.2f}%" for x, y in zip(b, e)))
-                cost = float(dj.cost)
-                lines.append(f"| {K} | {name} | {float(dj.dt):.3g} | "
-                             f"{'diverged' if not np.isfinite(cost) else f'{cost:.3g}'} | {cells[0]} | {cells[1]} |")
+        cells = []
+        for o in ("S0", "gamma_dyn"):
+            v = np.abs(dj[o].values[reps])
+            b, e = dj[f"{o}_bias"].values[reps] / v, dj[f"{o}_bias_err"].values[reps] / v
+            cells.append(" / ".join(f"{100 * x:+.2f}±{100 * y:.2f}%" for x, y in zip(b, e)))
+        cost = float(dj.cost)
+        lines.append(f"| {K} | {name} | {float(dj.dt):.3g} | "
+                     f"{'diverged' if not np.isfinite(cost) else f'{cost:.3g}'} | {cells[0]} | {cells[1]} |")
     lines += ["", "Observed orders (top shell): " + "; ".join(
         f"K={K} {name}: S(0) {float(err_ds.S0_order.sel(K=K, integrator=name)):.2f}, "
         f"Γdyn {float(err_ds.gamma_dyn_order.sel(K=K, integrator=name)):.2f}"
