@@ -29,8 +29,8 @@ pytestmark = [
     pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed"),
 ]
 
-#: the tiny sweep (2 g x 2 seeds, 2-rank MPI jobs), long enough (~10 s a job) to cancel one mid-run
-SWEEP = ["--configfile", "config/tiny.yaml", "--config", "t_total=40.0", "checkpoint_every=0.5"]
+#: the tiny sweep (2 g x 2 seeds, 2-rank MPI jobs), long enough (~6 s a job) to cancel one mid-run
+SWEEP = ["--configfile", "config/tiny.yaml", "--config", "t_total=24.0", "checkpoint_every=0.5"]
 SLURM = ["--profile", os.path.join(REPO, "workflow", "profiles", "slurm"),
          "--default-resources", "slurm_partition=debug", "slurm_account=testacct",
          "--slurm-init-seconds-before-status-checks", "5"]
