@@ -26,7 +26,7 @@ import numpy as np
 from .lattice import Lattice
 from .nonlinear import CubicTerm
 
-__all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2"]
+__all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2", "ou_coefficients"]
 
 #: below this z the φ-functions use their Taylor series (relative error < 1e-16)
 SERIES_Z = 1e-4
@@ -46,6 +46,14 @@ def phi2(z):
     small = np.abs(z) < SERIES_Z
     zs = np.where(small, 1.0, z)
     return np.where(small, 0.5 - z / 6 + z**2 / 24, (np.expm1(-zs) + zs) / zs**2)
+
+
+def ou_coefficients(lattice: Lattice, lam, dt):
+    """(E, σ) of one exact OU step of length dt at rate λ with noise |n|²: ξ ← E ξ + σ Z,
+    E = e^{−λ dt}, σ² = |n|² dt φ1(2λ dt) = |n|² (1 − E²)/(2λ); zero off the lattice."""
+    mask = lattice.mask
+    z = lam * dt
+    return np.exp(-z) * mask, np.sqrt(lattice.k2.astype(float) * dt * phi1(2 * z)) * mask
 
 
 @dataclass(frozen=True)
@@ -113,10 +121,11 @@ class Stepper:
         # coefficients computed in float64, stored in the state's precision
         real = np.dtype(dtype)
         cplx = np.result_type(real, np.complex64)
-        self.E = (np.exp(-z) * mask).astype(real)
+        E, sigma = ou_coefficients(lattice, lam, dt)
+        self.E = E.astype(real)
         self.h1 = (dt * phi1(z) * mask).astype(real)
         self.h2 = (dt * phi2(z) * mask).astype(real)
-        self.sigma = (np.sqrt(k2 * dt * phi1(2 * z)) * mask).astype(real)
+        self.sigma = sigma.astype(real)
         self.shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
         self.has_shift = bool(np.any(self.shift != 0))
         self.N = CubicTerm(lattice, R, backend=backend, dtype=real) if nonlinear else None

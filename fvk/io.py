@@ -17,7 +17,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["run_dataset", "write_dataset", "provenance", "check_writable", "git_commit"]
+__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -62,6 +62,14 @@ def check_writable(path: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=d, prefix=".fvk-probe-")
     os.close(fd)
     os.unlink(tmp)
+
+
+def write_text(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temp file + rename): never a half-written file."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
 
 
 def write_dataset(ds, path: str, encoding: dict | None = None) -> None:

@@ -25,10 +25,16 @@ def _nearest(values, target):
     return int(np.argmin(np.abs(values - target)))
 
 
-def _atomic_save(fig, path):
+def save_figure(fig, outdir, name):
+    """Write ``fig`` to outdir/name atomically (temp file + rename), close it; the path."""
+    import matplotlib.pyplot as plt
+
+    path = os.path.join(outdir, name)
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)
+    plt.close(fig)
+    return path
 
 
 def make_figures(merged, fits, outdir: str) -> list[str]:
@@ -61,10 +67,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel("S_n(t)")
     ax.set_title(f"g = {gs[ig]:g}: S_n(t) and exponential fits")
     ax.legend(fontsize=8)
-    p = os.path.join(outdir, "fig1_S_t.png")
-    _atomic_save(fig, p)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, outdir, "fig1_S_t.png"))
 
     # 2: Γ_dyn vs n, and Γ_dyn / n^4
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
@@ -87,10 +90,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     a1.legend(fontsize=7)
     a2.set_xlabel("|n|")
     a2.set_ylabel("Γ_dyn / n^4")
-    p = os.path.join(outdir, "fig2_gamma_dyn.png")
-    _atomic_save(fig, p)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, outdir, "fig2_gamma_dyn.png"))
 
     # 3: Γ_stat and Γ_dyn at g = 0 (nearest)
     i0 = _nearest(gs, 0.0)
@@ -105,10 +105,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel("Γ")
     ax.set_title(f"g = {gs[i0]:g}")
     ax.legend()
-    p = os.path.join(outdir, "fig3_gamma_g0.png")
-    _atomic_save(fig, p)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, outdir, "fig3_gamma_g0.png"))
 
     # 4: ratio
     fig, ax = plt.subplots(figsize=(6, 4.2))
@@ -120,10 +117,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel("Γ_stat / Γ_dyn")
     ax.set_ylim(0.5, 1.5)
     ax.legend(fontsize=8)
-    p = os.path.join(outdir, "fig4_ratio.png")
-    _atomic_save(fig, p)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, outdir, "fig4_ratio.png"))
 
     # 5: simulation vs SCE
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
@@ -140,10 +134,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     a2.axhline(1, color="k", lw=0.8)
     a2.set_xlabel("|n|")
     a2.set_ylabel("Γ_dyn / Γ_SCE")
-    p = os.path.join(outdir, "fig5_sce.png")
-    _atomic_save(fig, p)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, outdir, "fig5_sce.png"))
     return paths
 
 

@@ -21,6 +21,7 @@ output) — anything else is a failure of the engine.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
@@ -32,7 +33,7 @@ import numpy as np
 from .analysis import fit_decay
 from .config import RunConfig
 from .engine import Divergence, Ensemble, lattice_of, predicted_dt_max
-from .integrators import phi1
+from .integrators import ou_coefficients
 from .noise import NoiseSource
 
 __all__ = ["CoupledNoise", "ladder", "step_cost", "stability_case", "stability_map", "representative_shells"]
@@ -52,11 +53,8 @@ class CoupledNoise:
         self.factor = int(factor)
         if self.factor < 1 or abs(factor - self.factor) > 1e-9:
             raise ValueError(f"coupling factor must be a positive integer, not {factor}")
-        k2 = lattice.k2.astype(float)
-        z = lam * dt_fine
-        self.E = np.exp(-z) * lattice.mask
-        self.sig = np.sqrt(k2 * dt_fine * phi1(2 * z)) * lattice.mask
-        sig_c = np.sqrt(k2 * dt_fine * self.factor * phi1(2 * z * self.factor)) * lattice.mask
+        self.E, self.sig = ou_coefficients(lattice, lam, dt_fine)
+        _, sig_c = ou_coefficients(lattice, lam, dt_fine * self.factor)
         self.inv = np.divide(1.0, sig_c, out=np.zeros_like(sig_c), where=sig_c > 0)
         self._acc = np.zeros((len(indices),) + lattice.shape, np.complex128)
 
@@ -111,6 +109,19 @@ def _jackknife(reps):
     return full, np.sqrt((R - 1) / R * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
 
 
+def _measured(cfg, coupling=None):
+    """Run ``cfg``'s ensemble to its end (``coupling(ens)``: a noise source to use instead of the
+    ensemble's own); (observables as in _observables, n, wall seconds).  Raises Divergence."""
+    ens = Ensemble(cfg, range(cfg.realisations))
+    if coupling is not None:
+        ens.noise = coupling(ens)
+    t0 = time.monotonic()
+    ens.advance(cfg.n_steps)
+    ens.check()
+    reps, n = _observables(ens)
+    return reps, n, time.monotonic() - t0
+
+
 def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="full", progress=True,
            init_amplitude=0.0):
     """Coupled runs at dt0 · 2^j, j = 0..levels-1.
@@ -124,27 +135,19 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     for j, dt in enumerate(out["dt"]):
         cfg = RunConfig(K=K, g=g, dt=float(dt), t_total=t_total, t_burn=t_burn, realisations=R, seed=seed,
                         integrator=integrator, scene=scene, init_amplitude=init_amplitude)
-        ens = Ensemble(cfg, range(R))
-        ens.noise = CoupledNoise(ens.lat, seed, range(R), ens.stepper.lam, dt0, 2**j)
-        t0 = time.monotonic()
         try:
-            done = 0
-            while done < cfg.n_steps:
-                k = min(256, cfg.n_steps - done)
-                ens.advance(k)
-                done += k
-            ens.check()
+            reps, n, wall = _measured(cfg, lambda ens, j=j: CoupledNoise(ens.lat, seed, range(R), ens.stepper.lam,
+                                                                       dt0, 2**j))
         except Divergence as e:
             out["diverged"][j] = True
             reps_all.append(None)
             if progress:
                 print(f"  {integrator} K={K} dt={dt:.3g}: diverged ({e})", file=sys.stderr, flush=True)
             continue
-        reps, n = _observables(ens)
         reps_all.append(reps)
         if progress:
             print(f"  {integrator} K={K} g={g} {scene} dt={dt:.3g}: {cfg.n_steps} steps x {R} in "
-                  f"{time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+                  f"{wall:.1f} s", file=sys.stderr, flush=True)
     out["n"] = n
     base = reps_all[0]
     for name in ("S0", "gamma_dyn", "gamma_stat"):
@@ -162,8 +165,6 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
 
 def step_cost(cfg, steps=200, repeats=3):
     """Median CPU seconds per realisation-step of ``cfg``'s ordinary engine (after a warm-up)."""
-    import dataclasses
-
     cfg = dataclasses.replace(cfg, t_total=cfg.dt * (steps * (repeats + 1) + 1), t_burn=0.0)
     ens = Ensemble(cfg, range(cfg.realisations))
     ens.advance(steps // 4)
@@ -264,9 +265,8 @@ def error_study(spec, progress=True):
         lat = lattice_of(RunConfig(K=K))
         rep[a] = list(representative_shells(lat).values())
         for b, name in enumerate(integrators):
-            dt0 = float(case["dt0"]) * float(case.get("dt0_scale", {}).get(name, 1.0))
-            res = ladder(K, g, name, dt0, L, float(case["t_total"]), float(case["t_burn"]), int(case["realisations"]),
-                         seed=int(spec.get("seed", 0)), progress=progress)
+            res = ladder(K, g, name, float(case["dt0"]), L, float(case["t_total"]), float(case["t_burn"]),
+                         int(case["realisations"]), seed=int(spec.get("seed", 0)), progress=progress)
             S = len(res["n"])
             nval[a, :S] = res["n"]
             dt[a, b, :L] = res["dt"]
@@ -348,14 +348,10 @@ def stat_error_study(spec, progress=True):
         cfg = RunConfig(K=K, g=g, dt=float(case["dt"]), t_total=T + float(case["t_burn"]),
                         t_burn=float(case["t_burn"]), realisations=int(case["realisations"]),
                         integrator=case["integrator"], seed=int(spec.get("seed", 0)))
-        ens = Ensemble(cfg, range(cfg.realisations))
-        t0 = time.monotonic()
-        ens.advance(cfg.n_steps)
-        reps, n = _observables(ens)
+        reps, n, wall = _measured(cfg)
         vals.append([_jackknife(reps[o]) for o in ("gamma_dyn", "gamma_stat")])
         if progress:
-            print(f"  statistics T={T:g}: {cfg.n_steps} steps in {time.monotonic() - t0:.1f} s", file=sys.stderr,
-                  flush=True)
+            print(f"  statistics T={T:g}: {cfg.n_steps} steps in {wall:.1f} s", file=sys.stderr, flush=True)
     ds = xr.Dataset(coords={"T": Ts, "n": n})
     for i, o in enumerate(("gamma_dyn", "gamma_stat")):
         ds[o] = (("T", "n"), np.array([v[i][0] for v in vals]))
@@ -378,13 +374,10 @@ def precision_study(spec, progress=True):
     for prec in ("double", "single"):
         cfg = RunConfig(K=K, g=g, dt=dt, t_total=float(case["t_total"]), t_burn=float(case["t_burn"]),
                         realisations=R, integrator=case["integrator"], seed=int(spec.get("seed", 0)), precision=prec)
-        ens = Ensemble(cfg, range(R))
-        t0 = time.monotonic()
-        ens.advance(cfg.n_steps)
-        reps[prec], n = _observables(ens)
+        reps[prec], n, wall = _measured(cfg)
         cost[prec] = step_cost(cfg, steps=100)
         if progress:
-            print(f"  precision {prec}: {cfg.n_steps} steps x {R} in {time.monotonic() - t0:.1f} s, "
+            print(f"  precision {prec}: {cfg.n_steps} steps x {R} in {wall:.1f} s, "
                   f"{cost[prec] * 1e6:.0f} us per realisation-step", file=sys.stderr, flush=True)
     ds = xr.Dataset(coords={"n": n})
     for o in OBSERVABLES:
@@ -465,6 +458,9 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .io import write_text
+    from .plots import save_figure
+
     os.makedirs(outdir, exist_ok=True)
     lines = ["# fvk studies", ""]
     # --- work-precision
@@ -487,8 +483,7 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
             ax.set_title(f"K = {K}, g = {float(err_ds.attrs['g']):g}")
             ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "work_precision.png"), dpi=110)
-    plt.close(fig)
+    save_figure(fig, outdir, "work_precision.png")
 
     lines += ["## Time-step bias (coupled Brownian paths, Richardson reference)", "",
               "| K | integrator | dt | CPU s / unit time | S(0) bias low/mid/top | Γdyn bias low/mid/top |",
@@ -577,8 +572,7 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
     ax.set_ylabel("relative statistical error (jackknife)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "stat_error_vs_T.png"), dpi=110)
-    plt.close(fig)
+    save_figure(fig, outdir, "stat_error_vs_T.png")
     # --- stability
     ni = len(stab_ds.integrator)
     fig, axes = plt.subplots(1, ni, figsize=(4.5 * ni, 4.5), squeeze=False)
@@ -593,8 +587,7 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
         ax.set_xlabel("dt / predicted limit")
         ax.set_title(f"{name}: green stable, red stopped")
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "stability_map.png"), dpi=110)
-    plt.close(fig)
+    save_figure(fig, outdir, "stability_map.png")
     ratio = stab_ds.dt_observed / stab_ds.dt_predicted
     lines += ["", f"## Stability ({int(stab_ds.attrs['steps'])} steps per case)", "",
               "observed / predicted limit (NaN: stable at every multiple tried, or unstable at the smallest):", "",
@@ -619,9 +612,9 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
         rel = np.abs(d) / np.abs(prec_ds[f"{o}_double"].values)
         lines.append(f"* {o}: max |single − double| / (statistical error) = {np.nanmax(np.abs(d) / e):.3f}; "
                      f"max relative difference {100 * np.nanmax(rel):.4f} %")
-    with open(os.path.join(outdir, "summary.md"), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
-    return "\n".join(lines)
+    text = "\n".join(lines)
+    write_text(os.path.join(outdir, "summary.md"), text + "\n")
+    return text
 
 
 def main(argv=None) -> int:

@@ -58,6 +58,7 @@ def cmd_fit(args):
 def cmd_plot(args):
     import xarray as xr
 
+    from .io import write_text
     from .plots import make_figures, summary
 
     bad = _exists("plot", [args.merged, args.fits])
@@ -68,10 +69,7 @@ def cmd_plot(args):
         text = summary(f)
     print(text)
     if args.summary:
-        tmp = args.summary + ".tmp"
-        with open(tmp, "w") as fh:
-            fh.write(text + "\n")
-        os.replace(tmp, args.summary)
+        write_text(args.summary, text + "\n")
     return 0
 
 
