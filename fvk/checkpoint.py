@@ -5,6 +5,7 @@ Layout::
     /            attrs: format, config_hash, config (JSON), step, realisations, checksum
     /shared/...  estimator counters common to all realisations
     /r{i}/xi     state of realisation i, compact layout
+    /r{i}/zeta   its shadow OU state (runs with a control variate)
     /r{i}/est/.. its estimator sums and buffers;  attrs rng: JSON of its PCG64 state
 
 Written atomically (temporary file, fsync, rename, fsync of the directory): a kill at
@@ -49,7 +50,9 @@ def _flatten(payload) -> tuple[dict, dict]:
     for k, v in payload["shared"].items():
         items[f"shared/{k}"] = np.asarray(v)
     for i, rec in payload["realisations"].items():
-        items[f"r{i}/xi"] = np.asarray(rec["xi"])
+        for k, v in rec.items():            # xi, and zeta with a control variate
+            if k not in ("rng", "est"):
+                items[f"r{i}/{k}"] = np.asarray(v)
         for k, v in rec["est"].items():
             items[f"r{i}/est/{k}"] = np.asarray(v)
         rng[f"r{i}"] = json.dumps(rec["rng"], sort_keys=True)
@@ -140,10 +143,10 @@ def load(path: str, cfg) -> dict:
         else:
             i = int(parts[0][1:])
             rec = payload["realisations"].setdefault(i, {"est": {}})
-            if parts[1] == "xi":
-                rec["xi"] = a
-            else:
+            if parts[1] == "est":
                 rec["est"][parts[2]] = a
+            else:
+                rec[parts[1]] = a
     for g, s in rng.items():
         payload["realisations"][int(g[1:])]["rng"] = json.loads(s)
     if len(payload["realisations"]) != cfg.realisations:

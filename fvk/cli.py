@@ -48,6 +48,10 @@ def _add_simulate(sub):
     p.add_argument("--sample-every", type=int, help="correlator sampling interval in steps (default 1)")
     p.add_argument("--lags-per-level", type=int, help="multi-tau lags per level (default 16)")
     p.add_argument("--init-amplitude", type=float, help="random initial amplitude (default 0: flat)")
+    p.add_argument("--init", help="flat (default; random with --init-amplitude) | sce | bare: start in the "
+                                  "stationary law of the OU process at the lattice SCE rate or at g|n|^4")
+    p.add_argument("--control-variate", help="none (default) | sce | bare: shadow OU process at that rate on "
+                                             "the same noise; S becomes the control-variate estimate")
     p.add_argument("--precision", help="double (default) | single: float32 state and FFTs, ~1.4x faster "
                                        "(statistics agree with double, README)")
     p.add_argument("--out", required=True, metavar="RUN.nc", help="output NetCDF file")

@@ -42,7 +42,12 @@ class RunConfig:
     M: int | None = None             #: real-space grid (default fastest exact size)
     sample_every: int = 1            #: correlator sampling interval in steps
     lags_per_level: int = 16         #: multi-tau lags per level
-    init_amplitude: float = 0.0      #: initial ξ_n = amplitude·|n|^-1·Z (0: flat sheet)
+    init_amplitude: float = 0.0      #: with init "flat": initial ξ_n = amplitude·|n|^-1·Z (0: flat sheet)
+    init: str = "flat"               #: "flat" (or random, see init_amplitude), "sce" or "bare": ξ drawn
+                                     #: from the stationary Gaussian S_n = |n|²/(2Γ_n) of the OU process
+                                     #: at the lattice SCE rate Γ_n or at the bare rate g|n|^4 (g > 0)
+    control_variate: str = "none"    #: "none", "sce" or "bare": a shadow OU process at that rate on the
+                                     #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact)
     precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
                                      #: state and FFTs; correlator sums stay float64; docs/README)
 
@@ -112,6 +117,13 @@ class RunConfig:
              f"must be 'double' or 'single', got {self.precision!r}")
         need(finite(self.init_amplitude) and self.init_amplitude >= 0, "--init-amplitude",
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
+        need(self.init in ("flat", "sce", "bare"), "--init", f"must be 'flat', 'sce' or 'bare', got {self.init!r}")
+        need(self.init == "flat" or self.init_amplitude == 0, "--init-amplitude",
+             f"only applies to --init flat (got --init {self.init})")
+        need(self.control_variate in ("none", "sce", "bare"), "--control-variate",
+             f"must be 'none', 'sce' or 'bare', got {self.control_variate!r}")
+        for opt, v in (("--init", self.init), ("--control-variate", self.control_variate)):
+            need(v != "bare" or self.g > 0, opt, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
         return self
 
     @classmethod

@@ -12,7 +12,7 @@ import numpy as np
 
 from .config import RunConfig
 from .correlator import MultiTau, StaticAccumulator, levels_for
-from .integrators import Stepper, get_scheme
+from .integrators import Stepper, get_scheme, ou_coefficients
 from .lattice import Lattice
 from .noise import NoiseSource
 
@@ -37,6 +37,23 @@ class Divergence(RuntimeError):
             f"state diverged at step {step} (t = {time:.6g}): mode n = ({mode[0]}, {mode[1]}) of "
             f"realisation {realisation} is {what}; dt = {dt:g} is too large for this integrator, "
             f"try dt <= {safe_dt:.3g}")
+
+
+def stationary_normals(lat: Lattice, seed: int, index: int) -> np.ndarray:
+    """Standard complex normals W (E|W|² = 1, Hermitian ny = 0 column, zero off the lattice) of
+    realisation ``index``, from its own stream SeedSequence(seed, spawn_key=(index, 2))."""
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed), spawn_key=(int(index), 2))))
+    z = rng.standard_normal((2,) + lat.shape)
+    w = (z[0] + 1j * z[1]) * math.sqrt(0.5) * lat.mask
+    lat.hermitian_column(w)
+    return w
+
+
+def stationary_amplitude(lat: Lattice, rate) -> np.ndarray:
+    """sqrt(|n|²/(2Γ_n)): standard deviation of the OU process at rate Γ in its stationary law."""
+    rate = np.asarray(rate, float)
+    ok = lat.mask & (rate > 0)
+    return np.where(ok, np.sqrt(lat.k2.astype(float) / (2 * np.where(ok, rate, 1.0))), 0.0)
 
 
 def lattice_of(cfg: RunConfig) -> Lattice:
@@ -87,6 +104,7 @@ class Ensemble:
         self.noise = NoiseSource(lat, cfg.seed, self.indices)
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
+        self._sel_idx = np.flatnonzero(self.sel)
         self.m = int(self.sel.sum())
         self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],
                                np.broadcast_to(lat.ky, lat.shape)[self.sel]], axis=1)
@@ -98,35 +116,76 @@ class Ensemble:
                 self.xi[r] = (z[0] + 1j * z[1]) * math.sqrt(0.5) * cfg.init_amplitude / np.where(absn > 0, absn, 1)
             self.xi *= lat.mask
             lat.hermitian_column(self.xi)
+        # stationary draws W (standard complex normal, own stream (seed, (i, 2))) shared by
+        # --init sce|bare and the shadow's start, so ξ(0) = ζ(0) when both use one rate
+        W = None
+        if cfg.init != "flat" or cfg.control_variate != "none":
+            W = np.stack([stationary_normals(lat, cfg.seed, i) for i in self.indices]) if R else \
+                np.zeros((0,) + lat.shape, complex)
+        if cfg.init != "flat":
+            self.xi[...] = W * stationary_amplitude(lat, self.rate(cfg.init))
+        #: shadow OU process ζ (control variate), complex128 whatever the precision
+        self.cv = cfg.control_variate != "none"
+        if self.cv:
+            self.shadow_rate = self.rate(cfg.control_variate)
+            E, sig = ou_coefficients(lat, self.shadow_rate, cfg.dt)
+            self._zE, self._zsig = E, sig
+            self.zeta = W * stationary_amplitude(lat, self.shadow_rate)
+            self._ztmp = np.empty_like(self.zeta)
+        else:
+            self.shadow_rate = self.zeta = None
         self._absn_sel = absn[self.sel]
         initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
         self.guard_bound = GUARD_FACTOR * max(1.0, initial)
         measured = cfg.n_steps - cfg.burn_steps
+        width = 2 * self.m if self.cv else self.m        # shadow modes follow the real ones
         if cfg.observables == "dynamic":
             max_lag = measured / cfg.sample_every / 10.0
-            self.estimator = MultiTau(R, self.m, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level)
+            self.estimator = MultiTau(R, width, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level)
         else:
-            self.estimator = StaticAccumulator(R, self.m)
+            self.estimator = StaticAccumulator(R, width)
         self.step = 0
-        self._sample_buf = np.empty((R, self.m), np.complex128)
+        self._sample_buf = np.empty((R, width), np.complex128)
+
+    def rate(self, kind: str) -> np.ndarray:
+        """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
+        if kind == "sce":
+            from . import sce
+            return sce.solve_compact(self.lat, self.cfg.g)
+        if kind == "bare":
+            return np.where(self.lat.mask, self.cfg.g * self.lat.k2.astype(float) ** 2, 0.0)
+        raise ValueError(f"unknown rate {kind!r}")
 
     # ------------------------------------------------------------------ stepping
     def _maybe_sample(self):
         cfg = self.cfg
         k = self.step - cfg.burn_steps
         if k >= 0 and k % cfg.sample_every == 0:
-            s = self._sample_buf
-            s[...] = self.xi[:, self.sel]
+            s, m, R = self._sample_buf, self.m, self.R
+            # np.take into the buffer: half the time of boolean indexing
+            if self.xi.dtype == s.dtype:
+                np.take(self.xi.reshape(R, -1), self._sel_idx, axis=1, out=s[:, :m])
+            else:                       # single precision: cast on assignment
+                s[:, :m] = self.xi.reshape(R, -1)[:, self._sel_idx]
+            if self.cv:
+                np.take(self.zeta.reshape(R, -1), self._sel_idx, axis=1, out=s[:, m:])
             self.estimator.push(s.view(np.float64))
 
     def advance(self, n: int) -> None:
         """Take ``n`` steps (sampling the estimator on its schedule)."""
         scheme, st, xi, noise = self.scheme, self.stepper, self.xi, self.noise
+        cv, zeta, zE, zsig, ztmp = self.cv, self.zeta, getattr(self, "_zE", None), \
+            getattr(self, "_zsig", None), getattr(self, "_ztmp", None)
         if self.step == 0:
             self._maybe_sample()
         with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
             for _ in range(n):
-                scheme.step(st, xi, noise.next())
+                z = noise.next()
+                scheme.step(st, xi, z)
+                if cv:                      # exact OU step on the same Z (same operations as eem's)
+                    np.multiply(zeta, zE, out=zeta)
+                    np.multiply(z, zsig, out=ztmp)
+                    np.add(zeta, ztmp, out=zeta)
                 self.step += 1
                 self._maybe_sample()
                 if self.step % GUARD_EVERY == 0:
@@ -165,6 +224,8 @@ class Ensemble:
         for r, i in enumerate(self.indices):
             recs[i] = {"xi": self.xi[r].copy(), "rng": rng[r],
                        "est": {k: np.take(est[k], r, axis=ax).copy() for k, ax in per.items()}}
+            if self.cv:
+                recs[i]["zeta"] = self.zeta[r].copy()
         shared = {k: np.asarray(v).copy() for k, v in est.items() if k not in per}
         shared["step"] = np.int64(self.step)
         return {"step": self.step, "shared": shared, "realisations": recs}
@@ -179,6 +240,10 @@ class Ensemble:
         self.noise.set_state([recs[i]["rng"] for i in self.indices])
         for r, i in enumerate(self.indices):
             self.xi[r] = recs[i]["xi"]
+            if self.cv:
+                if "zeta" not in recs[i]:
+                    raise ValueError(f"checkpoint has no shadow state for realisation {i}")
+                self.zeta[r] = recs[i]["zeta"]
         self.step = int(payload["step"])
 
     def result(self):

@@ -93,7 +93,15 @@ def _enc(ds):
     return {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
 
 
-def run_dataset(lat, t, S_compact, counts, cfg, meta: dict):
+#: per-mode fields of a run with a control variate (compact arrays (Q, 2K+1, K+1) in ``extra``)
+CV_FIELDS = {
+    "S_plain": "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)",
+    "S_shadow": "measured S of the shadow OU process zeta (same noise, rate shadow_rate)",
+    "S_shadow_exact": "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)",
+}
+
+
+def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None = None):
     """Dataset of one run.
 
     Parameters
@@ -104,6 +112,9 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict):
     counts : ndarray, shape (Q,)      samples (t0 values) per realisation behind each lag
     cfg : RunConfig
     meta : dict                       run facts (steps, wall time, ranks, ...)
+    extra : dict, optional            with a control variate: the compact S_plain, S_shadow,
+                                      S_shadow_exact (Q, 2K+1, K+1) and shadow_rate (2K+1, K+1);
+                                      ``S_compact`` is then the control-variate estimate
     """
     import xarray as xr
 
@@ -134,6 +145,20 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict):
             "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
         },
     )
+    extra = extra or {}
+    if extra:
+        ds["S"].attrs["long_name"] = ("dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>, control-variate "
+                                      "estimate S_plain - cv_beta (S_shadow - S_shadow_exact)")
+        for name, long_name in CV_FIELDS.items():
+            c = np.where(lat.mask, extra[name], np.nan)
+            full = lat.to_centred(c, hermitian=False)
+            full[:, K, K] = np.nan
+            ds[name] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1), {"long_name": long_name, "units": "1"})
+            ds[name + "_shell"] = (("n", "t"), lat.shell_average(np.nan_to_num(c)).T,
+                                   {"long_name": "shell average of " + name, "units": "1"})
+        rate = lat.to_centred(np.where(lat.mask, extra["shadow_rate"], np.nan)[None], hermitian=False)[0]
+        rate[K, K] = np.nan
+        ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
     attrs = provenance()
     attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
     attrs["config"] = json.dumps(cfg.as_dict(), sort_keys=True)

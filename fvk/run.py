@@ -19,7 +19,7 @@ import numpy as np
 
 from . import checkpoint as ckpt
 from .config import RunConfig
-from .engine import Divergence, Ensemble
+from .engine import Divergence, Ensemble, stationary_amplitude
 from .noise import DEFAULT_CHUNK
 
 __all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "SerialComm", "world"]
@@ -249,16 +249,35 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     total = allsums.sum(axis=0)                             # fixed order: rank-independent
     S_sel = total / (cfg.realisations * counts[:, None])
     lat = lattice_of(cfg)
-    S = np.zeros((len(lags),) + lat.shape)
-    S[:, ens.sel] = S_sel
-    # ny = 0, nx < 0 mirror nx > 0 (S is even in n)
-    K = lat.K
-    S[:, K + 1:, 0] = S[:, K:0:-1, 0]
+    t = lags * cfg.dt
+    m = ens.m
+
+    def compact(sel_values):
+        S = np.zeros((len(lags),) + lat.shape)
+        S[:, ens.sel] = sel_values
+        # ny = 0, nx < 0 mirror nx > 0 (S is even in n)
+        K = lat.K
+        S[:, K + 1:, 0] = S[:, K:0:-1, 0]
+        return S
+
+    extra = {}
+    if ens.cv:
+        # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
+        S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:])
+        rate = ens.shadow_rate
+        amp2 = stationary_amplitude(lat, rate) ** 2
+        S_exact = amp2[None] * np.exp(-rate[None] * t[:, None, None])
+        S = S_plain - (S_shadow - S_exact)
+        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": rate}
+    else:
+        S = compact(S_sel)
     meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),
             "ranks": int(size), "wall_time_s": float(max(walls)),
             "sampling_interval": float(cfg.sample_every * cfg.dt), "fft_backend": ens.stepper.N.backend
             if ens.stepper.N is not None else "none"}
-    ds, enc = run_dataset(lat, lags * cfg.dt, S, counts, cfg, meta)
+    if ens.cv:
+        meta["cv_beta"] = 1.0
+    ds, enc = run_dataset(lat, t, S, counts, cfg, meta, extra=extra)
     if out:
         write_dataset(ds, out, enc)
         if checkpoint and os.path.exists(checkpoint):
