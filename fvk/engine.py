@@ -151,7 +151,10 @@ class Ensemble:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
         if kind == "sce":
             from . import sce
-            return sce.solve_compact(self.lat, self.cfg.g)
+            rate = sce.solve_compact(self.lat, self.cfg.g)
+            K = self.lat.K
+            rate[K + 1:, 0] = rate[K:0:-1, 0]       # even in n to the bit (the solver's FFTs are not)
+            return rate
         if kind == "bare":
             return np.where(self.lat.mask, self.cfg.g * self.lat.k2.astype(float) ** 2, 0.0)
         raise ValueError(f"unknown rate {kind!r}")

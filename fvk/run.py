@@ -267,7 +267,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
         rate = ens.shadow_rate
         amp2 = stationary_amplitude(lat, rate) ** 2
         S_exact = amp2[None] * np.exp(-rate[None] * t[:, None, None])
-        S = S_plain - (S_shadow - S_exact)
+        S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
         extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": rate}
     else:
         S = compact(S_sel)

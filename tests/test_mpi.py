@@ -19,6 +19,10 @@ RUN = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "1", "--t-burn", "
 LONG = ["--K", "6", "--g", "0.1", "--dt", "2e-4", "--t-total", "4", "--t-burn", "0.2", "--realisations", "2",
         "--seed", "9", "--quiet"]
 
+#: the same runs with the SCE control variate and a stationary start (shadow state in checkpoints)
+CV = ["--control-variate", "sce", "--init", "sce"]
+with_cv = pytest.mark.parametrize("extra", [[], CV], ids=["plain", "cv"])
+
 needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found (pip install mpich)")
 
 
@@ -27,23 +31,27 @@ def mpirun(n, args, **kw):
 
 
 def same(a, b):
+    """Every data variable equal to the bit (S, S_shell, and with a control variate S_plain, S_shadow...)."""
     A, B = xr.open_dataset(a), xr.open_dataset(b)
-    return np.array_equal(A.S.values, B.S.values, equal_nan=True) and \
-        np.array_equal(A.S_shell.values, B.S_shell.values, equal_nan=True)
+    return set(A.data_vars) == set(B.data_vars) and \
+        all(np.array_equal(A[v].values, B[v].values, equal_nan=True) for v in A.data_vars)
 
 
 @pytest.mark.mpi
 @needs_mpi
-def test_rank_invariance_bit_for_bit(tmp_path):
+@with_cv
+def test_rank_invariance_bit_for_bit(tmp_path, extra):
     outs = []
     for n in (1, 2, 3):
         out = tmp_path / f"p{n}.nc"
-        r = mpirun(n, RUN + ["--out", str(out)])
+        r = mpirun(n, RUN + extra + ["--out", str(out)])
         assert r.returncode == 0, r.stderr
         assert xr.open_dataset(out).attrs["ranks"] == n
         outs.append(out)
     serial = tmp_path / "serial.nc"
-    assert subprocess.run(FVK + RUN + ["--out", str(serial)], timeout=300).returncode == 0
+    assert subprocess.run(FVK + RUN + extra + ["--out", str(serial)], timeout=300).returncode == 0
+    if extra:
+        assert "S_shadow" in xr.open_dataset(serial)
     for o in outs:
         assert same(serial, o)
 
@@ -65,18 +73,20 @@ def _wait_for(path, proc, timeout=60):
         time.sleep(0.05)
 
 
-def test_sigkill_then_resume_is_identical(tmp_path):
+@with_cv
+def test_sigkill_then_resume_is_identical(tmp_path, extra):
+    args = LONG + extra
     ref = tmp_path / "ref.nc"
-    assert subprocess.run(FVK + LONG + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
+    assert subprocess.run(FVK + args + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
-    p = subprocess.Popen(FVK + LONG + ["--out", str(out), "--checkpoint-every", "0.3"])
+    p = subprocess.Popen(FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
     _wait_for(ck, p)
     time.sleep(0.5)                                   # an arbitrary moment after a checkpoint
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
     assert not out.exists()
-    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(FVK + args + ["--out", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "resumed from" in r.stderr
     assert same(ref, out)
@@ -98,18 +108,20 @@ def test_sigterm_writes_checkpoint_and_exits_3(tmp_path):
 
 @pytest.mark.mpi
 @needs_mpi
-def test_resume_on_another_rank_count(tmp_path):
+@with_cv
+def test_resume_on_another_rank_count(tmp_path, extra):
+    args = LONG + extra
     ref = tmp_path / "ref.nc"
-    assert subprocess.run(FVK + LONG + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
+    assert subprocess.run(FVK + args + ["--out", str(ref), "--no-checkpoint"], timeout=300).returncode == 0
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
-    p = subprocess.Popen([MPIEXEC, "-n", "2"] + FVK + LONG + ["--out", str(out), "--checkpoint-every", "0.3"])
+    p = subprocess.Popen([MPIEXEC, "-n", "2"] + FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
     _wait_for(ck, p)
     time.sleep(0.4)
     p.send_signal(signal.SIGTERM)                     # mpiexec forwards it to the ranks
     p.wait(timeout=60)
     assert os.path.exists(ck) and not out.exists()
-    r = subprocess.run(FVK + LONG + ["--out", str(out)], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(FVK + args + ["--out", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert same(ref, out)
 

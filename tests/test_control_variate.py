@@ -1,0 +1,142 @@
+"""SCE control variate and stationary starts (model.md §7).
+
+The shadow ζ_n ← E_n ζ_n + σ_n Z_n runs on the simulation's own standard normals Z; its
+moments are exact for any dt, E ζ_n(t0) ζ_{-n}(t0+t) = |n|²/(2Γ_n) e^{−Γ_n t}, so
+S^cv = S^ξ − (S^ζ − S^ζ_exact) is unbiased.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fvk import RunConfig
+from fvk.config import ConfigError
+from fvk.engine import Ensemble, predicted_dt_max
+from fvk.run import run
+
+
+def _run(**kw):
+    return run(RunConfig(**kw).validate(), progress=False, checkpoint=None)
+
+
+def _one_of_each_pair(ds):
+    nx, ny = np.meshgrid(ds.nx.values, ds.ny.values, indexing="ij")
+    one = (ny > 0) | ((ny == 0) & (nx > 0))
+    return one, (nx**2 + ny**2)[one].astype(float)
+
+
+@pytest.mark.parametrize("integrator", ["eem", "etd2"])
+def test_linear_scene_bare_shadow_is_exact(integrator):
+    """Linear scene, shadow at the bare rate, same start: ζ ≡ ξ, so S^cv is the exact OU result."""
+    ds = _run(K=3, g=0.5, dt=2e-3, t_total=2.0, t_burn=0.2, realisations=2, seed=4, scene="linear",
+              integrator=integrator, control_variate="bare", init="bare")
+    assert np.array_equal(ds.S_plain.values, ds.S_shadow.values, equal_nan=True)     # ρ = 1
+    exact = ds.S_shadow_exact.values
+    assert np.array_equal(ds.S.values, exact, equal_nan=True)          # S = (S^ξ − S^ζ) + exact
+    # while the plain estimate carries statistical error of a few per cent
+    assert np.nanmax(np.abs(ds.S_plain.values[..., 0] / exact[..., 0] - 1)) > 1e-3
+    k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.testing.assert_allclose(ds.shadow_rate.values[k2 > 0], 0.5 * k2[k2 > 0] ** 2.0, rtol=1e-15)
+
+
+def test_linear_scene_flat_start_is_not_exact():
+    """Negative control: a flat start (ξ(0) = 0 ≠ ζ(0)) breaks ζ ≡ ξ, the previous test would see it."""
+    ds = _run(K=3, g=0.5, dt=2e-3, t_total=2.0, t_burn=0.0, realisations=2, seed=4, scene="linear",
+              control_variate="bare", init="flat")
+    assert not np.allclose(ds.S.values, ds.S_shadow_exact.values, equal_nan=True, rtol=1e-6)
+
+
+def test_shadow_moments_match_exact_ou():
+    """S^ζ at lags 0 and ~1/Γ_1 within the OU sampling error, every mode.
+
+    For a complex OU mode, Re ζ(t0) ζ*(t0+t) has variance S0²(1+c²)/2 (c = e^{−Γt}); samples dt
+    apart are correlated with ρ ≈ e^{−2Γdt}, so the average over N samples and R realisations has
+    σ = S0 sqrt((1+c²)/2 (1+ρ)/((1−ρ) N R)).  Each |z| < 4.5 and the mean z² within 3 of its
+    standard errors sqrt(2/M) of 1.
+    """
+    K, g, R = 3, 0.1, 2
+    cfg = RunConfig(K=K, g=g, dt=1e-3, t_total=30.0, t_burn=0.0, realisations=R, seed=11,
+                    control_variate="sce", init="sce")
+    ds = _run(**dataclasses.asdict(cfg))
+    one, _ = _one_of_each_pair(ds)
+    lam = ds.shadow_rate.values[one]
+    S0 = ds.S_shadow_exact.values[..., 0][one]
+    zs = []
+    for it in (0, int(np.argmin(np.abs(ds.t.values - 1 / lam.min())))):
+        t = float(ds.t[it])
+        c = np.exp(-lam * t)
+        rho = np.exp(-2 * lam * cfg.dt)
+        sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * R))
+        np.testing.assert_allclose(ds.S_shadow_exact.values[..., it][one], S0 * c, rtol=1e-12)
+        zs.append((ds.S_shadow.values[..., it][one] - S0 * c) / sig)
+    z = np.concatenate(zs)
+    assert np.all(np.abs(z) < 4.5), z
+    assert abs(np.mean(z**2) - 1) < 3 * np.sqrt(2 / len(z)), np.mean(z**2)
+
+
+def test_control_variate_unbiased_and_smaller_spread():
+    """Full scene, 16 seeds: S^cv(0) − S^plain(0) = −(S^ζ − exact) has mean 0 (every shell within 4
+    seed-to-seed standard errors; t with 15 dof, p ≈ 1e-3 per shell), and the control variate's
+    seed-to-seed variance is smaller.  The issue's ρ = 0.89–0.97 means a factor 1/(1−ρ²) = 4.7–16; a
+    ratio of two 16-seed sample variances scatters by ~±50 %, so > 2 at the slowest shell and for the
+    median shell is a > 2σ margin, and a broken shadow (independent noise: ratio ≈ 1/2) fails it.
+    """
+    K, g = 3, 0.1
+    dt = 0.3 * predicted_dt_max(RunConfig(K=K, g=g))
+    cv, plain = [], []
+    for seed in range(16):
+        ds = _run(K=K, g=g, dt=dt, t_total=2.0, t_burn=0.2, realisations=1, seed=seed, control_variate="sce",
+                  init="sce")
+        cv.append(ds.S_shell.values[:, 0])
+        plain.append(ds.S_plain_shell.values[:, 0])
+    cv, plain = np.array(cv), np.array(plain)
+    d = cv - plain
+    z = d.mean(0) / (d.std(0, ddof=1) / np.sqrt(len(d)))
+    assert np.all(np.abs(z) < 4), z
+    ratio = plain.var(0, ddof=1) / cv.var(0, ddof=1)
+    assert ratio[0] > 2 and np.median(ratio) > 2, ratio
+
+
+def test_init_sce_statistics():
+    """--init sce: ξ_n(0) complex Gaussian with E|ξ_n|² = |n|²/(2Γ_n): |ξ|² is exponential, so the mean
+    over R realisations has σ = S0/sqrt(R); every mode within 4.5σ, mean z² within 3 s.e. of 1.
+    Hermitian column and ξ_0 = 0 exact; with the shadow at the same rate ζ(0) = ξ(0) to the bit."""
+    R = 800
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=1.0, t_burn=0.0, realisations=R, init="sce",
+                    control_variate="sce", scene="linear").validate()
+    ens = Ensemble(cfg, range(R))
+    lat = ens.lat
+    assert np.array_equal(ens.xi, ens.zeta)
+    xi = ens.xi
+    K = lat.K
+    assert np.all(xi[:, 0, 0] == 0)
+    assert np.array_equal(xi[:, K + 1:, 0], np.conj(xi[:, K:0:-1, 0]))
+    S0 = lat.k2[ens.sel] / (2 * ens.rate("sce")[ens.sel])
+    z = (np.mean(np.abs(xi[:, ens.sel]) ** 2, axis=0) - S0) / (S0 / np.sqrt(R))
+    assert np.all(np.abs(z) < 4.5), z
+    assert abs(np.mean(z**2) - 1) < 3 * np.sqrt(2 / len(z))
+    # the draw is realisation-wise: realisation 5 alone equals realisation 5 of the batch
+    alone = Ensemble(cfg, [5])
+    assert np.array_equal(alone.xi[0], xi[5])
+
+
+def test_single_precision_with_control_variate():
+    ds = _run(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=2, precision="single",
+              control_variate="sce", init="sce")
+    assert np.all(np.isfinite(ds.S_shell.values)) and np.all(np.isfinite(ds.S_plain_shell.values))
+    assert ds.attrs["cv_beta"] == 1.0
+
+
+@pytest.mark.parametrize("opts, option", [
+    ({"control_variate": "yes"}, "--control-variate"),
+    ({"init": "stationary"}, "--init"),
+    ({"init": "sce", "init_amplitude": 1.0}, "--init-amplitude"),
+    ({"control_variate": "bare", "g": 0.0}, "--control-variate"),
+    ({"init": "bare", "g": 0.0}, "--init"),
+])
+def test_bad_options_refused(opts, option):
+    with pytest.raises(ConfigError) as e:
+        RunConfig.from_options(opts)
+    assert e.value.option == option
