@@ -14,6 +14,13 @@ error:
                realisations: 8}
   # single (float32) against double precision on the same noise
   precision: {K: 10, dt: 2.0e-5, integrator: eem, t_total: 2.5, t_burn: 0.5, realisations: 4}
+  # SCE control variate (fvk/cvstudy.py): block means of one ensemble per (K, g), stationary start.
+  # K = 10 blocks are 2.2 slowest correlation times long (independent); K = 20 blocks are short
+  # (0.1 of it: the ratio of short-time averages), sized for a 2-core machine (~20 min)
+  cv:
+    cases:
+      - {K: 10, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.3, block: 0.5, blocks: 16, realisations: 2}
+      - {K: 20, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.02, block: 0.02, blocks: 16, realisations: 2}
 stability:
   g: [0, 1, 100, 10000]
   K: [4, 10, 20, 40]

@@ -122,16 +122,22 @@ class MultiTau:
 
         Partial blocks are included without changing the correlator's state.
         """
-        acc, count = self.acc.copy(), self.count.copy()
-        for k in range(self.L):
-            self._flush(k, acc[k], count[k])
-        lag = self.lags()
+        lag, acc, count = self.totals()
         use = (lag >= 0) & (count > 0)
         order = np.argsort(lag[use], kind="stable")
         lags = lag[use][order]
         sums = acc[use][order]                                       # (Q, R, 2m)
         sums = sums.reshape(len(lags), self.R, self.m, 2).sum(-1)    # Re(a conj b)
         return lags, np.moveaxis(sums, 1, 0), count[use][order]
+
+    def totals(self):
+        """(lags (L, p), sums (L, p, R, w), counts (L, p)) over every (level, lag) slot, partial
+        blocks included, the correlator's state unchanged (differences of two calls are the sums
+        over the samples in between)."""
+        acc, count = self.acc.copy(), self.count.copy()
+        for k in range(self.L):
+            self._flush(k, acc[k], count[k])
+        return self.lags(), acc, count
 
     # ------------------------------------------------------------------ checkpoints
     def get_state(self) -> dict:

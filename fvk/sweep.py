@@ -14,6 +14,8 @@ __all__ = ["merge_runs", "fit_sweep"]
 
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config")
+#: shell-averaged fields of runs with a control variate, merged beside S
+CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact")
 
 
 def merge_runs(paths):
@@ -41,9 +43,11 @@ def merge_runs(paths):
     seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
     if len(runs) != len(gs) * len(seeds):
         raise ValueError(f"{len(runs)} runs do not fill the grid of {len(gs)} g x {len(seeds)} seeds")
+    cv = [v for v in CV_SHELL if v + "_shell" in runs[0]]
     pieces = []
     for ds in runs:
-        d = ds[["S_shell", "S"]].rename({"S_shell": "S", "S": "S_mode"})
+        d = ds[["S_shell", "S"] + [v + "_shell" for v in cv]].rename(
+            {"S_shell": "S", "S": "S_mode", **{v + "_shell": v for v in cv}})
         d = d.expand_dims(g=[float(ds.attrs["g"])], seed=[int(ds.attrs["seed"])])
         for k in ("wall_time_s", "steps", "ranks"):
             d[k] = (("g", "seed"), np.array([[ds.attrs[k]]]))
@@ -54,6 +58,10 @@ def merge_runs(paths):
                              join="exact")
     m["S"].attrs = {"long_name": "shell-averaged dynamic structure factor S(|n|, t)", "units": "1"}
     m["S_mode"].attrs = {"long_name": "per-mode dynamic structure factor S_n(t)", "units": "1"}
+    for v in cv:
+        m[v].attrs = {"long_name": "shell average of " + runs[0][v].attrs["long_name"], "units": "1"}
+    if cv:
+        m["S"].attrs["long_name"] += ", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact)"
     m["wall_time_s"].attrs = {"long_name": "wall time of the stepping loop", "units": "s"}
     m["steps"].attrs = {"long_name": "time steps taken", "units": "1"}
     m["ranks"].attrs = {"long_name": "MPI ranks of the run", "units": "1"}
@@ -108,11 +116,12 @@ def fit_sweep(merged, theory: dict):
             raise ValueError(f"no theory file for g = {g}")
         shell = th["gamma_shell"].reindex(n=n, method="nearest", tolerance=1e-9)
         gsce[i] = shell.values
-    C = np.full(len(gs), np.nan)
-    C_err = np.full(len(gs), np.nan)
-    chi2 = np.full(len(gs), np.nan)
+    n_upper = n_max * analysis.PAPER_WINDOW
+    Cfit = np.full((2, 3, len(gs)), np.nan)                  # (paper window, all shells) x (C, err, chi2)
     for i, g in enumerate(gs):
-        C[i], C_err[i], chi2[i] = analysis.fit_C(n, dyn[i], dyn_err[i], n_max, sce.A_series(float(g)))
+        A = sce.A_series(float(g))
+        Cfit[0, :, i] = analysis.fit_C(n, dyn[i], dyn_err[i], n_max, A, n_upper=n_upper)
+        Cfit[1, :, i] = analysis.fit_C(n, dyn[i], dyn_err[i], n_max, A)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = stat / dyn
         ratio_err = np.abs(ratio) * np.sqrt((stat_err / stat) ** 2 + (dyn_err / dyn) ** 2)
@@ -130,15 +139,57 @@ def fit_sweep(merged, theory: dict):
             "ratio_stat_dyn": (("g", "n"), ratio, {**u, "long_name": "gamma_stat / gamma_dyn"}),
             "ratio_stat_dyn_err": (("g", "n"), ratio_err, {**u, "long_name": "standard error of ratio_stat_dyn"}),
             "ratio_dyn_sce": (("g", "n"), dyn_sce, {**u, "long_name": "gamma_dyn / gamma_sce"}),
-            "C": (("g",), C, {**u, "long_name": "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A(g) - ln(n/n_max))"}),
-            "C_err": (("g",), C_err, {**u, "long_name": "standard error of C"}),
-            "C_chi2": (("g",), chi2, {**u, "long_name": "chi^2 per degree of freedom of the C fit"}),
+            "C": (("g",), Cfit[0, 0], {**u, "long_name": "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A(g) - ln(n/n_max))",
+                                       "window": f"n <= n_max/4 = {n_upper:.4g} (the range of the paper's Fig. 2)",
+                                       "comment": "A(g) from the paper's series, only C fitted; weights 1/gamma_dyn_err^2"}),
+            "C_err": (("g",), Cfit[0, 1], {**u, "long_name": "standard error of C (scaled by sqrt(chi2/dof) if > 1)"}),
+            "C_chi2": (("g",), Cfit[0, 2], {**u, "long_name": "chi^2 per degree of freedom of the C fit"}),
+            "C_all": (("g",), Cfit[1, 0], {**u, "long_name": "C fitted over all shells (error-weighted)",
+                                           "window": "all shells with a finite gamma_dyn"}),
+            "C_all_err": (("g",), Cfit[1, 1], {**u, "long_name": "standard error of C_all"}),
+            "C_all_chi2": (("g",), Cfit[1, 2], {**u, "long_name": "chi^2 per degree of freedom of the C_all fit"}),
             "A_paper": (("g",), np.array([sce.A_series(float(g)) for g in gs]), {**u, "long_name": "A(g) series"}),
         },
         coords={"g": merged["g"], "n": merged["n"]},
     )
+    if "S_plain" in merged:
+        _add_cv_fits(ds, merged, t, n, sem)
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square")})
     enc = {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
     return ds, enc
+
+
+def _add_cv_fits(ds, merged, t, n, sem):
+    """With a control variate: the plain estimator's fits, and the optimal-β estimate across seeds
+    with jackknife errors (leave one seed out, β re-estimated each time)."""
+    u = {"units": "1"}
+    order = ("g", "seed", "n", "t")
+    P = merged["S_plain"].transpose(*order).values
+    Z = merged["S_shadow"].transpose(*order).values
+    X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
+    per_dyn, per_stat = analysis.fit_decay(t, P), analysis.gamma_stat(n, P[..., 0])
+    Pm = P.mean(axis=1)
+    ds["gamma_dyn_plain"] = (("g", "n"), analysis.fit_decay(t, Pm),
+                             {**u, "long_name": "gamma_dyn from the plain estimate S_plain"})
+    ds["gamma_dyn_plain_err"] = (("g", "n"), sem(per_dyn), {**u, "long_name": "seed-to-seed standard error"})
+    ds["gamma_stat_plain"] = (("g", "n"), analysis.gamma_stat(n, Pm[..., 0]),
+                              {**u, "long_name": "gamma_stat from the plain estimate S_plain"})
+    ds["gamma_stat_plain_err"] = (("g", "n"), sem(per_stat), {**u, "long_name": "seed-to-seed standard error"})
+    est, reps, beta = analysis.cv_optimal(P, Z, X)
+    N = P.shape[1]
+    if N < 3:
+        return
+    dyn = analysis.fit_decay(t, est)
+    stat = analysis.gamma_stat(n, est[..., 0])
+    dyn_r = np.array([analysis.fit_decay(t, r) for r in reps])
+    stat_r = np.array([analysis.gamma_stat(n, r[..., 0]) for r in reps])
+    ds["gamma_dyn_optbeta"] = (("g", "n"), dyn, {**u, "long_name": "gamma_dyn with the optimal beta across seeds"})
+    ds["gamma_dyn_optbeta_err"] = (("g", "n"), analysis.jackknife_error(dyn_r),
+                                   {**u, "long_name": "jackknife (leave one seed out) error of gamma_dyn_optbeta"})
+    ds["gamma_stat_optbeta"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat with the optimal beta across seeds"})
+    ds["gamma_stat_optbeta_err"] = (("g", "n"), analysis.jackknife_error(stat_r),
+                                    {**u, "long_name": "jackknife (leave one seed out) error of gamma_stat_optbeta"})
+    ds["cv_beta_opt"] = (("g", "n"), beta[..., 0],
+                         {**u, "long_name": "optimal beta of S(0): Cov(S_plain, S_shadow)/Var(S_shadow) over seeds"})

@@ -1,0 +1,166 @@
+"""Fits on synthetic merged data with known answers: Γ^dyn, Γ^stat, their seed-to-seed errors, C,
+the control-variate fields and the shell average."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from fvk import analysis, sce
+from fvk.lattice import Lattice
+from fvk.sweep import fit_sweep
+
+K = 6
+N_MAX = K * math.sqrt(2)
+C0 = 0.8
+
+
+def _truth(g):
+    """Γ_n following the paper's fit form exactly, and n."""
+    lat = Lattice(K)
+    n = lat.shells()[0]
+    x = n / N_MAX
+    return n, C0 * N_MAX**4 * x**4 * np.sqrt(sce.A_series(g) - np.log(x))
+
+
+def _merged(gs, seeds, s_rate, s_amp, rng, t=None, cv=False):
+    """Merged-like dataset: per seed S = S0 (1+δ) exp(−Γ (1+ε) t), ε ~ N(0, s_rate²), δ ~ N(0, s_amp²).
+
+    With a control variate: S_shadow = S0' (1 + δ') exp(−Γ' t) with δ' = 0.9 δ + small, S_plain the
+    seed data, S = S_plain − (S_shadow − exact)."""
+    t = np.concatenate([[0.0], np.geomspace(1e-6, 2.0, 120)]) if t is None else t   # multi-tau-like lags
+    n, gam0 = _truth(0.0)
+    shape = (len(gs), len(seeds), len(n), len(t))
+    S = np.zeros(shape)
+    Z = np.zeros(shape)
+    X = np.zeros(shape)
+    for i, g in enumerate(gs):
+        n, gam = _truth(g)
+        S0 = n**2 / (2 * gam)                                # Γ^stat = Γ^dyn
+        eps = rng.normal(0, s_rate, (len(seeds), len(n)))
+        dlt = rng.normal(0, s_amp, (len(seeds), len(n)))
+        S[i] = (S0 * (1 + dlt))[..., None] * np.exp(-(gam * (1 + eps))[..., None] * t)
+        gz = 1.15 * gam
+        ex = (n**2 / (2 * gz))[:, None] * np.exp(-gz[:, None] * t)
+        dz = 0.95 * dlt + rng.normal(0, 0.1 * s_amp, dlt.shape)
+        Z[i] = (1 + dz)[..., None] * ex
+        X[i] = ex
+    coords = {"g": gs, "seed": seeds, "n": n, "t": t}
+    dims = ("g", "seed", "n", "t")
+    ds = xr.Dataset({"S": (dims, S)}, coords=coords, attrs={"K": K, "n_max_lattice": N_MAX, "cutoff": "square"})
+    if cv:
+        ds["S_plain"] = (dims, S)
+        ds["S_shadow"] = (dims, Z)
+        ds["S_shadow_exact"] = (dims, X)
+        ds["S"] = (dims, S - (Z - X))
+    return ds
+
+
+def _theory(gs):
+    out = {}
+    for g in gs:
+        n, gam = _truth(g)
+        out[g] = xr.Dataset({"gamma_shell": (("n",), gam)}, coords={"n": n})
+    return out
+
+
+def test_fits_recover_known_rates_and_errors():
+    """40 seeds, 2 % rate and 3 % amplitude scatter: Γ^dyn and Γ^stat within 4 standard errors of the
+    truth; the seed-to-seed errors within [0.6, 1.4] of Γ s/√N (the sample standard deviation of 40
+    seeds scatters by 1/√78 = 11 %, so this is a ±3.5σ band); a 20 % bias would sit 60σ out."""
+    rng = np.random.default_rng(7)
+    gs, seeds = [0.0, 0.1], list(range(40))
+    m = _merged(gs, seeds, 0.02, 0.03, rng)
+    f, _ = fit_sweep(m, _theory(gs))
+    for g in gs:
+        n, gam = _truth(g)
+        d = f.sel(g=g)
+        ok = np.isfinite(d.gamma_dyn.values)
+        assert ok.all()
+        z_dyn = (d.gamma_dyn.values - gam)[ok] / d.gamma_dyn_err.values[ok]
+        assert np.all(np.abs(z_dyn) < 4), z_dyn
+        ratio = d.gamma_dyn_err.values[ok] / (gam[ok] * 0.02 / math.sqrt(40))
+        assert np.all((ratio > 0.6) & (ratio < 1.4)), ratio
+        # Γ^stat = n²/(2 S0 (1+δ)): relative error ≈ s_amp/√N
+        z_stat = (d.gamma_stat.values - gam) / d.gamma_stat_err.values
+        assert np.all(np.abs(z_stat) < 4), z_stat
+        ratio = d.gamma_stat_err.values / (gam * 0.03 / math.sqrt(40))
+        assert np.all((ratio > 0.6) & (ratio < 1.4)), ratio
+        np.testing.assert_allclose(d.ratio_dyn_sce.values[ok], 1, atol=4 * 0.02 / math.sqrt(40) * 2)
+
+
+def test_C_fit_paper_window_and_all_shells():
+    """Γ of the fit form with C0: C within 4 σ of C0 in the paper's window (n <= n_max/4) and over all
+    shells, χ²/dof finite and O(1); the window attribute names n_max/4."""
+    rng = np.random.default_rng(8)
+    gs = [0.1, 1.0]
+    m = _merged(gs, list(range(20)), 0.02, 0.02, rng)
+    f, _ = fit_sweep(m, _theory(gs))
+    for g in gs:
+        d = f.sel(g=g)
+        assert abs(float(d.C) - C0) < 4 * float(d.C_err), (float(d.C), float(d.C_err))
+        assert abs(float(d.C_all) - C0) < 4 * float(d.C_all_err)
+        assert 0.1 < float(d.C_chi2) < 4 and 0.1 < float(d.C_all_chi2) < 4
+    assert "n_max/4" in f.C.attrs["window"]
+    # the window matters: a rate that is C0 in the window and 2 C0 above it
+    n, gam = _truth(0.1)
+    wrong = np.where(n <= N_MAX / 4, gam, 2 * gam)
+    err = 0.01 * gam
+    C_win = analysis.fit_C(n, wrong, err, N_MAX, sce.A_series(0.1), n_upper=N_MAX / 4)[0]
+    C_all = analysis.fit_C(n, wrong, err, N_MAX, sce.A_series(0.1))[0]
+    assert abs(C_win - C0) < 1e-9 and C_all > 1.5 * C0
+
+
+def test_control_variate_fits_and_optimal_beta():
+    """With a shadow that tracks the amplitude noise (correlation ≈ 0.99), Γ^stat from the
+    control-variate S is within 4 σ of the truth and its seed-to-seed error several times smaller
+    than the plain one; the optimal β (true value ≈ 1/0.95 · 1.15 / 1 ≈ 1.2 here) gives an error no
+    larger than β = 1, with a jackknife error; the plain fields are kept."""
+    rng = np.random.default_rng(9)
+    gs = [0.1]
+    m = _merged(gs, list(range(12)), 0.0, 0.05, rng, cv=True)
+    f, _ = fit_sweep(m, _theory(gs))
+    d = f.sel(g=0.1)
+    _, gam = _truth(0.1)
+    for v in ("gamma_stat", "gamma_stat_plain", "gamma_stat_optbeta"):
+        z = (d[v].values - gam) / d[v + "_err"].values
+        assert np.all(np.abs(z) < 4), (v, z)
+    assert np.median(d.gamma_stat_plain_err.values / d.gamma_stat_err.values) > 3
+    assert np.median(d.gamma_stat_optbeta_err.values) <= 1.1 * np.median(d.gamma_stat_err.values)
+    beta = d.cv_beta_opt.values
+    assert np.all((beta > 0.9) & (beta < 1.5)), beta
+
+
+def test_cv_optimal_against_direct_formula():
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(1, 8, 5))
+    Z = 0.5 * P + rng.normal(scale=0.1, size=P.shape)
+    X = np.zeros((1, 5))
+    est, reps, beta = analysis.cv_optimal(P, Z, X)
+    for j in range(5):
+        p, z = P[0, :, j], Z[0, :, j]
+        b = np.cov(p, z)[0, 1] / np.var(z, ddof=1)
+        assert beta[0, j] == pytest.approx(b, rel=1e-12)
+        assert est[0, j] == pytest.approx(p.mean() - b * z.mean(), rel=1e-12)
+        p1, z1 = np.delete(p, 2), np.delete(z, 2)
+        b1 = np.cov(p1, z1)[0, 1] / np.var(z1, ddof=1)
+        assert reps[2, 0, j] == pytest.approx(p1.mean() - b1 * z1.mean(), rel=1e-12)
+
+
+def test_shell_average_is_mode_count_weighted():
+    """Against a direct average over the full centred plane (each ±n counted, ny = 0 column too)."""
+    rng = np.random.default_rng(1)
+    for lat in (Lattice(5), Lattice(5, cutoff="disk", n_max=4.5)):
+        full = rng.normal(size=(2 * lat.K + 1, 2 * lat.K + 1))
+        full = 0.5 * (full + full[::-1, ::-1])                  # even in n, as S_n is
+        compact = lat.to_compact(full)
+        n, _, counts = lat.shells()
+        got = lat.shell_average(np.where(lat.mask, compact, 0.0))
+        r = np.arange(-lat.K, lat.K + 1)
+        k2 = r[:, None] ** 2 + r[None, :] ** 2
+        inside = (k2 > 0) & (k2 <= (lat.n_max**2 if lat.cutoff == "disk" else 2 * lat.K**2) + 1e-9)
+        for s, nn in enumerate(n):
+            sel = inside & (k2 == round(nn**2))
+            assert counts[s] == sel.sum()
+            assert got[s] == pytest.approx(full[sel].mean(), rel=1e-12)
