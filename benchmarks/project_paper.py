@@ -1,100 +1,213 @@
-"""Project the wall time of the paper-scale sweep (config/paper.yaml) from step times measured here.
+"""Error budget and wall time of the paper-scale sweep: the paper's own budget against a configuration.
 
-    python benchmarks/project_paper.py [--cores 2] [--steps 400] [--repeat 5]
+    python benchmarks/project_paper.py [--config config/paper.yaml] [--derive] [--cores 2]
 
-Measures, in this process, the median CPU time per realisation-step at the paper's K for each
-registered integrator (R = the paper's realisations per run, and R = 8 batched), then prints the
-projection  runs × steps per run × realisations × cost / cores  for
-  (a) the paper's own choice (its integrator and dt),
-  (b) each integrator at 70 % of its predicted stability limit (the largest dt safe in long runs),
-  (c) the studies' recommendation, if results/studies/error_vs_runtime.nc exists,
-with every input printed.  Also measures the peak resident memory of a K = 20, R = 8 run at two
-run lengths (it must not grow with the run length).
+Reference ("paper"): 10 seeds x 1e7 steps of eem at dt = 1e-6 per g, one realisation each, plain
+estimator, flat start, all 10 time units measured (the paper states no burn-in; counting none is
+the reading most favourable to the paper).  For every shell n <= n_max/4 of K = 20 it prints the
+relative statistical error and the time-step (+ burn-in) bias of S(0) (= those of Γ^stat) for the
+reference and for ``--config``, from the studies' measured numbers (fvk/budget.py says how):
+
+* results/studies/control_variate.nc — variance constants v (plain and control variate) per shell;
+  at K = 20 its blocks are short, so for shells whose block is under 4 correlation times the K = 10
+  value at the same |n| is used, scaled by Γ_SCE(K=10)/Γ_SCE(K=20);
+* results/studies/error_vs_runtime.nc — time-step bias per shell and integrator (g = 0.1);
+* results/studies/burnin.nc — the start's deficit b0 per shell (1 for a flat start).
+
+The step costs (CPU s per realisation-step, with and without the shadow) are measured here, in
+this process.  ``--derive`` searches integrators, time steps and burn-ins for the cheapest
+configuration whose error is no larger than the reference's at every shell and prints it as YAML.
+The last line is ``projected wall time on N cores: X h`` for ``--config``.
 """
 
 import argparse
+import math
 import os
-import resource
-import subprocess
 import sys
 
+import numpy as np
+import xarray as xr
 import yaml
 
-from fvk import RunConfig
+from fvk import RunConfig, budget
 from fvk.engine import predicted_dt_max
-from fvk.integrators import REGISTRY
+from fvk.lattice import Lattice
+from fvk.sce import solve
 from fvk.studies import step_cost
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STUDIES = os.path.join(ROOT, "results", "studies")
+K = 20
+PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_meas": 10.0, "t_burn": 0.0,
+         "control_variate": "none", "init": "flat"}
 
 
-def cost(K, integrator, R, steps, repeat, precision="double"):
-    return step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=R, integrator=integrator, precision=precision),
-                     steps, repeat)
+def shell_gamma(K, g):
+    lat = Lattice(K)
+    n, index, _ = lat.shells()
+    gam = solve(K, g).values          # centred
+    r = np.arange(-K, K + 1)
+    k2 = r[:, None] ** 2 + r[None, :] ** 2
+    return np.asarray(n), np.array([np.nanmean(gam[k2 == round(x * x)]) for x in n])
 
 
-def peak_rss(steps):
-    code = ("import resource; from fvk import RunConfig; from fvk.run import run; "
-            f"run(RunConfig(K=20, g=0.1, dt=1e-6, t_total={steps}e-6, t_burn=0, realisations=8), progress=False, "
-            "checkpoint=None); print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env=dict(os.environ, PYTHONPATH=ROOT))
-    return int(out.stdout.split()[-1]) / 1024
+def variance_table(cv, g, n20, gam20):
+    """Relative variance constants v/S0² (plain, cv) per K = 20 shell, and where each came from."""
+    d20 = cv.sel(K=20, g=g)
+    d10 = cv.sel(K=10, g=g)
+    n10 = d10.n.values
+    _, gam10 = shell_gamma(10, g)
+    block20 = float(d20.block)
+    out = {"plain": np.full(len(n20), np.nan), "cv": np.full(len(n20), np.nan), "source": []}
+    for s, n in enumerate(n20):
+        S0 = float(d20.S0.values[s])
+        if block20 * 2 * gam20[s] >= 4:
+            out["plain"][s] = float(d20.v_plain.values[s]) / S0**2
+            out["cv"][s] = float(d20.v_cv.values[s]) / S0**2
+            out["source"].append("K=20")
+        else:
+            j = int(np.nanargmin(np.abs(n10 - n)))
+            scale = gam10[j] / gam20[s]
+            S10 = float(d10.S0.values[j])
+            out["plain"][s] = float(d10.v_plain.values[j]) / S10**2 * scale
+            out["cv"][s] = float(d10.v_cv.values[j]) / S10**2 * scale
+            out["source"].append("K=10")
+    return out
 
 
-def hours(runs, steps, R, c, cores):
-    return runs * steps * R * c / cores / 3600
+def bias_table(err, integrator, dt, n20, conservative):
+    d = err.sel(K=20, integrator=integrator)
+    nn = d.n.values if "K" not in d.n.dims else err.n.sel(K=20).values
+    S = int(np.sum(np.isfinite(nn)))
+    val = np.abs(d.S0.values[:, :S])
+    rel = d.S0_bias.values[:, :S] / val
+    rel_err = d.S0_bias_err.values[:, :S] / val
+    b = budget.bias_at(dt, d.dt.values, rel, rel_err, float(d.S0_order), conservative)
+    return np.interp(n20, nn[:S], b)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default=os.path.join(ROOT, "config", "paper.yaml"))
+    ap.add_argument("--studies", default=STUDIES, help="folder with control_variate.nc, error_vs_runtime.nc, burnin.nc")
     ap.add_argument("--cores", type=int, default=2)
-    ap.add_argument("--steps", type=int, default=400)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--no-memory", action="store_true")
+    ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
+    ap.add_argument("--derive", action="store_true", help="search for the cheapest configuration")
     a = ap.parse_args()
     with open(a.config) as fh:
         p = yaml.safe_load(fh)
-    K, R, dt, T = int(p["K"]), int(p["realisations"]), float(p["dt"]), float(p["t_total"])
-    runs = len(p["g"]) * (p["seeds"] if isinstance(p["seeds"], int) else len(p["seeds"]))
-    print(f"paper sweep: {runs} runs x {T / dt:.3g} steps x {R} realisation(s), K = {K}, {a.cores} cores")
-    print(f"{'integrator':10s} {'R=' + str(R) + ' us':>10s} {'R=8 us':>10s}  per realisation-step (CPU, median)")
+    try:
+        cv = xr.open_dataset(os.path.join(a.studies, "control_variate.nc"))
+        err = xr.open_dataset(os.path.join(a.studies, "error_vs_runtime.nc"))
+    except OSError as e:
+        sys.exit(f"project_paper: {e}; run `python -m fvk.studies cv|error --out {a.studies}/...` first")
+    bpath = os.path.join(a.studies, "burnin.nc")
+    burn = xr.open_dataset(bpath) if os.path.exists(bpath) else None
+    gs = [float(g) for g in cv.g.values]
+    n_seeds = len(p["g"]) * (p["seeds"] if isinstance(p["seeds"], int) else len(p["seeds"]))
+    runs = n_seeds
+    lat = Lattice(K)
+    n20_all = np.asarray(lat.shells()[0])
+    win = n20_all <= lat.n_max / 4 * (1 + 1e-12)
+    n20 = n20_all[win]
+
+    # step costs, measured here
     costs = {}
-    for name in REGISTRY:
-        costs[name] = (cost(K, name, R, a.steps, a.repeat), cost(K, name, 8, a.steps // 2, a.repeat))
-        print(f"{name:10s} {costs[name][0] * 1e6:10.1f} {costs[name][1] * 1e6:10.1f}")
-    single = cost(K, p["integrator"], R, a.steps, a.repeat, precision="single")
-    print(f"{p['integrator'] + ' single':10s} {single * 1e6:10.1f}             (precision: single)")
-    c_paper = costs[p["integrator"]][0]
-    print(f"\n(a) paper's choice: {p['integrator']}, dt = {dt:g}: {hours(runs, T / dt, R, c_paper, a.cores):.1f} h "
-          f"(= {runs} x {T / dt:.3g} x {R} x {c_paper * 1e6:.0f} us / {a.cores})")
-    print(f"    same with precision: single: {hours(runs, T / dt, R, single, a.cores):.1f} h")
-    print("(b) at 70 % of each integrator's predicted limit at the largest g (the stiffest case is g = 0):")
-    for name in REGISTRY:
-        lim = min(predicted_dt_max(RunConfig(K=K, g=float(g), dt=1.0, t_total=2.0, t_burn=0.0, integrator=name))
-                  for g in p["g"])
-        d = 0.7 * lim
-        print(f"    {name:8s} dt = {d:.3g} (limit {lim:.3g}): {hours(runs, T / d, R, costs[name][0], a.cores):.1f} h")
-    f = os.path.join(ROOT, "results", "studies", "error_vs_runtime.nc")
-    if os.path.exists(f):
-        import xarray as xr
+    for integ in ("eem", "etd2", "eem-sce"):
+        for cvk in ("none", "sce"):
+            for prec in ("double", "single"):
+                if prec == "single" and integ != "eem":
+                    continue
+                cfg = RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=integ, control_variate=cvk,
+                                precision=prec)
+                costs[(integ, cvk, prec)] = step_cost(cfg, a.steps, 5)
+    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process):")
+    for k, c in costs.items():
+        print(f"  {k[0]:8s} control_variate={k[1]:4s} {k[2]:6s}: {c * 1e6:7.1f}")
 
-        from fvk.studies import recommend
+    def b0_for(init, g):
+        if init == "flat":
+            return np.ones(len(n20))
+        if burn is None or init not in burn.init.values:
+            return np.full(len(n20), 0.25)                   # documented fallback: a 25 % deficit
+        d = burn.sel(init=init)
+        late = d.S0.isel(t=slice(len(d.t) // 2, None)).mean("t").values
+        first = d.S0.isel(t=0).values
+        return np.interp(n20, d.n.values, np.abs(first / late - 1))
 
-        with xr.open_dataset(f) as ds:
-            for r in recommend(ds):
-                if r.get("integrator") and r["K"] == K:
-                    print(f"(c) studies' recommendation at K = {K} (1 % bias): {r['integrator']}, dt = {r['dt']:.3g}: "
-                          f"{hours(runs, T / r['dt'], R, costs[r['integrator']][0], a.cores):.1f} h")
-    target = 4.0
-    need = runs * T * R * c_paper / a.cores / 3600 / target
-    print(f"\n4 h would need dt >= {need:.3g} with {p['integrator']} at {c_paper * 1e6:.0f} us per step, or "
-          f"{c_paper * 1e6 * target / hours(runs, T / dt, R, c_paper, a.cores):.0f} us per step at the paper's dt")
-    if not a.no_memory:
-        m1, m2 = peak_rss(2000), peak_rss(8000)
-        print(f"\npeak RSS, K = 20, R = 8: {m1:.0f} MB after 2000 steps, {m2:.0f} MB after 8000 steps")
-    print(f"(this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB)")
+    cfg_over = {"integrator": p["integrator"], "dt": float(p["dt"]), "seeds": int(p["seeds"]),
+                "realisations": int(p["realisations"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
+                "t_burn": float(p["t_burn"]), "control_variate": p.get("control_variate", "none"),
+                "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
+    worst_ratio = 0.0
+    derived = []
+    for g in gs:
+        n_, gam_all = shell_gamma(K, g)
+        gam = gam_all[win]
+        vt = variance_table(cv, g, n20_all, gam_all)
+        v_plain, v_cv = vt["plain"][win], vt["cv"][win]
+        ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n20, conservative=False)
+        st_p, bi_p, tot_p = budget.errors(v_plain, 1.0, gam, ref_b, b0_for("flat", g), PAPER["seeds"], 1,
+                                          PAPER["t_meas"], PAPER["t_burn"])
+        c = cfg_over
+        v = v_cv if c["control_variate"] != "none" else v_plain
+        bb = bias_table(err, c["integrator"], c["dt"], n20, conservative=True)
+        st_c, bi_c, tot_c = budget.errors(v, 1.0, gam, bb, b0_for(c["init"], g), c["seeds"], c["realisations"],
+                                          c["t_meas"], c["t_burn"])
+        print(f"\ng = {g:g}: relative error of S(0) = Γstat per shell n <= n_max/4, in % "
+              f"(stat | bias incl. burn-in | total)")
+        print(f"{'n':>6s} {'v from':>6s} | {'paper stat':>10s} {'bias':>6s} {'total':>6s} | "
+              f"{'config stat':>11s} {'bias':>6s} {'total':>6s} | ratio")
+        for s in range(len(n20)):
+            r = tot_c[s] / tot_p[s]
+            print(f"{n20[s]:6.3f} {vt['source'][np.nonzero(win)[0][s]]:>6s} | {100 * st_p[s]:10.3f} "
+                  f"{100 * bi_p[s]:6.3f} {100 * tot_p[s]:6.3f} | {100 * st_c[s]:11.3f} {100 * bi_c[s]:6.3f} "
+                  f"{100 * tot_c[s]:6.3f} | {r:5.2f}")
+        worst_ratio = max(worst_ratio, float(np.max(tot_c / tot_p)))
+        if a.derive:
+            cands = []
+            for integ in ("eem", "etd2", "eem-sce"):
+                lim = min(predicted_dt_max(RunConfig(K=K, g=float(gg), integrator=integ)) for gg in p["g"])
+                for frac in (0.2, 0.3, 0.4, 0.5, 0.6, 0.7):
+                    dt = frac * lim
+                    for prec in ("double", "single") if integ == "eem" else ("double",):
+                        cands.append({"integrator": integ, "dt": dt, "precision": prec,
+                                      "v": v_cv, "bias": bias_table(err, integ, dt, n20, conservative=True),
+                                      "step_cost": costs[(integ, "sce", prec)]})
+            best, _ = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g), int(p["seeds"]), 1,
+                                      (0.25, 0.5, 0.75, 1.0), runs, a.cores)
+            derived.append((g, best))
+    if a.derive:
+        print("\ncheapest configuration per g (control_variate: sce, init: sce):")
+        for g, b in derived:
+            if b is None:
+                print(f"  g = {g:g}: none of the candidates reaches the paper's error")
+            else:
+                print(f"  g = {g:g}: {b['integrator']} {b['precision']} dt = {b['dt']:.3g}, t_burn = {b['t_burn']}, "
+                      f"t_meas = {b['t_meas']:.3g} per seed -> {b['hours']:.2f} h")
+        ok = [b for _, b in derived if b is not None]
+        if len(ok) == len(derived):
+            # one configuration for all g: the longest t_meas at the smallest dt among the winners
+            pick = min(ok, key=lambda b: b["dt"])
+            T = max(b["t_meas"] for b in ok)
+            tb = max(b["t_burn"] for b in ok)
+            print("\nsuggested config (one setting for every g):")
+            print(yaml.safe_dump({"integrator": pick["integrator"], "precision": pick["precision"],
+                                  "dt": float(f"{pick['dt']:.3g}"), "t_burn": tb,
+                                  "t_total": float(f"{tb + T:.3g}"), "control_variate": "sce", "init": "sce"},
+                                 sort_keys=False))
+    steps = (cfg_over["t_meas"] + cfg_over["t_burn"]) / cfg_over["dt"]
+    cost = costs.get((cfg_over["integrator"], "sce" if cfg_over["control_variate"] != "none" else "none",
+                      cfg_over["precision"]))
+    if cost is None:
+        cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=cfg_over["integrator"],
+                                   control_variate=cfg_over["control_variate"], precision=cfg_over["precision"]),
+                         a.steps, 5)
+    ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * costs[("eem", "none", "double")] / a.cores / 3600
+    print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g: {worst_ratio:.2f}")
+    print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
+    hours = runs * steps * cfg_over["realisations"] * cost / a.cores / 3600
+    print(f"projected wall time on {a.cores} cores: {hours:.2f} h")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,8 @@ error:
     cases:
       - {K: 10, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.3, block: 0.5, blocks: 16, realisations: 2}
       - {K: 20, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.02, block: 0.02, blocks: 16, realisations: 2}
+  # relaxation of S(0) from a flat and from an SCE-stationary start (how much burn-in is needed)
+  burnin: {K: 10, g: 0.1, dt_fraction: 0.5, t_total: 2.0, block: 0.05, realisations: 16, inits: [flat, sce]}
 stability:
   g: [0, 1, 100, 10000]
   K: [4, 10, 20, 40]

@@ -6,6 +6,7 @@ Layout::
     /shared/...  estimator counters common to all realisations
     /r{i}/xi     state of realisation i, compact layout
     /r{i}/zeta   its shadow OU state (runs with a control variate)
+    /fftw/wisdom{j}  FFTW wisdom the plans were made from (fft_planning: measure)
     /r{i}/est/.. its estimator sums and buffers;  attrs rng: JSON of its PCG64 state
 
 Written atomically (temporary file, fsync, rename, fsync of the directory): a kill at
@@ -49,6 +50,8 @@ def _flatten(payload) -> tuple[dict, dict]:
     items, rng = {}, {}
     for k, v in payload["shared"].items():
         items[f"shared/{k}"] = np.asarray(v)
+    for j, w in enumerate(payload.get("fftw_wisdom") or ()):   # plans of fft_planning: measure
+        items[f"fftw/wisdom{j}"] = np.frombuffer(bytes(w), np.uint8)
     for i, rec in payload["realisations"].items():
         for k, v in rec.items():            # xi, and zeta with a control variate
             if k not in ("rng", "est"):
@@ -140,6 +143,8 @@ def load(path: str, cfg) -> dict:
         parts = name.split("/")
         if parts[0] == "shared":
             payload["shared"][parts[1]] = a
+        elif parts[0] == "fftw":
+            continue
         else:
             i = int(parts[0][1:])
             rec = payload["realisations"].setdefault(i, {"est": {}})
@@ -147,6 +152,9 @@ def load(path: str, cfg) -> dict:
                 rec["est"][parts[2]] = a
             else:
                 rec[parts[1]] = a
+    wis = sorted((k for k in items if k.startswith("fftw/wisdom")), key=lambda k: int(k[len("fftw/wisdom"):]))
+    if wis:
+        payload["fftw_wisdom"] = tuple(np.asarray(items[k], np.uint8).tobytes() for k in wis)
     for g, s in rng.items():
         payload["realisations"][int(g[1:])]["rng"] = json.loads(s)
     if len(payload["realisations"]) != cfg.realisations:

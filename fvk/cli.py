@@ -52,6 +52,12 @@ def _add_simulate(sub):
                                   "stationary law of the OU process at the lattice SCE rate or at g|n|^4")
     p.add_argument("--control-variate", help="none (default) | sce | bare: shadow OU process at that rate on "
                                              "the same noise; S becomes the control-variate estimate")
+    p.add_argument("--fft-planning", help="estimate (default) | measure: FFTW_MEASURE plans, ~20 %% faster at K = 20, "
+                                          "made once from wisdom shared by every rank and kept in the checkpoint, "
+                                          "so results stay bit-identical across ranks and resumes")
+    p.add_argument("--fft-wisdom", metavar="FILE.npz",
+                   help="with --fft-planning measure: plan from this wisdom file (written by the first run that "
+                        "needs it), so that separate runs make the same plans")
     p.add_argument("--precision", help="double (default) | single: float32 state and FFTs, ~1.4x faster "
                                        "(statistics agree with double, README)")
     p.add_argument("--out", required=True, metavar="RUN.nc", help="output NetCDF file")
@@ -129,7 +135,7 @@ def cmd_simulate(args) -> int:
     try:
         run(cfg, out=args.out, comm=comm, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every,
             restart=args.restart, progress=not args.quiet,
-            progress_every=args.progress_every)
+            progress_every=args.progress_every, wisdom_file=args.fft_wisdom)
     except Divergence as e:
         if rank == 0:
             return _fail("simulate", str(e), EXIT_DIVERGED)

@@ -48,6 +48,8 @@ class RunConfig:
                                      #: at the lattice SCE rate Γ_n or at the bare rate g|n|^4 (g > 0)
     control_variate: str = "none"    #: "none", "sce" or "bare": a shadow OU process at that rate on the
                                      #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact)
+    fft_planning: str = "estimate"   #: "estimate" (FFTW_ESTIMATE) or "measure" (FFTW_MEASURE plans from
+                                     #: wisdom shared by every rank and kept in the checkpoint; ~20 % faster)
     precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
                                      #: state and FFTs; correlator sums stay float64; docs/README)
 
@@ -113,6 +115,8 @@ class RunConfig:
              f"({self.n_steps - self.burn_steps} steps)")
         need(isinstance(self.lags_per_level, int) and self.lags_per_level >= 4 and self.lags_per_level % 2 == 0,
              "--lags-per-level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
+        need(self.fft_planning in ("estimate", "measure"), "--fft-planning",
+             f"must be 'estimate' or 'measure', got {self.fft_planning!r}")
         need(self.precision in ("double", "single"), "--precision",
              f"must be 'double' or 'single', got {self.precision!r}")
         need(finite(self.init_amplitude) and self.init_amplitude >= 0, "--init-amplitude",

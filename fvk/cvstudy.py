@@ -188,3 +188,51 @@ def cv_study(spec, progress=True):
     ds.attrs.update({"method": "block means of one control-variate ensemble per case; see fvk/cvstudy.py",
                      "integrator": str(case["cases"][0].get("integrator", "eem"))})
     return ds
+
+
+def burnin_case(K, g, dt, t_total, block, R, init, seed=0, integrator="eem", progress=True):
+    """Relaxation of S_n(0) from the start: block means of |ξ_n|² (realisation mean and its standard
+    error) per shell, for blocks of ``block`` from t = 0 to ``t_total``.  Returns (t_mid, mean, err, n)."""
+    cfg = RunConfig(K=K, g=g, dt=dt, t_total=t_total, t_burn=0.0, realisations=R, seed=seed, integrator=integrator,
+                    observables="static", init=init).validate()
+    ens = Ensemble(cfg, range(R))
+    W, n = _shell_matrix(ens.lat, ens.sel)
+    per_block = int(round(block / dt))
+    blocks = int(cfg.n_steps // per_block)
+    prev = ens.estimator.acc.copy()
+    nprev = ens.estimator.n
+    means, errs = [], []
+    t0 = time.monotonic()
+    for b in range(blocks):
+        ens.advance(per_block)
+        ens.check()
+        cur = ens.estimator.acc.copy()
+        S_r = (cur - prev).reshape(R, -1, 2).sum(-1) / (ens.estimator.n - nprev)       # (R, m)
+        sh = S_r @ W.T                                                                 # (R, S)
+        means.append(sh.mean(axis=0))
+        errs.append(sh.std(axis=0, ddof=1) / np.sqrt(R))
+        prev, nprev = cur, ens.estimator.n
+        if progress and (b + 1) % 10 == 0:
+            print(f"  burn-in K={K} g={g:g} init={init}: block {b + 1}/{blocks} ({time.monotonic() - t0:.0f} s)",
+                  file=sys.stderr, flush=True)
+    t_mid = (np.arange(blocks) + 0.5) * per_block * dt
+    return t_mid, np.array(means), np.array(errs), n
+
+
+def burnin_study(spec, progress=True):
+    """Dataset over (init, t, shell): relaxation of S(0) from a flat and from an SCE-stationary start."""
+    import xarray as xr
+
+    c = spec["burnin"]
+    K, g = int(c["K"]), float(c["g"])
+    dt = float(c.get("dt") or c["dt_fraction"] * predicted_dt_max(RunConfig(K=K, g=g)))
+    res = {init: burnin_case(K, g, dt, float(c["t_total"]), float(c["block"]), int(c["realisations"]), init,
+                             seed=int(spec.get("seed", 0)), progress=progress) for init in c["inits"]}
+    t, _, _, n = next(iter(res.values()))
+    ds = xr.Dataset(coords={"init": list(res), "t": t, "n": n})
+    ds["S0"] = (("init", "t", "n"), np.array([r[1] for r in res.values()]),
+                {"long_name": "block mean of S_n(0) at time t after the start (realisation mean)", "units": "1"})
+    ds["S0_err"] = (("init", "t", "n"), np.array([r[2] for r in res.values()]),
+                    {"long_name": "standard error over realisations", "units": "1"})
+    ds.attrs.update({"K": K, "g": g, "dt": dt, "block": float(c["block"]), "realisations": int(c["realisations"])})
+    return ds

@@ -100,7 +100,7 @@ class Ensemble:
             gamma_lin = sce.solve_compact(lat, cfg.g)
         real = np.float32 if cfg.precision == "single" else np.float64
         self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
-                               gamma_lin=gamma_lin, backend=backend, dtype=real)
+                               gamma_lin=gamma_lin, backend=backend, dtype=real, effort=cfg.fft_planning)
         self.noise = NoiseSource(lat, cfg.seed, self.indices)
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent

@@ -4,11 +4,15 @@ Every transform here is *unnormalised* (FFTW's convention); callers fold the 1/M
 of the forward transform into their kernels.  A plan is made once per shape and then
 executed on the same arrays in place of allocations in the time loop.
 
-The planner effort comes from ``FVK_FFTW_EFFORT``.  The default ``FFTW_ESTIMATE`` picks
-plans deterministically, and its results are bit-identical across batch sizes, so a run
-gives the same bits on any number of MPI ranks and after any resume (tests/test_mpi.py).
-``FFTW_MEASURE`` is ~20 % faster at K = 20 but chooses plans by timing, so concurrent or
-later processes may pick different algorithms and differ in the last bits.
+Planning effort (``effort``): ``"estimate"`` (FFTW_ESTIMATE, the default) picks plans
+deterministically, and its results are bit-identical across batch sizes, so a run gives the
+same bits on any number of MPI ranks and after any resume (tests/test_mpi.py).
+``"measure"`` (FFTW_MEASURE) chooses plans by timing, so by itself two processes may pick
+different algorithms and differ in the last bits.  The run driver makes it deterministic: one
+process plans, its *wisdom* (:func:`export_wisdom`) is given to every rank and stored in the
+checkpoint, and every plan is then made from that wisdom alone (FFTW_WISDOM_ONLY), for
+single-realisation problems only (fvk.nonlinear.PerRealisation), so batch size and rank count
+do not change the plan.
 """
 
 from __future__ import annotations
@@ -27,7 +31,31 @@ except ImportError:  # pragma: no cover
 
 __all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name"]
 
-_EFFORT = os.environ.get("FVK_FFTW_EFFORT", "FFTW_ESTIMATE")
+#: planning efforts by name
+EFFORTS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE"}
+#: plans made from imported wisdom only (set by use_wisdom)
+_WISDOM_ONLY = False
+
+
+def export_wisdom() -> tuple:
+    """FFTW's accumulated wisdom (a tuple of bytes), () without pyfftw."""
+    return tuple(pyfftw.export_wisdom()) if HAVE_FFTW else ()
+
+
+def use_wisdom(wisdom) -> None:
+    """Forget all wisdom, import ``wisdom`` and make later "measure" plans from it alone."""
+    global _WISDOM_ONLY
+    if not HAVE_FFTW:
+        return
+    pyfftw.forget_wisdom()
+    pyfftw.import_wisdom(tuple(bytes(w) for w in wisdom))
+    _WISDOM_ONLY = True
+
+
+def plan_freely() -> None:
+    """Undo :func:`use_wisdom` (later "measure" plans may time candidates again)."""
+    global _WISDOM_ONLY
+    _WISDOM_ONLY = False
 
 
 def backend_name(backend: str | None = None) -> str:
@@ -59,12 +87,14 @@ class Plan:
     ``src`` is preserved by every kind except 'c2r' over two axes (FFTW destroys it).
     """
 
-    def __init__(self, src, dst, axes, kind, backend="numpy", n=None):
+    def __init__(self, src, dst, axes, kind, backend="numpy", n=None, effort="estimate"):
         self.src, self.dst, self.axes, self.kind, self.n = src, dst, tuple(axes), kind, n
         self.backend = backend
         if backend == "fftw":
             direction = "FFTW_FORWARD" if kind in ("r2c", "c2c_f") else "FFTW_BACKWARD"
-            flags = [_EFFORT]
+            flags = [EFFORTS[effort]]
+            if effort == "measure" and _WISDOM_ONLY:
+                flags.append("FFTW_WISDOM_ONLY")
             if kind == "c2r" and len(self.axes) > 1:
                 flags.append("FFTW_DESTROY_INPUT")
             self._p = pyfftw.FFTW(src, dst, axes=self.axes, direction=direction,

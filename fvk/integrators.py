@@ -24,7 +24,7 @@ from typing import Callable
 import numpy as np
 
 from .lattice import Lattice
-from .nonlinear import CubicTerm
+from .nonlinear import make_cubic_term
 
 __all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2", "ou_coefficients"]
 
@@ -102,10 +102,11 @@ class Stepper:
     gamma_lin : ndarray, shape (2K+1, K+1), optional
         Linear rate λ for ``scheme.linear == "sce"`` (compact layout).
     backend : FFT backend for the cubic term.
+    effort : FFT planning, "estimate" or "measure" (fvk.fft).
     """
 
     def __init__(self, lattice: Lattice, R: int, g: float, dt: float, scheme: Scheme,
-                 nonlinear: bool = True, gamma_lin=None, backend=None, dtype=np.float64):
+                 nonlinear: bool = True, gamma_lin=None, backend=None, dtype=np.float64, effort="estimate"):
         self.lat, self.R, self.g, self.dt, self.scheme = lattice, R, g, dt, scheme
         mask = lattice.mask
         k2 = lattice.k2.astype(float)
@@ -128,7 +129,7 @@ class Stepper:
         self.sigma = sigma.astype(real)
         self.shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
         self.has_shift = bool(np.any(self.shift != 0))
-        self.N = CubicTerm(lattice, R, backend=backend, dtype=real) if nonlinear else None
+        self.N = make_cubic_term(lattice, R, backend=backend, dtype=real, effort=effort) if nonlinear else None
         self.explicit = self.N is not None or self.has_shift
         shape = (R,) + lattice.shape
         self.f0 = np.zeros(shape, cplx)

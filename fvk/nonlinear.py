@@ -22,7 +22,7 @@ import numpy as np
 from .fft import Plan, backend_name, empty, zeros
 from .lattice import Lattice
 
-__all__ = ["CubicTerm", "nonlinear_term", "stretching_energy"]
+__all__ = ["CubicTerm", "PerRealisation", "make_cubic_term", "nonlinear_term", "stretching_energy"]
 
 
 class CubicTerm:
@@ -39,7 +39,8 @@ class CubicTerm:
     (compact layout, :mod:`fvk.lattice`).
     """
 
-    def __init__(self, lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64):
+    def __init__(self, lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
+                 effort: str = "estimate"):
         self.lat = lat = lattice
         self.R = R
         self.backend = b = backend_name(backend)
@@ -61,24 +62,24 @@ class CubicTerm:
         self._xmid = zeros((3, R, M, Mh), c16, b)          # columns > K stay zero
         self._xreal = empty((3, R, M, M), f8, b)
         self._p1 = Plan(self._xs.reshape(3 * R, M, K + 1), self._xmid.reshape(3 * R, M, Mh)[:, :, :K + 1],
-                        axes=(1,), kind="c2c_b", backend=b)
+                        axes=(1,), kind="c2c_b", backend=b, effort=effort)
         self._p2 = Plan(self._xmid.reshape(3 * R, M, Mh), self._xreal.reshape(3 * R, M, M),
-                        axes=(2,), kind="c2r", backend=b, n=M)
+                        axes=(2,), kind="c2r", backend=b, n=M, effort=effort)
         # P and its forward transform
         self._preal = empty((R, M, M), f8, b)
         self._pspec = empty((R, M, Mh), c16, b)
-        self._p3 = Plan(self._preal, self._pspec, axes=(1, 2), kind="r2c", backend=b)
+        self._p3 = Plan(self._preal, self._pspec, axes=(1, 2), kind="r2c", backend=b, effort=effort)
         # χ's derivatives (rewritten whole each call, so the c2r may destroy its input)
         self._cspec = empty((3, R, M, Mh), c16, b)
         self._creal = empty((3, R, M, M), f8, b)
         self._p4 = Plan(self._cspec.reshape(3 * R, M, Mh), self._creal.reshape(3 * R, M, M),
-                        axes=(1, 2), kind="c2r", backend=b, n=M)
+                        axes=(1, 2), kind="c2r", backend=b, n=M, effort=effort)
         # N: rows along y on the full grid, then columns along x on K+1 columns only
         self._nreal = empty((R, M, M), f8, b)
         self._nmid = empty((R, M, Mh), c16, b)
         self._nout = empty((R, M, K + 1), c16, b)
-        self._p5 = Plan(self._nreal, self._nmid, axes=(2,), kind="r2c", backend=b)
-        self._p6 = Plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f", backend=b)
+        self._p5 = Plan(self._nreal, self._nmid, axes=(2,), kind="r2c", backend=b, effort=effort)
+        self._p6 = Plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f", backend=b, effort=effort)
         self._tmp = empty((R, M, M), f8, b)
 
         # kernels on the grid of q, with the forward 1/M² folded in; the −2 of the
@@ -147,6 +148,38 @@ class CubicTerm:
         if M % 2 == 0:
             w[:, -1] = np.where(q4[:, -1] > 0, 1.0, 0.0)
         return 0.5 * np.sum(w * np.abs(P) ** 2 / np.where(q4 > 0, q4, 1.0), axis=(-2, -1))
+
+
+class PerRealisation:
+    """N[ξ] for a batch as R single-realisation :class:`CubicTerm` evaluations.
+
+    Every realisation then runs the plans of one and the same single-realisation problem, so
+    with FFTW_MEASURE plans made from shared wisdom the result of a realisation does not depend on
+    the batch size (and so not on the number of MPI ranks).
+    """
+
+    def __init__(self, lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
+                 effort: str = "measure"):
+        self.lat, self.R = lattice, R
+        self.terms = [CubicTerm(lattice, 1, backend=backend, dtype=dtype, effort=effort) for _ in range(R)]
+        self.backend = self.terms[0].backend if self.terms else backend_name(backend)
+        self.n_fft = 8
+
+    def __call__(self, xi, out):
+        for r, term in enumerate(self.terms):
+            term(xi[r:r + 1], out[r:r + 1])
+        return out
+
+    def stretching_energy(self, xi):
+        return np.concatenate([t.stretching_energy(xi[r:r + 1]) for r, t in enumerate(self.terms)])
+
+
+def make_cubic_term(lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
+                    effort: str = "estimate"):
+    """The batched term for "estimate" planning, the per-realisation one for "measure"."""
+    if effort == "measure" and backend_name(backend) == "fftw":
+        return PerRealisation(lattice, R, backend=backend, dtype=dtype, effort=effort)
+    return CubicTerm(lattice, R, backend=backend, dtype=dtype)
 
 
 @functools.lru_cache(maxsize=16)

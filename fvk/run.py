@@ -143,9 +143,12 @@ def default_checkpoint(out: str | None) -> str | None:
 
 def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | None = "auto",
         checkpoint_every: float = 300.0, restart: bool = False, progress: bool = True,
-        backend: str | None = None, log=None, progress_every: float | None = None):
+        backend: str | None = None, log=None, progress_every: float | None = None,
+        wisdom_file: str | None = None):
     """Run ``cfg``; returns the dataset on rank 0 (None elsewhere), writing ``out`` if given.
 
+    ``wisdom_file`` (with ``fft_planning: measure``): FFTW wisdom to plan from, written by the first
+    run that needs it, so that separate runs (any rank count) make the same plans.
     Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
     written) or :class:`fvk.checkpoint.CheckpointError`.
     """
@@ -161,7 +164,6 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     if checkpoint == "auto":
         checkpoint = default_checkpoint(out)
     mine = split(cfg.realisations, size)[rank]
-    ens = Ensemble(cfg, mine, backend=backend)
 
     # ---------------------------------------------------------------- resume
     payload = None
@@ -178,6 +180,8 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     status = comm.bcast(status, root=0)
     if status:
         raise ckpt.CheckpointError(status)
+    wisdom = _shared_wisdom(cfg, comm, payload, backend, wisdom_file)
+    ens = Ensemble(cfg, mine, backend=backend)
     if size > 1 and comm.bcast(payload is not None, root=0):
         parts = None
         if rank == 0:
@@ -200,7 +204,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     def write_checkpoint():
         states = comm.gather(ens.get_state(), root=0)
         if rank == 0:
-            merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}}
+            merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
             for s in states:
                 merged["realisations"].update(s["realisations"])
             ckpt.save(checkpoint, merged, cfg)
@@ -277,12 +281,69 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             if ens.stepper.N is not None else "none"}
     if ens.cv:
         meta["cv_beta"] = 1.0
+    if wisdom:
+        import hashlib
+        meta["fftw_wisdom_sha256"] = hashlib.sha256(b"".join(wisdom)).hexdigest()
     ds, enc = run_dataset(lat, t, S, counts, cfg, meta, extra=extra)
     if out:
         write_dataset(ds, out, enc)
         if checkpoint and os.path.exists(checkpoint):
             os.unlink(checkpoint)
     return ds
+
+
+def read_wisdom(path):
+    """FFTW wisdom saved by :func:`write_wisdom` (a tuple of bytes)."""
+    with np.load(path) as z:
+        return tuple(z[f"w{j}"].tobytes() for j in range(len(z.files)))
+
+
+def write_wisdom(path, wisdom):
+    """Save wisdom atomically (temporary file in the same folder, rename)."""
+    import tempfile
+
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **{f"w{j}": np.frombuffer(w, np.uint8) for j, w in enumerate(wisdom)})
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
+    """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
+    resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
+    saves them to ``wisdom_file``), imported on every rank; None otherwise.  Plans are then made from this wisdom alone, so they are the same on every rank,
+    in every batch and after every resume."""
+    from . import fft
+
+    if cfg.fft_planning != "measure" or fft.backend_name(backend) != "fftw":
+        return None
+    w = None
+    if comm.Get_rank() == 0:
+        if payload is not None and payload.get("fftw_wisdom"):
+            w = tuple(payload["fftw_wisdom"])
+        elif wisdom_file and os.path.exists(wisdom_file):
+            w = read_wisdom(wisdom_file)
+        else:
+            from .engine import lattice_of
+            from .nonlinear import CubicTerm
+
+            fft.plan_freely()
+            fft.pyfftw.forget_wisdom()
+            real = np.float32 if cfg.precision == "single" else np.float64
+            CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")
+            w = fft.export_wisdom()
+            if wisdom_file:
+                write_wisdom(wisdom_file, w)
+    w = comm.bcast(w, root=0)
+    fft.use_wisdom(w)
+    return w
 
 
 class _Remote(Divergence):

@@ -625,7 +625,7 @@ def main(argv=None) -> int:
     from .io import provenance, write_dataset
 
     p = argparse.ArgumentParser(prog="python -m fvk.studies", description=__doc__.split("\n\n")[0])
-    p.add_argument("study", choices=["error", "linear", "statistics", "precision", "stability", "cv", "report"])
+    p.add_argument("study", choices=["error", "linear", "statistics", "precision", "stability", "cv", "burnin", "report"])
     p.add_argument("--config", default="config/studies.yaml", help="study parameters (YAML)")
     p.add_argument("--out", required=True, help="NetCDF file to write (report: the output folder)")
     p.add_argument("--inputs", nargs=5, metavar=("ERROR", "LINEAR", "STATISTICS", "STABILITY", "PRECISION"),
@@ -648,10 +648,10 @@ def main(argv=None) -> int:
     except (OSError, yaml.YAMLError, KeyError, TypeError) as e:
         print(f"fvk studies: cannot read the '{a.study}' study from {a.config}: {e}", file=sys.stderr)
         return 2
-    from .cvstudy import cv_study
+    from .cvstudy import burnin_study, cv_study
 
     fn = {"error": error_study, "linear": linear_check, "statistics": stat_error_study,
-          "precision": precision_study, "stability": stability_dataset, "cv": cv_study}[a.study]
+          "precision": precision_study, "stability": stability_dataset, "cv": cv_study, "burnin": burnin_study}[a.study]
     t0 = time.monotonic()
     ds = fn(sub, progress=not a.quiet)
     ds.attrs.update(provenance())

@@ -172,3 +172,55 @@ def test_divergence_under_mpi_stops_every_rank(tmp_path):
     errs = [ln for ln in r.stderr.splitlines() if "error" in ln]
     assert len(errs) == 1 and "diverged at step" in errs[0]
     assert not out.exists()
+
+
+MEASURE = ["--fft-planning", "measure"]
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_measure_planning_rank_invariant_with_shared_wisdom(tmp_path):
+    """FFTW_MEASURE plans from one wisdom file: 1, 2 ranks and serial bit-identical; the output
+    names the wisdom by its hash."""
+    w = str(tmp_path / "wisdom.npz")
+    outs = []
+    for n in (1, 2):
+        out = tmp_path / f"p{n}.nc"
+        r = mpirun(n, RUN + MEASURE + ["--fft-wisdom", w, "--out", str(out)])
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+    assert os.path.exists(w)
+    serial = tmp_path / "serial.nc"
+    assert subprocess.run(FVK + RUN + MEASURE + ["--fft-wisdom", w, "--out", str(serial)],
+                          timeout=300).returncode == 0
+    for o in outs:
+        assert same(serial, o)
+    a = xr.open_dataset(serial).attrs
+    assert a["fft_planning"] == "measure" and len(a["fftw_wisdom_sha256"]) == 64
+
+
+def test_measure_planning_resume_uses_checkpoint_wisdom(tmp_path):
+    """SIGKILL, then resume with a *different* wisdom file present: the checkpoint's wisdom wins and
+    the result equals the uninterrupted run planned from that same wisdom."""
+    w = str(tmp_path / "w.npz")
+    args = LONG + MEASURE + ["--fft-wisdom", w]
+    out = tmp_path / "run.nc"
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
+    _wait_for(ck, p)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    os.replace(w, str(tmp_path / "first.npz"))
+    other = str(tmp_path / "other.npz")
+    r = subprocess.run(FVK + LONG + MEASURE + ["--fft-wisdom", other, "--out", str(tmp_path / "x.nc"),
+                                              "--t-total", "0.01", "--t-burn", "0", "--no-checkpoint"], timeout=300)
+    assert r.returncode == 0 and os.path.exists(other)            # a separately measured wisdom file
+    r = subprocess.run(FVK + LONG + MEASURE + ["--fft-wisdom", other, "--out", str(out)], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    ref = tmp_path / "ref.nc"
+    assert subprocess.run(FVK + LONG + MEASURE + ["--fft-wisdom", str(tmp_path / "first.npz"), "--out", str(ref),
+                                                  "--no-checkpoint"], timeout=300).returncode == 0
+    assert same(ref, out)
+    assert xr.open_dataset(ref).attrs["fftw_wisdom_sha256"] == xr.open_dataset(out).attrs["fftw_wisdom_sha256"]

@@ -1,0 +1,92 @@
+"""Error budget of a sweep configuration: statistical error and time-step bias per shell.
+
+For a shell n of the K lattice and one g, the relative error of S_n(0) (and so of Γ^stat_n) of a
+configuration with N seeds × R realisations × T_meas measured time is combined as
+
+    err_n² = stat_n² + bias_n²,   stat_n² = v_n / (N R T_meas) / S_n(0)²,
+
+* ``v_n`` (variance × time: a T-long mean has variance v/T) from the control-variate study
+  (fvk/cvstudy.py): ``v_plain`` for the plain estimator, ``v_cv`` with the shadow;
+* ``bias_n`` from the work–precision study (coupled dt ladders): the measured relative bias at the
+  ladder's time steps, scaled to other dt as dt^p with the observed order p of that integrator
+  (first order where p is not resolved), taken as |bias| + its 2σ error for a candidate and as
+  |bias| for the reference (so the comparison never favours the candidate);
+* a burn-in remainder: the start's deficit decays as e^{−2Γ t}, so after t_burn the time-averaged
+  bias over T_meas is b_0 e^{−2Γ_n t_burn}/(2Γ_n T_meas) with b_0 the relative deficit at t = 0
+  (measured in the burn-in study; 1 for a flat start).  It is added to the bias.
+
+:func:`cheapest` searches (integrator, dt, T_meas) for the configuration whose err_n is no larger
+than the reference's at every shell n <= n_max/4, at the least CPU time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["stat_error", "bias_at", "burnin_bias", "errors", "cheapest"]
+
+
+def stat_error(v, S0, seeds, realisations, t_meas):
+    """Relative statistical error of S(0): sqrt(v / (N R T)) / S0."""
+    return np.sqrt(np.asarray(v, float) / (seeds * realisations * t_meas)) / np.asarray(S0, float)
+
+
+def bias_at(dt, dts, bias, bias_err, order, conservative):
+    """Relative bias at ``dt`` from the ladder (dts, bias, bias_err) of one integrator, per shell.
+
+    Uses the ladder entry nearest in log dt, scaled by (dt/dt_j)^p."""
+    dts = np.asarray(dts, float)
+    ok = np.isfinite(dts)
+    j = int(np.argmin(np.where(ok, np.abs(np.log(dts / dt)), np.inf)))
+    p = order if (order is not None and math.isfinite(order) and 0.5 <= order <= 3.0) else 1.0
+    scale = (dt / dts[j]) ** p
+    b = np.abs(np.asarray(bias[j], float))
+    if conservative:
+        b = b + 2 * np.abs(np.asarray(bias_err[j], float))
+    return b * scale
+
+
+def burnin_bias(b0, gamma, t_burn, t_meas):
+    """Time-averaged remainder of a start deficit b0 relaxing at 2Γ, after t_burn, over t_meas."""
+    gamma = np.asarray(gamma, float)
+    return np.abs(b0) * np.exp(-2 * gamma * t_burn) * (1 - np.exp(-2 * gamma * t_meas)) / (2 * gamma * t_meas)
+
+
+def errors(v, S0, gamma, bias, b0, seeds, realisations, t_meas, t_burn):
+    """(stat, bias incl. burn-in, total) relative errors per shell."""
+    st = stat_error(v, S0, seeds, realisations, t_meas)
+    bi = np.asarray(bias, float) + burnin_bias(b0, gamma, t_burn, t_meas)
+    return st, bi, np.hypot(st, bi)
+
+
+def cheapest(target, candidates, S0, gamma, b0, seeds, realisations, t_burns, runs, cores=2):
+    """The cheapest candidate meeting ``target`` (relative error per shell) at every shell.
+
+    ``candidates``: iterable of dicts with integrator, dt, v (per shell), bias (per shell),
+    step_cost (CPU s per realisation-step).  For each and each t_burn, the smallest T_meas with
+    stat² + bias² <= target² everywhere is solved in closed form for the statistical part and then
+    checked with the burn-in remainder (T_meas doubled until it holds).  Returns (best dict or None,
+    list of all evaluated dicts)."""
+    out = []
+    target = np.asarray(target, float)
+    for c in candidates:
+        for tb in t_burns:
+            room = target**2 - np.asarray(c["bias"], float) ** 2
+            if np.any(room <= 0):
+                out.append({**c, "t_burn": tb, "t_meas": math.inf, "hours": math.inf, "feasible": False})
+                continue
+            T = float(np.max(np.asarray(c["v"], float) / (seeds * realisations * S0**2 * room)))
+            for _ in range(60):
+                _, _, tot = errors(c["v"], S0, gamma, c["bias"], b0, seeds, realisations, T, tb)
+                if np.all(tot <= target * (1 + 1e-12)):
+                    break
+                T *= 1.25
+            else:
+                T = math.inf
+            steps = (T + tb) / c["dt"]
+            hours = runs * steps * realisations * c["step_cost"] / cores / 3600
+            out.append({**c, "t_burn": tb, "t_meas": T, "hours": hours, "feasible": math.isfinite(T)})
+    ok = [o for o in out if o["feasible"]]
+    return (min(ok, key=lambda o: o["hours"]) if ok else None), out
