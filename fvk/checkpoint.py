@@ -20,9 +20,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 
 import numpy as np
+
+from .io import atomic_write
 
 __all__ = ["save", "load", "CheckpointError", "FORMAT"]
 
@@ -71,11 +72,7 @@ def save(path: str, payload: dict, cfg) -> None:
              "realisations": len(payload["realisations"])}
     attrs["checksum"] = _digest({**items, **{k + "/rng": np.frombuffer(v.encode(), np.uint8)
                                              for k, v in rng.items()}}, attrs)
-    d = os.path.dirname(os.path.abspath(path)) or "."
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    os.close(fd)
-    try:
+    def write(tmp):
         with h5py.File(tmp, "w") as f:
             for k, v in attrs.items():
                 f.attrs[k] = v
@@ -84,18 +81,8 @@ def save(path: str, payload: dict, cfg) -> None:
                 f.create_dataset(name, data=a)
             for g, s in rng.items():
                 f[g].attrs["rng"] = s
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        dfd = os.open(d, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+    atomic_write(path, write)
 
 
 def _differences(stored: dict, current: dict) -> str:

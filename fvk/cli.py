@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
+import re
 import sys
 
 from .config import ConfigError, RunConfig, load_yaml_options
@@ -16,9 +18,23 @@ from .config import ConfigError, RunConfig, load_yaml_options
 EXIT_USAGE = 2
 
 
+def _mpi_rank() -> int:
+    """This process's MPI rank from the launcher's environment (0 when not launched by MPI)."""
+    for k in ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK", "MPI_LOCALRANKID"):
+        v = os.environ.get(k)
+        if v is not None and v.isdigit():
+            return int(v)
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        # '-1e-4' is a (negative) value, not an option: let the option's own check refuse it
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+    def error(self, message):  # one line, exit 2, printed by MPI rank 0 only
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n" if _mpi_rank() == 0 else None)
 
 
 def _fail(prog, msg, code=EXIT_USAGE):
@@ -89,36 +105,72 @@ def config_from_args(args) -> RunConfig:
 SAFE_FRACTION = 0.7
 
 
+def _restartable(path: str) -> bool:
+    """Whether ``--restart`` may delete ``path``: an fvk checkpoint (HDF5 with a config hash), or a
+    damaged file under the default checkpoint name."""
+    if path.endswith(".ckpt.h5"):
+        return True
+    try:
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            return "config_hash" in f.attrs
+    except Exception:  # noqa: BLE001 - not HDF5 / unreadable: not ours
+        return False
+
+
 def cmd_simulate(args) -> int:
     from . import checkpoint as ckpt
-    from .engine import Divergence, predicted_dt_max
-    from .io import check_writable
-    from .run import EXIT_DIVERGED, EXIT_INTERRUPTED, Interrupted, run, world
+    from .engine import Divergence, memory_estimate, predicted_dt_max
+    from .io import NoSpace, PathError, check_distinct, check_target
+    from .run import (EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, default_checkpoint,
+                      progress_every_default, run, world)
 
-    try:
-        cfg = config_from_args(args)
-    except ConfigError as e:
-        return _fail("simulate", str(e))
-    if not (math.isfinite(args.checkpoint_every) and args.checkpoint_every > 0):
-        return _fail("simulate", f"--checkpoint-every: must be > 0 seconds, got {args.checkpoint_every}")
     try:
         comm = world()
     except Exception as e:  # pragma: no cover - broken MPI installation
         return _fail("simulate", f"MPI: cannot initialise ({e})")
     rank, size = comm.Get_rank(), comm.Get_size()
+
+    def fail(msg, code=EXIT_USAGE):         # every rank returns the code, rank 0 alone prints
+        return _fail("simulate", msg, code) if rank == 0 else code
+
+    try:
+        cfg = config_from_args(args)
+        every = progress_every_default() if args.progress_every is None else args.progress_every
+    except ConfigError as e:
+        return fail(str(e))
+    if not (math.isfinite(args.checkpoint_every) and args.checkpoint_every > 0):
+        return fail(f"--checkpoint-every: must be > 0 seconds, got {args.checkpoint_every}")
+    if not (math.isfinite(every) and every > 0):
+        return fail(f"--progress-every: must be > 0 seconds, got {every}")
     if size > cfg.realisations:
-        return _fail("simulate", f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks") \
-            if rank == 0 else EXIT_USAGE
-    if rank == 0:
+        return fail(f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks")
+    ckpt_path = None if args.no_checkpoint else (args.checkpoint or default_checkpoint(args.out))
+    err = None
+    if rank == 0:                           # checked once, before any work; the verdict goes to every rank
         try:
-            check_writable(args.out)
-            if args.checkpoint:
-                check_writable(args.checkpoint)
-        except OSError as e:
-            return _fail("simulate", f"--out: cannot write {args.out}: {e.strerror or e}")
-    if args.progress_every is not None and not (math.isfinite(args.progress_every) and args.progress_every > 0):
-        return _fail("simulate", f"--progress-every: must be > 0 seconds, got {args.progress_every}")
-    checkpoint = None if args.no_checkpoint else (args.checkpoint or "auto")
+            check_target(args.out, "--out")
+            if ckpt_path:
+                check_target(ckpt_path, "--checkpoint")
+                if args.restart and os.path.exists(ckpt_path) and not _restartable(ckpt_path):
+                    raise PathError(f"--checkpoint: {ckpt_path} is not an fvk checkpoint; --restart does not "
+                                    "delete it (name another --checkpoint)")
+            if args.fft_wisdom:
+                check_target(args.fft_wisdom, "--fft-wisdom")
+            check_distinct({"--out": args.out, "--checkpoint": ckpt_path, "--config": args.config,
+                            "--fft-wisdom": args.fft_wisdom})
+            need, have = memory_estimate(cfg, size)
+            if have is not None and need > 0.8 * have:
+                raise PathError(f"--realisations/--K/--M/--lags-per-level: this run needs about {need / 2**30:.3g} "
+                                f"GiB of memory per node, {have / 2**30:.3g} GiB are available")
+        except PathError as e:
+            err = str(e)
+    if size > 1:
+        err = comm.bcast(err, root=0)
+    if err:
+        return fail(err)
+    checkpoint = ckpt_path
     if rank == 0:
         try:
             limit = predicted_dt_max(cfg)
@@ -135,7 +187,7 @@ def cmd_simulate(args) -> int:
     try:
         run(cfg, out=args.out, comm=comm, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every,
             restart=args.restart, progress=not args.quiet,
-            progress_every=args.progress_every, wisdom_file=args.fft_wisdom)
+            progress_every=every, wisdom_file=args.fft_wisdom)
     except Divergence as e:
         if rank == 0:
             return _fail("simulate", str(e), EXIT_DIVERGED)
@@ -145,7 +197,10 @@ def cmd_simulate(args) -> int:
             print(f"fvk simulate: {e}", file=sys.stderr, flush=True)
         return EXIT_INTERRUPTED
     except ckpt.CheckpointError as e:
-        return _fail("simulate", f"--checkpoint: {e}") if rank == 0 else EXIT_USAGE
+        return fail(f"--checkpoint: {e}")
+    except NoSpace as e:
+        return fail(f"{e.strerror} (ENOSPC); the last good checkpoint is kept: free space and run the same "
+                    "command again to resume", EXIT_NOSPACE)
     except BaseException:
         if size > 1:                  # never leave the other ranks waiting in a collective
             import traceback
@@ -170,7 +225,7 @@ def _add_theory(sub):
 
 
 def cmd_theory(args) -> int:
-    from .io import check_writable, write_dataset
+    from .io import NoSpace, PathError, check_target, write_dataset
     from .theory import theory_dataset
 
     if args.K is None or args.K < 1:
@@ -187,11 +242,11 @@ def cmd_theory(args) -> int:
         if not (math.isfinite(args.n_max) and 1 <= args.n_max <= args.K * math.sqrt(2)):
             return _fail("theory", f"--n-max: must lie in [1, K*sqrt(2)], got {args.n_max}")
     try:
-        check_writable(args.out)
-    except OSError as e:
-        return _fail("theory", f"--out: cannot write {args.out}: {e.strerror or e}")
-    ds, enc = theory_dataset(args.K, args.g, args.cutoff, args.n_max)
-    write_dataset(ds, args.out, enc)
+        check_target(args.out, "--out")
+        ds, enc = theory_dataset(args.K, args.g, args.cutoff, args.n_max)
+        write_dataset(ds, args.out, enc)
+    except (PathError, NoSpace) as e:
+        return _fail("theory", str(e) if isinstance(e, PathError) else f"{e.strerror} (ENOSPC)")
     return 0
 
 

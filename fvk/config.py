@@ -84,6 +84,7 @@ class RunConfig:
              f"must be an integer >= 1, got {self.K!r}")
         need(self.K <= 512, "--K", f"{self.K} is beyond what this engine is built for (<= 512)")
         need(finite(self.g) and self.g >= 0, "--g", f"must be a finite number >= 0, got {self.g!r}")
+        need(self.g <= 1e30, "--g", f"{self.g!r} is beyond 1e30: the bending rate g|n|^4 would overflow")
         need(finite(self.dt) and self.dt > 0, "--dt", f"must be a finite number > 0, got {self.dt!r}")
         need(finite(self.t_total) and self.t_total > 0, "--t-total", f"must be > 0, got {self.t_total!r}")
         need(finite(self.t_burn) and self.t_burn >= 0, "--t-burn", f"must be >= 0, got {self.t_burn!r}")
@@ -94,7 +95,8 @@ class RunConfig:
         need(self.n_steps <= 10**12, "--t-total", f"{self.n_steps} steps is more than 1e12")
         need(isinstance(self.realisations, int) and self.realisations >= 1, "--realisations",
              f"must be an integer >= 1, got {self.realisations!r}")
-        need(isinstance(self.seed, int) and self.seed >= 0, "--seed", f"must be an integer >= 0, got {self.seed!r}")
+        need(isinstance(self.seed, int) and 0 <= self.seed < 2**63, "--seed",
+             f"must be an integer in [0, 2^63) (it is stored as a 64-bit attribute), got {self.seed!r}")
         need(self.integrator in REGISTRY, "--integrator",
              f"unknown integrator {self.integrator!r} (choose from {', '.join(sorted(REGISTRY))})")
         need(self.scene in ("full", "linear"), "--scene", f"must be 'full' or 'linear', got {self.scene!r}")
@@ -108,6 +110,8 @@ class RunConfig:
         if self.M is not None:
             need(isinstance(self.M, int) and self.M >= 4 * self.K + 1, "--M",
                  f"grid {self.M!r} is below 4K+1 = {4*self.K+1}: the cubic term would alias")
+            need(self.M <= 16 * self.K + 64, "--M", f"grid {self.M} is far above the exact size 4K+1 = "
+                 f"{4 * self.K + 1}: larger grids add cost and nothing else (at most 16K+64)")
         need(isinstance(self.sample_every, int) and self.sample_every >= 1, "--sample-every",
              f"must be an integer >= 1, got {self.sample_every!r}")
         need(self.sample_every <= self.n_steps - self.burn_steps, "--sample-every",
@@ -115,6 +119,9 @@ class RunConfig:
              f"({self.n_steps - self.burn_steps} steps)")
         need(isinstance(self.lags_per_level, int) and self.lags_per_level >= 4 and self.lags_per_level % 2 == 0,
              "--lags-per-level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
+        need(self.lags_per_level <= 1024, "--lags-per-level", f"{self.lags_per_level} is above 1024 (memory and time "
+             "grow with it; 16 resolves every decay)")
+        need(self.realisations <= 10**6, "--realisations", f"{self.realisations} is above 1e6 per run")
         need(self.fft_planning in ("estimate", "measure"), "--fft-planning",
              f"must be 'estimate' or 'measure', got {self.fft_planning!r}")
         need(self.precision in ("double", "single"), "--precision",

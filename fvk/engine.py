@@ -56,6 +56,36 @@ def stationary_amplitude(lat: Lattice, rate) -> np.ndarray:
     return np.where(ok, np.sqrt(lat.k2.astype(float) / (2 * np.where(ok, rate, 1.0))), 0.0)
 
 
+def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None]:
+    """(bytes this run needs on one node, bytes available there or None): FFT buffers, state, noise
+    chunk and correlator of every rank's share of the realisations (all ranks on one node)."""
+    lat = lattice_of(cfg)
+    K, M = lat.K, lat.M
+    Mh = M // 2 + 1
+    R = cfg.realisations
+    f, c = (4, 8) if cfg.precision == "single" else (8, 16)
+    fft = c * (3 * M * (K + 1) + 2 * 3 * M * Mh + 2 * M * Mh + M * (K + 1)) + f * (3 * M * M * 2 + 3 * M * M)
+    compact = (2 * K + 1) * (K + 1)
+    width = 2 * compact * (2 if cfg.control_variate != "none" else 1)        # float64 values per sample
+    if cfg.observables == "dynamic":
+        p = cfg.lags_per_level
+        L = levels_for((cfg.n_steps - cfg.burn_steps) / cfg.sample_every / 10.0, p)
+        corr = 8 * width * (sum(p + max(1, 64 >> k) for k in range(L)) + L * p)
+    else:
+        corr = 16 * width
+    per = fft + 6 * c * compact + 64 * 16 * compact + corr
+    need = float(R * per + ranks * 150e6)                 # + interpreter and libraries per rank
+    have = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    have = float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return need, have
+
+
 def lattice_of(cfg: RunConfig) -> Lattice:
     return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.M)
 
@@ -214,8 +244,12 @@ class Ensemble:
             safe = 0.5 * min(predicted_dt_max(cfg), cfg.dt)
         except Exception:                      # never let the estimate hide the message
             safe = cfg.dt / 4
-        raise Divergence(self.step, self.step * cfg.dt, tuple(int(v) for v in self.modes[j]),
+        err = Divergence(self.step, self.step * cfg.dt, tuple(int(v) for v in self.modes[j]),
                          self.indices[r], value, cfg.dt, safe)
+        if cfg.init_amplitude > 10 and self.step <= 4 * GUARD_EVERY:
+            err.args = (str(err) + f"; or --init-amplitude {cfg.init_amplitude:g} is too large (the cubic term "
+                        "grows as its cube: a sheet this rough explodes in the first steps at any practical dt)",)
+        raise err
 
     # ------------------------------------------------------------------ checkpoints
     def get_state(self) -> dict:

@@ -18,6 +18,7 @@ Schemes are registered with :func:`register`; the tests parametrize over
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -28,7 +29,8 @@ from .nonlinear import make_cubic_term
 
 __all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2", "ou_coefficients"]
 
-#: below this z the φ-functions use their Taylor series (relative error < 1e-16)
+#: below this z φ1 uses its Taylor series to z³: the first omitted term, z⁴/120, is below 1e-18
+#: (tests/test_integrators.py: 1e-15 against a 30-term reference)
 SERIES_Z = 1e-4
 
 
@@ -37,15 +39,24 @@ def phi1(z):
     z = np.asarray(z, float)
     small = np.abs(z) < SERIES_Z
     zs = np.where(small, 1.0, z)
-    return np.where(small, 1 - z / 2 + z**2 / 6, -np.expm1(-zs) / zs)
+    return np.where(small, 1 - z / 2 + z**2 / 6 - z**3 / 24, -np.expm1(-zs) / zs)
+
+
+#: φ2 by its Taylor series below this z: the closed form (e^{−z} − 1 + z)/z² loses ~eps/z to
+#: cancellation (2e-13 at z = 1e-3); 16 series terms are exact in double up to z = 0.1
+PHI2_SERIES_Z = 0.1
+_PHI2_COEF = np.array([(-1.0) ** j / math.factorial(j + 2) for j in range(16)])
 
 
 def phi2(z):
-    """(e^{−z} − 1 + z)/z², accurate for z → 0."""
+    """(e^{−z} − 1 + z)/z², accurate for z → 0 (Horner series below PHI2_SERIES_Z)."""
     z = np.asarray(z, float)
-    small = np.abs(z) < SERIES_Z
+    small = np.abs(z) < PHI2_SERIES_Z
     zs = np.where(small, 1.0, z)
-    return np.where(small, 0.5 - z / 6 + z**2 / 24, (np.expm1(-zs) + zs) / zs**2)
+    series = np.zeros_like(z)
+    for c in _PHI2_COEF[::-1]:
+        series = series * z + c
+    return np.where(small, series, (np.expm1(-zs) + zs) / zs**2)
 
 
 def ou_coefficients(lattice: Lattice, lam, dt):

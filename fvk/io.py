@@ -8,16 +8,19 @@ a reader never sees a half-written output.
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import functools
 import json
 import os
+import stat
 import subprocess
 import sys
 import tempfile
 
 import numpy as np
 
-__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "git_commit"]
+__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "check_target",
+           "check_distinct", "atomic_write", "open_input", "PathError", "NoSpace", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -53,40 +56,141 @@ def _attr(v):
     return v
 
 
-def check_writable(path: str) -> None:
-    """Raise OSError with a clear reason if ``path`` cannot be created (parents are made)."""
-    d = os.path.dirname(os.path.abspath(path)) or "."
+class PathError(OSError):
+    """A user-given path that cannot be used; the message is one line naming the option."""
+
+
+class NoSpace(OSError):
+    """The disk is full (ENOSPC) while writing ``path``; nothing was replaced."""
+
+    def __init__(self, path):
+        super().__init__(errno.ENOSPC, f"no space left on device writing {path}")
+        self.path = path
+
+
+def _is_enospc(e: BaseException) -> bool:
+    return (isinstance(e, OSError) and e.errno == errno.ENOSPC) or "No space left" in str(e)
+
+
+def check_target(path: str, option: str = "--out") -> None:
+    """Refuse a path that cannot be an output: empty, a directory, an existing non-regular file
+    (device, FIFO, socket), or in a folder that cannot be made or written (probe file)."""
+    if not isinstance(path, str) or not path.strip():
+        raise PathError(f"{option}: empty path")
     if os.path.isdir(path):
-        raise OSError(f"{path} is a directory")
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".fvk-probe-")
-    os.close(fd)
-    os.unlink(tmp)
+        raise PathError(f"{option}: {path} is a directory")
+    if os.path.lexists(path) and not stat.S_ISREG(os.stat(path).st_mode if os.path.exists(path)
+                                                   else os.lstat(path).st_mode):
+        raise PathError(f"{option}: {path} exists and is not a regular file")
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    try:
+        os.makedirs(d, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=".fvk-probe-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise PathError(f"{option}: cannot write {path}: {e.strerror or e}") from None
+
+
+def check_writable(path: str) -> None:
+    """Backward-compatible name of :func:`check_target` (raises :class:`PathError`)."""
+    check_target(path)
+
+
+def check_distinct(paths: dict) -> None:
+    """Refuse two options naming the same file (``{option: path}``; None entries skipped)."""
+    seen = {}
+    for opt, p in paths.items():
+        if not p:
+            continue
+        key = os.path.realpath(p)
+        for o2, (k2, p2) in seen.items():
+            same = key == k2
+            if not same and os.path.exists(p) and os.path.exists(p2):
+                try:
+                    same = os.path.samefile(p, p2)
+                except OSError:
+                    pass
+            if same:
+                raise PathError(f"{opt}: {p} is the same file as {o2} {p2}")
+        seen[opt] = (key, p)
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def atomic_write(path: str, write) -> None:
+    """Call ``write(tmp)`` on a temporary file next to ``path``, fsync it, give it the mode the umask
+    asks for, and rename it over ``path`` (a regular file or a new name only); fsync the folder.
+
+    A reader never sees a half-written file; on any failure the temporary file is removed and
+    ``path`` is unchanged.  A full disk raises :class:`NoSpace` (one line, the path named)."""
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    try:
+        os.makedirs(d, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+        os.close(fd)
+    except OSError as e:
+        if _is_enospc(e):
+            raise NoSpace(path) from None
+        raise
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        if os.path.lexists(path) and not (os.path.islink(path) or stat.S_ISREG(os.lstat(path).st_mode)):
+            raise PathError(f"{path} exists and is not a regular file: not replaced")
+        os.replace(tmp, path)
+        try:
+            dfd = os.open(d, os.O_RDONLY)
+            try:
+                os.fsync(dfd)
+            finally:
+                os.close(dfd)
+        except OSError:
+            pass
+    except BaseException as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if _is_enospc(e):
+            raise NoSpace(path) from None
+        raise
 
 
 def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temp file + rename): never a half-written file."""
-    tmp = path + ".tmp"
-    with open(tmp, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` atomically: never a half-written file."""
+    def w(tmp):
+        with open(tmp, "w") as fh:
+            fh.write(text)
+    atomic_write(path, w)
 
 
 def write_dataset(ds, path: str, encoding: dict | None = None) -> None:
     """Write ``ds`` to ``path`` atomically (netCDF4 format)."""
-    d = os.path.dirname(os.path.abspath(path)) or "."
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    os.close(fd)
+    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding or {}))
+
+
+def open_input(path: str, option: str, kind: str | None = None):
+    """Open a NetCDF input with one-line errors: missing, a directory, not NetCDF, or (``kind``
+    given) not an fvk file of that kind (title "fvk <kind>...")."""
+    import xarray as xr
+
+    if os.path.isdir(path):
+        raise PathError(f"{option}: {path} is a directory")
+    if not os.path.exists(path):
+        raise PathError(f"{option}: no such file: {path}")
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding or {})
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        ds = xr.open_dataset(path)
+    except Exception as e:  # noqa: BLE001 - any reader failure is a bad input
+        raise PathError(f"{option}: {path} is not a readable NetCDF file ({type(e).__name__})") from None
+    if kind is not None and not str(ds.attrs.get("title", "")).startswith(f"fvk {kind}"):
+        ds.close()
+        raise PathError(f"{option}: {path} is not an fvk {kind} file (title {ds.attrs.get('title', 'none')!r})")
+    return ds
 
 
 def _enc(ds):

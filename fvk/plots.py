@@ -29,11 +29,13 @@ def save_figure(fig, outdir, name):
     """Write ``fig`` to outdir/name atomically (temp file + rename), close it; the path."""
     import matplotlib.pyplot as plt
 
+    from .io import atomic_write
+
     path = os.path.join(outdir, name)
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
-    plt.close(fig)
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=os.path.splitext(name)[1][1:] or "png"))
+    finally:
+        plt.close(fig)
     return path
 
 

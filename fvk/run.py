@@ -20,9 +20,10 @@ import numpy as np
 from . import checkpoint as ckpt
 from .config import RunConfig
 from .engine import Divergence, Ensemble, stationary_amplitude
+from .io import NoSpace
 from .noise import DEFAULT_CHUNK
 
-__all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "SerialComm", "world"]
+__all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
 
 #: steps between synchronisation points (== the noise chunk, so checkpoints fall on
 #: chunk boundaries)
@@ -31,8 +32,26 @@ BLOCK = DEFAULT_CHUNK
 EXIT_INTERRUPTED = 3
 #: exit code after a divergence
 EXIT_DIVERGED = 4
-#: default seconds between progress lines
-PROGRESS_EVERY = float(os.environ.get("FVK_PROGRESS_EVERY", "10"))
+#: exit code when the disk is full (the last good checkpoint is kept)
+EXIT_NOSPACE = 5
+#: default seconds between progress lines (FVK_PROGRESS_EVERY overrides)
+PROGRESS_EVERY = 10.0
+
+
+def progress_every_default() -> float:
+    """Seconds between progress lines: FVK_PROGRESS_EVERY or 10; a bad value is a ConfigError."""
+    from .config import ConfigError
+
+    v = os.environ.get("FVK_PROGRESS_EVERY")
+    if v is None:
+        return PROGRESS_EVERY
+    try:
+        x = float(v)
+    except ValueError:
+        raise ConfigError("FVK_PROGRESS_EVERY", f"must be a number of seconds, got {v!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise ConfigError("FVK_PROGRESS_EVERY", f"must be > 0 seconds, got {v!r}")
+    return x
 
 
 class Interrupted(RuntimeError):
@@ -196,18 +215,26 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
 
     # ---------------------------------------------------------------- loop
     prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
-                    every=PROGRESS_EVERY if progress_every is None else progress_every)
+                    every=progress_every_default() if progress_every is None else progress_every)
     wall0 = time.monotonic()
     last_ckpt = time.monotonic()
     op = _max(comm)
 
     def write_checkpoint():
         states = comm.gather(ens.get_state(), root=0)
+        failed = None
         if rank == 0:
             merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
             for s in states:
                 merged["realisations"].update(s["realisations"])
-            ckpt.save(checkpoint, merged, cfg)
+            try:
+                ckpt.save(checkpoint, merged, cfg)
+            except NoSpace as e:          # the previous checkpoint is untouched
+                failed = e
+        if size > 1:                      # every rank stops together
+            failed = comm.bcast(failed, root=0)
+        if failed is not None:
+            raise failed
 
     with _Signals() as sig:
         while ens.step < cfg.n_steps:
@@ -233,7 +260,10 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
                 write_checkpoint()
                 last_ckpt = time.monotonic()
-            if flags[1]:
+            if flags[1] and ens.step >= cfg.n_steps:   # the work is done: write the output, then stop
+                if rank == 0:
+                    log("fvk: signal received in the last block: writing the finished output")
+            elif flags[1]:
                 if rank == 0:
                     prog(ens.step, force=True)
                 raise Interrupted(f"interrupted by signal at step {ens.step}"
@@ -300,19 +330,13 @@ def read_wisdom(path):
 
 def write_wisdom(path, wisdom):
     """Save wisdom atomically (temporary file in the same folder, rename)."""
-    import tempfile
+    from .io import atomic_write
 
-    d = os.path.dirname(os.path.abspath(path)) or "."
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    def write(tmp):
+        with open(tmp, "wb") as fh:
             np.savez(fh, **{f"w{j}": np.frombuffer(w, np.uint8) for j, w in enumerate(wisdom)})
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+    atomic_write(path, write)
 
 
 def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):

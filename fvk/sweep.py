@@ -28,9 +28,11 @@ def merge_runs(paths):
 
     if not paths:
         raise ValueError("no run files to merge")
+    from .io import open_input
+
     runs = []
     for p in paths:
-        with xr.open_dataset(p) as ds:
+        with open_input(p, "RUN.nc", "run") as ds:
             runs.append(ds.load())
     ref = {k: v for k, v in runs[0].attrs.items() if k not in PER_RUN}
     for p, ds in zip(paths, runs):

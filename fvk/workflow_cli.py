@@ -2,75 +2,113 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
 
-def _fail(cmd, msg):
+def _fail(cmd, msg, code=2):
     print(f"fvk {cmd}: error: {msg}", file=sys.stderr, flush=True)
-    return 2
+    return code
 
 
-def _exists(cmd, paths):
-    for p in paths:
-        if not os.path.exists(p):
-            return _fail(cmd, f"no such file: {p}")
-    return None
+def _guard(cmd, body):
+    """Run ``body()``; bad paths, unreadable or mismatched inputs and a full disk end in one line."""
+    from .io import NoSpace, PathError
+
+    try:
+        return body()
+    except PathError as e:
+        return _fail(cmd, str(e))
+    except NoSpace as e:
+        return _fail(cmd, f"{e.strerror} (ENOSPC)", 5)
+    except ValueError as e:
+        return _fail(cmd, str(e))
+
+
+def _outputs(cmd_inputs: dict, outputs: dict):
+    """Check the outputs can be written and no path names the same file as another."""
+    from .io import check_distinct, check_target
+
+    for opt, p in outputs.items():
+        if p is not None:
+            check_target(p, opt)
+    check_distinct({**outputs, **cmd_inputs})
 
 
 def cmd_merge(args):
     from .io import write_dataset
     from .sweep import merge_runs
 
-    bad = _exists("merge", args.runs)
-    if bad:
-        return bad
-    try:
+    def body():
+        _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out})
         ds, enc = merge_runs(args.runs)
-    except ValueError as e:
-        return _fail("merge", str(e))
-    write_dataset(ds, args.out, enc)
-    return 0
+        write_dataset(ds, args.out, enc)
+        return 0
+    return _guard("merge", body)
+
+
+def check_theory_matches(merged, theory: dict, paths: dict) -> None:
+    """Each theory file must be for the sweep's lattice: same K, cutoff and effective n_max."""
+    K = int(merged.attrs["K"])
+    cutoff = str(merged.attrs.get("cutoff", "square"))
+    n_max = float(merged.attrs.get("n_max_lattice", K * math.sqrt(2)))
+    for g, th in theory.items():
+        a = th.attrs
+        got = (int(a.get("K", -1)), str(a.get("cutoff")), float(a.get("n_max", math.nan)))
+        if got[0] != K or got[1] != cutoff or not math.isclose(got[2], n_max, rel_tol=1e-9):
+            raise ValueError(f"--theory: {paths[g]} is for K = {got[0]}, cutoff {got[1]}, n_max = {got[2]:.6g}; "
+                             f"the sweep has K = {K}, cutoff {cutoff}, n_max = {n_max:.6g}")
 
 
 def cmd_fit(args):
-    import xarray as xr
-
-    from .io import write_dataset
+    from .io import open_input, write_dataset
     from .sweep import fit_sweep
 
-    bad = _exists("fit", [args.merged] + args.theory)
-    if bad:
-        return bad
-    theory = {}
-    for p in args.theory:
-        with xr.open_dataset(p) as th:
-            theory[float(th.attrs["g"])] = th.load()
-    with xr.open_dataset(args.merged) as m:
-        try:
-            ds, enc = fit_sweep(m.load(), theory)
-        except ValueError as e:
-            return _fail("fit", str(e))
-    write_dataset(ds, args.out, enc)
-    return 0
+    def body():
+        _outputs({"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}, {"--out": args.out})
+        theory, paths = {}, {}
+        for p in args.theory:
+            with open_input(p, "--theory", "theory") as th:
+                g = float(th.attrs["g"])
+                if g in theory:
+                    raise ValueError(f"--theory: {p} and {paths[g]} are both for g = {g:g}")
+                theory[g], paths[g] = th.load(), p
+        with open_input(args.merged, "--merged", "sweep: merged") as m:
+            merged = m.load()
+        check_theory_matches(merged, theory, paths)
+        ds, enc = fit_sweep(merged, theory)
+        write_dataset(ds, args.out, enc)
+        return 0
+    return _guard("fit", body)
 
 
 def cmd_plot(args):
-    import xarray as xr
-
-    from .io import write_text
+    from .io import PathError, open_input, write_text
     from .plots import make_figures, summary
 
-    bad = _exists("plot", [args.merged, args.fits])
-    if bad:
-        return bad
-    with xr.open_dataset(args.merged) as m, xr.open_dataset(args.fits) as f:
-        make_figures(m.load(), f.load(), args.outdir)
-        text = summary(f)
-    print(text)
-    if args.summary:
-        write_text(args.summary, text + "\n")
-    return 0
+    def body():
+        if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
+            raise PathError(f"--outdir: {args.outdir} exists and is not a folder")
+        try:
+            os.makedirs(args.outdir, exist_ok=True)
+        except OSError as e:
+            raise PathError(f"--outdir: cannot make {args.outdir}: {e.strerror}") from None
+        _outputs({"--merged": args.merged, "--fits": args.fits}, {"--summary": args.summary})
+        with open_input(args.merged, "--merged", "sweep: merged") as m, \
+                open_input(args.fits, "--fits", "sweep: decay-rate fits") as f:
+            merged, fits = m.load(), f.load()
+        if int(merged.attrs["K"]) != int(fits.attrs["K"]) or \
+                list(merged.g.values) != list(fits.g.values):
+            raise ValueError(f"--fits: {args.fits} (K = {fits.attrs['K']}, g = {list(fits.g.values)}) does not "
+                             f"belong to --merged {args.merged} (K = {merged.attrs['K']}, g = {list(merged.g.values)})")
+        make_figures(merged, fits, args.outdir)
+        text = summary(fits)
+        print(text)
+        if args.summary:
+            write_text(args.summary, text + "\n")
+        return 0
+    return _guard("plot", body)
 
 
 def add_commands(sub):

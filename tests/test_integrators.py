@@ -27,12 +27,22 @@ def energy(st, xi):
     return bend + st.N.stretching_energy(xi)
 
 
+def _phi_reference(k, z):
+    """φ_k(z) = Σ_j (−z)^j/(j+k)! to 30 terms (exact in double for z <= 1), closed form above."""
+    if z > 1:
+        return -math.expm1(-z) / z if k == 1 else (math.expm1(-z) + z) / z**2
+    return math.fsum((-z) ** j / math.factorial(j + k) for j in range(30))
+
+
 def test_phi_functions_series_and_closed_form_agree():
-    z = np.array([1e-6, 9.9e-5, 1.01e-4, 1e-2, 1.0, 30.0])
-    assert np.allclose(phi1(z), (1 - np.exp(-z)) / np.where(z > 1e-3, z, 1) * (z > 1e-3) + (z <= 1e-3) * (1 - z / 2),
-                       rtol=1e-10)
-    assert np.allclose(phi2(z[z > 1e-3]), (np.exp(-z[z > 1e-3]) - 1 + z[z > 1e-3]) / z[z > 1e-3] ** 2, rtol=1e-12)
-    assert abs(phi2(np.array([1e-6]))[0] - 0.5) < 1e-6
+    """Relative error below 1e-15 on both sides of the series switch and far from it (atol 0)."""
+    from fvk.integrators import PHI2_SERIES_Z, SERIES_Z
+
+    z = np.array([1e-12, 1e-6, 0.5 * SERIES_Z, 0.999 * SERIES_Z, 1.001 * SERIES_Z, 1e-3, 1e-2,
+                  0.999 * PHI2_SERIES_Z, 1.001 * PHI2_SERIES_Z, 0.3, 1.0, 30.0, 700.0])
+    for f, k in ((phi1, 1), (phi2, 2)):
+        ref = np.array([_phi_reference(k, float(x)) for x in z])
+        np.testing.assert_allclose(f(z), ref, rtol=1e-15, atol=0)
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)

@@ -43,7 +43,9 @@ def test_t_total_below_dt_refused(tmp_path):
 
 def test_tiny_dt_works():
     ds = run(RunConfig(K=2, g=0.1, dt=1e-9, t_total=2e-7, t_burn=0.0, realisations=1), progress=False)
-    assert np.all(np.isfinite(ds.S.values[ds.S.values == ds.S.values]))
+    k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
+    assert np.all(np.isfinite(ds.S.values[k2 > 0])) and np.all(np.isnan(ds.S.values[k2 == 0]))
+    assert np.all(np.isfinite(ds.S_shell.values))
 
 
 def test_g_zero_exactly():

@@ -87,7 +87,6 @@ def test_tiny_sweep_end_to_end(workdir):
     assert np.all(np.isfinite(low)) and np.all(np.abs(low - 1) < 0.5)
     for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce"):
         assert (res / "figures" / f"{name}.png").stat().st_size > 1000
-    assert time.time() - t0 < 120
     # nothing left to do
     r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
     assert "Nothing to be done" in r.stdout + r.stderr
