@@ -43,9 +43,9 @@ def phi1(z):
 
 
 #: φ2 by its Taylor series below this z: the closed form (e^{−z} − 1 + z)/z² loses ~eps/z to
-#: cancellation (2e-13 at z = 1e-3); 16 series terms are exact in double up to z = 0.1
-PHI2_SERIES_Z = 0.1
-_PHI2_COEF = np.array([(-1.0) ** j / math.factorial(j + 2) for j in range(16)])
+#: cancellation (2e-13 at z = 1e-3, 1e-15 at z = 0.1); 24 series terms are exact in double up to z = 1
+PHI2_SERIES_Z = 1.0
+_PHI2_COEF = np.array([(-1.0) ** j / math.factorial(j + 2) for j in range(24)])
 
 
 def phi2(z):
