@@ -1,0 +1,256 @@
+"""No lost work, no hang, no traceback: one test per class of bad input or fault (issue 14)."""
+
+import errno
+import os
+import shutil
+import stat
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from fvk import RunConfig, cli, io
+from fvk import run as runmod
+
+BIN = os.path.dirname(sys.executable)
+MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
+FVK = [sys.executable, "-m", "fvk.cli"]
+TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "2",
+        "--quiet"]
+
+
+def sim(*args, **kw):
+    return subprocess.run(FVK + ["simulate", *TINY, *args], capture_output=True, text=True, timeout=120, **kw)
+
+
+def one_error_line(r, *words):
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln]
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+# ---------------------------------------------------------------- paths
+@pytest.mark.parametrize("pair", [("--checkpoint", "out"), ("--fft-wisdom", "out")])
+def test_aliasing_paths_refused(tmp_path, pair):
+    out = tmp_path / "run.nc"
+    out.write_bytes(b"finished result")
+    r = sim("--out", str(out), pair[0], str(out))
+    assert r.returncode == 2
+    one_error_line(r, "same file")
+    assert out.read_bytes() == b"finished result"
+
+
+def test_config_file_as_output_refused(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("K: 3\n")
+    r = sim("--config", str(cfg), "--out", str(tmp_path / "o.nc"), "--checkpoint", str(cfg))
+    assert r.returncode == 2 and cfg.read_text() == "K: 3\n"
+    one_error_line(r, "same file")
+
+
+def test_hard_link_alias_refused(tmp_path):
+    a = tmp_path / "a.nc"
+    a.write_bytes(b"x")
+    os.link(a, tmp_path / "b.h5")
+    r = sim("--out", str(a), "--checkpoint", str(tmp_path / "b.h5"))
+    assert r.returncode == 2
+    one_error_line(r, "same file")
+
+
+def test_non_regular_and_empty_targets_refused(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    for target, word in ((str(fifo), "not a regular file"), ("", "empty path"), (str(tmp_path), "directory")):
+        r = sim("--out", target)
+        assert r.returncode == 2
+        one_error_line(r, "--out", word)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    # the writer itself never renames over a non-regular file, whoever calls it
+    with pytest.raises(io.PathError):
+        io.write_text(str(fifo), "x")
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]         # no temporary file left
+
+
+def test_checkpoint_path_problems_name_the_checkpoint(tmp_path):
+    r = sim("--out", str(tmp_path / "o.nc"), "--checkpoint", str(tmp_path))
+    assert r.returncode == 2
+    one_error_line(r, "--checkpoint", "directory")
+
+
+def test_restart_does_not_delete_a_foreign_file(tmp_path):
+    precious = tmp_path / "data.nc"
+    precious.write_bytes(b"not a checkpoint")
+    r = sim("--out", str(tmp_path / "o.nc"), "--checkpoint", str(precious), "--restart")
+    assert r.returncode == 2 and precious.read_bytes() == b"not a checkpoint"
+    one_error_line(r, "not an fvk checkpoint")
+
+
+def test_outputs_follow_the_umask(tmp_path):
+    r = subprocess.run(["bash", "-c", "umask 022 && exec \"$@\"", "_", *FVK, "simulate", *TINY, "--out",
+                        str(tmp_path / "o.nc")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert stat.S_IMODE(os.stat(tmp_path / "o.nc").st_mode) == 0o644
+
+
+# ---------------------------------------------------------------- values
+@pytest.mark.parametrize("args, option", [
+    (["--seed", str(2**64)], "--seed"),
+    (["--dt", "-1e-4"], "--dt"),
+    (["--g", "1e308"], "--g"),
+    (["--M", "100000"], "--M"),
+    (["--lags-per-level", "100000"], "--lags-per-level"),
+    (["--K", "20", "--realisations", "900000"], "--realisations"),
+])
+def test_bad_values_refused_before_any_work(tmp_path, args, option):
+    out = tmp_path / "o.nc"
+    r = sim(*args, "--out", str(out))
+    assert r.returncode == 2
+    one_error_line(r, option)
+    assert not out.exists() and not (tmp_path / "o.nc.ckpt.h5").exists()
+
+
+def test_bad_environment_variable(tmp_path):
+    r = sim("--out", str(tmp_path / "o.nc"), env=dict(os.environ, FVK_PROGRESS_EVERY="soon"))
+    assert r.returncode == 2
+    one_error_line(r, "FVK_PROGRESS_EVERY")
+
+
+# ---------------------------------------------------------------- signals and full disks
+class _CaughtAtOnce(runmod._Signals):
+    def __enter__(self):
+        super().__enter__()
+        self.caught = 15
+        return self
+
+
+def test_sigterm_in_the_last_block_keeps_the_work(tmp_path, monkeypatch):
+    """A signal that arrives when every step is done: the output is written (nothing lost)."""
+    monkeypatch.setattr(runmod, "_Signals", _CaughtAtOnce)
+    out = str(tmp_path / "o.nc")
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.05, t_burn=0.0, realisations=1).validate()   # 50 steps < 64
+    runmod.run(cfg, out=out, progress=False)
+    assert os.path.exists(out) and not os.path.exists(out + ".ckpt.h5")
+    # and a longer run stops at the first block with a checkpoint that exists
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    out2 = str(tmp_path / "o2.nc")
+    with pytest.raises(runmod.Interrupted, match="checkpoint written"):
+        runmod.run(cfg, out=out2, progress=False)
+    assert os.path.exists(out2 + ".ckpt.h5") and not os.path.exists(out2)
+
+
+def _enospc(*a, **k):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_full_disk_one_line_and_checkpoint_kept(tmp_path, monkeypatch, capsys):
+    out = str(tmp_path / "o.nc")
+    base = ["simulate", "--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.5", "--t-burn", "0",
+            "--realisations", "1", "--quiet", "--out", out]
+    # a checkpoint from an interrupted run
+    with monkeypatch.context() as m:
+        m.setattr(runmod, "_Signals", _CaughtAtOnce)
+        assert cli.main(base) == runmod.EXIT_INTERRUPTED
+    ck = out + ".ckpt.h5"
+    before = open(ck, "rb").read()
+    capsys.readouterr()
+    # resuming on a full disk: the output cannot be written
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", _enospc)
+    assert cli.main(base) == runmod.EXIT_NOSPACE
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if "error" in ln]
+    assert len(err) == 1 and "no space left" in err[0] and "ENOSPC" in err[0] and out in err[0]
+    assert open(ck, "rb").read() == before and not os.path.exists(out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.nc.ckpt.h5"]          # no temporary files
+
+
+def test_full_disk_during_a_checkpoint_keeps_the_previous_one(tmp_path, monkeypatch):
+    import h5py
+
+    out = str(tmp_path / "o.nc")
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    with monkeypatch.context() as m:
+        m.setattr(runmod, "_Signals", _CaughtAtOnce)
+        with pytest.raises(runmod.Interrupted):
+            runmod.run(cfg, out=out, progress=False)
+    ck = out + ".ckpt.h5"
+    before = open(ck, "rb").read()
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(h5py.File, "create_dataset", full, raising=False)
+    monkeypatch.setattr(h5py.Group, "create_dataset", full)
+    with pytest.raises(io.NoSpace):
+        runmod.run(cfg, out=out, progress=False, checkpoint_every=1e-9)
+    assert open(ck, "rb").read() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.nc.ckpt.h5"]
+
+
+# ---------------------------------------------------------------- MPI: no hang, one message
+needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found")
+
+
+@pytest.mark.mpi
+@needs_mpi
+@pytest.mark.parametrize("args", [["--out", "DIR"], ["--out", "FILE", "--checkpoint", "DIR"], ["--bogus", "1"]])
+def test_mpi_early_errors_stop_every_rank_once(tmp_path, args):
+    args = [str(tmp_path) if a == "DIR" else str(tmp_path / "o.nc") if a == "FILE" else a for a in args]
+    r = subprocess.run([MPIEXEC, "-n", "2", *FVK, "simulate", *TINY, *args], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2
+    one_error_line(r)
+
+
+# ---------------------------------------------------------------- merge, fit, plot
+@pytest.fixture(scope="module")
+def sweep_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    runs = []
+    for seed in (0, 1):
+        p = d / f"r{seed}.nc"
+        assert sim("--seed", str(seed), "--out", str(p)).returncode == 0
+        runs.append(str(p))
+    for K in (3, 4):
+        assert subprocess.run(FVK + ["theory", "--K", str(K), "--g", "0.1", "--out", str(d / f"th{K}.nc")],
+                              timeout=120).returncode == 0
+    return d, runs
+
+
+def test_merge_refuses_its_own_input_and_bad_inputs(sweep_files, tmp_path):
+    d, runs = sweep_files
+    before = open(runs[0], "rb").read()
+    r = subprocess.run(FVK + ["merge", *runs, "--out", runs[0]], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and open(runs[0], "rb").read() == before
+    one_error_line(r, "same file")
+    junk = tmp_path / "junk.nc"
+    junk.write_text("not netcdf")
+    for bad, word in ((str(tmp_path), "directory"), (str(junk), "not a readable NetCDF"),
+                      (str(d / "th3.nc"), "not an fvk run")):
+        r = subprocess.run(FVK + ["merge", runs[0], bad, "--out", str(tmp_path / "m.nc")], capture_output=True,
+                           text=True, timeout=60)
+        assert r.returncode == 2
+        one_error_line(r, word)
+    assert not (tmp_path / "m.nc").exists()
+
+
+def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
+    d, runs = sweep_files
+    m = tmp_path / "m.nc"
+    assert subprocess.run(FVK + ["merge", *runs, "--out", str(m)], timeout=60).returncode == 0
+    r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(d / "th4.nc"), "--out",
+                              str(tmp_path / "f.nc")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and not (tmp_path / "f.nc").exists()
+    one_error_line(r, "K = 4", "K = 3")
+    r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(d / "th3.nc"), "--out",
+                              str(tmp_path / "f.nc")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    f = xr.open_dataset(tmp_path / "f.nc")
+    assert np.isfinite(f.gamma_sce.values).any()
+    r = subprocess.run(FVK + ["plot", "--merged", str(m), "--fits", str(tmp_path / "f.nc"), "--outdir",
+                              str(tmp_path / "figs"), "--summary", str(m)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    one_error_line(r, "same file")
