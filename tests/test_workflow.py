@@ -143,3 +143,49 @@ def test_studies_target_end_to_end_tiny(workdir):
         assert part in summary
     st = xr.open_dataset(res / "stability.nc")
     assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
+
+
+def test_config_override_of_g_and_values_checked_before_any_job(workdir):
+    r = smk(workdir, "-n", "-p", "--cores", "2", "--config", "g_values=[0.5, 2]", "seeds=1")
+    assert r.returncode == 0, r.stderr
+    out = r.stdout + r.stderr
+    assert "--g 0.5" in out and "--g 2" in out and "--g 0.1" not in out
+    for override, words in (("integrator=rk4", ("config integrator", "rk4")),
+                            ("sample_every=100000000", ("config sample_every",)),
+                            ("results=/proc/fvk", ("config results",))):
+        r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", "--config", override)
+        assert r.returncode != 0
+        assert all(w in r.stdout + r.stderr for w in words), r.stderr[-1500:]
+
+
+def test_every_run_option_is_in_the_schema():
+    """One declared source: each RunConfig field (but g, seed, given per job) has a schema entry."""
+    import dataclasses
+
+    import yaml
+
+    from fvk import RunConfig
+
+    with open(os.path.join(REPO, "workflow", "schemas", "config.schema.yaml")) as fh:
+        props = yaml.safe_load(fh)["properties"]
+    missing = [f.name for f in dataclasses.fields(RunConfig) if f.name not in ("g", "seed") and f.name not in props]
+    assert not missing, missing
+
+
+def test_corrupt_or_deleted_run_file_is_remade(workdir):
+    args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=1", "g_values=[0.1]"]
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = workdir / "results" / "tiny"
+    run = res / "runs" / "g0.1" / "seed0.nc"
+    good = xr.open_dataset(run).S_shell.values
+    data = run.read_bytes()
+    run.write_bytes(data[: len(data) // 2])                      # truncated by something outside fvk
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "moved to" in r.stderr and (res / "runs" / "g0.1" / "seed0.nc.corrupt").exists()
+    assert np.array_equal(xr.open_dataset(run).S_shell.values, good, equal_nan=True)   # same seed, same bits
+    run.unlink()                                                  # deleted while the merged file exists
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert run.exists() and (res / "merged" / "S.nc").exists()

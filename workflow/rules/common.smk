@@ -5,12 +5,24 @@ import re
 from snakemake.utils import validate
 
 
+import sys
+
 validate(config, schema="../schemas/config.schema.yaml")
 
-# `snakemake --config K=8` is refused by snakemake's own parser (keys need two characters),
-# so K can also be given as Kmax, which wins when both are set
-if "Kmax" in config:
-    config["K"] = config.pop("Kmax")
+# `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two
+# characters), so K can also be given as Kmax and g as g_values, which win when both are set
+ALIASES = {"Kmax": "K", "g_values": "g"}
+for _alias, _key in ALIASES.items():
+    if _alias in config:
+        config[_key] = config.pop(_alias)
+if not isinstance(config["g"], list):
+    config["g"] = [config["g"]]
+try:                                     # --config values arrive as strings
+    config["g"] = [float(g) for g in config["g"]]
+except (TypeError, ValueError):
+    raise ValueError(f"config g: not a list of numbers: {config['g']}") from None
+if any(not (g >= 0 and g == g) for g in config["g"]):
+    raise ValueError(f"config g: values must be >= 0, got {config['g']}")
 
 RESULTS = config.get("results", "results")
 
@@ -41,6 +53,37 @@ _ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")
 FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
+sys.path.insert(0, _ROOT)
+from fvk.config import ConfigError, RunConfig  # noqa: E402
+
+#: sweep keys that are not options of one run
+SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config")
+#: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
+SIM_KEYS = [f for f in RunConfig.__dataclass_fields__ if f not in ("g", "seed") and f in config]
+
+
+def _check_runs():
+    """Every job's options, checked before the first job (as `fvk simulate` would check them)."""
+    for g in config["g"]:
+        try:
+            RunConfig.from_options({**{k: config[k] for k in SIM_KEYS}, "g": float(g), "seed": max(SEEDS)})
+        except ConfigError as e:
+            opt = e.option.lstrip("-").replace("-", "_")
+            raise ValueError(f"config {opt}: {e.reason} (g = {g})") from None
+    if workflow.is_main_process:
+        import tempfile
+
+        try:
+            os.makedirs(RESULTS, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=RESULTS, prefix=".fvk-probe-")
+            os.close(fd)
+            os.unlink(tmp)
+        except OSError as e:
+            raise ValueError(f"config results: cannot write under {RESULTS}: {e.strerror or e}") from None
+
+
+_check_runs()
+
 
 def fvk_launch(ranks, mpi):
     """The fvk command, under the MPI launcher when there is more than one rank."""
@@ -69,7 +112,41 @@ def all_targets():
 
 
 def simulate_options():
-    """The run's options, the same for every (g, seed)."""
-    keys = ["K", "dt", "t_total", "t_burn", "realisations", "integrator", "scene", "observables", "cutoff",
-            "sample_every", "precision"]
-    return " ".join(f"--{k.replace('_', '-')} {config[k]}" for k in keys if k in config)
+    """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
+    opts = " ".join(f"--{k.replace('_', '-')} {config[k]}" for k in SIM_KEYS if config[k] is not None)
+    if config.get("fft_planning") == "measure":          # one wisdom file: every job plans alike
+        opts += f" --fft-wisdom {RESULTS}/fftw_wisdom.npz"
+    return opts
+
+
+def _repair_runs():
+    """In the main process: a run file that cannot be read is moved aside (and so re-made); a
+    missing run file with the merged file present removes the merged file (derived, cheap), so
+    that Snakemake re-makes the run instead of keeping the stale merge."""
+    if not workflow.is_main_process:
+        return
+    missing = False
+    for path in all_runs():
+        if not os.path.exists(path):
+            missing = True
+            continue
+        try:
+            import netCDF4
+
+            with netCDF4.Dataset(path) as nc:
+                ok = "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
+        except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
+            ok = False
+        if not ok:
+            os.replace(path, f"{path}.corrupt")
+            print(f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
+                  file=sys.stderr)
+            missing = True
+    merged = f"{RESULTS}/merged/S.nc"
+    if missing and os.path.exists(merged):
+        os.unlink(merged)
+        print(f"fvk: run files are missing: removed {merged}, the missing runs and everything after them will "
+              "be re-made", file=sys.stderr)
+
+
+_repair_runs()

@@ -15,6 +15,18 @@ properties:
     description: number of seeds (0..N-1) or explicit list
   K: {type: integer, minimum: 1, maximum: 512, description: lattice half-width}
   Kmax: {type: integer, minimum: 1, maximum: 512, description: alias of K for --config (snakemake rejects one-letter keys there)}
+  g_values:
+    oneOf:
+      - {type: array, items: {type: [number, string]}, minItems: 1}
+      - {type: [number, string]}
+    description: alias of g for --config, e.g. --config 'g_values=[0, 0.1]'
+  n_max: {type: [number, "null"], description: disk radius (cutoff disk; default K)}
+  M: {type: [integer, "null"], description: real-space grid per axis (default the fastest exact size)}
+  lags_per_level: {type: integer, minimum: 4, description: multi-tau lags per level}
+  init_amplitude: {type: number, minimum: 0, description: random initial amplitude (init flat)}
+  init: {type: string, enum: [flat, sce, bare], description: "start: flat, or stationary OU law at the SCE / bare rate"}
+  control_variate: {type: string, enum: [none, sce, bare], description: "shadow OU process (variance reduction)"}
+  fft_planning: {type: string, enum: [estimate, measure], description: "FFTW planning (measure: shared wisdom)"}
   dt: {type: number, exclusiveMinimum: 0, description: time step}
   t_total: {type: number, exclusiveMinimum: 0, description: simulated time incl. burn-in}
   t_burn: {type: number, minimum: 0, description: burn-in}
