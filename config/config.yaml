@@ -6,7 +6,8 @@
 g: [0, 0.01, 0.1, 1]      # bending parameters, one simulate job per (g, seed)
 seeds: 10                 # a count (seeds 0..N-1) or a list of seeds
 K: 6                      # lattice half-width: modes |nx|, |ny| <= K (n_max = K*sqrt(2))
-dt: 2.5e-4                # time step (eem stability limit here ~3.5e-4 at g = 0)
+dt: 2.0e-4                # time step: 0.62 x eem's predicted stability limit 3.2e-4 at g = 0 (3.5e-4 at
+                          # g = 0.1; `fvk simulate` warns above 0.7 x for long runs)
 t_total: 20.0             # simulated time per run, burn-in included
 t_burn: 2.0               # burn-in discarded before measuring
 realisations: 2           # realisations per run (batched; spread over `ranks` MPI ranks)

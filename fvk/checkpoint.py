@@ -92,7 +92,18 @@ def _differences(stored: dict, current: dict) -> str:
 
 
 def load(path: str, cfg) -> dict:
-    """Read and verify a checkpoint written for ``cfg``; raises :class:`CheckpointError`."""
+    """Read and verify a checkpoint written for ``cfg``; raises :class:`CheckpointError` for any
+    file that is not a sound checkpoint of this configuration (never another exception)."""
+    try:
+        return _load(path, cfg)
+    except CheckpointError:
+        raise
+    except Exception as e:  # noqa: BLE001 - hand-made or damaged files: wrong types, shapes, keys
+        raise CheckpointError(f"checkpoint {path} is corrupt or unreadable ({type(e).__name__}: {e}); "
+                              f"remove {path} or pass --restart to start over") from None
+
+
+def _load(path: str, cfg) -> dict:
     import h5py
 
     hint = f"remove {path} or pass --restart to start over"

@@ -20,7 +20,7 @@ import tempfile
 import numpy as np
 
 __all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "check_target",
-           "check_distinct", "atomic_write", "open_input", "PathError", "NoSpace", "git_commit"]
+           "check_distinct", "atomic_write", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -159,6 +159,24 @@ def atomic_write(path: str, write) -> None:
         if _is_enospc(e):
             raise NoSpace(path) from None
         raise
+
+
+def remove_stale_temps(path: str) -> list[str]:
+    """Remove temporary files that :func:`atomic_write` left for ``path`` when a process was killed
+    mid-write (".<name>.*.tmp" beside it); returns the removed paths."""
+    import glob
+
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    pattern = os.path.join(glob.escape(d), "." + glob.escape(os.path.basename(path)) + ".*.tmp")
+    removed = []
+    for p in glob.glob(pattern):
+        try:
+            if stat.S_ISREG(os.lstat(p).st_mode):
+                os.unlink(p)
+                removed.append(p)
+        except OSError:
+            pass
+    return removed
 
 
 def write_text(path: str, text: str) -> None:

@@ -187,6 +187,13 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     # ---------------------------------------------------------------- resume
     payload = None
     status = None
+    if rank == 0:                       # temporary files of a writer killed mid-write
+        from .io import remove_stale_temps
+
+        for p in (out, checkpoint):
+            if p:
+                for t in remove_stale_temps(p):
+                    log(f"fvk: removed {t} (left by an interrupted write)")
     if rank == 0 and checkpoint and os.path.exists(checkpoint):
         if restart:
             os.unlink(checkpoint)
@@ -209,7 +216,16 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
                      for idx in split(cfg.realisations, size)]
         payload = comm.scatter(parts, root=0)
     if payload is not None:
-        ens.set_state(payload)
+        bad = None
+        try:
+            ens.set_state(payload)
+        except Exception as e:  # noqa: BLE001 - a checkpoint whose arrays do not fit this run
+            bad = f"checkpoint {checkpoint} does not fit this run ({type(e).__name__}: {e}); remove it or pass --restart"
+        if size > 1:                     # every rank learns of a failure on any rank
+            bads = comm.gather(bad, root=0)
+            bad = comm.bcast(next((b for b in bads if b), None) if rank == 0 else None, root=0)
+        if bad:
+            raise ckpt.CheckpointError(bad)
         if rank == 0:
             log(f"fvk: resumed from {checkpoint} at step {ens.step}/{cfg.n_steps}")
 

@@ -111,7 +111,77 @@ def cmd_plot(args):
     return _guard("plot", body)
 
 
+def _sweep_grid(cfg: dict):
+    gs = cfg.get("g_values", cfg.get("g", []))
+    gs = gs if isinstance(gs, list) else [gs]
+    seeds = cfg.get("seeds", 1)
+    seeds = list(range(seeds)) if isinstance(seeds, int) else [int(x) for x in seeds]
+
+    def gstr(g):
+        g = float(g)
+        return str(int(g)) if g.is_integer() else repr(g)
+    return [gstr(g) for g in gs], seeds, cfg.get("results", "results")
+
+
+def cmd_status(args):
+    """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
+    from .config import ConfigError, load_yaml_options
+
+    try:
+        cfg = {}
+        for f in args.configfile:
+            cfg.update(load_yaml_options(f))
+    except ConfigError as e:
+        return _fail("status", str(e))
+    if args.results:
+        cfg["results"] = args.results
+    gs, seeds, results = _sweep_grid(cfg)
+    done, running, missing = [], [], []
+    for g in gs:
+        for s in seeds:
+            name = f"g{g}/seed{s}"
+            if os.path.exists(os.path.join(results, "runs", f"g{g}", f"seed{s}.nc")):
+                done.append(name)
+                continue
+            ck = os.path.join(results, "checkpoints", f"g{g}_seed{s}.h5")
+            log = os.path.join(results, "logs", "simulate", f"g{g}_seed{s}.log")
+            last = ""
+            if os.path.exists(log):
+                with open(log, errors="replace") as fh:
+                    lines = [ln.strip() for ln in fh if ln.startswith("fvk: step")]
+                last = lines[-1][len("fvk: "):] if lines else ""
+            if os.path.exists(ck) or last:
+                step = ""
+                if os.path.exists(ck):
+                    try:
+                        import h5py
+
+                        with h5py.File(ck, "r") as f:
+                            step = f"checkpoint at step {int(f.attrs['step'])}"
+                    except Exception:  # noqa: BLE001 - being written, or damaged
+                        step = "checkpoint unreadable"
+                running.append((name, step, last))
+            else:
+                missing.append(name)
+    total = len(gs) * len(seeds)
+    print(f"sweep under {results}: {len(done)}/{total} runs done, {len(running)} started, {len(missing)} not started")
+    for name, step, last in running:
+        print(f"  {name}: {'; '.join(x for x in (step, last) if x)}")
+    if missing and args.verbose:
+        print("  not started: " + ", ".join(missing))
+    merged = os.path.join(results, "merged", "S.nc")
+    print(f"merged: {'yes' if os.path.exists(merged) else 'no'}; fits: "
+          f"{'yes' if os.path.exists(os.path.join(results, 'fits', 'gamma.nc')) else 'no'}")
+    return 0
+
+
 def add_commands(sub):
+    p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started")
+    p.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
+                   help="the sweep's config file(s), as given to snakemake (later ones override)")
+    p.add_argument("--results", help="results folder (default: the config's)")
+    p.add_argument("-v", "--verbose", action="store_true", help="also list the runs not started")
+    p.set_defaults(func=cmd_status)
     p = sub.add_parser("merge", help="merge per-run files into S(g, seed, n, t)")
     p.add_argument("runs", nargs="+", metavar="RUN.nc")
     p.add_argument("--out", required=True)

@@ -254,3 +254,61 @@ def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
                               str(tmp_path / "figs"), "--summary", str(m)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     one_error_line(r, "same file")
+
+
+def test_handmade_checkpoints_refused_in_one_line(tmp_path):
+    """Wrong attribute types, a wrong-shaped state: refused as corrupt, never a traceback."""
+    import h5py
+
+    from fvk import checkpoint as ckpt
+
+    out = str(tmp_path / "o.nc")
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(runmod, "_Signals", _CaughtAtOnce)
+        with pytest.raises(runmod.Interrupted):
+            runmod.run(cfg, out=out, progress=False)
+    ck = out + ".ckpt.h5"
+    good = open(ck, "rb").read()
+    with h5py.File(ck, "r+") as f:                    # wrong attribute type
+        f.attrs["step"] = "sixty-four"
+    with pytest.raises(ckpt.CheckpointError, match="corrupt"):
+        ckpt.load(ck, cfg)
+    open(ck, "wb").write(good)
+    payload = ckpt.load(ck, cfg)
+    payload["realisations"][0]["xi"] = np.zeros((2, 2), complex)   # a state of the wrong shape, checksummed
+    ckpt.save(ck, payload, cfg)
+    r = sim("--out", out, "--t-total", "0.5", "--realisations", "1")
+    assert r.returncode == 2
+    one_error_line(r, "--checkpoint", "does not fit")
+
+
+def test_orphan_temporary_files_are_cleaned(tmp_path):
+    out = tmp_path / "o.nc"
+    orphan = tmp_path / ".o.nc.ckpt.h5.abc123.tmp"
+    orphan.write_bytes(b"half a checkpoint")
+    keep = tmp_path / ".other.nc.x.tmp"
+    keep.write_bytes(b"someone else's")
+    r = sim("--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert not orphan.exists() and keep.exists() and out.exists()
+
+
+def test_sweep_status(tmp_path):
+    import h5py
+
+    res = tmp_path / "res"
+    (res / "runs" / "g0.1").mkdir(parents=True)
+    (res / "runs" / "g0.1" / "seed0.nc").write_bytes(b"x")
+    (res / "checkpoints").mkdir()
+    with h5py.File(res / "checkpoints" / "g0.1_seed1.h5", "w") as f:
+        f.attrs["step"] = 640
+    (res / "logs" / "simulate").mkdir(parents=True)
+    (res / "logs" / "simulate" / "g0.1_seed1.log").write_text(
+        "fvk: step 640/1000 ( 64.0%)  t = 0.64/1  900 steps/s  ETA 00:00:01\n")
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(f"g: [0.1]\nseeds: 3\nresults: {res}\n")
+    r = subprocess.run(FVK + ["status", "--configfile", str(cfg), "-v"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "1/3 runs done, 1 started, 1 not started" in r.stdout
+    assert "g0.1/seed1: checkpoint at step 640; step 640/1000" in r.stdout and "g0.1/seed2" in r.stdout
