@@ -3,8 +3,11 @@
     python benchmarks/project_paper.py [--config config/paper.yaml] [--derive] [--cores 2]
 
 Reference ("paper"): 10 seeds x 1e7 steps of eem at dt = 1e-6 per g, one realisation each, plain
-estimator, flat start, all 10 time units measured (the paper states no burn-in; counting none is
-the reading most favourable to the paper).  For every shell n <= n_max/4 of K = 20 it prints the
+estimator, flat start.  The paper names no integrator and no burn-in: eem is the scheme our studies
+measured at its dt, and for the burn-in the reference takes, shell by shell, the best of
+t_burn = 0, 0.25, 0.5, 1, 2 out of the 10 time units (the reading most favourable to the paper).
+Biases enter with their measured central values for both configurations; the line "with +2σ bias"
+repeats the comparison with the configuration's bias raised by twice its measurement error.  For every shell n <= n_max/4 of K = 20 it prints the
 relative statistical error and the time-step (+ burn-in) bias of S(0) (= those of Γ^stat) for the
 reference and for ``--config``, from the studies' measured numbers (fvk/budget.py says how):
 
@@ -58,12 +61,14 @@ def variance_table(cv, g, n20, gam20):
     n10 = d10.n.values
     _, gam10 = shell_gamma(10, g)
     block20 = float(d20.block)
-    out = {"plain": np.full(len(n20), np.nan), "cv": np.full(len(n20), np.nan), "source": []}
+    out = {"plain": np.full(len(n20), np.nan), "cv": np.full(len(n20), np.nan), "opt": np.full(len(n20), np.nan),
+           "source": []}
     for s, n in enumerate(n20):
         S0 = float(d20.S0.values[s])
         if block20 * 2 * gam20[s] >= 4:
             out["plain"][s] = float(d20.v_plain.values[s]) / S0**2
             out["cv"][s] = float(d20.v_cv.values[s]) / S0**2
+            out["opt"][s] = out["plain"][s] / float(d20.f_opt.values[s])
             out["source"].append("K=20")
         else:
             j = int(np.nanargmin(np.abs(n10 - n)))
@@ -71,6 +76,7 @@ def variance_table(cv, g, n20, gam20):
             S10 = float(d10.S0.values[j])
             out["plain"][s] = float(d10.v_plain.values[j]) / S10**2 * scale
             out["cv"][s] = float(d10.v_cv.values[j]) / S10**2 * scale
+            out["opt"][s] = out["plain"][s] / float(d10.f_opt.values[j])
             out["source"].append("K=10")
     return out
 
@@ -93,6 +99,9 @@ def main():
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
     ap.add_argument("--derive", action="store_true", help="search for the cheapest configuration")
+    ap.add_argument("--beta", choices=["1", "optimal"], default="1",
+                    help="control-variate coefficient: 1 (per run, the run files' S) or optimal across seeds "
+                         "(fvk fit's *_optbeta fields)")
     a = ap.parse_args()
     with open(a.config) as fh:
         p = yaml.safe_load(fh)
@@ -139,21 +148,32 @@ def main():
                 "realisations": int(p["realisations"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
                 "t_burn": float(p["t_burn"]), "control_variate": p.get("control_variate", "none"),
                 "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
-    worst_ratio = 0.0
+    worst_ratio = worst2 = 0.0
     derived = []
     for g in gs:
         n_, gam_all = shell_gamma(K, g)
         gam = gam_all[win]
         vt = variance_table(cv, g, n20_all, gam_all)
-        v_plain, v_cv = vt["plain"][win], vt["cv"][win]
+        v_plain = vt["plain"][win]
+        # beta = 1 (the run files' S), or the optimal beta across N seeds: (1 - rho^2) inflated by the
+        # (N - 2)/(N - 3) of a regression coefficient estimated from N seeds
+        v_cv = vt["cv"][win] if a.beta == "1" else vt["opt"][win] * (int(p["seeds"]) - 2) / (int(p["seeds"]) - 3)
         ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n20, conservative=False)
-        st_p, bi_p, tot_p = budget.errors(v_plain, 1.0, gam, ref_b, b0_for("flat", g), PAPER["seeds"], 1,
-                                          PAPER["t_meas"], PAPER["t_burn"])
+        best = None
+        for tb in (0.0, 0.25, 0.5, 1.0, 2.0):
+            e3 = budget.errors(v_plain, 1.0, gam, ref_b, b0_for("flat", g), PAPER["seeds"], 1,
+                               PAPER["t_meas"] - tb, tb)
+            best = e3 if best is None else tuple(np.where(e3[2] < best[2], a, b) for a, b in zip(e3, best))
+        st_p, bi_p, tot_p = best
         c = cfg_over
         v = v_cv if c["control_variate"] != "none" else v_plain
-        bb = bias_table(err, c["integrator"], c["dt"], n20, conservative=True)
+        bb = bias_table(err, c["integrator"], c["dt"], n20, conservative=False)
         st_c, bi_c, tot_c = budget.errors(v, 1.0, gam, bb, b0_for(c["init"], g), c["seeds"], c["realisations"],
                                           c["t_meas"], c["t_burn"])
+        bb2 = bias_table(err, c["integrator"], c["dt"], n20, conservative=True)
+        tot_c2 = budget.errors(v, 1.0, gam, bb2, b0_for(c["init"], g), c["seeds"], c["realisations"],
+                               c["t_meas"], c["t_burn"])[2]
+        worst2 = max(worst2, float(np.max(tot_c2 / tot_p)))
         print(f"\ng = {g:g}: relative error of S(0) = Γstat per shell n <= n_max/4, in % "
               f"(stat | bias incl. burn-in | total)")
         print(f"{'n':>6s} {'v from':>6s} | {'paper stat':>10s} {'bias':>6s} {'total':>6s} | "
@@ -172,30 +192,34 @@ def main():
                     dt = frac * lim
                     for prec in ("double", "single") if integ == "eem" else ("double",):
                         cands.append({"integrator": integ, "dt": dt, "precision": prec,
-                                      "v": v_cv, "bias": bias_table(err, integ, dt, n20, conservative=True),
+                                      "v": v_cv, "bias": bias_table(err, integ, dt, n20, conservative=False),
                                       "step_cost": costs[(integ, "sce", prec)]})
-            best, _ = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g), int(p["seeds"]), 1,
-                                      (0.25, 0.5, 0.75, 1.0), runs, a.cores)
-            derived.append((g, best))
+            _, evaluated = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g), int(p["seeds"]), 1,
+                                           (0.1, 0.25, 0.5, 1.0), runs, a.cores)
+            derived.append(evaluated)
     if a.derive:
-        print("\ncheapest configuration per g (control_variate: sce, init: sce):")
-        for g, b in derived:
-            if b is None:
-                print(f"  g = {g:g}: none of the candidates reaches the paper's error")
-            else:
-                print(f"  g = {g:g}: {b['integrator']} {b['precision']} dt = {b['dt']:.3g}, t_burn = {b['t_burn']}, "
-                      f"t_meas = {b['t_meas']:.3g} per seed -> {b['hours']:.2f} h")
-        ok = [b for _, b in derived if b is not None]
-        if len(ok) == len(derived):
-            # one configuration for all g: the longest t_meas at the smallest dt among the winners
-            pick = min(ok, key=lambda b: b["dt"])
-            T = max(b["t_meas"] for b in ok)
-            tb = max(b["t_burn"] for b in ok)
-            print("\nsuggested config (one setting for every g):")
-            print(yaml.safe_dump({"integrator": pick["integrator"], "precision": pick["precision"],
-                                  "dt": float(f"{pick['dt']:.3g}"), "t_burn": tb,
-                                  "t_total": float(f"{tb + T:.3g}"), "control_variate": "sce", "init": "sce"},
-                                 sort_keys=False))
+        # one setting for every g: the measured time each candidate needs is the largest over g
+        # (g = 0.01 is taken as g = 0: the studies ran g = 0, 0.1, 1)
+        joint = {}
+        for evaluated in derived:
+            for e in evaluated:
+                key = (e["integrator"], e["precision"], e["dt"], e["t_burn"])
+                j = joint.setdefault(key, dict(e))
+                j["t_meas"] = max(j["t_meas"], e["t_meas"])
+        for j in joint.values():
+            j["hours"] = runs * (j["t_meas"] + j["t_burn"]) / j["dt"] * j["step_cost"] / a.cores / 3600
+        ok = sorted((j for j in joint.values() if math.isfinite(j["hours"])), key=lambda j: j["hours"])
+        print("\ncheapest settings for every g (control_variate: sce, init: sce; 10 seeds x 1 realisation):")
+        for j in ok[:6]:
+            print(f"  {j['integrator']:8s} {j['precision']:6s} dt = {j['dt']:.3g}  t_burn = {j['t_burn']:<5g} "
+                  f"t_meas = {j['t_meas']:.3g} per seed: {j['hours']:.2f} h on {a.cores} cores")
+        if ok:
+            b = ok[0]
+            print("\nsuggested config:")
+            print(yaml.safe_dump({"integrator": b["integrator"], "precision": b["precision"],
+                                  "dt": float(f"{b['dt']:.3g}"), "t_burn": b["t_burn"],
+                                  "t_total": float(f"{b['t_burn'] + b['t_meas']:.3g}"), "control_variate": "sce",
+                                  "init": "sce"}, sort_keys=False))
     steps = (cfg_over["t_meas"] + cfg_over["t_burn"]) / cfg_over["dt"]
     cost = costs.get((cfg_over["integrator"], "sce" if cfg_over["control_variate"] != "none" else "none",
                       cfg_over["precision"]))
@@ -204,7 +228,8 @@ def main():
                                    control_variate=cfg_over["control_variate"], precision=cfg_over["precision"]),
                          a.steps, 5)
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * costs[("eem", "none", "double")] / a.cores / 3600
-    print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g: {worst_ratio:.2f}")
+    print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g: {worst_ratio:.2f} "
+          f"(with +2σ bias: {worst2:.2f})")
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
     hours = runs * steps * cfg_over["realisations"] * cost / a.cores / 3600
     print(f"projected wall time on {a.cores} cores: {hours:.2f} h")

@@ -1,17 +1,24 @@
-# The paper's experiment (Steinbock & Katzav): 41 x 41 lattice, dt = 1e-6, 1e7 steps per run,
-# 10 runs for each g.  Hours to days of CPU: run it on a cluster (workflow/profiles/slurm).
-# Projected on a 2-core machine: 28.5 h (benchmarks/project_paper.py).  The studies (README) find eem
-# at dt = 1e-6 biased by ~3 % in S(0) at the top of the lattice (1.2 % mid); integrator: etd2 with
-# dt: 8.0e-7 keeps every shell within 1 % at 2.2 x the cost.
+# The paper's experiment (Steinbock & Katzav) re-derived for error per CPU-second: the 41 x 41 lattice
+# (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs per g, as in the paper.  The paper ran 1e7 steps of
+# dt = 1e-6 per run and names no integrator; this setting was chosen by
+#     python benchmarks/project_paper.py --derive
+# as the cheapest whose relative error of S(0) = Gamma_stat at every shell n <= n_max/4 (statistical
+# error from the control-variate study, time-step bias from the work-precision study, burn-in
+# remainder from the burn-in study) is no larger than that of 10 x 1e7 steps of eem at dt = 1e-6 with
+# the plain estimator (worst ratio 1.04): 5.4 h on 2 cores here against 27 h (README, "The paper's
+# result").  It differs from the paper in integrator, dt, run length, start and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 20
-dt: 1.0e-6
-t_total: 10.0             # 1e7 steps
-t_burn: 1.0
+integrator: etd2          # 0.5 x its predicted stability limit at g = 0
+dt: 2.25e-6
+t_total: 2.39             # 1.06e6 steps per run
+t_burn: 0.1               # after a stationary start (init: sce) the slow shells need little burn-in
+init: sce                 # start in the Gaussian law S_n = n^2/(2 Gamma_SCE)
+control_variate: sce      # shadow OU process at the lattice SCE rate: S = S_plain - (S_shadow - exact)
+fft_planning: measure     # FFTW_MEASURE plans from one shared wisdom file (results/paper/fftw_wisdom.npz)
 realisations: 1
 ranks: 1
-integrator: eem
 scene: full
 observables: dynamic
 cutoff: square
