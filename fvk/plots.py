@@ -17,6 +17,7 @@ FIGURES = {
     "fig3_gamma_g0": "Gamma_stat and Gamma_dyn at g = 0",
     "fig4_ratio": "Gamma_stat/Gamma_dyn vs n",
     "fig5_sce": "simulation vs lattice SCE",
+    "fig6_anisotropy": "Gamma along the axes and the diagonals vs the lattice SCE",
 }
 
 
@@ -39,6 +40,34 @@ def save_figure(fig, outdir, name):
     return path
 
 
+GAMMA_DYN = r"$\Gamma^{\rm dyn}_{n}$"
+GAMMA_STAT = r"$\Gamma^{\rm stat}_{n}$"
+NLABEL = r"$|\mathbf{n}|$"
+
+
+def _window(ax, n_max, label=True):
+    """Mark the paper's fit window n <= n_max/4."""
+    ax.axvline(n_max / 4, color="0.5", lw=0.8, ls="--")
+    if label:
+        ax.text(n_max / 4, 0.02, r" $n_{\max}/4$", transform=ax.get_xaxis_transform(), color="0.4", fontsize=8)
+
+
+def _logx(ax):
+    """Log x axis with plain-number tick labels (1, 2, 5, 10 rather than 2 x 10^0)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
+def _seed_sem(da):
+    """Seed-to-seed standard error of a (..., seed, ...) DataArray (NaN with one seed)."""
+    ns = da.sizes["seed"]
+    return da.std("seed", ddof=1) / math.sqrt(ns) if ns > 1 else da.isel(seed=0) * np.nan
+
+
 def make_figures(merged, fits, outdir: str) -> list[str]:
     import matplotlib
 
@@ -52,91 +81,133 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     t = merged["t"].values
     paths = []
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    markers = "osD^vP*X"
 
-    # 1: S_n(t) at g ≈ 0.1
+    # 1: S_n(t) at g ≈ 0.1, first shells, seed-to-seed error bars and the fits over their windows
     ig = _nearest(gs, 0.1)
-    S = merged["S"].isel(g=ig).mean("seed").transpose("n", "t").values
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for k in range(min(5, len(n))):
+    Sg = merged["S"].isel(g=ig).transpose("seed", "n", "t")
+    S, Se = Sg.mean("seed").values, _seed_sem(Sg).values
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    kmax = min(5, len(n))
+    tmax = 0.0
+    for k in range(kmax):
         c = colors[k % len(colors)]
-        ax.semilogy(t, S[k], "o", ms=3, color=c, label=f"|n| = {n[k]:.3g}")
         gam = float(fits["gamma_dyn"].isel(g=ig, n=k))
+        end = min(3.0 / gam if math.isfinite(gam) and gam > 0 else t[-1], t[np.isfinite(S[k])][-1])
+        tmax = max(tmax, end)
+        use = (t <= end) & (S[k] > 0)
+        ax.errorbar(t[use], S[k][use], Se[k][use], fmt=markers[k % len(markers)], ms=3, color=c, lw=0.8,
+                    label=rf"$|\mathbf{{n}}| = {n[k]:.3g}$")
         if math.isfinite(gam):
-            ax.semilogy(t, S[k, 0] * np.exp(-gam * t), "-", color=c, lw=1)
-    ax.set_xlim(0, t[-1] / 2)
-    ax.set_ylim(S[: min(5, len(n)), 0].min() * 1e-2, S[0, 0] * 2)
-    ax.set_xlabel("t")
-    ax.set_ylabel("S_n(t)")
-    ax.set_title(f"g = {gs[ig]:g}: S_n(t) and exponential fits")
+            tt = np.linspace(0, end, 50)
+            ax.plot(tt, S[k, 0] * np.exp(-gam * tt), "-", color=c, lw=1)
+    ax.set_yscale("log")
+    ax.set_xlim(0, tmax)
+    ax.set_xlabel(r"$t$")
+    ax.set_ylabel(r"$S_{\mathbf{n}}(t)$")
+    ax.set_title(rf"$g = {gs[ig]:g}$: $S_{{\mathbf{{n}}}}(t)$, lines: fits of $\log S$")
     ax.legend(fontsize=8)
     paths.append(save_figure(fig, outdir, "fig1_S_t.png"))
 
-    # 2: Γ_dyn vs n, and Γ_dyn / n^4
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
+    # 2: Γ_dyn vs n, and Γ_dyn / n^4, with the paper's fit form in its window
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     nn = np.linspace(n.min(), n.max(), 200)
     for i, g in enumerate(gs):
         y, e = fits["gamma_dyn"].values[i], fits["gamma_dyn_err"].values[i]
         c = colors[i % len(colors)]
-        a1.errorbar(n, y, e, fmt="o", ms=3, color=c, label=f"g = {g:g}")
-        a2.errorbar(n, y / n**4, e / n**4, fmt="o", ms=3, color=c)
+        a1.errorbar(n, y, e, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8, label=rf"$g = {g:g}$")
+        a2.errorbar(n, y / n**4, e / n**4, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8)
         C = float(fits["C"].values[i])
         if math.isfinite(C) and (abs(g - 0.1) < 1e-12 or abs(g - 1) < 1e-12):
             f = n_max**4 * C * (nn / n_max) ** 4 * np.sqrt(sce.A_series(g) - np.log(nn / n_max))
-            a1.plot(nn, f, "-" if abs(g - 0.1) < 1e-12 else ":", color=c, label=f"fit g = {g:g}, C = {C:.3g}")
-            a2.plot(nn, f / nn**4, "-" if abs(g - 0.1) < 1e-12 else ":", color=c)
-    y0 = np.nanmax(fits["gamma_dyn"].values[:, 0]) if np.isfinite(fits["gamma_dyn"].values[:, 0]).any() else 1
-    a1.plot(nn, y0 * (nn / n[0]) ** 4, "--", color="k", lw=0.8, label="∝ n^4")
-    a1.set_xscale("log")
+            ls = "-" if abs(g - 0.1) < 1e-12 else ":"
+            a1.plot(nn, f, ls, color=c, label=rf"fit $g = {g:g}$: $C = {C:.3g}$")
+            a2.plot(nn, f / nn**4, ls, color=c)
+    fin = np.isfinite(fits["gamma_dyn"].values[:, 0])
+    y0 = np.nanmax(fits["gamma_dyn"].values[:, 0]) if fin.any() else 1
+    a1.plot(nn, y0 * (nn / n[0]) ** 4, "--", color="k", lw=0.8, label=r"$\propto n^4$")
+    for ax in (a1, a2):
+        _logx(ax)
+        _window(ax, n_max, label=ax is a2)
     a1.set_yscale("log")
-    a1.set_ylabel("Γ_dyn")
+    a1.set_ylabel(GAMMA_DYN)
     a1.legend(fontsize=7)
-    a2.set_xlabel("|n|")
-    a2.set_ylabel("Γ_dyn / n^4")
+    a2.set_xlabel(NLABEL)
+    a2.set_ylabel(GAMMA_DYN + r"$/n^4$")
     paths.append(save_figure(fig, outdir, "fig2_gamma_dyn.png"))
 
     # 3: Γ_stat and Γ_dyn at g = 0 (nearest)
     i0 = _nearest(gs, 0.0)
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.errorbar(n, fits["gamma_stat"].values[i0], fits["gamma_stat_err"].values[i0], fmt="s", ms=3,
-                label="Γ_stat = n²/(2S(0))")
-    ax.errorbar(n, fits["gamma_dyn"].values[i0], fits["gamma_dyn_err"].values[i0], fmt="o", ms=3, mfc="none",
-                label="Γ_dyn (fit of S(t))")
-    ax.set_xscale("log")
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.errorbar(n, fits["gamma_stat"].values[i0], fits["gamma_stat_err"].values[i0], fmt="+", ms=6, lw=0.8,
+                label=GAMMA_STAT + r"$= n^2/(2S_{\mathbf{n}}(0))$")
+    ax.errorbar(n, fits["gamma_dyn"].values[i0], fits["gamma_dyn_err"].values[i0], fmt="o", ms=4, mfc="none",
+                lw=0.8, label=GAMMA_DYN + r" (fit of $S_{\mathbf{n}}(t)$)")
+    _logx(ax)
     ax.set_yscale("log")
-    ax.set_xlabel("|n|")
-    ax.set_ylabel("Γ")
-    ax.set_title(f"g = {gs[i0]:g}")
+    ax.set_xlabel(NLABEL)
+    ax.set_ylabel(r"$\Gamma_n$")
+    ax.set_title(rf"$g = {gs[i0]:g}$")
     ax.legend()
     paths.append(save_figure(fig, outdir, "fig3_gamma_g0.png"))
 
-    # 4: ratio
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    # 4: ratio, every g, the y range from the data
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    lo, hi = 1.0, 1.0
     for i, g in enumerate(gs):
-        ax.errorbar(n * (1 + 0.01 * i), fits["ratio_stat_dyn"].values[i], fits["ratio_stat_dyn_err"].values[i],
-                    fmt="o", ms=3, label=f"g = {g:g}")
+        r, e = fits["ratio_stat_dyn"].values[i], fits["ratio_stat_dyn_err"].values[i]
+        ax.errorbar(n * (1 + 0.012 * i), r, e, fmt=markers[i % len(markers)], ms=3, lw=0.8, label=rf"$g = {g:g}$")
+        ok = np.isfinite(r)
+        if ok.any():
+            lo, hi = min(lo, np.nanmin(r[ok] - np.nan_to_num(e[ok]))), max(hi, np.nanmax(r[ok] + np.nan_to_num(e[ok])))
     ax.axhline(1, color="k", lw=0.8)
-    ax.set_xlabel("|n|")
-    ax.set_ylabel("Γ_stat / Γ_dyn")
-    ax.set_ylim(0.5, 1.5)
+    _window(ax, n_max)
+    pad = 0.05 * max(hi - lo, 0.1)
+    ax.set_ylim(lo - pad, hi + pad)
+    _logx(ax)
+    ax.set_xlabel(NLABEL)
+    ax.set_ylabel(GAMMA_STAT + r"$/$" + GAMMA_DYN)
     ax.legend(fontsize=8)
     paths.append(save_figure(fig, outdir, "fig4_ratio.png"))
 
-    # 5: simulation vs SCE
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
+    # 5: simulation vs lattice SCE
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     for i, g in enumerate(gs):
         c = colors[i % len(colors)]
-        a1.errorbar(n, fits["gamma_dyn"].values[i], fits["gamma_dyn_err"].values[i], fmt="o", ms=3, color=c,
-                    label=f"simulation g = {g:g}")
-        a1.plot(n, fits["gamma_sce"].values[i], "-", color=c, lw=1)
-        a2.plot(n, fits["ratio_dyn_sce"].values[i], "o", ms=3, color=c)
-    a1.set_xscale("log")
+        y, e, gs_ = fits["gamma_dyn"].values[i], fits["gamma_dyn_err"].values[i], fits["gamma_sce"].values[i]
+        a1.errorbar(n, y, e, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8, label=rf"simulation $g = {g:g}$")
+        a1.plot(n, gs_, "-", color=c, lw=1, label=rf"lattice SCE $g = {g:g}$")
+        a2.errorbar(n * (1 + 0.012 * i), y / gs_, e / gs_, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8)
+    _logx(a1)
     a1.set_yscale("log")
-    a1.set_ylabel("Γ (lines: lattice SCE)")
-    a1.legend(fontsize=7)
+    a1.set_ylabel(r"$\Gamma_n$")
+    a1.legend(fontsize=6, ncol=2)
     a2.axhline(1, color="k", lw=0.8)
-    a2.set_xlabel("|n|")
-    a2.set_ylabel("Γ_dyn / Γ_SCE")
+    _window(a2, n_max)
+    a2.set_xlabel(NLABEL)
+    a2.set_ylabel(GAMMA_DYN + r"$/\Gamma^{\rm SCE}_n$")
     paths.append(save_figure(fig, outdir, "fig5_sce.png"))
+
+    # 6: anisotropy: along the axes against the diagonals, relative to the lattice SCE's own values
+    if "gamma_dyn_axis" in fits:
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+        for ax, kind, lab in ((axes[0], "dyn", GAMMA_DYN), (axes[1], "stat", GAMMA_STAT)):
+            for i, g in enumerate(gs):
+                c = colors[i % len(colors)]
+                for name, mk, fill in (("axis", "o", c), ("diag", "s", "none")):
+                    dim = f"n_{name}"
+                    x = fits[dim].values
+                    y = fits[f"gamma_{kind}_{name}"].values[i] / fits[f"gamma_sce_{name}"].values[i]
+                    e = fits[f"gamma_{kind}_{name}_err"].values[i] / fits[f"gamma_sce_{name}"].values[i]
+                    ax.errorbar(x, y, e, fmt=mk, ms=3, color=c, mfc=fill, lw=0.8,
+                                label=rf"$g = {g:g}$, {'axes' if name == 'axis' else 'diagonals'}")
+            ax.axhline(1, color="k", lw=0.8)
+            _window(ax, n_max)
+            _logx(ax)
+            ax.set_xlabel(NLABEL)
+            ax.set_ylabel(lab + r"$/\Gamma^{\rm SCE}$ (same direction)")
+        axes[0].legend(fontsize=6, ncol=2)
+        paths.append(save_figure(fig, outdir, "fig6_anisotropy.png"))
     return paths
 
 
@@ -150,8 +221,25 @@ def summary(fits, n_frac=0.5) -> str:
         r = fits["ratio_stat_dyn"].values[i][sel]
         q = fits["ratio_dyn_sce"].values[i][sel]
         lines.append(f"  g = {g:<5g} Gamma_stat/Gamma_dyn = {np.nanmean(r):.3f} (range {np.nanmin(r):.3f}-"
-                     f"{np.nanmax(r):.3f})   Gamma_dyn/Gamma_SCE = {np.nanmean(q):.3f}   C = "
-                     f"{float(fits['C'].values[i]):.4g}")
+                     f"{np.nanmax(r):.3f})   Gamma_dyn/Gamma_SCE = {np.nanmean(q):.3f}")
+    lines.append(f"C of the paper's fit form ({fits['C'].attrs.get('window', 'n <= n_max/4')}; all shells separately):")
+    for i, g in enumerate(fits["g"].values):
+        lines.append(f"  g = {g:<5g} C = {float(fits['C'].values[i]):.4g} +- {float(fits['C_err'].values[i]):.2g} "
+                     f"(chi2/dof {float(fits['C_chi2'].values[i]):.3g});  all shells: C = "
+                     f"{float(fits['C_all'].values[i]):.4g} +- {float(fits['C_all_err'].values[i]):.2g} "
+                     f"(chi2/dof {float(fits['C_all_chi2'].values[i]):.3g})")
+    if "gamma_dyn_axis" in fits:
+        lines.append("Anisotropy: Gamma/Gamma_SCE along the axes | along the diagonals (same direction's SCE), "
+                     "mean over |n| <= n_max/2:")
+        for i, g in enumerate(fits["g"].values):
+            cells = []
+            for kind in ("dyn", "stat"):
+                for name in ("axis", "diag"):
+                    x = fits[f"n_{name}"].values
+                    r = fits[f"gamma_{kind}_{name}"].values[i] / fits[f"gamma_sce_{name}"].values[i]
+                    cells.append(np.nanmean(r[x <= n_frac * n_max]))
+            lines.append(f"  g = {g:<5g} Gamma_dyn {cells[0]:.3f} | {cells[1]:.3f}   Gamma_stat {cells[2]:.3f} | "
+                         f"{cells[3]:.3f}")
     return "\n".join(lines)
 
 

@@ -156,6 +156,8 @@ def fit_sweep(merged, theory: dict):
     )
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n, sem)
+    if "S_mode" in merged:
+        _add_directional(ds, merged, theory, t, sem)
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square")})
@@ -195,3 +197,37 @@ def _add_cv_fits(ds, merged, t, n, sem):
                                     {**u, "long_name": "jackknife (leave one seed out) error of gamma_stat_optbeta"})
     ds["cv_beta_opt"] = (("g", "n"), beta[..., 0],
                          {**u, "long_name": "optimal beta of S(0): Cov(S_plain, S_shadow)/Var(S_shadow) over seeds"})
+
+
+def _add_directional(ds, merged, theory, t, sem):
+    """Γ^dyn and Γ^stat along the lattice axes (±k, 0), (0, ±k) and the diagonals (±k, ±k), from the
+    per-mode data (modes of one direction averaged per seed), with the lattice SCE's own values."""
+    import xarray as xr
+
+    K = int(merged.attrs["K"])
+    Sm = merged["S_mode"].transpose("g", "seed", "nx", "ny", "t")
+    k = np.arange(1, K + 1)
+    axis = xr.concat([Sm.sel(nx=k, ny=0).drop_vars("ny").rename(nx="k"),
+                      Sm.sel(nx=-k, ny=0).drop_vars("ny").rename(nx="k").assign_coords(k=k),
+                      Sm.sel(nx=0, ny=k).drop_vars("nx").rename(ny="k"),
+                      Sm.sel(nx=0, ny=-k).drop_vars("nx").rename(ny="k").assign_coords(k=k)], "dir").mean("dir")
+    diag = xr.concat([xr.concat([Sm.sel(nx=sx * kk, ny=sy * kk).drop_vars(["nx", "ny"]) for kk in k], "k")
+                      .assign_coords(k=k) for sx in (1, -1) for sy in (1, -1)], "dir").mean("dir")
+    u = {"units": "1"}
+    for name, S, radius in (("axis", axis, k.astype(float)), ("diag", diag, k * math.sqrt(2.0))):
+        v = S.transpose("g", "seed", "k", "t").values
+        mean = v.mean(axis=1)
+        dim = f"n_{name}"
+        where = "along the axes (k, 0), (0, k)" if name == "axis" else "along the diagonals (k, k)"
+        ds[f"gamma_dyn_{name}"] = (("g", dim), analysis.fit_decay(t, mean), {**u, "long_name": f"gamma_dyn {where}"})
+        ds[f"gamma_dyn_{name}_err"] = (("g", dim), sem(analysis.fit_decay(t, v)),
+                                       {**u, "long_name": "seed-to-seed standard error"})
+        ds[f"gamma_stat_{name}"] = (("g", dim), analysis.gamma_stat(radius, mean[..., 0]),
+                                    {**u, "long_name": f"gamma_stat {where}"})
+        ds[f"gamma_stat_{name}_err"] = (("g", dim), sem(analysis.gamma_stat(radius, v[..., 0])),
+                                        {**u, "long_name": "seed-to-seed standard error"})
+        key = "gamma_axis" if name == "axis" else "gamma_diagonal"
+        sce_v = np.array([theory[float(g)][key].values[:K] if key in theory[float(g)] else np.full(K, np.nan)
+                          for g in ds["g"].values])
+        ds[f"gamma_sce_{name}"] = (("g", dim), sce_v, {**u, "long_name": f"lattice SCE Gamma {where}"})
+        ds.coords[dim] = (dim, radius, {"long_name": f"|n| {where}", "units": "1"})

@@ -85,7 +85,7 @@ def test_tiny_sweep_end_to_end(workdir):
         assert v in f and f[v].dims[0] == "g"
     low = f.ratio_stat_dyn.isel(n=slice(0, 3)).values
     assert np.all(np.isfinite(low)) and np.all(np.abs(low - 1) < 0.5)
-    for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce"):
+    for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"):
         assert (res / "figures" / f"{name}.png").stat().st_size > 1000
     # nothing left to do
     r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
@@ -94,7 +94,7 @@ def test_tiny_sweep_end_to_end(workdir):
     r = smk(workdir, "--configfile", "config/tiny.yaml", "--report", "report.html")
     assert r.returncode == 0, r.stderr[-2000:]
     html = (workdir / "report.html").read_text(errors="replace")
-    assert all(f"fig{i}" in html for i in range(1, 6))
+    assert all(f"fig{i}" in html for i in range(1, 7))
 
 
 def test_sweep_killed_and_resumed(workdir):

@@ -100,7 +100,7 @@ def all_runs():
     return [run_file(g, s) for g in G for s in SEEDS]
 
 
-FIGURES = ["fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce"]
+FIGURES = ["fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"]
 
 
 def all_targets():

@@ -11,6 +11,7 @@ rule plots:
         fig3=report(f"{RESULTS}/figures/fig3_gamma_g0.png", caption="../report/fig3.rst", category="Figures"),
         fig4=report(f"{RESULTS}/figures/fig4_ratio.png", caption="../report/fig4.rst", category="Figures"),
         fig5=report(f"{RESULTS}/figures/fig5_sce.png", caption="../report/fig5.rst", category="Figures"),
+        fig6=report(f"{RESULTS}/figures/fig6_anisotropy.png", caption="../report/fig6.rst", category="Figures"),
         summary=f"{RESULTS}/summary.txt",
     log:
         f"{RESULTS}/logs/plots.log",
