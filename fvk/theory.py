@@ -55,20 +55,23 @@ def theory_dataset(K: int, g: float, cutoff: str = "square", n_max: float | None
     return ds, enc
 
 
-def table(g_values=(0.0, 0.01, 0.1, 1.0), n_maxes=(20.0, 20 * 2**0.5)) -> str:
-    """Markdown table: (A, B) fitted to the disk-cutoff lattice solution beside the paper's series."""
+def table(g_values=(0.0, 0.01, 0.1, 1.0), n_maxes=(20.0, 20 * 2**0.5), square_K=(20,)) -> str:
+    """Markdown table: (A, B) fitted to the lattice solution beside the paper's series, for disk
+    cutoffs of radius n_max and for the square lattice |nx|, |ny| <= K (the paper's, n_max = K√2)."""
     import math
 
-    rows = ["| n_max | g | A fit | A paper | B fit | B paper | fit rms / max residual | paper-formula rms deviation |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for nm in n_maxes:
-        K = int(math.ceil(nm - 1e-9))
+    rows = ["| cutoff | n_max | g | A fit | A paper | B fit | B paper | fit rms / max residual | "
+            "paper-formula rms deviation |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    cases = [("disk", nm, int(math.ceil(nm - 1e-9))) for nm in n_maxes] + \
+            [("square", K * math.sqrt(2), K) for K in square_K]
+    for cutoff, nm, K in cases:
         for g in g_values:
-            gamma = sce.solve(K, g, "disk", n_max=nm)
+            gamma = sce.solve(K, g, cutoff, n_max=nm if cutoff == "disk" else None)
             n, gs, _ = sce.shell_average(gamma.values, K)
             fit = sce.fit_asymptotic(n, gs, nm)
             dev = sce.asymptotic(n, nm, sce.A_series(g), sce.B_series(g)) / gs - 1
-            rows.append(f"| {nm:.1f} | {g:g} | {fit['A']:.3f} ± {fit['A_err']:.3f} | {sce.A_series(g):.3f} | "
+            rows.append(f"| {cutoff} | {nm:.1f} | {g:g} | {fit['A']:.3f} ± {fit['A_err']:.3f} | {sce.A_series(g):.3f} | "
                         f"{fit['B']:.3f} ± {fit['B_err']:.3f} | {sce.B_series(g):.3f} | "
                         f"{fit['rms']:.3f} / {fit['max']:.3f} | {np.sqrt(np.nanmean(dev ** 2)):.3f} |")
     return "\n".join(rows)
