@@ -15,7 +15,8 @@ reference and for ``--config``, from the studies' measured numbers (fvk/budget.p
   at K = 20 its blocks are short, so for shells whose block is under 4 correlation times the K = 10
   value at the same |n| is used, scaled by Γ_SCE(K=10)/Γ_SCE(K=20);
 * results/studies/error_vs_runtime.nc — time-step bias per shell and integrator (g = 0.1);
-* results/studies/burnin.nc — the start's deficit b0 per shell (1 for a flat start).
+* the start's deficit b0 per shell: 1 for a flat start; |S_SCE/S − 1| for the SCE-stationary start,
+  with S from the control-variate study (results/studies/burnin.nc shows the relaxation itself).
 
 The step costs (CPU s per realisation-step, with and without the shadow) are measured here, in
 this process.  ``--derive`` searches integrators, time steps and burn-ins for the cheapest
@@ -62,13 +63,14 @@ def variance_table(cv, g, n20, gam20):
     _, gam10 = shell_gamma(10, g)
     block20 = float(d20.block)
     out = {"plain": np.full(len(n20), np.nan), "cv": np.full(len(n20), np.nan), "opt": np.full(len(n20), np.nan),
-           "source": []}
+           "b0": np.full(len(n20), np.nan), "source": []}
     for s, n in enumerate(n20):
         S0 = float(d20.S0.values[s])
         if block20 * 2 * gam20[s] >= 4:
             out["plain"][s] = float(d20.v_plain.values[s]) / S0**2
             out["cv"][s] = float(d20.v_cv.values[s]) / S0**2
             out["opt"][s] = out["plain"][s] / float(d20.f_opt.values[s])
+            out["b0"][s] = abs(float(d20.exact_S0.values[s]) / float(d20.S0_cv.values[s]) - 1)
             out["source"].append("K=20")
         else:
             j = int(np.nanargmin(np.abs(n10 - n)))
@@ -77,6 +79,7 @@ def variance_table(cv, g, n20, gam20):
             out["plain"][s] = float(d10.v_plain.values[j]) / S10**2 * scale
             out["cv"][s] = float(d10.v_cv.values[j]) / S10**2 * scale
             out["opt"][s] = out["plain"][s] / float(d10.f_opt.values[j])
+            out["b0"][s] = abs(float(d10.exact_S0.values[j]) / float(d10.S0_cv.values[j]) - 1)
             out["source"].append("K=10")
     return out
 
@@ -110,8 +113,6 @@ def main():
         err = xr.open_dataset(os.path.join(a.studies, "error_vs_runtime.nc"))
     except OSError as e:
         sys.exit(f"project_paper: {e}; run `python -m fvk.studies cv|error --out {a.studies}/...` first")
-    bpath = os.path.join(a.studies, "burnin.nc")
-    burn = xr.open_dataset(bpath) if os.path.exists(bpath) else None
     gs = [float(g) for g in cv.g.values]
     n_seeds = len(p["g"]) * (p["seeds"] if isinstance(p["seeds"], int) else len(p["seeds"]))
     runs = n_seeds
@@ -134,15 +135,14 @@ def main():
     for k, c in costs.items():
         print(f"  {k[0]:8s} control_variate={k[1]:4s} {k[2]:6s}: {c * 1e6:7.1f}")
 
-    def b0_for(init, g):
+    def b0_for(init, g, vt=None):
+        """Relative deficit of S(0) at the start: 1 for a flat sheet; for the SCE-stationary start
+        |S_SCE / S - 1| with S the control-variate estimate of the control-variate study (its
+        best-measured stationary value; the burn-in study's 16 realisations show the relaxation but
+        pin b0 down only to ~±20 %)."""
         if init == "flat":
             return np.ones(len(n20))
-        if burn is None or init not in burn.init.values:
-            return np.full(len(n20), 0.25)                   # documented fallback: a 25 % deficit
-        d = burn.sel(init=init)
-        late = d.S0.isel(t=slice(len(d.t) // 2, None)).mean("t").values
-        first = d.S0.isel(t=0).values
-        return np.interp(n20, d.n.values, np.abs(first / late - 1))
+        return vt["b0"][win]
 
     cfg_over = {"integrator": p["integrator"], "dt": float(p["dt"]), "seeds": int(p["seeds"]),
                 "realisations": int(p["realisations"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
@@ -168,10 +168,10 @@ def main():
         c = cfg_over
         v = v_cv if c["control_variate"] != "none" else v_plain
         bb = bias_table(err, c["integrator"], c["dt"], n20, conservative=False)
-        st_c, bi_c, tot_c = budget.errors(v, 1.0, gam, bb, b0_for(c["init"], g), c["seeds"], c["realisations"],
+        st_c, bi_c, tot_c = budget.errors(v, 1.0, gam, bb, b0_for(c["init"], g, vt), c["seeds"], c["realisations"],
                                           c["t_meas"], c["t_burn"])
         bb2 = bias_table(err, c["integrator"], c["dt"], n20, conservative=True)
-        tot_c2 = budget.errors(v, 1.0, gam, bb2, b0_for(c["init"], g), c["seeds"], c["realisations"],
+        tot_c2 = budget.errors(v, 1.0, gam, bb2, b0_for(c["init"], g, vt), c["seeds"], c["realisations"],
                                c["t_meas"], c["t_burn"])[2]
         worst2 = max(worst2, float(np.max(tot_c2 / tot_p)))
         print(f"\ng = {g:g}: relative error of S(0) = Γstat per shell n <= n_max/4, in % "
@@ -194,7 +194,7 @@ def main():
                         cands.append({"integrator": integ, "dt": dt, "precision": prec,
                                       "v": v_cv, "bias": bias_table(err, integ, dt, n20, conservative=False),
                                       "step_cost": costs[(integ, "sce", prec)]})
-            _, evaluated = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g), int(p["seeds"]), 1,
+            _, evaluated = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g, vt), int(p["seeds"]), 1,
                                            (0.1, 0.25, 0.5, 1.0), runs, a.cores)
             derived.append(evaluated)
     if a.derive:
