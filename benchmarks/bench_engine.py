@@ -117,7 +117,7 @@ def main():
 
     t_sf_step = median_time(sf_step, max(5, a.repeat // 3)) / R
 
-    cfg = RunConfig(K=K, g=0.1, dt=1e-6, t_total=1.0, t_burn=0.0, realisations=R)
+    cfg = RunConfig(control_variate="none", K=K, g=0.1, dt=1e-6, t_total=1.0, t_burn=0.0, realisations=R)
     ens = Ensemble(cfg, range(R), backend=backend)
     ens.advance(64)
     steps = 64

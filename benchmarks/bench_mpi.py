@@ -48,7 +48,7 @@ def main():
         from fvk import RunConfig
         from fvk import checkpoint as ckpt
         from fvk.engine import Ensemble
-        cfg = RunConfig(K=20, g=0.1, dt=1e-6, t_total=10.0, t_burn=1.0, realisations=8)
+        cfg = RunConfig(control_variate="none", K=20, g=0.1, dt=1e-6, t_total=10.0, t_burn=1.0, realisations=8)
         ens = Ensemble(cfg, range(8))
         ens.advance(64)
         ts = []

@@ -146,7 +146,7 @@ def main():
 
     cfg_over = {"integrator": p["integrator"], "dt": float(p["dt"]), "seeds": int(p["seeds"]),
                 "realisations": int(p["realisations"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
-                "t_burn": float(p["t_burn"]), "control_variate": p.get("control_variate", "none"),
+                "t_burn": float(p["t_burn"]), "control_variate": RunConfig(control_variate=p.get("control_variate", "auto")).shadow,
                 "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
     worst_ratio = worst2 = 0.0
     derived = []

@@ -1,4 +1,4 @@
-# Embedded default sweep: the paper's shape (4 g x 10 seeds) on a 13 x 13 lattice with
+# Embedded default sweep (control_variate: auto = sce in the full scene, README): the paper's shape (4 g x 10 seeds) on a 13 x 13 lattice with
 # short runs, so that `snakemake --cores 2` finishes in minutes on a 2-core machine.
 # Top-level keys can be overridden on the command line: snakemake --config Kmax=8 seeds=3
 # (Kmax is K: snakemake's --config parser refuses one-letter keys)

@@ -66,8 +66,9 @@ def _add_simulate(sub):
     p.add_argument("--init-amplitude", type=float, help="random initial amplitude (default 0: flat)")
     p.add_argument("--init", help="flat (default; random with --init-amplitude) | sce | bare: start in the "
                                   "stationary law of the OU process at the lattice SCE rate or at g|n|^4")
-    p.add_argument("--control-variate", help="none (default) | sce | bare: shadow OU process at that rate on "
-                                             "the same noise; S becomes the control-variate estimate")
+    p.add_argument("--control-variate", help="auto (default: sce in the full scene, none in the linear) | none | "
+                                             "sce | bare: shadow OU process at that rate on the same noise; S "
+                                             "becomes the control-variate estimate")
     p.add_argument("--fft-planning", help="estimate (default) | measure: FFTW_MEASURE plans, ~20 %% faster at K = 20, "
                                           "made once from wisdom shared by every rank and kept in the checkpoint, "
                                           "so results stay bit-identical across ranks and resumes")

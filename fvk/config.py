@@ -46,8 +46,9 @@ class RunConfig:
     init: str = "flat"               #: "flat" (or random, see init_amplitude), "sce" or "bare": ξ drawn
                                      #: from the stationary Gaussian S_n = |n|²/(2Γ_n) of the OU process
                                      #: at the lattice SCE rate Γ_n or at the bare rate g|n|^4 (g > 0)
-    control_variate: str = "none"    #: "none", "sce" or "bare": a shadow OU process at that rate on the
-                                     #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact)
+    control_variate: str = "auto"    #: "none", "sce" or "bare": a shadow OU process at that rate on the
+                                     #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact);
+                                     #: "auto": "sce" in the full scene, "none" in the linear one
     fft_planning: str = "estimate"   #: "estimate" (FFTW_ESTIMATE) or "measure" (FFTW_MEASURE plans from
                                      #: wisdom shared by every rank and kept in the checkpoint; ~20 % faster)
     precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
@@ -57,6 +58,13 @@ class RunConfig:
     @property
     def n_steps(self) -> int:
         return int(round(self.t_total / self.dt))
+
+    @property
+    def shadow(self) -> str:
+        """The control variate actually used: "auto" is "sce" in the full scene, "none" in the linear."""
+        if self.control_variate == "auto":
+            return "sce" if self.scene == "full" else "none"
+        return self.control_variate
 
     @property
     def burn_steps(self) -> int:
@@ -131,9 +139,9 @@ class RunConfig:
         need(self.init in ("flat", "sce", "bare"), "--init", f"must be 'flat', 'sce' or 'bare', got {self.init!r}")
         need(self.init == "flat" or self.init_amplitude == 0, "--init-amplitude",
              f"only applies to --init flat (got --init {self.init})")
-        need(self.control_variate in ("none", "sce", "bare"), "--control-variate",
-             f"must be 'none', 'sce' or 'bare', got {self.control_variate!r}")
-        for opt, v in (("--init", self.init), ("--control-variate", self.control_variate)):
+        need(self.control_variate in ("auto", "none", "sce", "bare"), "--control-variate",
+             f"must be 'auto', 'none', 'sce' or 'bare', got {self.control_variate!r}")
+        for opt, v in (("--init", self.init), ("--control-variate", self.shadow)):
             need(v != "bare" or self.g > 0, opt, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
         return self
 

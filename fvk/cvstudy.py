@@ -236,3 +236,46 @@ def burnin_study(spec, progress=True):
                     {"long_name": "standard error over realisations", "units": "1"})
     ds.attrs.update({"K": K, "g": g, "dt": dt, "block": float(c["block"]), "realisations": int(c["realisations"])})
     return ds
+
+
+def cv_report(ds, outdir):
+    """Figure control_variate.png and the markdown table of the control-variate study; returns the text."""
+    import os
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save_figure
+
+    os.makedirs(outdir, exist_ok=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    lines = ["## Control variate (SCE shadow): variance reduction and error per CPU-second", "",
+             "| K | g | block / slowest τ | f(S0), β = 1: low / median | f, optimal β: low / median | "
+             "f(Γdyn) low / median | CPU time for equal error, plain / cv (median shell) |",
+             "|---|---|---|---|---|---|---|"]
+    for K in ds.K.values:
+        for g in ds.g.values:
+            d = ds.sel(K=K, g=g)
+            ok = np.isfinite(d.n.values)
+            if not ok.any():
+                continue
+            n = d.n.values[ok]
+            f1, fo, fg = d.f_beta1.values[ok], d.f_opt.values[ok], d.gamma_dyn_f.values[ok]
+            work = (d.v_plain.values[ok] * float(d.cost_plain)) / (d.v_cv.values[ok] * float(d.cost_cv))
+            lab = f"K = {int(K)}, g = {float(g):g}"
+            axes[0].loglog(n, f1, "o-", ms=3, label=lab)
+            axes[1].loglog(n, work, "o-", ms=3, label=lab)
+            lines.append(f"| {int(K)} | {float(g):g} | {float(d.block_over_tau):.2f} | {f1[0]:.1f} / {np.median(f1):.1f} | "
+                         f"{fo[0]:.1f} / {np.median(fo):.1f} | {fg[0]:.1f} / {np.nanmedian(fg):.1f} | "
+                         f"{np.median(work):.1f} |")
+    axes[0].set_ylabel(r"Var(plain) / Var(control variate) of $S_n(0)$")
+    axes[1].set_ylabel("CPU time for equal statistical error: plain / cv")
+    for ax in axes:
+        ax.axhline(1, color="k", lw=0.8)
+        ax.set_xlabel(r"$|\mathbf{n}|$")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, outdir, "control_variate.png")
+    return "\n".join(lines)

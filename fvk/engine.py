@@ -19,7 +19,7 @@ from .noise import NoiseSource
 __all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "GUARD_FACTOR"]
 
 #: a state with max |n||ξ_n| above GUARD_FACTOR x max(1, initial value) counts as exploding
-#: (in the steady state |n||ξ_n| is O(1) for every g, see model.md §5)
+#: (in the steady state |n||ξ_n| is O(1) for every g, see docs/model.md §5)
 GUARD_FACTOR = 1e4
 #: steps between divergence checks (an exploding mode grows by orders of magnitude per
 #: step, so a sparse check would mostly see NaN and lose the mode that started it)
@@ -66,7 +66,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     f, c = (4, 8) if cfg.precision == "single" else (8, 16)
     fft = c * (3 * M * (K + 1) + 2 * 3 * M * Mh + 2 * M * Mh + M * (K + 1)) + f * (3 * M * M * 2 + 3 * M * M)
     compact = (2 * K + 1) * (K + 1)
-    width = 2 * compact * (2 if cfg.control_variate != "none" else 1)        # float64 values per sample
+    width = 2 * compact * (2 if cfg.shadow != "none" else 1)        # float64 values per sample
     if cfg.observables == "dynamic":
         p = cfg.lags_per_level
         L = levels_for((cfg.n_steps - cfg.burn_steps) / cfg.sample_every / 10.0, p)
@@ -149,15 +149,15 @@ class Ensemble:
         # stationary draws W (standard complex normal, own stream (seed, (i, 2))) shared by
         # --init sce|bare and the shadow's start, so ξ(0) = ζ(0) when both use one rate
         W = None
-        if cfg.init != "flat" or cfg.control_variate != "none":
+        if cfg.init != "flat" or cfg.shadow != "none":
             W = np.stack([stationary_normals(lat, cfg.seed, i) for i in self.indices]) if R else \
                 np.zeros((0,) + lat.shape, complex)
         if cfg.init != "flat":
             self.xi[...] = W * stationary_amplitude(lat, self.rate(cfg.init))
         #: shadow OU process ζ (control variate), complex128 whatever the precision
-        self.cv = cfg.control_variate != "none"
+        self.cv = cfg.shadow != "none"
         if self.cv:
-            self.shadow_rate = self.rate(cfg.control_variate)
+            self.shadow_rate = self.rate(cfg.shadow)
             E, sig = ou_coefficients(lat, self.shadow_rate, cfg.dt)
             self._zE, self._zsig = E, sig
             self.zeta = W * stationary_amplitude(lat, self.shadow_rate)

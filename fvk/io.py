@@ -263,7 +263,7 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
             "nx": ("nx", r, {"long_name": "wavevector component n_x", "units": "1"}),
             "ny": ("ny", r, {"long_name": "wavevector component n_y", "units": "1"}),
             "t": ("t", np.asarray(t, float), {"long_name": "lag time", "units": "1",
-                                               "comment": "dimensionless time of model.md"}),
+                                               "comment": "dimensionless time of docs/model.md"}),
             "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
         },
     )

@@ -220,7 +220,8 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
         try:
             ens.set_state(payload)
         except Exception as e:  # noqa: BLE001 - a checkpoint whose arrays do not fit this run
-            bad = f"checkpoint {checkpoint} does not fit this run ({type(e).__name__}: {e}); remove it or pass --restart"
+            bad = (f"checkpoint {checkpoint} does not fit this run ({type(e).__name__}: {e}); "
+                   "remove it or pass --restart")
         if size > 1:                     # every rank learns of a failure on any rank
             bads = comm.gather(bad, root=0)
             bad = comm.bcast(next((b for b in bads if b), None) if rank == 0 else None, root=0)
@@ -358,8 +359,9 @@ def write_wisdom(path, wisdom):
 def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
     """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
     resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
-    saves them to ``wisdom_file``), imported on every rank; None otherwise.  Plans are then made from this wisdom alone, so they are the same on every rank,
-    in every batch and after every resume."""
+    saves them to ``wisdom_file``), imported on every rank; None otherwise.  Plans are then made
+    from this wisdom alone, so they are the same on every rank, in every batch and after every
+    resume."""
     from . import fft
 
     if cfg.fft_planning != "measure" or fft.backend_name(backend) != "fftw":

@@ -88,6 +88,7 @@ def _observables(ens):
     """Per-realisation shell S(0) (R, S) and, for the realisation mean and its jackknife
     replicas, Γ^dyn and Γ^stat: dict of arrays (R+1, S), row 0 the full mean."""
     lags, sums, counts = ens.result()
+    sums = sums[..., :ens.m]                                 # the plain estimate (a shadow follows it)
     S_r = sums / counts[None, :, None]                       # (R, Q, m)
     W, n = _shell_matrix(ens.lat, ens.sel)
     S_r = np.einsum("sm,rqm->rqs", W, S_r)                   # (R, Q, S)
@@ -133,7 +134,8 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     reps_all = []
     n = None
     for j, dt in enumerate(out["dt"]):
-        cfg = RunConfig(K=K, g=g, dt=float(dt), t_total=t_total, t_burn=t_burn, realisations=R, seed=seed,
+        cfg = RunConfig(
+            control_variate="none", K=K, g=g, dt=float(dt), t_total=t_total, t_burn=t_burn, realisations=R, seed=seed,
                         integrator=integrator, scene=scene, init_amplitude=init_amplitude)
         try:
             reps, n, wall = _measured(cfg, lambda ens, j=j: CoupledNoise(ens.lat, seed, range(R), ens.stepper.lam,
@@ -185,7 +187,8 @@ def stability_case(K, g, integrator, dt, steps, seed=0, workdir=None):
     """
     from .run import run
 
-    cfg = RunConfig(K=K, g=g, dt=dt, t_total=dt * (steps + 0.5), t_burn=0.0, realisations=1, seed=seed,
+    cfg = RunConfig(
+        control_variate="none", K=K, g=g, dt=dt, t_total=dt * (steps + 0.5), t_burn=0.0, realisations=1, seed=seed,
                     integrator=integrator, observables="static")
     with tempfile.TemporaryDirectory(dir=workdir) as d:
         out = os.path.join(d, "case.nc")
@@ -272,7 +275,8 @@ def error_study(spec, progress=True):
             dt[a, b, :L] = res["dt"]
             for j in range(L):
                 if not res["diverged"][j]:
-                    cfg = RunConfig(K=K, g=g, dt=float(res["dt"][j]), realisations=int(case["realisations"]),
+                    cfg = RunConfig(
+                        control_variate="none", K=K, g=g, dt=float(res["dt"][j]), realisations=int(case["realisations"]),
                                     integrator=name)
                     cost[a, b, j] = step_cost(cfg) / res["dt"][j]
             top = rep[a, 2]
@@ -345,7 +349,7 @@ def stat_error_study(spec, progress=True):
     K, Ts = int(case["K"]), [float(t) for t in case["t_measure"]]
     vals = []
     for T in Ts:
-        cfg = RunConfig(K=K, g=g, dt=float(case["dt"]), t_total=T + float(case["t_burn"]),
+        cfg = RunConfig(control_variate="none", K=K, g=g, dt=float(case["dt"]), t_total=T + float(case["t_burn"]),
                         t_burn=float(case["t_burn"]), realisations=int(case["realisations"]),
                         integrator=case["integrator"], seed=int(spec.get("seed", 0)))
         reps, n, wall = _measured(cfg)
@@ -372,7 +376,8 @@ def precision_study(spec, progress=True):
     R = int(case["realisations"])
     reps, cost = {}, {}
     for prec in ("double", "single"):
-        cfg = RunConfig(K=K, g=g, dt=dt, t_total=float(case["t_total"]), t_burn=float(case["t_burn"]),
+        cfg = RunConfig(
+            control_variate="none", K=K, g=g, dt=dt, t_total=float(case["t_total"]), t_burn=float(case["t_burn"]),
                         realisations=R, integrator=case["integrator"], seed=int(spec.get("seed", 0)), precision=prec)
         reps[prec], n, wall = _measured(cfg)
         cost[prec] = step_cost(cfg, steps=100)
@@ -630,6 +635,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="NetCDF file to write (report: the output folder)")
     p.add_argument("--inputs", nargs=5, metavar=("ERROR", "LINEAR", "STATISTICS", "STABILITY", "PRECISION"),
                    help="report: the five study files")
+    p.add_argument("--cv", metavar="CONTROL_VARIATE.nc", help="report: also the control-variate study")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     if a.study == "report":
@@ -638,7 +644,14 @@ def main(argv=None) -> int:
         if not a.inputs:
             p.error("report needs --inputs ERROR LINEAR STATISTICS STABILITY PRECISION")
         dss = [xr.open_dataset(f) for f in a.inputs]
-        print(report(*dss, a.out))
+        text = report(*dss, a.out)
+        if a.cv:
+            from .cvstudy import cv_report
+            from .io import write_text
+
+            text += "\n\n" + cv_report(xr.open_dataset(a.cv), a.out)
+            write_text(os.path.join(a.out, "summary.md"), text + "\n")
+        print(text)
         return 0
     try:
         with open(a.config) as fh:

@@ -120,12 +120,12 @@ def test_sweep_killed_and_resumed(workdir):
 
 
 def test_studies_target_dry_run(workdir):
-    """`snakemake studies` plans the five study files and the report, from config/studies.yaml."""
+    """`snakemake studies` plans the seven study files and the report, from config/studies.yaml."""
     r = smk(workdir, "-n", "--cores", "2", "studies")
     assert r.returncode == 0, r.stderr
     table = r.stdout + r.stderr
     line = next(ln for ln in table.splitlines() if ln.split()[:1] == ["study"])
-    assert line.split()[1] == "5"
+    assert line.split()[1] == "7"
     assert "simulate" not in table
 
 
@@ -143,6 +143,11 @@ def test_studies_target_end_to_end_tiny(workdir):
         assert part in summary
     st = xr.open_dataset(res / "stability.nc")
     assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
+    cv = xr.open_dataset(res / "control_variate.nc")
+    f = cv.f_beta1.sel(K=3, g=0.1).values
+    assert np.all(np.isfinite(f[np.isfinite(cv.n.sel(K=3, g=0.1).values)])) and np.nanmedian(f) > 1
+    b = xr.open_dataset(res / "burnin.nc")
+    assert list(b.init.values) == ["flat", "sce"] and b.S0.sel(init="flat").values[0, 0] < b.S0.sel(init="sce").values[0, 0]
 
 
 def test_config_override_of_g_and_values_checked_before_any_job(workdir):

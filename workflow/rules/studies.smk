@@ -3,7 +3,8 @@
 STUDIES = f"{RESULTS}/studies"
 STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
 STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
-               "precision": "precision", "stability": "stability"}
+               "precision": "precision", "stability": "stability", "cv": "control_variate", "burnin": "burnin"}
+REPORTED = ("error", "linear", "statistics", "stability", "precision")
 
 
 rule study:
@@ -29,11 +30,13 @@ rule study:
 
 rule studies:
     input:
-        [f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("error", "linear", "statistics", "stability", "precision")],
+        reported=[f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in REPORTED],
+        extra=[f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("cv", "burnin")],
     output:
         report(f"{STUDIES}/work_precision.png", caption="../report/studies.rst", category="Studies"),
         report(f"{STUDIES}/stability_map.png", caption="../report/studies.rst", category="Studies"),
         report(f"{STUDIES}/stat_error_vs_T.png", caption="../report/studies.rst", category="Studies"),
+        report(f"{STUDIES}/control_variate.png", caption="../report/studies.rst", category="Studies"),
         summary=f"{STUDIES}/summary.md",
     log:
         f"{STUDIES}/logs/report.log",
@@ -46,4 +49,5 @@ rule studies:
     conda:
         ENV
     shell:
-        "PYTHONPATH={params.root} python -m fvk.studies report --inputs {input} --out {params.outdir} > {log} 2>&1"
+        "PYTHONPATH={params.root} python -m fvk.studies report --inputs {input.reported} --cv {input.extra[0]} "
+        "--out {params.outdir} > {log} 2>&1"
