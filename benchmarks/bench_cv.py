@@ -8,9 +8,8 @@ production run), with --control-variate none and sce, and times them interleaved
 """
 
 import argparse
-import time
 
-import numpy as np
+from _timing import interleaved
 
 from fvk import RunConfig
 from fvk.engine import Ensemble
@@ -30,13 +29,7 @@ def main():
                         init="sce")
         ens[cv] = Ensemble(cfg, range(a.R))
         ens[cv].advance(a.steps)                      # warm-up
-    times = {cv: [] for cv in ens}
-    for _ in range(a.repeat):
-        for cv, e in ens.items():
-            c0 = time.process_time()
-            e.advance(a.steps)
-            times[cv].append((time.process_time() - c0) / (a.steps * a.R))
-    med = {cv: float(np.median(v)) for cv, v in times.items()}
+    med = interleaved(ens, a.steps, a.repeat)
     print(f"K = {a.K}, R = {a.R}: per realisation-step (CPU, median of {a.repeat} x {a.steps} steps)")
     for cv in ens:
         print(f"  control_variate = {cv:4s}: {med[cv] * 1e6:8.1f} us")

@@ -9,7 +9,7 @@ one plans through the run driver's path (wisdom measured once, then plans from i
 import argparse
 import time
 
-import numpy as np
+from _timing import interleaved
 
 from fvk import RunConfig, fft
 from fvk.engine import Ensemble
@@ -34,13 +34,7 @@ def main():
         print(f"{eff}: planning + set-up {time.monotonic() - t0:.2f} s")
         ens[eff].advance(a.steps)
     fft.plan_freely()
-    times = {e: [] for e in ens}
-    for _ in range(a.repeat):
-        for e, en in ens.items():
-            c0 = time.process_time()
-            en.advance(a.steps)
-            times[e].append((time.process_time() - c0) / (a.steps * a.R))
-    med = {e: float(np.median(v)) for e, v in times.items()}
+    med = interleaved(ens, a.steps, a.repeat)
     print(f"K = {a.K}, R = {a.R}, control_variate = {a.control_variate}: per realisation-step (CPU, median)")
     for e in ens:
         print(f"  fft_planning = {e:8s}: {med[e] * 1e6:8.1f} us")

@@ -29,16 +29,9 @@ import numpy as np
 from .analysis import fit_decay
 from .config import RunConfig
 from .engine import Ensemble, predicted_dt_max
+from .studies import _shell_matrix
 
 __all__ = ["cv_case", "cv_study"]
-
-
-def _shell_matrix(lat, sel):
-    n, index, _ = lat.shells()
-    idx = index[sel]
-    W = np.zeros((len(n), len(idx)))
-    W[idx, np.arange(len(idx))] = 1.0
-    return W / W.sum(axis=1, keepdims=True), np.asarray(n, float)
 
 
 def _cumulative(ens):
@@ -194,7 +187,7 @@ def burnin_case(K, g, dt, t_total, block, R, init, seed=0, integrator="eem", pro
     """Relaxation of S_n(0) from the start: block means of |ξ_n|² (realisation mean and its standard
     error) per shell, for blocks of ``block`` from t = 0 to ``t_total``.  Returns (t_mid, mean, err, n)."""
     cfg = RunConfig(K=K, g=g, dt=dt, t_total=t_total, t_burn=0.0, realisations=R, seed=seed, integrator=integrator,
-                    observables="static", init=init).validate()
+                    observables="static", init=init, control_variate="none").validate()
     ens = Ensemble(cfg, range(R))
     W, n = _shell_matrix(ens.lat, ens.sel)
     per_block = int(round(block / dt))
