@@ -175,7 +175,53 @@ def cmd_status(args):
     return 0
 
 
+def cmd_publish(args):
+    """The compact outputs of a finished sweep: fits, shell-averaged S (no per-mode field), figures,
+    summary and a README with the wall times, into ``--out`` (for committing; < 10 MB at K = 20)."""
+    import shutil
+
+    from .io import open_input, write_dataset, write_text
+
+    def body():
+        src = args.results
+        with open_input(os.path.join(src, "merged", "S.nc"), "--results", "sweep: merged") as m:
+            merged = m.load()
+        with open_input(os.path.join(src, "fits", "gamma.nc"), "--results", "sweep: decay-rate fits") as f:
+            fits = f.load()
+        os.makedirs(args.out, exist_ok=True)
+        shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
+        shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
+        enc = {v: {"zlib": True, "complevel": 6} for v in shells.data_vars}
+        write_dataset(shells, os.path.join(args.out, "S_shell.nc"), enc)
+        write_dataset(fits, os.path.join(args.out, "gamma.nc"), {v: {"zlib": True, "complevel": 6} for v in fits.data_vars})
+        figs = os.path.join(src, "figures")
+        os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
+        for name in sorted(os.listdir(figs)):
+            if name.endswith(".png"):
+                shutil.copyfile(os.path.join(figs, name), os.path.join(args.out, "figures", name))
+        summary = open(os.path.join(src, "summary.txt")).read() if os.path.exists(os.path.join(src, "summary.txt")) \
+            else ""
+        wall = merged["wall_time_s"].values
+        a = merged.attrs
+        text = (f"# fvk sweep outputs: K = {a.get('K')}, {len(merged.g)} g x {len(merged.seed)} seeds\n\n"
+                f"integrator {a.get('integrator')}, dt = {a.get('dt')}, t_total = {a.get('t_total')}, "
+                f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
+                f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
+                f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
+                f"(one core each)\n\nFiles: S_shell.nc (S(g, seed, n, t) and the control-variate shells), gamma.nc "
+                f"(fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
+        write_text(os.path.join(args.out, "README.md"), text)
+        print(text)
+        return 0
+    import numpy as np
+    return _guard("publish", body)
+
+
 def add_commands(sub):
+    p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing")
+    p.add_argument("--results", required=True, help="the sweep's results folder")
+    p.add_argument("--out", required=True, help="folder to write (e.g. results/paper)")
+    p.set_defaults(func=cmd_publish)
     p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started")
     p.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
                    help="the sweep's config file(s), as given to snakemake (later ones override)")

@@ -23,6 +23,7 @@ STATE = os.environ.get("FVK_SLURM_DIR", "/tmp/fvk-slurm")
 SNAKEMAKE = shutil.which("snakemake", path=os.path.dirname(sys.executable))
 
 pytestmark = [
+    pytest.mark.slow,
     pytest.mark.cluster,
     pytest.mark.skipif(os.environ.get("FVK_CLUSTER_TEST") != "1", reason="set FVK_CLUSTER_TEST=1 to run"),
     pytest.mark.skipif(os.geteuid() != 0 or shutil.which("apt-get") is None, reason="needs root and apt-get"),

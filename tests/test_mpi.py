@@ -24,6 +24,7 @@ CV = ["--control-variate", "sce", "--init", "sce"]
 with_cv = pytest.mark.parametrize("extra", [[], CV], ids=["plain", "cv"])
 
 needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found (pip install mpich)")
+pytestmark = pytest.mark.slow          # subprocess runs, kills and resumes: minutes in all
 
 
 def mpirun(n, args, **kw):

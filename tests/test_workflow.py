@@ -13,7 +13,7 @@ import xarray as xr
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SNAKEMAKE = shutil.which("snakemake", path=os.path.dirname(sys.executable)) or shutil.which("snakemake")
-pytestmark = pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed")
+pytestmark = [pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed"), pytest.mark.slow]
 
 
 def env():
