@@ -69,7 +69,8 @@ def _add_simulate(sub):
     p.add_argument("--control-variate", help="auto (default: sce in the full scene, none in the linear) | none | "
                                              "sce | bare: shadow OU process at that rate on the same noise; S "
                                              "becomes the control-variate estimate")
-    p.add_argument("--fft-planning", help="estimate (default) | measure: FFTW_MEASURE plans, ~20 %% faster at K = 20, "
+    p.add_argument("--fft-planning", help="estimate (default) | measure: FFTW_MEASURE plans, ~10 %% faster at K = 20 with one "
+                                          "realisation per rank (none with several), "
                                           "made once from wisdom shared by every rank and kept in the checkpoint, "
                                           "so results stay bit-identical across ranks and resumes")
     p.add_argument("--fft-wisdom", metavar="FILE.npz",

@@ -50,7 +50,7 @@ class RunConfig:
                                      #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact);
                                      #: "auto": "sce" in the full scene, "none" in the linear one
     fft_planning: str = "estimate"   #: "estimate" (FFTW_ESTIMATE) or "measure" (FFTW_MEASURE plans from
-                                     #: wisdom shared by every rank and kept in the checkpoint; ~20 % faster)
+                                     #: wisdom shared by every rank and kept in the checkpoint; ~10 % faster at R = 1)
     precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
                                      #: state and FFTs; correlator sums stay float64; docs/README)
 
