@@ -87,6 +87,15 @@ def test_tiny_sweep_end_to_end(workdir):
     assert np.all(np.isfinite(low)) and np.all(np.abs(low - 1) < 0.5)
     for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"):
         assert (res / "figures" / f"{name}.png").stat().st_size > 1000
+    # the compact outputs for committing: fits, shell S without per-mode fields, figures, README
+    pub = workdir / "pub"
+    r = subprocess.run([sys.executable, "-m", "fvk.cli", "publish", "--results", str(res), "--out", str(pub)],
+                       capture_output=True, text=True, timeout=120, env=env())
+    assert r.returncode == 0, r.stderr
+    sh = xr.open_dataset(pub / "S_shell.nc")
+    assert "S_mode" not in sh and np.array_equal(sh.S.values, m.S.values, equal_nan=True)
+    assert (pub / "gamma.nc").exists() and (pub / "figures" / "fig6_anisotropy.png").exists()
+    assert "wall time" in (pub / "README.md").read_text()
     # nothing left to do
     r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
     assert "Nothing to be done" in r.stdout + r.stderr
