@@ -20,7 +20,7 @@ import tempfile
 import numpy as np
 
 __all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "check_target",
-           "check_distinct", "atomic_write", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
+           "check_distinct", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -211,8 +211,12 @@ def open_input(path: str, option: str, kind: str | None = None):
     return ds
 
 
-def _enc(ds):
-    return {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
+def encoding(ds, level: int = 4) -> dict:
+    """The one NetCDF encoding of fvk files: zlib on every data variable."""
+    return {v: {"zlib": True, "complevel": level} for v in ds.data_vars}
+
+
+_enc = encoding
 
 
 #: per-mode fields of a run with a control variate (compact arrays (Q, 2K+1, K+1) in ``extra``)

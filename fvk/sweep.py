@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from . import analysis, sce
-from .io import provenance
+from .io import encoding, provenance
 
 __all__ = ["merge_runs", "fit_sweep"]
 
@@ -77,7 +77,7 @@ def merge_runs(paths):
     m.attrs.update(provenance())
     m.attrs["title"] = "fvk sweep: merged structure factors"
     m.attrs["runs"] = json.dumps([str(p) for p in paths])
-    enc = {v: {"zlib": True, "complevel": 4} for v in m.data_vars}
+    enc = encoding(m)
     return m, enc
 
 
@@ -161,7 +161,7 @@ def fit_sweep(merged, theory: dict):
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square")})
-    enc = {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
+    enc = encoding(ds)
     return ds, enc
 
 

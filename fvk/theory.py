@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import sce
-from .io import provenance
+from .io import encoding, provenance
 
 __all__ = ["theory_dataset"]
 
@@ -51,7 +51,7 @@ def theory_dataset(K: int, g: float, cutoff: str = "square", n_max: float | None
                      "paper_rms_deviation": float(np.sqrt(np.nanmean((sce.asymptotic(n, nm, A0, B0) / gs - 1) ** 2)))})
     gamma_attrs = dict(ds["gamma"].attrs)
     ds["gamma"].attrs = {k: v for k, v in gamma_attrs.items() if k in ("long_name", "units")}
-    enc = {v: {"zlib": True, "complevel": 4} for v in ds.data_vars}
+    enc = encoding(ds)
     return ds, enc
 
 

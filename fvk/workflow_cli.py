@@ -180,7 +180,7 @@ def cmd_publish(args):
     summary and a README with the wall times, into ``--out`` (for committing; < 10 MB at K = 20)."""
     import shutil
 
-    from .io import open_input, write_dataset, write_text
+    from .io import encoding, open_input, write_dataset, write_text
 
     def body():
         src = args.results
@@ -191,9 +191,8 @@ def cmd_publish(args):
         os.makedirs(args.out, exist_ok=True)
         shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
         shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
-        enc = {v: {"zlib": True, "complevel": 6} for v in shells.data_vars}
-        write_dataset(shells, os.path.join(args.out, "S_shell.nc"), enc)
-        write_dataset(fits, os.path.join(args.out, "gamma.nc"), {v: {"zlib": True, "complevel": 6} for v in fits.data_vars})
+        write_dataset(shells, os.path.join(args.out, "S_shell.nc"), encoding(shells, 6))
+        write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
         figs = os.path.join(src, "figures")
         os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
         for name in sorted(os.listdir(figs)):
