@@ -667,6 +667,9 @@ def main(argv=None) -> int:
           "precision": precision_study, "stability": stability_dataset, "cv": cv_study, "burnin": burnin_study}[a.study]
     t0 = time.monotonic()
     ds = fn(sub, progress=not a.quiet)
+    for v in ds.data_vars:                 # everything a study writes is dimensionless unless it says so
+        if ds[v].dtype.kind in "fiu":
+            ds[v].attrs.setdefault("units", "1")
     ds.attrs.update(provenance())
     ds.attrs["wall_time_s"] = time.monotonic() - t0
     write_dataset(ds, a.out)
