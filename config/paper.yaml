@@ -16,7 +16,7 @@ t_total: 2.39             # 1.06e6 steps per run
 t_burn: 0.1               # after a stationary start (init: sce) the slow shells need little burn-in
 init: sce                 # start in the Gaussian law S_n = n^2/(2 Gamma_SCE)
 control_variate: sce      # shadow OU process at the lattice SCE rate: S = S_plain - (S_shadow - exact)
-fft_planning: measure     # FFTW_MEASURE plans from one shared wisdom file (results/paper/fftw_wisdom.npz)
+fft_planning: measure     # FFTW_MEASURE plans from one shared wisdom file (results/paper_run/fftw_wisdom.npz)
 realisations: 1
 ranks: 1
 scene: full
