@@ -24,4 +24,4 @@ observables: dynamic
 cutoff: square
 sample_every: 1
 checkpoint_every: 300
-results: results/paper
+results: results/paper_run     # publish: fvk publish --results results/paper_run --out results/paper
