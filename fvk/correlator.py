@@ -123,7 +123,11 @@ class MultiTau:
         Partial blocks are included without changing the correlator's state.
         """
         lag, acc, count = self.totals()
-        use = (lag >= 0) & (count > 0)
+        return self.arrange(lag, acc, count, (lag >= 0) & (count > 0))
+
+    def arrange(self, lag, acc, count, use):
+        """The slots ``use`` of (lag, acc, count) from :meth:`totals` (or differences of two calls) in
+        lag order: (lags (Q,), sums (R, Q, m) of Re products, counts (Q,))."""
         order = np.argsort(lag[use], kind="stable")
         lags = lag[use][order]
         sums = acc[use][order]                                       # (Q, R, 2m)

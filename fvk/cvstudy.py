@@ -39,17 +39,6 @@ def _cumulative(ens):
     return ens.estimator.totals()
 
 
-def _to_lags(lag, acc, count, use):
-    """Slots ``use`` of the totals, in lag order: (lags (Q,), S (R, Q, 2m) of Re products / counts)."""
-    order = np.argsort(lag[use], kind="stable")
-    sums = acc[use][order]                                            # (Q, R, 2w)
-    Q, R = sums.shape[:2]
-    sums = sums.reshape(Q, R, -1, 2).sum(-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        S = sums / count[use][order][:, None, None]
-    return lag[use][order], np.moveaxis(S, 1, 0)
-
-
 def _cost(cfg, steps=128, repeats=5):
     """Median CPU seconds per realisation-step with and without the shadow, interleaved."""
     ens = {cv: Ensemble(dataclasses.replace(cfg, control_variate=cv, t_total=cfg.dt * steps * (repeats + 2),
@@ -89,17 +78,16 @@ def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progre
     use = (lag >= 0) & np.all([c > 0 for _, c in diffs], axis=0)      # lags seen in every block
     plain, shadow = [], []
     for d, c in diffs:
-        lags, Sb = _to_lags(lag, d, c, use)
+        lags, sums, counts = ens.estimator.arrange(lag, d, c, use)
+        Sb = sums / counts[None, :, None]                            # (R, Q, 2m)
         plain.append(np.einsum("sm,rqm->rqs", W, Sb[..., :m]))
         shadow.append(np.einsum("sm,rqm->rqs", W, Sb[..., m:]))
     # samples: (R*B, Q, S)
     P = np.concatenate(plain, axis=0)
     Z = np.concatenate(shadow, axis=0)
     t = lags * dt
-    rate = ens.rate("sce")
-    amp2 = np.where(lat.mask & (rate > 0), lat.k2 / (2 * np.where(rate > 0, rate, 1.0)), 0.0)
-    exact_m = amp2[ens.sel][None, :] * np.exp(-rate[ens.sel][None, :] * t[:, None])   # (Q, m)
-    exact = exact_m @ W.T                                                           # (Q, S)
+    rate = ens.shadow_rate
+    exact = ens.shadow_exact(t)[:, ens.sel] @ W.T                      # (Q, S)
     C = P - (Z - exact[None])
     var_p = P[:, 0].var(axis=0, ddof=1)
     var_c = C[:, 0].var(axis=0, ddof=1)

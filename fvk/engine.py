@@ -163,7 +163,7 @@ class Ensemble:
             self.zeta = W * stationary_amplitude(lat, self.shadow_rate)
             self._ztmp = np.empty_like(self.zeta)
         else:
-            self.shadow_rate = self.zeta = None
+            self.shadow_rate = self.zeta = self._zE = self._zsig = self._ztmp = None
         self._absn_sel = absn[self.sel]
         initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
         self.guard_bound = GUARD_FACTOR * max(1.0, initial)
@@ -189,6 +189,11 @@ class Ensemble:
             return np.where(self.lat.mask, self.cfg.g * self.lat.k2.astype(float) ** 2, 0.0)
         raise ValueError(f"unknown rate {kind!r}")
 
+    def shadow_exact(self, t) -> np.ndarray:
+        """Exact S of the shadow at lag times ``t``: |n|²/(2Γ_n) e^{−Γ_n t}, compact (Q, 2K+1, K+1)."""
+        rate = self.shadow_rate
+        return stationary_amplitude(self.lat, rate)[None] ** 2 * np.exp(-rate[None] * np.asarray(t)[:, None, None])
+
     # ------------------------------------------------------------------ stepping
     def _maybe_sample(self):
         cfg = self.cfg
@@ -207,8 +212,7 @@ class Ensemble:
     def advance(self, n: int) -> None:
         """Take ``n`` steps (sampling the estimator on its schedule)."""
         scheme, st, xi, noise = self.scheme, self.stepper, self.xi, self.noise
-        cv, zeta, zE, zsig, ztmp = self.cv, self.zeta, getattr(self, "_zE", None), \
-            getattr(self, "_zsig", None), getattr(self, "_ztmp", None)
+        cv, zeta, zE, zsig, ztmp = self.cv, self.zeta, self._zE, self._zsig, self._ztmp
         if self.step == 0:
             self._maybe_sample()
         with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import checkpoint as ckpt
 from .config import RunConfig
-from .engine import Divergence, Ensemble, stationary_amplitude
+from .engine import Divergence, Ensemble
 from .io import NoSpace
 from .noise import DEFAULT_CHUNK
 
@@ -171,7 +171,6 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
     written) or :class:`fvk.checkpoint.CheckpointError`.
     """
-    from .engine import lattice_of
     from .io import run_dataset, write_dataset
 
     comm = comm or SerialComm()
@@ -299,7 +298,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     allsums = np.concatenate(gathered, axis=0)              # (R, Q, m) in realisation order
     total = allsums.sum(axis=0)                             # fixed order: rank-independent
     S_sel = total / (cfg.realisations * counts[:, None])
-    lat = lattice_of(cfg)
+    lat = ens.lat
     t = lags * cfg.dt
     m = ens.m
 
@@ -315,11 +314,9 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     if ens.cv:
         # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
         S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:])
-        rate = ens.shadow_rate
-        amp2 = stationary_amplitude(lat, rate) ** 2
-        S_exact = amp2[None] * np.exp(-rate[None] * t[:, None, None])
+        S_exact = ens.shadow_exact(t)
         S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
-        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": rate}
+        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate}
     else:
         S = compact(S_sel)
     meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),
