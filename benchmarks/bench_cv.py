@@ -9,10 +9,10 @@ production run), with --control-variate none and sce, and times them interleaved
 
 import argparse
 
-from _timing import interleaved
 
 from fvk import RunConfig
 from fvk.engine import Ensemble
+from fvk.studies import interleaved
 
 
 def main():

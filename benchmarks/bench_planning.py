@@ -9,10 +9,10 @@ one plans through the run driver's path (wisdom measured once, then plans from i
 import argparse
 import time
 
-from _timing import interleaved
 
 from fvk import RunConfig, fft
 from fvk.engine import Ensemble
+from fvk.studies import interleaved
 from fvk.run import SerialComm, _shared_wisdom
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from .analysis import fit_decay
 from .config import RunConfig
 from .engine import Ensemble, predicted_dt_max
-from .studies import _shell_matrix
+from .studies import _shell_matrix, interleaved
 
 __all__ = ["cv_case", "cv_study"]
 
@@ -45,13 +45,7 @@ def _cost(cfg, steps=128, repeats=5):
                                             t_burn=0.0), range(cfg.realisations)) for cv in ("none", "sce")}
     for e in ens.values():
         e.advance(steps // 4)
-    times = {cv: [] for cv in ens}
-    for _ in range(repeats):
-        for cv, e in ens.items():
-            c0 = time.process_time()
-            e.advance(steps)
-            times[cv].append(time.process_time() - c0)
-    return {cv: float(np.median(v)) / (steps * cfg.realisations) for cv, v in times.items()}
+    return interleaved(ens, steps, repeats)
 
 
 def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progress=True):

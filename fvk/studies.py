@@ -165,17 +165,24 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     return out
 
 
+def interleaved(ensembles: dict, steps: int, repeats: int) -> dict:
+    """Median CPU seconds per realisation-step of each ensemble, advanced ``steps`` at a time in turn
+    ``repeats`` times (so machine noise hits all of them alike)."""
+    times = {k: [] for k in ensembles}
+    for _ in range(repeats):
+        for k, e in ensembles.items():
+            c0 = time.process_time()
+            e.advance(steps)
+            times[k].append((time.process_time() - c0) / (steps * e.R))
+    return {k: float(np.median(v)) for k, v in times.items()}
+
+
 def step_cost(cfg, steps=200, repeats=3):
     """Median CPU seconds per realisation-step of ``cfg``'s ordinary engine (after a warm-up)."""
     cfg = dataclasses.replace(cfg, t_total=cfg.dt * (steps * (repeats + 1) + 1), t_burn=0.0)
     ens = Ensemble(cfg, range(cfg.realisations))
     ens.advance(steps // 4)
-    times = []
-    for _ in range(repeats):
-        c0 = time.process_time()
-        ens.advance(steps)
-        times.append(time.process_time() - c0)
-    return float(np.median(times)) / (steps * cfg.realisations)
+    return interleaved({0: ens}, steps, repeats)[0]
 
 
 # ---------------------------------------------------------------------- stability
@@ -456,8 +463,8 @@ def recommend(err_ds, target=0.01, observables=OBSERVABLES):
     return list(best.values())
 
 
-def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
-    """Figures and summary.md of the studies."""
+def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6, cv_ds=None):
+    """Figures and summary.md of the studies (with ``cv_ds``, the control-variate study too)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -617,6 +624,10 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6):
         rel = np.abs(d) / np.abs(prec_ds[f"{o}_double"].values)
         lines.append(f"* {o}: max |single − double| / (statistical error) = {np.nanmax(np.abs(d) / e):.3f}; "
                      f"max relative difference {100 * np.nanmax(rel):.4f} %")
+    if cv_ds is not None:
+        from .cvstudy import cv_report
+
+        lines += ["", cv_report(cv_ds, outdir)]
     text = "\n".join(lines)
     write_text(os.path.join(outdir, "summary.md"), text + "\n")
     return text
@@ -644,14 +655,7 @@ def main(argv=None) -> int:
         if not a.inputs:
             p.error("report needs --inputs ERROR LINEAR STATISTICS STABILITY PRECISION")
         dss = [xr.open_dataset(f) for f in a.inputs]
-        text = report(*dss, a.out)
-        if a.cv:
-            from .cvstudy import cv_report
-            from .io import write_text
-
-            text += "\n\n" + cv_report(xr.open_dataset(a.cv), a.out)
-            write_text(os.path.join(a.out, "summary.md"), text + "\n")
-        print(text)
+        print(report(*dss, a.out, cv_ds=xr.open_dataset(a.cv) if a.cv else None))
         return 0
     try:
         with open(a.config) as fh:

@@ -148,7 +148,7 @@ def test_studies_target_end_to_end_tiny(workdir):
         assert (res / f"{f}.png").stat().st_size > 1000
     summary = (res / "summary.md").read_text()
     for part in ("Time-step bias", "Recommended", "Linear scene", "Statistical error", "Stability",
-                 "Single against double"):
+                 "Single against double", "Control variate"):
         assert part in summary
     st = xr.open_dataset(res / "stability.nc")
     assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
