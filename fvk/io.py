@@ -19,7 +19,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_writable", "check_target",
+__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_target",
            "check_distinct", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
@@ -90,11 +90,6 @@ def check_target(path: str, option: str = "--out") -> None:
         os.unlink(tmp)
     except OSError as e:
         raise PathError(f"{option}: cannot write {path}: {e.strerror or e}") from None
-
-
-def check_writable(path: str) -> None:
-    """Backward-compatible name of :func:`check_target` (raises :class:`PathError`)."""
-    check_target(path)
 
 
 def check_distinct(paths: dict) -> None:
@@ -216,8 +211,6 @@ def encoding(ds, level: int = 4) -> dict:
     return {v: {"zlib": True, "complevel": level} for v in ds.data_vars}
 
 
-_enc = encoding
-
 
 #: per-mode fields of a run with a control variate (compact arrays (Q, 2K+1, K+1) in ``extra``)
 CV_FIELDS = {
@@ -246,11 +239,15 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
 
     K = lat.K
     r = lat.centred_coords()
-    S_c = np.where(lat.mask, S_compact, np.nan)
-    S_full = lat.to_centred(S_c, hermitian=False)            # (Q, 2K+1, 2K+1)
-    S_full[:, K, K] = np.nan
+    def per_mode(compact):
+        """(centred (..., 2K+1, 2K+1) with NaN off the lattice, shell average (..., S)) of a compact field."""
+        c = np.where(lat.mask, compact, np.nan)
+        full = lat.to_centred(c, hermitian=False)
+        full[..., K, K] = np.nan
+        return full, lat.shell_average(np.nan_to_num(c))
+
+    S_full, S_shell = per_mode(S_compact)                    # (Q, 2K+1, 2K+1), (Q, S)
     n, _, n_modes = lat.shells()
-    S_shell = lat.shell_average(np.nan_to_num(S_c))          # (Q, S)
     ds = xr.Dataset(
         {
             "S": (("nx", "ny", "t"), np.moveaxis(S_full, 0, -1),
@@ -276,14 +273,10 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
         ds["S"].attrs["long_name"] = ("dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>, control-variate "
                                       "estimate S_plain - cv_beta (S_shadow - S_shadow_exact)")
         for name, long_name in CV_FIELDS.items():
-            c = np.where(lat.mask, extra[name], np.nan)
-            full = lat.to_centred(c, hermitian=False)
-            full[:, K, K] = np.nan
+            full, shell = per_mode(extra[name])
             ds[name] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1), {"long_name": long_name, "units": "1"})
-            ds[name + "_shell"] = (("n", "t"), lat.shell_average(np.nan_to_num(c)).T,
-                                   {"long_name": "shell average of " + name, "units": "1"})
-        rate = lat.to_centred(np.where(lat.mask, extra["shadow_rate"], np.nan)[None], hermitian=False)[0]
-        rate[K, K] = np.nan
+            ds[name + "_shell"] = (("n", "t"), shell.T, {"long_name": "shell average of " + name, "units": "1"})
+        rate = per_mode(extra["shadow_rate"])[0]
         ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
     attrs = provenance()
     attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
@@ -295,4 +288,4 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     for k, v in meta.items():
         attrs[k] = _attr(v)
     ds.attrs.update(attrs)
-    return ds, _enc(ds)
+    return ds, encoding(ds)

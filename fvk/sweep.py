@@ -95,19 +95,7 @@ def fit_sweep(merged, theory: dict):
     t = merged["t"].values
     n = merged["n"].values
     nseed = S.sizes["seed"]
-    mean = S.mean("seed").values                                  # (g, n, t)
-    per_seed_dyn = analysis.fit_decay(t, S.values)                # (g, seed, n)
-    per_seed_stat = analysis.gamma_stat(n, S.values[..., 0])
-    dyn = analysis.fit_decay(t, mean)
-    stat = analysis.gamma_stat(n, mean[..., 0])
-
-    def sem(v):
-        if nseed < 2:
-            return np.full(v.shape[:1] + v.shape[2:], np.nan)
-        with np.errstate(invalid="ignore"):
-            return np.nanstd(v, axis=1, ddof=1) / np.sqrt(np.sum(np.isfinite(v), axis=1))
-
-    dyn_err, stat_err = sem(per_seed_dyn), sem(per_seed_stat)
+    dyn, dyn_err, stat, stat_err = _rates(t, n, S.values)
     gs = merged["g"].values
     K = int(merged.attrs["K"])
     n_max = float(merged.attrs.get("n_max_lattice", K * math.sqrt(2)))
@@ -155,9 +143,9 @@ def fit_sweep(merged, theory: dict):
         coords={"g": merged["g"], "n": merged["n"]},
     )
     if "S_plain" in merged:
-        _add_cv_fits(ds, merged, t, n, sem)
+        _add_cv_fits(ds, merged, t, n)
     if "S_mode" in merged:
-        _add_directional(ds, merged, theory, t, sem)
+        _add_directional(ds, merged, theory, t)
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square")})
@@ -165,7 +153,23 @@ def fit_sweep(merged, theory: dict):
     return ds, enc
 
 
-def _add_cv_fits(ds, merged, t, n, sem):
+def _sem(v):
+    """Seed-to-seed standard error along axis 1 (NaN with fewer than two seeds)."""
+    if v.shape[1] < 2:
+        return np.full(v.shape[:1] + v.shape[2:], np.nan)
+    with np.errstate(invalid="ignore"):
+        return np.nanstd(v, axis=1, ddof=1) / np.sqrt(np.sum(np.isfinite(v), axis=1))
+
+
+def _rates(t, radius, S):
+    """(Γ^dyn, its error, Γ^stat, its error) from per-seed S (g, seed, shell, t): rates of the seed
+    mean, errors from the per-seed rates."""
+    mean = S.mean(axis=1)
+    return (analysis.fit_decay(t, mean), _sem(analysis.fit_decay(t, S)),
+            analysis.gamma_stat(radius, mean[..., 0]), _sem(analysis.gamma_stat(radius, S[..., 0])))
+
+
+def _add_cv_fits(ds, merged, t, n):
     """With a control variate: the plain estimator's fits, and the optimal-β estimate across seeds
     with jackknife errors (leave one seed out, β re-estimated each time)."""
     u = {"units": "1"}
@@ -173,14 +177,11 @@ def _add_cv_fits(ds, merged, t, n, sem):
     P = merged["S_plain"].transpose(*order).values
     Z = merged["S_shadow"].transpose(*order).values
     X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
-    per_dyn, per_stat = analysis.fit_decay(t, P), analysis.gamma_stat(n, P[..., 0])
-    Pm = P.mean(axis=1)
-    ds["gamma_dyn_plain"] = (("g", "n"), analysis.fit_decay(t, Pm),
-                             {**u, "long_name": "gamma_dyn from the plain estimate S_plain"})
-    ds["gamma_dyn_plain_err"] = (("g", "n"), sem(per_dyn), {**u, "long_name": "seed-to-seed standard error"})
-    ds["gamma_stat_plain"] = (("g", "n"), analysis.gamma_stat(n, Pm[..., 0]),
-                              {**u, "long_name": "gamma_stat from the plain estimate S_plain"})
-    ds["gamma_stat_plain_err"] = (("g", "n"), sem(per_stat), {**u, "long_name": "seed-to-seed standard error"})
+    dyn, dyn_err, stat, stat_err = _rates(t, n, P)
+    ds["gamma_dyn_plain"] = (("g", "n"), dyn, {**u, "long_name": "gamma_dyn from the plain estimate S_plain"})
+    ds["gamma_dyn_plain_err"] = (("g", "n"), dyn_err, {**u, "long_name": "seed-to-seed standard error"})
+    ds["gamma_stat_plain"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat from the plain estimate S_plain"})
+    ds["gamma_stat_plain_err"] = (("g", "n"), stat_err, {**u, "long_name": "seed-to-seed standard error"})
     est, reps, beta = analysis.cv_optimal(P, Z, X)
     N = P.shape[1]
     if N < 3:
@@ -199,7 +200,7 @@ def _add_cv_fits(ds, merged, t, n, sem):
                          {**u, "long_name": "optimal beta of S(0): Cov(S_plain, S_shadow)/Var(S_shadow) over seeds"})
 
 
-def _add_directional(ds, merged, theory, t, sem):
+def _add_directional(ds, merged, theory, t):
     """Γ^dyn and Γ^stat along the lattice axes (±k, 0), (0, ±k) and the diagonals (±k, ±k), from the
     per-mode data (modes of one direction averaged per seed), with the lattice SCE's own values."""
     import xarray as xr
@@ -215,17 +216,13 @@ def _add_directional(ds, merged, theory, t, sem):
                       .assign_coords(k=k) for sx in (1, -1) for sy in (1, -1)], "dir").mean("dir")
     u = {"units": "1"}
     for name, S, radius in (("axis", axis, k.astype(float)), ("diag", diag, k * math.sqrt(2.0))):
-        v = S.transpose("g", "seed", "k", "t").values
-        mean = v.mean(axis=1)
+        dyn, dyn_err, stat, stat_err = _rates(t, radius, S.transpose("g", "seed", "k", "t").values)
         dim = f"n_{name}"
         where = "along the axes (k, 0), (0, k)" if name == "axis" else "along the diagonals (k, k)"
-        ds[f"gamma_dyn_{name}"] = (("g", dim), analysis.fit_decay(t, mean), {**u, "long_name": f"gamma_dyn {where}"})
-        ds[f"gamma_dyn_{name}_err"] = (("g", dim), sem(analysis.fit_decay(t, v)),
-                                       {**u, "long_name": "seed-to-seed standard error"})
-        ds[f"gamma_stat_{name}"] = (("g", dim), analysis.gamma_stat(radius, mean[..., 0]),
-                                    {**u, "long_name": f"gamma_stat {where}"})
-        ds[f"gamma_stat_{name}_err"] = (("g", dim), sem(analysis.gamma_stat(radius, v[..., 0])),
-                                        {**u, "long_name": "seed-to-seed standard error"})
+        ds[f"gamma_dyn_{name}"] = (("g", dim), dyn, {**u, "long_name": f"gamma_dyn {where}"})
+        ds[f"gamma_dyn_{name}_err"] = (("g", dim), dyn_err, {**u, "long_name": "seed-to-seed standard error"})
+        ds[f"gamma_stat_{name}"] = (("g", dim), stat, {**u, "long_name": f"gamma_stat {where}"})
+        ds[f"gamma_stat_{name}_err"] = (("g", dim), stat_err, {**u, "long_name": "seed-to-seed standard error"})
         key = "gamma_axis" if name == "axis" else "gamma_diagonal"
         sce_v = np.array([theory[float(g)][key].values[:K] if key in theory[float(g)] else np.full(K, np.nan)
                           for g in ds["g"].values])
