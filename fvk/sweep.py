@@ -10,12 +10,25 @@ import numpy as np
 from . import analysis, sce
 from .io import encoding, provenance
 
-__all__ = ["merge_runs", "fit_sweep"]
+__all__ = ["merge_runs", "fit_sweep", "g_name", "run_paths"]
 
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config")
 #: shell-averaged fields of runs with a control variate, merged beside S
 CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact")
+
+
+def g_name(g) -> str:
+    """A g value as it appears in file names: 0, 0.01, 0.1, 1."""
+    g = float(g)
+    return str(int(g)) if g.is_integer() else repr(g)
+
+
+def run_paths(results: str, g: str, seed) -> dict:
+    """Where a sweep keeps the run (g as in file names, or a wildcard "{g}"): run file, checkpoint, log."""
+    return {"run": f"{results}/runs/g{g}/seed{seed}.nc",
+            "checkpoint": f"{results}/checkpoints/g{g}_seed{seed}.h5",
+            "log": f"{results}/logs/simulate/g{g}_seed{seed}.log"}
 
 
 def merge_runs(paths):

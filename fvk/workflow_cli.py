@@ -112,20 +112,19 @@ def cmd_plot(args):
 
 
 def _sweep_grid(cfg: dict):
+    from .sweep import g_name
+
     gs = cfg.get("g_values", cfg.get("g", []))
     gs = gs if isinstance(gs, list) else [gs]
     seeds = cfg.get("seeds", 1)
     seeds = list(range(seeds)) if isinstance(seeds, int) else [int(x) for x in seeds]
-
-    def gstr(g):
-        g = float(g)
-        return str(int(g)) if g.is_integer() else repr(g)
-    return [gstr(g) for g in gs], seeds, cfg.get("results", "results")
+    return [g_name(g) for g in gs], seeds, cfg.get("results", "results")
 
 
 def cmd_status(args):
     """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
     from .config import ConfigError, load_yaml_options
+    from .sweep import run_paths
 
     try:
         cfg = {}
@@ -140,11 +139,11 @@ def cmd_status(args):
     for g in gs:
         for s in seeds:
             name = f"g{g}/seed{s}"
-            if os.path.exists(os.path.join(results, "runs", f"g{g}", f"seed{s}.nc")):
+            paths = run_paths(results, g, s)
+            if os.path.exists(paths["run"]):
                 done.append(name)
                 continue
-            ck = os.path.join(results, "checkpoints", f"g{g}_seed{s}.h5")
-            log = os.path.join(results, "logs", "simulate", f"g{g}_seed{s}.log")
+            ck, log = paths["checkpoint"], paths["log"]
             last = ""
             if os.path.exists(log):
                 with open(log, errors="replace") as fh:

@@ -1,13 +1,20 @@
 # Config validation, the sweep's grid, and the targets of rule all.
 import os
 import re
+import sys
 
 from snakemake.utils import validate
 
-
-import sys
-
 validate(config, schema="../schemas/config.schema.yaml")
+
+#: how rules call the package: this checkout's fvk with the environment's python
+_ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
+FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
+ENV = "../envs/fvk.yaml"
+
+sys.path.insert(0, _ROOT)
+from fvk.config import ConfigError, RunConfig  # noqa: E402
+from fvk.sweep import g_name, run_paths  # noqa: E402
 
 # `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two
 # characters), so K can also be given as Kmax and g as g_values, which win when both are set
@@ -27,13 +34,7 @@ if any(not (g >= 0 and g == g) for g in config["g"]):
 RESULTS = config.get("results", "results")
 
 
-def _gstr(g):
-    """A g value as it appears in file names: 0, 0.01, 0.1, 1."""
-    g = float(g)
-    return str(int(g)) if g.is_integer() else repr(g)
-
-
-G = [_gstr(g) for g in config["g"]]
+G = [g_name(g) for g in config["g"]]
 SEEDS = list(range(config["seeds"])) if isinstance(config["seeds"], int) else [int(s) for s in config["seeds"]]
 if len(set(G)) != len(G):
     raise ValueError(f"config g: repeated values {config['g']}")
@@ -48,13 +49,6 @@ wildcard_constraints:
     seed="|".join(str(s) for s in SEEDS),
 
 
-#: how rules call the package: this checkout's fvk with the environment's python
-_ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
-FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
-ENV = "../envs/fvk.yaml"
-
-sys.path.insert(0, _ROOT)
-from fvk.config import ConfigError, RunConfig  # noqa: E402
 
 #: sweep keys that are not options of one run
 SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config")
@@ -93,7 +87,7 @@ def fvk_launch(ranks, mpi):
 
 
 def run_file(g, seed):
-    return f"{RESULTS}/runs/g{g}/seed{seed}.nc"
+    return run_paths(RESULTS, g, seed)["run"]
 
 
 def all_runs():

@@ -5,12 +5,12 @@
 
 rule simulate:
     output:
-        run=f"{RESULTS}/runs/g{{g}}/seed{{seed}}.nc",
+        run=run_paths(RESULTS, "{g}", "{seed}")["run"],
     log:
-        f"{RESULTS}/logs/simulate/g{{g}}_seed{{seed}}.log",
+        run_paths(RESULTS, "{g}", "{seed}")["log"],
     params:
         options=simulate_options(),
-        checkpoint=lambda wc: f"{RESULTS}/checkpoints/g{wc.g}_seed{wc.seed}.h5",
+        checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
         every=config.get("checkpoint_every", 300),
         fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
     threads: config["ranks"]
