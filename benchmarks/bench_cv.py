@@ -11,8 +11,8 @@ import argparse
 
 
 from fvk import RunConfig
-from fvk.engine import Ensemble
-from fvk.studies import interleaved
+from fvk.run.engine import Ensemble
+from fvk.studies.core import interleaved
 
 
 def main():

@@ -10,9 +10,9 @@ import time
 import numpy as np
 
 from fvk import Lattice, RunConfig
-from fvk.engine import Ensemble
-from fvk.fft import HAVE_FFTW, Plan, empty
-from fvk.nonlinear import CubicTerm
+from fvk.run.engine import Ensemble
+from fvk.numerics.fft import HAVE_FFTW, Plan, empty
+from fvk.numerics.nonlinear import CubicTerm
 
 
 def median_time(fn, repeat, inner=1):

@@ -46,8 +46,8 @@ def main():
         print(f"K = 20, R = 8, {a.steps} steps: 1 rank {m1:.2f} s, 2 ranks {m2:.2f} s "
               f"(medians of {a.repeat}); speed-up {m1 / m2:.2f}x")
         from fvk import RunConfig
-        from fvk import checkpoint as ckpt
-        from fvk.engine import Ensemble
+        from fvk.run import checkpoint as ckpt
+        from fvk.run.engine import Ensemble
         cfg = RunConfig(control_variate="none", K=20, g=0.1, dt=1e-6, t_total=10.0, t_burn=1.0, realisations=8)
         ens = Ensemble(cfg, range(8))
         ens.advance(64)

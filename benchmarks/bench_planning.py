@@ -10,10 +10,11 @@ import argparse
 import time
 
 
-from fvk import RunConfig, fft
-from fvk.engine import Ensemble
-from fvk.studies import interleaved
-from fvk.run import SerialComm, _shared_wisdom
+from fvk import RunConfig
+from fvk.numerics import fft
+from fvk.run.engine import Ensemble
+from fvk.studies.core import interleaved
+from fvk.run.driver import SerialComm, _shared_wisdom
 
 
 def main():

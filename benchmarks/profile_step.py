@@ -9,7 +9,7 @@ import io
 import pstats
 
 from fvk import RunConfig
-from fvk.engine import Ensemble
+from fvk.run.engine import Ensemble
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--precision", default="double")

@@ -9,7 +9,7 @@ t_burn = 0, 0.25, 0.5, 1, 2 out of the 10 time units (the reading most favourabl
 Biases enter with their measured central values for both configurations; the line "with +2σ bias"
 repeats the comparison with the configuration's bias raised by twice its measurement error.  For every shell n <= n_max/4 of K = 20 it prints the
 relative statistical error and the time-step (+ burn-in) bias of S(0) (= those of Γ^stat) for the
-reference and for ``--config``, from the studies' measured numbers (fvk/budget.py says how):
+reference and for ``--config``, from the studies' measured numbers (fvk/studies/budget.py says how):
 
 * results/studies/control_variate.nc — variance constants v (plain and control variate) per shell;
   at K = 20 its blocks are short, so for shells whose block is under 4 correlation times the K = 10
@@ -33,11 +33,12 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from fvk import RunConfig, budget
-from fvk.engine import predicted_dt_max
-from fvk.lattice import Lattice
-from fvk.sce import solve
-from fvk.studies import step_cost
+from fvk import RunConfig
+from fvk.studies import budget
+from fvk.run.engine import predicted_dt_max
+from fvk.numerics.lattice import Lattice
+from fvk.theory.sce import solve
+from fvk.studies.core import step_cost
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")

@@ -14,7 +14,7 @@ error:
                realisations: 8}
   # single (float32) against double precision on the same noise
   precision: {K: 10, dt: 2.0e-5, integrator: eem, t_total: 2.5, t_burn: 0.5, realisations: 4}
-  # SCE control variate (fvk/cvstudy.py): block means of one ensemble per (K, g), stationary start.
+  # SCE control variate (fvk/studies/cv.py): block means of one ensemble per (K, g), stationary start.
   # K = 10 blocks are 2.2 slowest correlation times long (independent); K = 20 blocks are short
   # (0.1 of it: the ratio of short-time averages), sized for a 2-core machine (~20 min)
   cv:

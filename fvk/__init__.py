@@ -6,16 +6,16 @@ nonlinear_term(xi)        the cubic term N[ξ] (exact, production code path)
 stretching_energy(xi)     ½ Σ |P_q|²/|q|^4
 Lattice                   modes, layouts, shells
 RunConfig, run            configure and run an ensemble (fvk.run)
-sce                       self-consistent expansion theory (fvk.sce)
+sce                       self-consistent expansion theory (fvk.theory.sce)
 REGISTRY                  registered integrators
 """
 
 __version__ = "0.1.0"
 
-from .config import ConfigError, RunConfig  # noqa: E402
-from .integrators import REGISTRY  # noqa: E402
-from .lattice import Lattice  # noqa: E402
-from .nonlinear import nonlinear_term, stretching_energy  # noqa: E402
+from fvk.run.config import ConfigError, RunConfig  # noqa: E402
+from fvk.numerics.integrators import REGISTRY  # noqa: E402
+from fvk.numerics.lattice import Lattice  # noqa: E402
+from fvk.numerics.nonlinear import nonlinear_term, stretching_energy  # noqa: E402
 
 __all__ = ["__version__", "nonlinear_term", "stretching_energy", "Lattice", "RunConfig", "ConfigError",
            "REGISTRY"]

@@ -39,7 +39,7 @@ def git_commit() -> str:
 
 
 def provenance(command: str | None = None) -> dict:
-    from . import __version__
+    from fvk import __version__
 
     cmd = command if command is not None else " ".join(sys.argv)
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

@@ -6,7 +6,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from fvk.fft import HAVE_FFTW  # noqa: E402
+from fvk.numerics.fft import HAVE_FFTW  # noqa: E402
 
 BACKENDS = ["numpy"] + (["fftw"] if HAVE_FFTW else [])
 

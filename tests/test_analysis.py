@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fvk import analysis, sce
-from fvk.lattice import Lattice
-from fvk.sweep import fit_sweep
+from fvk.sweep import analysis
+from fvk.theory import sce
+from fvk.numerics.lattice import Lattice
+from fvk.sweep.fit import fit_sweep
 
 K = 6
 N_MAX = K * math.sqrt(2)

@@ -104,7 +104,7 @@ def test_integrators_listed():
 def test_warning_for_long_runs_close_to_the_limit(tmp_path):
     """Above 0.7 x the predicted limit a run of more than 1e4 steps is warned about before it starts."""
     from fvk import RunConfig
-    from fvk.engine import predicted_dt_max
+    from fvk.run.engine import predicted_dt_max
 
     dt = 0.75 * predicted_dt_max(RunConfig(K=4, g=0.1, dt=1.0, t_total=2.0, t_burn=0.0))
     r = fvk("simulate", "--K", "4", "--g", "0.1", "--dt", f"{dt:.6g}", "--t-total", f"{12000 * dt:.6g}",

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from fvk import RunConfig
-from fvk.config import ConfigError
-from fvk.engine import Ensemble, predicted_dt_max
-from fvk.run import run
+from fvk.run.config import ConfigError
+from fvk.run.engine import Ensemble, predicted_dt_max
+from fvk.run.driver import run
 
 
 def _run(**kw):

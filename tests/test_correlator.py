@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fvk.correlator import MultiTau, StaticAccumulator, levels_for
+from fvk.numerics.correlator import MultiTau, StaticAccumulator, levels_for
 
 
 def brute(x, p, L):

@@ -7,9 +7,9 @@ import pytest
 from oracles import ou_zscores, random_hermitian
 
 from fvk import Lattice, RunConfig
-from fvk.engine import Ensemble, predicted_dt_max
-from fvk.integrators import REGISTRY, Stepper, phi1, phi2
-from fvk.noise import NoiseSource
+from fvk.run.engine import Ensemble, predicted_dt_max
+from fvk.numerics.integrators import REGISTRY, Stepper, phi1, phi2
+from fvk.numerics.noise import NoiseSource
 
 SCHEMES = sorted(REGISTRY)
 
@@ -17,7 +17,7 @@ SCHEMES = sorted(REGISTRY)
 def _gamma_lin(lat, g, scheme):
     if REGISTRY[scheme].linear != "sce":
         return None
-    from fvk import sce
+    from fvk.theory import sce
     return sce.solve_compact(lat, g)
 
 
@@ -36,7 +36,7 @@ def _phi_reference(k, z):
 
 def test_phi_functions_series_and_closed_form_agree():
     """Relative error below 1e-15 on both sides of the series switch and far from it (atol 0)."""
-    from fvk.integrators import PHI2_SERIES_Z, SERIES_Z
+    from fvk.numerics.integrators import PHI2_SERIES_Z, SERIES_Z
 
     z = np.array([1e-12, 1e-6, 0.5 * SERIES_Z, 0.999 * SERIES_Z, 1.001 * SERIES_Z, 1e-3, 1e-2,
                   0.999 * PHI2_SERIES_Z, 1.001 * PHI2_SERIES_Z, 0.3, 1.0, 30.0, 700.0])
@@ -123,7 +123,7 @@ def test_linear_scene_exact_ou(scheme):
     """
     if REGISTRY[scheme].linear == "sce":
         pytest.skip("the SCE-linearised scheme treats −(Γ−g n^4)ξ explicitly, no exact OU limit")
-    from fvk.run import run
+    from fvk.run.driver import run
     cfg = RunConfig(K=4, g=1.0, dt=0.1, t_total=250.0, t_burn=10.0, realisations=4, seed=3,
                     integrator=scheme, scene="linear")
     assert cfg.g * 32**2 * cfg.dt >= 100
@@ -141,7 +141,7 @@ def test_linear_scene_skips_cubic_term():
 
 
 def test_divergence_is_detected():
-    from fvk.engine import Divergence
+    from fvk.run.engine import Divergence
     cfg = RunConfig(K=6, g=0.1, dt=5e-3, t_total=5.0, t_burn=0.5, realisations=2)
     ens = Ensemble(cfg, [0, 1])
     with pytest.raises(Divergence, match=r"step \d+ \(t = .*mode n = \(-?\d+, -?\d+\).*try dt <="):

@@ -6,7 +6,7 @@ from conftest import BACKENDS
 from oracles import random_hermitian, triple_sum
 
 from fvk import Lattice, nonlinear_term, stretching_energy
-from fvk.nonlinear import CubicTerm
+from fvk.numerics.nonlinear import CubicTerm
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

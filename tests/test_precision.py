@@ -4,10 +4,10 @@ import numpy as np
 from oracles import ou_zscores, random_hermitian
 
 from fvk import Lattice, RunConfig
-from fvk.engine import Ensemble
-from fvk.nonlinear import CubicTerm
-from fvk.run import run
-from fvk.studies import _jackknife, _observables
+from fvk.run.engine import Ensemble
+from fvk.numerics.nonlinear import CubicTerm
+from fvk.run.driver import run
+from fvk.studies.core import _jackknife, _observables
 
 EPS32 = np.finfo(np.float32).eps
 
@@ -69,8 +69,8 @@ def test_single_precision_rank_invariant_and_resumable(tmp_path):
         assert same(serial, tmp_path / "p2.nc")
     # resume: a checkpoint of the float32 state, reloaded into a fresh ensemble, continues bit for bit
     from fvk import RunConfig
-    from fvk import checkpoint as ckpt
-    from fvk.engine import Ensemble
+    from fvk.run import checkpoint as ckpt
+    from fvk.run.engine import Ensemble
 
     cfg = RunConfig(K=4, g=0.1, dt=5e-4, t_total=1.0, t_burn=0.1, realisations=3, seed=2, precision="single")
     a = Ensemble(cfg, range(3))

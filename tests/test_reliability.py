@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 
 from fvk import RunConfig, cli, io
-from fvk import run as runmod
+from fvk.run import driver as runmod
 
 BIN = os.path.dirname(sys.executable)
 MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
@@ -260,7 +260,7 @@ def test_handmade_checkpoints_refused_in_one_line(tmp_path):
     """Wrong attribute types, a wrong-shaped state: refused as corrupt, never a traceback."""
     import h5py
 
-    from fvk import checkpoint as ckpt
+    from fvk.run import checkpoint as ckpt
 
     out = str(tmp_path / "o.nc")
     cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()

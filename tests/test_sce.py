@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 from oracles import sce_rhs_dense
 
-from fvk import sce
+from fvk.theory import sce
 
 
 @pytest.mark.parametrize("K, g, cutoff", [(3, 0.0, "square"), (4, 0.1, "square"), (5, 1.0, "square"),

@@ -9,8 +9,8 @@ import pytest
 from oracles import ou_zscores
 
 from fvk import RunConfig
-from fvk.engine import Divergence, Ensemble, predicted_dt_max
-from fvk.run import run
+from fvk.run.engine import Divergence, Ensemble, predicted_dt_max
+from fvk.run.driver import run
 
 FVK = [sys.executable, "-m", "fvk.cli", "simulate", "--quiet", "--no-checkpoint"]
 

@@ -3,8 +3,8 @@
 import numpy as np
 
 from fvk import RunConfig
-from fvk.engine import Ensemble, predicted_dt_max
-from fvk.studies import CoupledNoise, ladder, stability_case
+from fvk.run.engine import Ensemble, predicted_dt_max
+from fvk.studies.core import CoupledNoise, ladder, stability_case
 
 
 def _ens(dt, scene="linear", integrator="eem", R=2):

@@ -13,7 +13,7 @@ FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
-from fvk.config import ConfigError, RunConfig  # noqa: E402
+from fvk.run.config import ConfigError, RunConfig  # noqa: E402
 from fvk.sweep import g_name, run_paths  # noqa: E402
 
 # `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two

@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .lattice import Lattice, fast_grid_size
+from fvk.numerics.lattice import Lattice, fast_grid_size
 
 __all__ = ["solve", "solve_compact", "rhs", "rhs_dense", "solve_dense", "A_series", "B_series",
            "asymptotic", "fit_asymptotic", "shell_average", "directional", "SCEResult"]

@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 
-from .config import RunConfig
-from .correlator import MultiTau, StaticAccumulator, levels_for
-from .integrators import Stepper, get_scheme, ou_coefficients
-from .lattice import Lattice
-from .noise import NoiseSource
+from fvk.run.config import RunConfig
+from fvk.numerics.correlator import MultiTau, StaticAccumulator, levels_for
+from fvk.numerics.integrators import Stepper, get_scheme, ou_coefficients
+from fvk.numerics.lattice import Lattice
+from fvk.numerics.noise import NoiseSource
 
 __all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "GUARD_FACTOR"]
 
@@ -98,7 +98,7 @@ def predicted_dt_max(cfg: RunConfig) -> float:
     for "bare" schemes, Γ for "sce" ones, whose remainder is N − (Γ − g|n|^4)ξ: rate
     |Γ − g|n|^4| as well).  ``c`` is the scheme's registered constant.
     """
-    from . import sce
+    from fvk.theory import sce
 
     scheme = get_scheme(cfg.integrator)
     if cfg.scene == "linear" and scheme.linear == "bare":
@@ -126,7 +126,7 @@ class Ensemble:
         self.scheme = scheme = get_scheme(cfg.integrator)
         gamma_lin = None
         if scheme.linear == "sce":
-            from . import sce
+            from fvk.theory import sce
             gamma_lin = sce.solve_compact(lat, cfg.g)
         real = np.float32 if cfg.precision == "single" else np.float64
         self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
@@ -180,7 +180,7 @@ class Ensemble:
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
         if kind == "sce":
-            from . import sce
+            from fvk.theory import sce
             rate = sce.solve_compact(self.lat, self.cfg.g)
             K = self.lat.K
             rate[K + 1:, 0] = rate[K:0:-1, 0]       # even in n to the bit (the solver's FFTs are not)

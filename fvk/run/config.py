@@ -34,7 +34,7 @@ class RunConfig:
     t_burn: float = 2.0              #: burn-in discarded before measuring
     realisations: int = 4            #: independent realisations in this run
     seed: int = 0                    #: run seed; realisation r uses SeedSequence(seed, spawn_key=(r,))
-    integrator: str = "eem"          #: a name from fvk.integrators.REGISTRY
+    integrator: str = "eem"          #: a name from fvk.numerics.integrators.REGISTRY
     scene: str = "full"              #: "full" or "linear" (cubic term off)
     observables: str = "dynamic"     #: "dynamic" (S_n(t)) or "static" (S_n(0) only)
     cutoff: str = "square"           #: "square" |nx|,|ny|<=K or "disk" |n|<=n_max
@@ -79,7 +79,7 @@ class RunConfig:
 
     # ------------------------------------------------------------------ validation
     def validate(self) -> "RunConfig":
-        from .integrators import REGISTRY
+        from fvk.numerics.integrators import REGISTRY
 
         def need(cond, option, reason):
             if not cond:

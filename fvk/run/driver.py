@@ -17,11 +17,11 @@ import time
 
 import numpy as np
 
-from . import checkpoint as ckpt
-from .config import RunConfig
-from .engine import Divergence, Ensemble
-from .io import NoSpace
-from .noise import DEFAULT_CHUNK
+from fvk.run import checkpoint as ckpt
+from fvk.run.config import RunConfig
+from fvk.run.engine import Divergence, Ensemble
+from fvk.io import NoSpace
+from fvk.numerics.noise import DEFAULT_CHUNK
 
 __all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
 
@@ -40,7 +40,7 @@ PROGRESS_EVERY = 10.0
 
 def progress_every_default() -> float:
     """Seconds between progress lines: FVK_PROGRESS_EVERY or 10; a bad value is a ConfigError."""
-    from .config import ConfigError
+    from fvk.run.config import ConfigError
 
     v = os.environ.get("FVK_PROGRESS_EVERY")
     if v is None:
@@ -169,9 +169,9 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     ``wisdom_file`` (with ``fft_planning: measure``): FFTW wisdom to plan from, written by the first
     run that needs it, so that separate runs (any rank count) make the same plans.
     Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
-    written) or :class:`fvk.checkpoint.CheckpointError`.
+    written) or :class:`fvk.run.checkpoint.CheckpointError`.
     """
-    from .io import run_dataset, write_dataset
+    from fvk.io import run_dataset, write_dataset
 
     comm = comm or SerialComm()
     rank, size = comm.Get_rank(), comm.Get_size()
@@ -187,7 +187,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     payload = None
     status = None
     if rank == 0:                       # temporary files of a writer killed mid-write
-        from .io import remove_stale_temps
+        from fvk.io import remove_stale_temps
 
         for p in (out, checkpoint):
             if p:
@@ -344,7 +344,7 @@ def read_wisdom(path):
 
 def write_wisdom(path, wisdom):
     """Save wisdom atomically (temporary file in the same folder, rename)."""
-    from .io import atomic_write
+    from fvk.io import atomic_write
 
     def write(tmp):
         with open(tmp, "wb") as fh:
@@ -359,7 +359,7 @@ def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
     saves them to ``wisdom_file``), imported on every rank; None otherwise.  Plans are then made
     from this wisdom alone, so they are the same on every rank, in every batch and after every
     resume."""
-    from . import fft
+    from fvk.numerics import fft
 
     if cfg.fft_planning != "measure" or fft.backend_name(backend) != "fftw":
         return None
@@ -370,8 +370,8 @@ def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
         elif wisdom_file and os.path.exists(wisdom_file):
             w = read_wisdom(wisdom_file)
         else:
-            from .engine import lattice_of
-            from .nonlinear import CubicTerm
+            from fvk.run.engine import lattice_of
+            from fvk.numerics.nonlinear import CubicTerm
 
             fft.plan_freely()
             fft.pyfftw.forget_wisdom()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import sce
-from .io import encoding, provenance
+from fvk.theory import sce
+from fvk.io import encoding, provenance
 
 __all__ = ["theory_dataset"]
 
@@ -75,7 +75,3 @@ def table(g_values=(0.0, 0.01, 0.1, 1.0), n_maxes=(20.0, 20 * 2**0.5), square_K=
                         f"{fit['B']:.3f} ± {fit['B_err']:.3f} | {sce.B_series(g):.3f} | "
                         f"{fit['rms']:.3f} / {fit['max']:.3f} | {np.sqrt(np.nanmean(dev ** 2)):.3f} |")
     return "\n".join(rows)
-
-
-if __name__ == "__main__":  # python -m fvk.theory
-    print(table())

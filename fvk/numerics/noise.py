@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lattice import Lattice
+from fvk.numerics.lattice import Lattice
 
 __all__ = ["NoiseSource", "realisation_generator"]
 

@@ -24,8 +24,8 @@ from typing import Callable
 
 import numpy as np
 
-from .lattice import Lattice
-from .nonlinear import make_cubic_term
+from fvk.numerics.lattice import Lattice
+from fvk.numerics.nonlinear import make_cubic_term
 
 __all__ = ["Scheme", "REGISTRY", "register", "get_scheme", "Stepper", "phi1", "phi2", "ou_coefficients"]
 
@@ -74,7 +74,7 @@ class Scheme:
     name: str
     step: Callable
     evals: int          #: cubic-term evaluations per step
-    stability: float    #: c in the predicted limit dt_max = c / rate_max (fvk.engine.predicted_dt_max);
+    stability: float    #: c in the predicted limit dt_max = c / rate_max (fvk.run.engine.predicted_dt_max);
                         #: measured at K = 6, g = 0: eem diverges at c = 0.5, etd2 and eem-sce at 0.87;
                         #: stability map (README): 3000-step runs stable at 1.0 x, unstable at 1.4 x the
                         #: limit for g <= 1, K = 4..40; long runs: keep dt <= 0.7 x
@@ -113,7 +113,7 @@ class Stepper:
     gamma_lin : ndarray, shape (2K+1, K+1), optional
         Linear rate λ for ``scheme.linear == "sce"`` (compact layout).
     backend : FFT backend for the cubic term.
-    effort : FFT planning, "estimate" or "measure" (fvk.fft).
+    effort : FFT planning, "estimate" or "measure" (fvk.numerics.fft).
     """
 
     def __init__(self, lattice: Lattice, R: int, g: float, dt: float, scheme: Scheme,

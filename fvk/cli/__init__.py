@@ -13,7 +13,7 @@ import os
 import re
 import sys
 
-from .config import ConfigError, RunConfig, load_yaml_options
+from fvk.run.config import ConfigError, RunConfig, load_yaml_options
 
 EXIT_USAGE = 2
 
@@ -122,10 +122,10 @@ def _restartable(path: str) -> bool:
 
 
 def cmd_simulate(args) -> int:
-    from . import checkpoint as ckpt
-    from .engine import Divergence, memory_estimate, predicted_dt_max
-    from .io import NoSpace, PathError, check_distinct, check_target
-    from .run import (EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, default_checkpoint,
+    from fvk.run import checkpoint as ckpt
+    from fvk.run.engine import Divergence, memory_estimate, predicted_dt_max
+    from fvk.io import NoSpace, PathError, check_distinct, check_target
+    from fvk.run.driver import (EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, default_checkpoint,
                       progress_every_default, run, world)
 
     try:
@@ -227,8 +227,8 @@ def _add_theory(sub):
 
 
 def cmd_theory(args) -> int:
-    from .io import NoSpace, PathError, check_target, write_dataset
-    from .theory import theory_dataset
+    from fvk.io import NoSpace, PathError, check_target, write_dataset
+    from fvk.theory.tables import theory_dataset
 
     if args.K is None or args.K < 1:
         return _fail("theory", f"--K: must be an integer >= 1, got {args.K}")
@@ -258,7 +258,7 @@ def _add_integrators(sub):
 
 
 def cmd_integrators(args) -> int:
-    from .integrators import REGISTRY
+    from fvk.numerics.integrators import REGISTRY
 
     for s in REGISTRY.values():
         print(f"{s.name:10s} evals/step={s.evals}  c={s.stability:g}  {s.doc}")
@@ -266,7 +266,7 @@ def cmd_integrators(args) -> int:
 
 
 def build_parser():
-    from . import __version__
+    from fvk import __version__
 
     p = _Parser(prog="fvk", description="Randomly driven thin elastic sheets: simulation, SCE theory, sweeps.")
     p.add_argument("--version", action="version", version=f"fvk {__version__}")
@@ -275,7 +275,7 @@ def build_parser():
     _add_theory(sub)
     _add_integrators(sub)
     try:
-        from . import workflow_cli
+        from fvk.cli import sweep as workflow_cli
         workflow_cli.add_commands(sub)
     except ImportError:  # pragma: no cover
         pass
@@ -289,7 +289,3 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"fvk {args.command}: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -6,7 +6,7 @@ configuration with N seeds × R realisations × T_meas measured time is combined
     err_n² = stat_n² + bias_n²,   stat_n² = v_n / (N R T_meas) / S_n(0)²,
 
 * ``v_n`` (variance × time: a T-long mean has variance v/T) from the control-variate study
-  (fvk/cvstudy.py): ``v_plain`` for the plain estimator, ``v_cv`` with the shadow;
+  (fvk/studies/cv.py): ``v_plain`` for the plain estimator, ``v_cv`` with the shadow;
 * ``bias_n`` from the work–precision study (coupled dt ladders): the measured relative bias at the
   ladder's time steps, scaled to other dt as dt^p with the observed order p of that integrator
   (first order where p is not resolved), taken as |bias| + its 2σ error for a candidate and as

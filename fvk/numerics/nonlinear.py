@@ -19,8 +19,8 @@ import functools
 
 import numpy as np
 
-from .fft import Plan, backend_name, empty, zeros
-from .lattice import Lattice
+from fvk.numerics.fft import Plan, backend_name, empty, zeros
+from fvk.numerics.lattice import Lattice
 
 __all__ = ["CubicTerm", "PerRealisation", "make_cubic_term", "nonlinear_term", "stretching_energy"]
 
@@ -36,7 +36,7 @@ class CubicTerm:
     backend : {"fftw", "numpy"}, optional
 
     Call ``term(xi, out)`` with ``xi, out : complex ndarray, shape (R, 2K+1, K+1)``
-    (compact layout, :mod:`fvk.lattice`).
+    (compact layout, :mod:`fvk.numerics.lattice`).
     """
 
     def __init__(self, lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
@@ -209,7 +209,7 @@ def nonlinear_term(xi: np.ndarray, cutoff: str = "square", n_max: float | None =
     ----------
     xi : complex ndarray, shape (2K+1, 2K+1)
         ``xi[K+nx, K+ny] = ξ_n``, Hermitian, ``xi[K, K] = 0``.
-    cutoff, n_max : lattice truncation (see :class:`fvk.lattice.Lattice`); modes outside
+    cutoff, n_max : lattice truncation (see :class:`fvk.numerics.lattice.Lattice`); modes outside
         the cutoff are ignored in the input and zero in the output.
     M : real-space grid (default: the fastest exact size).
 

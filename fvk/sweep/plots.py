@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from . import sce
+from fvk.theory import sce
 
 __all__ = ["FIGURES", "make_figures"]
 
@@ -30,7 +30,7 @@ def save_figure(fig, outdir, name):
     """Write ``fig`` to outdir/name atomically (temp file + rename), close it; the path."""
     import matplotlib.pyplot as plt
 
-    from .io import atomic_write
+    from fvk.io import atomic_write
 
     path = os.path.join(outdir, name)
     try:

@@ -14,7 +14,7 @@ def _fail(cmd, msg, code=2):
 
 def _guard(cmd, body):
     """Run ``body()``; bad paths, unreadable or mismatched inputs and a full disk end in one line."""
-    from .io import NoSpace, PathError
+    from fvk.io import NoSpace, PathError
 
     try:
         return body()
@@ -28,7 +28,7 @@ def _guard(cmd, body):
 
 def _outputs(cmd_inputs: dict, outputs: dict):
     """Check the outputs can be written and no path names the same file as another."""
-    from .io import check_distinct, check_target
+    from fvk.io import check_distinct, check_target
 
     for opt, p in outputs.items():
         if p is not None:
@@ -37,8 +37,8 @@ def _outputs(cmd_inputs: dict, outputs: dict):
 
 
 def cmd_merge(args):
-    from .io import write_dataset
-    from .sweep import merge_runs
+    from fvk.io import write_dataset
+    from fvk.sweep.fit import merge_runs
 
     def body():
         _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out})
@@ -62,8 +62,8 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 
 
 def cmd_fit(args):
-    from .io import open_input, write_dataset
-    from .sweep import fit_sweep
+    from fvk.io import open_input, write_dataset
+    from fvk.sweep.fit import fit_sweep
 
     def body():
         _outputs({"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}, {"--out": args.out})
@@ -84,8 +84,8 @@ def cmd_fit(args):
 
 
 def cmd_plot(args):
-    from .io import PathError, open_input, write_text
-    from .plots import make_figures, summary
+    from fvk.io import PathError, open_input, write_text
+    from fvk.sweep.plots import make_figures, summary
 
     def body():
         if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
@@ -112,7 +112,7 @@ def cmd_plot(args):
 
 
 def _sweep_grid(cfg: dict):
-    from .sweep import g_name
+    from fvk.sweep.fit import g_name
 
     gs = cfg.get("g_values", cfg.get("g", []))
     gs = gs if isinstance(gs, list) else [gs]
@@ -123,8 +123,8 @@ def _sweep_grid(cfg: dict):
 
 def cmd_status(args):
     """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
-    from .config import ConfigError, load_yaml_options
-    from .sweep import run_paths
+    from fvk.run.config import ConfigError, load_yaml_options
+    from fvk.sweep.fit import run_paths
 
     try:
         cfg = {}
@@ -179,7 +179,7 @@ def cmd_publish(args):
     summary and a README with the wall times, into ``--out`` (for committing; < 10 MB at K = 20)."""
     import shutil
 
-    from .io import encoding, open_input, write_dataset, write_text
+    from fvk.io import encoding, open_input, write_dataset, write_text
 
     def body():
         src = args.results

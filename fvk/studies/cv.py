@@ -26,10 +26,10 @@ import time
 
 import numpy as np
 
-from .analysis import fit_decay
-from .config import RunConfig
-from .engine import Ensemble, predicted_dt_max
-from .studies import _shell_matrix, interleaved
+from fvk.sweep.analysis import fit_decay
+from fvk.run.config import RunConfig
+from fvk.run.engine import Ensemble, predicted_dt_max
+from fvk.studies.core import _shell_matrix, interleaved
 
 __all__ = ["cv_case", "cv_study"]
 
@@ -160,7 +160,7 @@ def cv_study(spec, progress=True):
              "dt": "time step", "block": "block length (simulated time)", "wall_s": "wall time of the case"}
     for k in scalars:
         ds[k] = (("K", "g"), sc[k], {"long_name": names[k], "units": units[k]})
-    ds.attrs.update({"method": "block means of one control-variate ensemble per case; see fvk/cvstudy.py",
+    ds.attrs.update({"method": "block means of one control-variate ensemble per case; see fvk/studies/cv.py",
                      "integrator": str(case["cases"][0].get("integrator", "eem"))})
     return ds
 
@@ -222,7 +222,7 @@ def cv_report(ds, outdir):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plots import save_figure
+    from fvk.sweep.plots import save_figure
 
     os.makedirs(outdir, exist_ok=True)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))

@@ -13,7 +13,7 @@ timing runs of the ordinary (uncoupled) engine.
 
 Stability map
 -------------
-For each (g, K, integrator), dt = m · dt_max^pred (:func:`fvk.engine.predicted_dt_max`) over a
+For each (g, K, integrator), dt = m · dt_max^pred (:func:`fvk.run.engine.predicted_dt_max`) over a
 geometric ladder of m: each case is run through :func:`fvk.run.run` with an output file; the
 outcome is "stable" (output written, all finite) or "diverged" (the divergence message, no
 output) — anything else is a failure of the engine.
@@ -30,11 +30,11 @@ import time
 
 import numpy as np
 
-from .analysis import fit_decay
-from .config import RunConfig
-from .engine import Divergence, Ensemble, lattice_of, predicted_dt_max
-from .integrators import ou_coefficients
-from .noise import NoiseSource
+from fvk.sweep.analysis import fit_decay
+from fvk.run.config import RunConfig
+from fvk.run.engine import Divergence, Ensemble, lattice_of, predicted_dt_max
+from fvk.numerics.integrators import ou_coefficients
+from fvk.numerics.noise import NoiseSource
 
 __all__ = ["CoupledNoise", "ladder", "step_cost", "stability_case", "stability_map", "representative_shells"]
 
@@ -192,7 +192,7 @@ def stability_case(K, g, integrator, dt, steps, seed=0, workdir=None):
     Returns (outcome, message): "stable" (output written, finite), "diverged" (the message; no
     output written).  Raises AssertionError on a corrupt outcome (NaN written, or a torn file).
     """
-    from .run import run
+    from fvk.run.driver import run
 
     cfg = RunConfig(
         control_variate="none", K=K, g=g, dt=dt, t_total=dt * (steps + 0.5), t_burn=0.0, realisations=1, seed=seed,
@@ -315,7 +315,7 @@ def error_study(spec, progress=True):
         ds[f"{o}_bias_err"] = (ds[o].dims, data[f"{o}_bias_err"],
                                {"long_name": f"error of {o}_bias (paired jackknife, coupled noise)"})
         ds[f"{o}_order"] = (("K", "integrator"), order[o], {"long_name": f"observed order of the {o} bias (top shell)"})
-    ds.attrs.update({"g": g, "method": "coupled Brownian paths across dt ladders dt0*2^j; see fvk/studies.py"})
+    ds.attrs.update({"g": g, "method": "coupled Brownian paths across dt ladders dt0*2^j; see fvk/studies/core.py"})
     return ds
 
 
@@ -470,8 +470,8 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6, cv_
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io import write_text
-    from .plots import save_figure
+    from fvk.io import write_text
+    from fvk.sweep.plots import save_figure
 
     os.makedirs(outdir, exist_ok=True)
     lines = ["# fvk studies", ""]
@@ -625,7 +625,7 @@ def report(err_ds, lin_ds, stat_ds, stab_ds, prec_ds, outdir, paper_dt=1e-6, cv_
         lines.append(f"* {o}: max |single − double| / (statistical error) = {np.nanmax(np.abs(d) / e):.3f}; "
                      f"max relative difference {100 * np.nanmax(rel):.4f} %")
     if cv_ds is not None:
-        from .cvstudy import cv_report
+        from fvk.studies.cv import cv_report
 
         lines += ["", cv_report(cv_ds, outdir)]
     text = "\n".join(lines)
@@ -638,7 +638,7 @@ def main(argv=None) -> int:
 
     import yaml
 
-    from .io import provenance, write_dataset
+    from fvk.io import provenance, write_dataset
 
     p = argparse.ArgumentParser(prog="python -m fvk.studies", description=__doc__.split("\n\n")[0])
     p.add_argument("study", choices=["error", "linear", "statistics", "precision", "stability", "cv", "burnin", "report"])
@@ -665,7 +665,7 @@ def main(argv=None) -> int:
     except (OSError, yaml.YAMLError, KeyError, TypeError) as e:
         print(f"fvk studies: cannot read the '{a.study}' study from {a.config}: {e}", file=sys.stderr)
         return 2
-    from .cvstudy import burnin_study, cv_study
+    from fvk.studies.cv import burnin_study, cv_study
 
     fn = {"error": error_study, "linear": linear_check, "statistics": stat_error_study,
           "precision": precision_study, "stability": stability_dataset, "cv": cv_study, "burnin": burnin_study}[a.study]
@@ -679,7 +679,3 @@ def main(argv=None) -> int:
     write_dataset(ds, a.out)
     print(f"fvk studies: wrote {a.out} ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -11,7 +11,7 @@ same bits on any number of MPI ranks and after any resume (tests/test_mpi.py).
 different algorithms and differ in the last bits.  The run driver makes it deterministic: one
 process plans, its *wisdom* (:func:`export_wisdom`) is given to every rank and stored in the
 checkpoint, and every plan is then made from that wisdom alone (FFTW_WISDOM_ONLY), for
-single-realisation problems only (fvk.nonlinear.PerRealisation), so batch size and rank count
+single-realisation problems only (fvk.numerics.nonlinear.PerRealisation), so batch size and rank count
 do not change the plan.
 """
 

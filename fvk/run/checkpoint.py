@@ -23,7 +23,7 @@ import os
 
 import numpy as np
 
-from .io import atomic_write
+from fvk.io import atomic_write
 
 __all__ = ["save", "load", "CheckpointError", "FORMAT"]
 

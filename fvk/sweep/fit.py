@@ -7,8 +7,9 @@ import math
 
 import numpy as np
 
-from . import analysis, sce
-from .io import encoding, provenance
+from fvk.sweep import analysis
+from fvk.theory import sce
+from fvk.io import encoding, provenance
 
 __all__ = ["merge_runs", "fit_sweep", "g_name", "run_paths"]
 
@@ -41,7 +42,7 @@ def merge_runs(paths):
 
     if not paths:
         raise ValueError("no run files to merge")
-    from .io import open_input
+    from fvk.io import open_input
 
     runs = []
     for p in paths:

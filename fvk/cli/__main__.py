@@ -1,0 +1,5 @@
+import sys
+
+from fvk.cli import main
+
+sys.exit(main())

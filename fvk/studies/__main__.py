@@ -1,0 +1,5 @@
+import sys
+
+from fvk.studies.core import main
+
+sys.exit(main())
