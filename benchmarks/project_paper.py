@@ -49,11 +49,7 @@ PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_mea
 
 def shell_gamma(K, g):
     lat = Lattice(K)
-    n, index, _ = lat.shells()
-    gam = solve(K, g).values          # centred
-    r = np.arange(-K, K + 1)
-    k2 = r[:, None] ** 2 + r[None, :] ** 2
-    return np.asarray(n), np.array([np.nanmean(gam[k2 == round(x * x)]) for x in n])
+    return np.asarray(lat.shells()[0]), lat.shell_average_centred(solve(lat, g).gamma)
 
 
 def variance_table(cv, g, n20, gam20):

@@ -19,7 +19,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["run_dataset", "write_dataset", "write_text", "provenance", "check_target",
+__all__ = ["run_dataset", "theory_dataset", "write_dataset", "write_text", "provenance", "check_target",
            "check_distinct", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
@@ -220,6 +220,41 @@ CV_FIELDS = {
 }
 
 
+def theory_dataset(sol: dict):
+    """(dataset, encoding) of ``fvk theory`` from :func:`fvk.theory.tables.solution`: gamma(nx, ny),
+    the shell averages, the asymptotic curves with the paper's and the fitted (A, B), the axis and
+    diagonal cuts."""
+    import xarray as xr
+
+    lat = sol["lattice"]
+    one = {"units": "1"}
+    shell = {"gamma_shell": "shell average of the lattice SCE Gamma",
+             "n_modes": "lattice modes in the shell (both of each +-n pair)",
+             "gamma_asym_paper": "asymptotic Gamma with the paper's A(g), B(g)",
+             "gamma_asym_fit": "asymptotic Gamma with (A, B) fitted to gamma_shell",
+             "fit_residual": "relative residual gamma_asym_fit/gamma_shell - 1",
+             "paper_residual": "relative deviation gamma_asym_paper/gamma_shell - 1"}
+    ds = xr.Dataset(
+        {"gamma": (("nx", "ny"), sol["gamma"], {"long_name": "SCE decay rate Gamma_n (lattice solution)", **one,
+                                                 "comment": "NaN at the origin and off the lattice"}),
+         **{k: (("n",), sol[k], {"long_name": v, **one}) for k, v in shell.items()},
+         "gamma_axis": (("n_axis",), sol["gamma_axis"], {"long_name": "Gamma along the lattice axis (n, 0)", **one}),
+         "gamma_diagonal": (("n_diag",), sol["gamma_diagonal"],
+                            {"long_name": "Gamma along the diagonal (n, n)", **one})},
+        coords={"nx": ("nx", lat.centred_coords(), {"long_name": "wavevector component n_x", **one}),
+                "ny": ("ny", lat.centred_coords(), {"long_name": "wavevector component n_y", **one}),
+                "n": ("n", sol["n"], {"long_name": "wavevector magnitude |n|", **one}),
+                "n_axis": ("n_axis", sol["n_axis"], {"long_name": "|n| of the axis modes (n, 0)", **one}),
+                "n_diag": ("n_diag", sol["n_diag"], {"long_name": "|n| of the diagonal modes (n, n)", **one})})
+    ds.attrs.update(provenance())
+    ds.attrs.update({"title": "fvk theory: lattice SCE solution", "K": lat.K, "g": sol["g"], "cutoff": lat.cutoff,
+                     "n_max": float(lat.n_max)})
+    ds.attrs.update({k: sol[k] for k in ("iterations", "residual", "A_paper", "B_paper", "A_fit", "B_fit",
+                                         "A_fit_err", "B_fit_err", "fit_rms_residual", "fit_max_residual",
+                                         "paper_rms_deviation")})
+    return ds, encoding(ds)
+
+
 def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None = None):
     """Dataset of one run.
 
@@ -234,6 +269,9 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     extra : dict, optional            with a control variate: the compact S_plain, S_shadow,
                                       S_shadow_exact (Q, 2K+1, K+1) and shadow_rate (2K+1, K+1);
                                       ``S_compact`` is then the control-variate estimate
+
+    Names (the same in run and merged files): ``S`` is the shell average S(n, t), ``S_mode`` the
+    per-mode S_n(t) on (nx, ny); likewise ``S_plain``/``S_plain_mode`` and the shadow's fields.
     """
     import xarray as xr
 
@@ -248,13 +286,14 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
 
     S_full, S_shell = per_mode(S_compact)                    # (Q, 2K+1, 2K+1), (Q, S)
     n, _, n_modes = lat.shells()
+    S_name = "dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>"
     ds = xr.Dataset(
         {
-            "S": (("nx", "ny", "t"), np.moveaxis(S_full, 0, -1),
-                  {"long_name": "dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>", "units": "1",
-                   "comment": "t = 0 is the static structure factor S_n(0); NaN off the lattice"}),
-            "S_shell": (("n", "t"), S_shell.T,
-                        {"long_name": "shell average of S over modes of equal |n|", "units": "1"}),
+            "S": (("n", "t"), S_shell.T, {"long_name": "shell average over modes of equal |n| of the " + S_name,
+                                           "units": "1", "comment": "t = 0 is the static structure factor"}),
+            "S_mode": (("nx", "ny", "t"), np.moveaxis(S_full, 0, -1),
+                       {"long_name": "per-mode " + S_name, "units": "1",
+                        "comment": "t = 0 is the static structure factor S_n(0); NaN off the lattice"}),
             "n_modes": (("n",), n_modes, {"long_name": "lattice modes in the shell (both of each +-n pair)",
                                           "units": "1"}),
             "n_samples": (("t",), np.asarray(counts, np.int64),
@@ -270,21 +309,23 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     )
     extra = extra or {}
     if extra:
-        ds["S"].attrs["long_name"] = ("dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>, control-variate "
-                                      "estimate S_plain - cv_beta (S_shadow - S_shadow_exact)")
+        cv = ", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact)"
+        ds["S"].attrs["long_name"] += cv
+        ds["S_mode"].attrs["long_name"] += cv
         for name, long_name in CV_FIELDS.items():
             full, shell = per_mode(extra[name])
-            ds[name] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1), {"long_name": long_name, "units": "1"})
-            ds[name + "_shell"] = (("n", "t"), shell.T, {"long_name": "shell average of " + name, "units": "1"})
+            ds[name] = (("n", "t"), shell.T, {"long_name": "shell average of the " + long_name, "units": "1"})
+            ds[name + "_mode"] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1),
+                                  {"long_name": "per-mode " + long_name, "units": "1"})
         rate = per_mode(extra["shadow_rate"])[0]
         ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
     attrs = provenance()
     attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
     attrs["config"] = json.dumps(cfg.as_dict(), sort_keys=True)
-    for k, v in cfg.as_dict().items():
+    # every declared option under its own name, with the values the lattice resolved (n_max is the
+    # lattice's radius, K*sqrt(2) for the square; grid_M the grid used)
+    for k, v in {**cfg.as_dict(), "n_max": float(lat.n_max), "grid_M": int(lat.M)}.items():
         attrs[k] = _attr(v)
-    attrs["n_max_lattice"] = float(lat.n_max)
-    attrs["grid_M"] = int(lat.M)
     for k, v in meta.items():
         attrs[k] = _attr(v)
     ds.attrs.update(attrs)

@@ -83,4 +83,4 @@ def ou_zscores(ds, g, dt, realisations, it):
     rho = np.exp(-2 * lam * dt)
     c = np.exp(-lam * float(ds.t[it]))
     sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * realisations))
-    return (ds.S.values[:, :, it][one] - S0 * c) / sig
+    return (ds.S_mode.values[:, :, it][one] - S0 * c) / sig

@@ -49,7 +49,7 @@ def _merged(gs, seeds, s_rate, s_amp, rng, t=None, cv=False):
         X[i] = ex
     coords = {"g": gs, "seed": seeds, "n": n, "t": t}
     dims = ("g", "seed", "n", "t")
-    ds = xr.Dataset({"S": (dims, S)}, coords=coords, attrs={"K": K, "n_max_lattice": N_MAX, "cutoff": "square"})
+    ds = xr.Dataset({"S": (dims, S)}, coords=coords, attrs={"K": K, "n_max": N_MAX, "cutoff": "square"})
     if cv:
         ds["S_plain"] = (dims, S)
         ds["S_shadow"] = (dims, Z)

@@ -26,7 +26,7 @@ def fvk(*args, **kw):
     (["--integrator", "rk99"], "--integrator"),
     (["--scene", "cubic"], "--scene"),
     (["--dt", "abc"], "--dt"),
-    (["--M", "8"], "--M"),
+    (["--grid-M", "8"], "--grid-M"),
 ])
 def test_bad_input_one_line_exit_2(bad, option, tmp_path):
     out = tmp_path / "r.nc"
@@ -61,9 +61,9 @@ def test_simulate_writes_complete_netcdf(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "steps/s" in r.stderr and "ETA" in r.stderr
     ds = xr.open_dataset(out)
-    assert ds.S.dims == ("nx", "ny", "t") and ds.S.dtype == np.float64
-    assert ds.S.shape[:2] == (7, 7) and float(ds.t[0]) == 0.0
-    assert ds.S_shell.dims == ("n", "t") and int(ds.n_modes.sum()) == 48
+    assert ds.S_mode.dims == ("nx", "ny", "t") and ds.S_mode.dtype == np.float64
+    assert ds.S_mode.shape[:2] == (7, 7) and float(ds.t[0]) == 0.0
+    assert ds.S.dims == ("n", "t") and int(ds.n_modes.sum()) == 48
     for v in list(ds.data_vars) + list(ds.coords):
         assert "units" in ds[v].attrs and "long_name" in ds[v].attrs, v
     for key in ("K", "g", "dt", "t_total", "t_burn", "integrator", "scene", "seed", "realisations", "ranks",
@@ -71,7 +71,7 @@ def test_simulate_writes_complete_netcdf(tmp_path):
         assert key in ds.attrs, key
     assert ds.attrs["K"] == 3 and ds.attrs["seed"] == 5 and ds.attrs["steps"] == 500
     assert json.loads(ds.attrs["config"])["dt"] == 1e-3
-    S = ds.S.values
+    S = ds.S_mode.values
     assert np.allclose(S, S[::-1, ::-1], equal_nan=True)             # S_{-n} = S_n
     assert np.isnan(S[3, 3]).all()
     assert not os.path.exists(str(out) + ".ckpt.h5")

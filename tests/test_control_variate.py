@@ -31,11 +31,11 @@ def test_linear_scene_bare_shadow_is_exact(integrator):
     """Linear scene, shadow at the bare rate, same start: ζ ≡ ξ, so S^cv is the exact OU result."""
     ds = _run(K=3, g=0.5, dt=2e-3, t_total=2.0, t_burn=0.2, realisations=2, seed=4, scene="linear",
               integrator=integrator, control_variate="bare", init="bare")
-    assert np.array_equal(ds.S_plain.values, ds.S_shadow.values, equal_nan=True)     # ρ = 1
-    exact = ds.S_shadow_exact.values
-    assert np.array_equal(ds.S.values, exact, equal_nan=True)          # S = (S^ξ − S^ζ) + exact
+    assert np.array_equal(ds.S_plain_mode.values, ds.S_shadow_mode.values, equal_nan=True)     # ρ = 1
+    exact = ds.S_shadow_exact_mode.values
+    assert np.array_equal(ds.S_mode.values, exact, equal_nan=True)          # S = (S^ξ − S^ζ) + exact
     # while the plain estimate carries statistical error of a few per cent
-    assert np.nanmax(np.abs(ds.S_plain.values[..., 0] / exact[..., 0] - 1)) > 1e-3
+    assert np.nanmax(np.abs(ds.S_plain_mode.values[..., 0] / exact[..., 0] - 1)) > 1e-3
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         np.testing.assert_allclose(ds.shadow_rate.values[k2 > 0], 0.5 * k2[k2 > 0] ** 2.0, rtol=1e-15)
@@ -45,7 +45,7 @@ def test_linear_scene_flat_start_is_not_exact():
     """Negative control: a flat start (ξ(0) = 0 ≠ ζ(0)) breaks ζ ≡ ξ, the previous test would see it."""
     ds = _run(K=3, g=0.5, dt=2e-3, t_total=2.0, t_burn=0.0, realisations=2, seed=4, scene="linear",
               control_variate="bare", init="flat")
-    assert not np.allclose(ds.S.values, ds.S_shadow_exact.values, equal_nan=True, rtol=1e-6)
+    assert not np.allclose(ds.S_mode.values, ds.S_shadow_exact_mode.values, equal_nan=True, rtol=1e-6)
 
 
 def test_shadow_moments_match_exact_ou():
@@ -62,15 +62,15 @@ def test_shadow_moments_match_exact_ou():
     ds = _run(**dataclasses.asdict(cfg))
     one, _ = _one_of_each_pair(ds)
     lam = ds.shadow_rate.values[one]
-    S0 = ds.S_shadow_exact.values[..., 0][one]
+    S0 = ds.S_shadow_exact_mode.values[..., 0][one]
     zs = []
     for it in (0, int(np.argmin(np.abs(ds.t.values - 1 / lam.min())))):
         t = float(ds.t[it])
         c = np.exp(-lam * t)
         rho = np.exp(-2 * lam * cfg.dt)
         sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * R))
-        np.testing.assert_allclose(ds.S_shadow_exact.values[..., it][one], S0 * c, rtol=1e-12)
-        zs.append((ds.S_shadow.values[..., it][one] - S0 * c) / sig)
+        np.testing.assert_allclose(ds.S_shadow_exact_mode.values[..., it][one], S0 * c, rtol=1e-12)
+        zs.append((ds.S_shadow_mode.values[..., it][one] - S0 * c) / sig)
     z = np.concatenate(zs)
     assert np.all(np.abs(z) < 4.5), z
     assert abs(np.mean(z**2) - 1) < 3 * np.sqrt(2 / len(z)), np.mean(z**2)
@@ -89,8 +89,8 @@ def test_control_variate_unbiased_and_smaller_spread():
     for seed in range(16):
         ds = _run(K=K, g=g, dt=dt, t_total=2.0, t_burn=0.2, realisations=1, seed=seed, control_variate="sce",
                   init="sce")
-        cv.append(ds.S_shell.values[:, 0])
-        plain.append(ds.S_plain_shell.values[:, 0])
+        cv.append(ds.S.values[:, 0])
+        plain.append(ds.S_plain.values[:, 0])
     cv, plain = np.array(cv), np.array(plain)
     d = cv - plain
     z = d.mean(0) / (d.std(0, ddof=1) / np.sqrt(len(d)))
@@ -125,7 +125,7 @@ def test_init_sce_statistics():
 def test_single_precision_with_control_variate():
     ds = _run(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=2, precision="single",
               control_variate="sce", init="sce")
-    assert np.all(np.isfinite(ds.S_shell.values)) and np.all(np.isfinite(ds.S_plain_shell.values))
+    assert np.all(np.isfinite(ds.S.values)) and np.all(np.isfinite(ds.S_plain.values))
     assert ds.attrs["cv_beta"] == 1.0
 
 

@@ -56,10 +56,10 @@ def test_energy_decreases_without_noise(scheme, g, rng):
     st = Stepper(lat, 2, g, dt, REGISTRY[scheme], gamma_lin=_gamma_lin(lat, g, scheme))
     xi = np.stack([lat.to_compact(random_hermitian(K, rng, scale=0.3)) for _ in range(2)])
     xi = np.ascontiguousarray(xi / np.where(lat.k2 > 0, lat.k2, 1))
-    z = np.zeros_like(xi)
+    normals = np.zeros_like(xi)                       # no noise: gradient flow
     E = [energy(st, xi)]
     for _ in range(300):
-        REGISTRY[scheme].step(st, xi, z)
+        REGISTRY[scheme].step(st, xi, normals)
         E.append(energy(st, xi))
     E = np.array(E)
     assert np.all(np.diff(E, axis=0) <= 1e-13 * E[:-1]), "energy rose"

@@ -103,7 +103,7 @@ def test_outputs_follow_the_umask(tmp_path):
     (["--seed", str(2**64)], "--seed"),
     (["--dt", "-1e-4"], "--dt"),
     (["--g", "1e308"], "--g"),
-    (["--M", "100000"], "--M"),
+    (["--grid-M", "100000"], "--grid-M"),
     (["--lags-per-level", "100000"], "--lags-per-level"),
     (["--K", "20", "--realisations", "900000"], "--realisations"),
 ])

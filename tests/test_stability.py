@@ -27,7 +27,7 @@ def test_stiff_full_scene_matches_ou():
 
 def test_K1_smallest_lattice():
     ds = run(RunConfig(K=1, g=0.1, dt=1e-3, t_total=1.0, t_burn=0.1, realisations=2), progress=False)
-    assert ds.S.shape[:2] == (3, 3) and np.isfinite(ds.S.values[0, 1]).all()
+    assert ds.S_mode.shape[:2] == (3, 3) and np.isfinite(ds.S_mode.values[0, 1]).all()
 
 
 def test_t_total_barely_above_dt():
@@ -44,13 +44,13 @@ def test_t_total_below_dt_refused(tmp_path):
 def test_tiny_dt_works():
     ds = run(RunConfig(K=2, g=0.1, dt=1e-9, t_total=2e-7, t_burn=0.0, realisations=1), progress=False)
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
-    assert np.all(np.isfinite(ds.S.values[k2 > 0])) and np.all(np.isnan(ds.S.values[k2 == 0]))
-    assert np.all(np.isfinite(ds.S_shell.values))
+    assert np.all(np.isfinite(ds.S_mode.values[k2 > 0])) and np.all(np.isnan(ds.S_mode.values[k2 == 0]))
+    assert np.all(np.isfinite(ds.S.values))
 
 
 def test_g_zero_exactly():
     ds = run(RunConfig(K=3, g=0.0, dt=5e-4, t_total=1.0, t_burn=0.2, realisations=2), progress=False)
-    assert np.isfinite(ds.S_shell.values).all() and (ds.S_shell.values[:, 0] > 0).all()
+    assert np.isfinite(ds.S.values).all() and (ds.S.values[:, 0] > 0).all()
 
 
 def test_huge_initial_amplitude_diverges_cleanly():

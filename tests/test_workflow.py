@@ -78,7 +78,7 @@ def test_tiny_sweep_end_to_end(workdir):
     assert "units" in m.S.attrs and "units" in m.t.attrs
     # the merged data are the run files' data
     run = xr.open_dataset(res / "runs" / "g0.1" / "seed1.nc")
-    assert np.array_equal(m.S.sel(g=0.1, seed=1).values, run.S_shell.values, equal_nan=True)
+    assert np.array_equal(m.S.sel(g=0.1, seed=1).values, run.S.values, equal_nan=True)
     f = xr.open_dataset(res / "fits" / "gamma.nc")
     for v in ("gamma_dyn", "gamma_dyn_err", "gamma_stat", "gamma_stat_err", "gamma_sce", "C",
               "ratio_stat_dyn", "ratio_dyn_sce"):
@@ -173,17 +173,23 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
 
 
 def test_every_run_option_is_in_the_schema():
-    """One declared source: each RunConfig field (but g, seed, given per job) has a schema entry."""
-    import dataclasses
-
+    """One declared source: each RunConfig field (but g, seed, given per job) has a schema entry with
+    the declared type and choices (a choice added to RunConfig and not to the schema fails here)."""
     import yaml
 
     from fvk import RunConfig
 
     with open(os.path.join(REPO, "workflow", "schemas", "config.schema.yaml")) as fh:
         props = yaml.safe_load(fh)["properties"]
-    missing = [f.name for f in dataclasses.fields(RunConfig) if f.name not in ("g", "seed") and f.name not in props]
-    assert not missing, missing
+    for name in RunConfig.declared():
+        if name in ("g", "seed"):
+            continue
+        want = RunConfig.json_schema(name)
+        assert name in props, f"schema lacks {name}: {want}"
+        got = props[name]
+        assert got.get("type") == want["type"], (name, got, want)
+        assert got.get("enum") == want.get("enum"), (name, got, want)
+        assert got.get("description"), name
 
 
 def test_corrupt_or_deleted_run_file_is_remade(workdir):
@@ -192,13 +198,13 @@ def test_corrupt_or_deleted_run_file_is_remade(workdir):
     assert r.returncode == 0, r.stderr[-2000:]
     res = workdir / "results" / "tiny"
     run = res / "runs" / "g0.1" / "seed0.nc"
-    good = xr.open_dataset(run).S_shell.values
+    good = xr.open_dataset(run).S.values
     data = run.read_bytes()
     run.write_bytes(data[: len(data) // 2])                      # truncated by something outside fvk
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "moved to" in r.stderr and (res / "runs" / "g0.1" / "seed0.nc.corrupt").exists()
-    assert np.array_equal(xr.open_dataset(run).S_shell.values, good, equal_nan=True)   # same seed, same bits
+    assert np.array_equal(xr.open_dataset(run).S.values, good, equal_nan=True)   # same seed, same bits
     run.unlink()                                                  # deleted while the merged file exists
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -6,10 +6,7 @@ import math
 import os
 import sys
 
-
-def _fail(cmd, msg, code=2):
-    print(f"fvk {cmd}: error: {msg}", file=sys.stderr, flush=True)
-    return code
+from fvk.cli import _fail
 
 
 def _guard(cmd, body):
@@ -52,7 +49,7 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
     """Each theory file must be for the sweep's lattice: same K, cutoff and effective n_max."""
     K = int(merged.attrs["K"])
     cutoff = str(merged.attrs.get("cutoff", "square"))
-    n_max = float(merged.attrs.get("n_max_lattice", K * math.sqrt(2)))
+    n_max = float(merged.attrs["n_max"])
     for g, th in theory.items():
         a = th.attrs
         got = (int(a.get("K", -1)), str(a.get("cutoff")), float(a.get("n_max", math.nan)))
@@ -112,7 +109,7 @@ def cmd_plot(args):
 
 
 def _sweep_grid(cfg: dict):
-    from fvk.sweep.fit import g_name
+    from fvk.sweep import g_name
 
     gs = cfg.get("g_values", cfg.get("g", []))
     gs = gs if isinstance(gs, list) else [gs]
@@ -124,7 +121,7 @@ def _sweep_grid(cfg: dict):
 def cmd_status(args):
     """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
     from fvk.run.config import ConfigError, load_yaml_options
-    from fvk.sweep.fit import run_paths
+    from fvk.sweep import run_paths
 
     try:
         cfg = {}

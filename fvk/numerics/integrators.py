@@ -69,7 +69,9 @@ def ou_coefficients(lattice: Lattice, lam, dt):
 
 @dataclass(frozen=True)
 class Scheme:
-    """A registered scheme: ``step(st, xi, z)`` advances ``xi`` in place by one dt."""
+    """A registered scheme: ``step(st, xi, normals)`` advances ``xi`` (complex, shape (R, 2K+1, K+1),
+    compact layout) in place by one dt; ``normals`` are this step's standard complex normals Z, the
+    same shape (``z`` is kept for λ dt, the argument of the φ-functions)."""
 
     name: str
     step: Callable
@@ -159,7 +161,7 @@ class Stepper:
 
 
 # ---------------------------------------------------------------------- schemes
-def _eem_step(st: Stepper, xi, z):
+def _eem_step(st: Stepper, xi, normals):
     # ξ ← E ξ − h1 F[ξ] + σ Z
     if st.explicit:
         f = st.F(xi, st.f0)
@@ -168,21 +170,21 @@ def _eem_step(st: Stepper, xi, z):
         np.subtract(xi, f, out=xi)
     else:
         np.multiply(xi, st.E, out=xi)
-    np.multiply(z, st.sigma, out=st.f1)
+    np.multiply(normals, st.sigma, out=st.f1)
     np.add(xi, st.f1, out=xi)
     st.lat.hermitian_column(xi)
 
 
-def _etd2_step(st: Stepper, xi, z):
+def _etd2_step(st: Stepper, xi, normals):
     # a = E ξ − h1 F[ξ] + σ Z;   ξ ← a − h2 (F[a] − F[ξ])
     if not st.explicit:
-        return _eem_step(st, xi, z)
+        return _eem_step(st, xi, normals)
     f0 = st.F(xi, st.f0)
     a = st.a
     np.multiply(f0, st.h1, out=a)
     np.multiply(xi, st.E, out=xi)
     np.subtract(xi, a, out=a)
-    np.multiply(z, st.sigma, out=xi)        # xi is free now; reuse it for σZ
+    np.multiply(normals, st.sigma, out=xi)  # xi is free now; reuse it for σZ
     np.add(a, xi, out=a)
     f1 = st.F(a, st.f1)
     np.subtract(f1, f0, out=f1)

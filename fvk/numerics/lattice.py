@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Lattice", "fast_grid_size", "min_exact_grid"]
+__all__ = ["Lattice", "GeometryError", "check_geometry", "fast_grid_size", "min_exact_grid"]
 
 #: prime factors whose FFTs FFTW handles with its fast codelets
 FAST_PRIMES = (2, 3, 5, 7)
@@ -54,6 +54,36 @@ def fast_grid_size(lower: int) -> int:
     return m
 
 
+class GeometryError(ValueError):
+    """A lattice that cannot be built: ``param`` is K, cutoff, n_max or M, ``reason`` says why."""
+
+    def __init__(self, param: str, reason: str):
+        self.param, self.reason = param, reason
+        super().__init__(f"{param}: {reason}")
+
+
+def check_geometry(K, cutoff: str = "square", n_max=None, M=None, aliased: bool = False) -> None:
+    """The rules of a lattice, in one place (Lattice, RunConfig and ``fvk theory`` use them).
+
+    Raises :class:`GeometryError` for K < 1, an unknown cutoff, an n_max outside [1, K√2] or given
+    for the square (whose n_max is K√2), or a grid M below 4K+1 (unless ``aliased``) or below 2K+2.
+    """
+    if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 1:
+        raise GeometryError("K", f"must be an integer >= 1, got {K!r}")
+    if cutoff not in ("square", "disk"):
+        raise GeometryError("cutoff", f"must be 'square' or 'disk', got {cutoff!r}")
+    if n_max is not None:
+        if cutoff != "disk":
+            raise GeometryError("n_max", "only applies to --cutoff disk (the square's n_max is K*sqrt(2))")
+        if not (math.isfinite(n_max) and 1.0 <= n_max <= K * math.sqrt(2.0)):
+            raise GeometryError("n_max", f"must lie in [1, K*sqrt(2)] = [1, {K*math.sqrt(2):.4g}], got {n_max!r}")
+    if M is not None:
+        if M < min_exact_grid(K) and not aliased:
+            raise GeometryError("M", f"grid {M!r} is below 4K+1 = {min_exact_grid(K)}: the cubic term would alias")
+        if M < 2 * K + 2:
+            raise GeometryError("M", f"grid {M} cannot hold the lattice (need M >= 2K+2 = {2*K+2})")
+
+
 @dataclass(frozen=True)
 class Lattice:
     """Modes |nx|, |ny| <= K (``cutoff="square"``) or |n| <= n_max (``cutoff="disk"``).
@@ -64,7 +94,8 @@ class Lattice:
         Half-width of the square of modes; the state has (2K+1) x (K+1) complex entries.
     cutoff : {"square", "disk"}
     n_max : float, optional
-        Disk radius (default K); ignored for the square, whose n_max is K√2.
+        Disk radius (default K); only for the disk.  After construction ``n_max`` is the
+        lattice's radius: the disk's, or K√2 for the square (the paper's n_max).
     M : int, optional
         Real-space grid per axis.  Default: :func:`fast_grid_size` of 4K+1.
     aliased : bool
@@ -82,24 +113,10 @@ class Lattice:
 
     def __post_init__(self):
         K = self.K
-        if not isinstance(K, (int, np.integer)) or K < 1:
-            raise ValueError(f"K must be an integer >= 1, got {K!r}")
-        if self.cutoff not in ("square", "disk"):
-            raise ValueError(f"cutoff must be 'square' or 'disk', got {self.cutoff!r}")
-        if self.cutoff == "square":
-            n_max = K * math.sqrt(2.0)
-        else:
-            n_max = float(K if self.n_max is None else self.n_max)
-            if not (1.0 <= n_max <= K * math.sqrt(2.0)):
-                raise ValueError(f"n_max must lie in [1, K*sqrt(2)] = [1, {K*math.sqrt(2):.4g}], got {n_max}")
+        check_geometry(K, self.cutoff, self.n_max, self.M, self.aliased)
+        n_max = K * math.sqrt(2.0) if self.cutoff == "square" else float(K if self.n_max is None else self.n_max)
         object.__setattr__(self, "n_max", n_max)
         M = fast_grid_size(min_exact_grid(K)) if self.M is None else int(self.M)
-        if M < min_exact_grid(K) and not self.aliased:
-            raise ValueError(
-                f"grid M={M} is below 4K+1={min_exact_grid(K)}: the cubic term would alias "
-                "(ask for the aliased variant explicitly to allow this)")
-        if M < 2 * K + 2:
-            raise ValueError(f"grid M={M} cannot hold the lattice (need M >= 2K+2 = {2*K+2})")
         object.__setattr__(self, "M", M)
         kx = np.fft.fftfreq(2 * K + 1, 1.0 / (2 * K + 1)).round().astype(np.int64)[:, None]
         ky = np.arange(K + 1, dtype=np.int64)[None, :]
@@ -182,6 +199,16 @@ class Lattice:
         """Integer coordinates −K..K of the centred layout."""
         return np.arange(-self.K, self.K + 1)
 
+    def centred_modes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(nx, ny, keep) on the centred layout, each shape (2K+1, 2K+1): integer components and
+        True on the lattice's modes (inside the cutoff, not the origin)."""
+        r = self.centred_coords()
+        nx, ny = np.meshgrid(r, r, indexing="ij")
+        keep = (nx != 0) | (ny != 0)
+        if self.cutoff == "disk":
+            keep &= nx**2 + ny**2 <= self.n_max**2 * (1 + 1e-12)
+        return nx, ny, keep
+
     # ------------------------------------------------------------------ shells
     def shells(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Distinct |n|² of the lattice.
@@ -213,3 +240,19 @@ class Lattice:
         for s in range(len(n)):             # S is small (≈ K²/2); vectorised over leading dims
             out[..., s] = v[..., idx == s].sum(axis=-1)
         return out / n_modes
+
+    def shell_average_centred(self, values: np.ndarray) -> np.ndarray:
+        """Shell average of an even field on the centred layout (…, 2K+1, 2K+1) -> (…, S); entries
+        off the lattice (NaN there, say) are ignored."""
+        c = self.to_compact(values)
+        return self.shell_average(np.where(self.mask, c, 0.0))
+
+    def shell_matrix(self, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(W, n): the (S, m) matrix that averages values on the independent modes ``sel`` (a
+        boolean compact mask picking one of each ±n pair, m of them) over each |n| shell, and
+        the shell radii n, shape (S,)."""
+        n, index, _ = self.shells()
+        idx = index[sel]
+        W = np.zeros((len(n), len(idx)))
+        W[idx, np.arange(len(idx))] = 1.0
+        return W / W.sum(axis=1, keepdims=True), np.asarray(n, float)

@@ -25,6 +25,9 @@ import numpy as np
 
 from fvk.io import atomic_write
 
+#: default wall seconds between periodic checkpoints (`fvk simulate --checkpoint-every`, the workflow)
+CHECKPOINT_EVERY = 300.0
+
 __all__ = ["save", "load", "CheckpointError", "FORMAT"]
 
 FORMAT = 1

@@ -23,36 +23,99 @@ class ConfigError(ValueError):
         super().__init__(f"{option}: {reason}")
 
 
+#: the largest lattice half-width the engine (and the SCE solver) is built for
+K_LIMIT = 512
+
+
+def _one_of(choices) -> str:
+    q = [repr(c) for c in choices]
+    return q[0] if len(q) == 1 else ", ".join(q[:-1]) + " or " + q[-1]
+
+
+def option(default, help: str, *, units: str = "1", choices=None, long_name: str | None = None):
+    """A declared RunConfig field: its default, one-line ``help`` (CLI and schema), CF ``units`` (every
+    option is dimensionless in the model's units, docs/model.md §1) and ``long_name`` (NetCDF), and
+    ``choices`` for a string option (a tuple, or a callable giving one)."""
+    return dataclasses.field(default=default, metadata={"help": help, "units": units, "choices": choices,
+                                                         "long_name": long_name or help.split(";")[0]})
+
+
+def _integrators():
+    from fvk.numerics.integrators import REGISTRY
+
+    return tuple(sorted(REGISTRY))
+
+
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything that defines a run's result (and so its checkpoint hash)."""
+    """Everything that defines a run's result (and so its checkpoint hash).
 
-    K: int = 8                       #: lattice half-width, modes |nx|,|ny| <= K
-    g: float = 0.1                   #: bending parameter g >= 0
-    dt: float = 2e-4                 #: time step
-    t_total: float = 20.0            #: simulated time, burn-in included
-    t_burn: float = 2.0              #: burn-in discarded before measuring
-    realisations: int = 4            #: independent realisations in this run
-    seed: int = 0                    #: run seed; realisation r uses SeedSequence(seed, spawn_key=(r,))
-    integrator: str = "eem"          #: a name from fvk.numerics.integrators.REGISTRY
-    scene: str = "full"              #: "full" or "linear" (cubic term off)
-    observables: str = "dynamic"     #: "dynamic" (S_n(t)) or "static" (S_n(0) only)
-    cutoff: str = "square"           #: "square" |nx|,|ny|<=K or "disk" |n|<=n_max
-    n_max: float | None = None       #: disk radius (default K)
-    M: int | None = None             #: real-space grid (default fastest exact size)
-    sample_every: int = 1            #: correlator sampling interval in steps
-    lags_per_level: int = 16         #: multi-tau lags per level
-    init_amplitude: float = 0.0      #: with init "flat": initial ξ_n = amplitude·|n|^-1·Z (0: flat sheet)
-    init: str = "flat"               #: "flat" (or random, see init_amplitude), "sce" or "bare": ξ drawn
-                                     #: from the stationary Gaussian S_n = |n|²/(2Γ_n) of the OU process
-                                     #: at the lattice SCE rate Γ_n or at the bare rate g|n|^4 (g > 0)
-    control_variate: str = "auto"    #: "none", "sce" or "bare": a shadow OU process at that rate on the
-                                     #: same noise; the run file's S is then S^ξ − (S^ζ − S^ζ_exact);
-                                     #: "auto": "sce" in the full scene, "none" in the linear one
-    fft_planning: str = "estimate"   #: "estimate" (FFTW_ESTIMATE) or "measure" (FFTW_MEASURE plans from
-                                     #: wisdom shared by every rank and kept in the checkpoint; ~10 % faster at R = 1)
-    precision: str = "double"        #: "double" (float64, the tested default) or "single" (float32
-                                     #: state and FFTs; correlator sums stay float64; docs/README)
+    This declaration is the one source of the run options: ``fvk simulate`` makes a flag of
+    every field (``--t-total`` for ``t_total``), the workflow passes every field it sets, the
+    workflow schema is checked against it (tests/test_workflow.py), and every run file carries
+    every field as a global attribute of the same name.  A ``RunConfig`` validates itself on
+    construction and raises :class:`ConfigError` naming the flag.
+    """
+
+    K: int = option(8, "lattice half-width: modes |nx|, |ny| <= K")
+    g: float = option(0.1, "bending parameter g >= 0 of the linear rate g|n|^4")
+    dt: float = option(2e-4, "time step")
+    t_total: float = option(20.0, "simulated time, burn-in included")
+    t_burn: float = option(2.0, "burn-in time discarded before measuring")
+    realisations: int = option(4, "independent realisations in this run (spread over the MPI ranks)")
+    seed: int = option(0, "run seed; realisation r draws from SeedSequence(seed, spawn_key=(r,))")
+    integrator: str = option("eem", "time integrator (see `fvk integrators`)", choices=_integrators)
+    scene: str = option("full", "full, or linear (cubic term off: exact OU statistics)", choices=("full", "linear"))
+    observables: str = option("dynamic", "dynamic (S_n(t)) or static (S_n(0) only)", choices=("dynamic", "static"))
+    cutoff: str = option("square", "lattice: square |nx|,|ny| <= K (n_max = K*sqrt(2)) or disk |n| <= n_max",
+                         choices=("square", "disk"))
+    n_max: float | None = option(None, "disk radius n_max (cutoff disk only; default K)")
+    grid_M: int | None = option(None, "real-space grid M per axis (default: fastest even size >= 4K+1, exact)")
+    sample_every: int = option(1, "correlator sampling interval in steps (the run file's sampling_interval "
+                                  "is sample_every*dt)")
+    lags_per_level: int = option(16, "multi-tau lags per level (even, >= 4)")
+    init_amplitude: float = option(0.0, "with init flat: initial xi_n = amplitude*|n|^-1*Z (0: a flat sheet)")
+    init: str = option("flat", "start: flat (see init_amplitude), or the stationary Gaussian S_n = |n|^2/(2 Gamma_n) "
+                               "of the OU process at the lattice SCE rate (sce) or the bare rate g|n|^4 (bare)",
+                       choices=("flat", "sce", "bare"))
+    control_variate: str = option("auto", "shadow OU process on the same noise at the sce or bare rate; the run "
+                                          "file's S is then S_plain - (S_shadow - S_shadow_exact); auto: sce in "
+                                          "the full scene, none in the linear one",
+                                  choices=("auto", "none", "sce", "bare"))
+    fft_planning: str = option("estimate", "FFTW plans: estimate, or measure (plans from wisdom shared by every "
+                                           "rank and kept in the checkpoint; ~10 % faster at one realisation "
+                                           "per rank)", choices=("estimate", "measure"))
+    precision: str = option("double", "double (float64, the tested default) or single (float32 state and FFTs; "
+                                      "correlator sums stay float64)", choices=("double", "single"))
+
+    def __post_init__(self):
+        self.validate()
+
+    @classmethod
+    def declared(cls) -> dict:
+        """{name: dataclasses.Field} of every option, in declaration order."""
+        return {f.name: f for f in fields(cls)}
+
+    @staticmethod
+    def flag(name: str) -> str:
+        """The command-line spelling of a field: t_total -> --t-total (grid_M -> --grid-M)."""
+        return "--" + name.replace("_", "-")
+
+    @classmethod
+    def json_schema(cls, name: str) -> dict:
+        """The JSON-schema entry of a field (type, enum, description) that the workflow schema must
+        carry (tests/test_workflow.py checks workflow/schemas/config.schema.yaml against it)."""
+        f = cls.declared()[name]
+        kind = {"int": "integer", "float": "number", "str": "string"}[str(f.type).split()[0]]
+        entry = {"type": [kind, "null"] if f.default is None else kind, "description": f.metadata["help"]}
+        if cls.choices(name):
+            entry["enum"] = list(cls.choices(name))
+        return entry
+
+    @classmethod
+    def choices(cls, name: str) -> tuple | None:
+        c = cls.declared()[name].metadata["choices"]
+        return c() if callable(c) else c
 
     # ------------------------------------------------------------------ derived
     @property
@@ -79,90 +142,90 @@ class RunConfig:
 
     # ------------------------------------------------------------------ validation
     def validate(self) -> "RunConfig":
-        from fvk.numerics.integrators import REGISTRY
+        """Check every field (called on construction); raise :class:`ConfigError` naming the flag."""
+        from fvk.numerics.lattice import GeometryError, check_geometry
 
-        def need(cond, option, reason):
+        def need(cond, name, reason):
             if not cond:
-                raise ConfigError(option, reason)
+                raise ConfigError(self.flag(name), reason)
 
         def finite(v):
             return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
-        need(isinstance(self.K, int) and not isinstance(self.K, bool) and self.K >= 1, "--K",
-             f"must be an integer >= 1, got {self.K!r}")
-        need(self.K <= 512, "--K", f"{self.K} is beyond what this engine is built for (<= 512)")
-        need(finite(self.g) and self.g >= 0, "--g", f"must be a finite number >= 0, got {self.g!r}")
-        need(self.g <= 1e30, "--g", f"{self.g!r} is beyond 1e30: the bending rate g|n|^4 would overflow")
-        need(finite(self.dt) and self.dt > 0, "--dt", f"must be a finite number > 0, got {self.dt!r}")
-        need(finite(self.t_total) and self.t_total > 0, "--t-total", f"must be > 0, got {self.t_total!r}")
-        need(finite(self.t_burn) and self.t_burn >= 0, "--t-burn", f"must be >= 0, got {self.t_burn!r}")
-        need(self.t_burn < self.t_total, "--t-burn",
-             f"burn-in {self.t_burn} must be shorter than --t-total {self.t_total}")
-        need(self.n_steps - self.burn_steps >= 1, "--t-total",
-             f"leaves no measured step after burn-in at dt={self.dt} (t_total - t_burn < dt)")
-        need(self.n_steps <= 10**12, "--t-total", f"{self.n_steps} steps is more than 1e12")
-        need(isinstance(self.realisations, int) and self.realisations >= 1, "--realisations",
-             f"must be an integer >= 1, got {self.realisations!r}")
-        need(isinstance(self.seed, int) and 0 <= self.seed < 2**63, "--seed",
-             f"must be an integer in [0, 2^63) (it is stored as a 64-bit attribute), got {self.seed!r}")
-        need(self.integrator in REGISTRY, "--integrator",
-             f"unknown integrator {self.integrator!r} (choose from {', '.join(sorted(REGISTRY))})")
-        need(self.scene in ("full", "linear"), "--scene", f"must be 'full' or 'linear', got {self.scene!r}")
-        need(self.observables in ("dynamic", "static"), "--observables",
-             f"must be 'dynamic' or 'static', got {self.observables!r}")
-        need(self.cutoff in ("square", "disk"), "--cutoff", f"must be 'square' or 'disk', got {self.cutoff!r}")
-        if self.n_max is not None:
-            need(self.cutoff == "disk", "--n-max", "only applies to --cutoff disk")
-            need(finite(self.n_max) and 1 <= self.n_max <= self.K * math.sqrt(2), "--n-max",
-                 f"must lie in [1, K*sqrt(2)] = [1, {self.K*math.sqrt(2):.4g}], got {self.n_max!r}")
-        if self.M is not None:
-            need(isinstance(self.M, int) and self.M >= 4 * self.K + 1, "--M",
-                 f"grid {self.M!r} is below 4K+1 = {4*self.K+1}: the cubic term would alias")
-            need(self.M <= 16 * self.K + 64, "--M", f"grid {self.M} is far above the exact size 4K+1 = "
+        def integer(v):
+            return isinstance(v, int) and not isinstance(v, bool)
+
+        for name in self.declared():                      # string options: one of the declared choices
+            choices = self.choices(name)
+            if choices is not None:
+                v = getattr(self, name)
+                need(v in choices, name, f"must be {_one_of(choices)}, got {v!r}")
+        need(integer(self.K) and self.K >= 1, "K", f"must be an integer >= 1, got {self.K!r}")
+        need(self.K <= K_LIMIT, "K", f"{self.K} is beyond what this engine is built for (<= {K_LIMIT})")
+        need(self.n_max is None or finite(self.n_max), "n_max", f"must be a finite number, got {self.n_max!r}")
+        need(self.grid_M is None or integer(self.grid_M), "grid_M", f"must be an integer, got {self.grid_M!r}")
+        try:                                              # the lattice's own rules (one place: Lattice)
+            check_geometry(self.K, self.cutoff, self.n_max, self.grid_M)
+        except GeometryError as e:
+            need(False, {"M": "grid_M"}.get(e.param, e.param), e.reason)
+        if self.grid_M is not None:
+            need(self.grid_M <= 16 * self.K + 64, "grid_M", f"grid {self.grid_M} is far above the exact size 4K+1 = "
                  f"{4 * self.K + 1}: larger grids add cost and nothing else (at most 16K+64)")
-        need(isinstance(self.sample_every, int) and self.sample_every >= 1, "--sample-every",
+        need(finite(self.g) and self.g >= 0, "g", f"must be a finite number >= 0, got {self.g!r}")
+        need(self.g <= 1e30, "g", f"{self.g!r} is beyond 1e30: the bending rate g|n|^4 would overflow")
+        need(finite(self.dt) and self.dt > 0, "dt", f"must be a finite number > 0, got {self.dt!r}")
+        need(finite(self.t_total) and self.t_total > 0, "t_total", f"must be > 0, got {self.t_total!r}")
+        need(finite(self.t_burn) and self.t_burn >= 0, "t_burn", f"must be >= 0, got {self.t_burn!r}")
+        need(self.t_burn < self.t_total, "t_burn",
+             f"burn-in {self.t_burn} must be shorter than --t-total {self.t_total}")
+        need(self.n_steps - self.burn_steps >= 1, "t_total",
+             f"leaves no measured step after burn-in at dt={self.dt} (t_total - t_burn < dt)")
+        need(self.n_steps <= 10**12, "t_total", f"{self.n_steps} steps is more than 1e12")
+        need(integer(self.realisations) and self.realisations >= 1, "realisations",
+             f"must be an integer >= 1, got {self.realisations!r}")
+        need(self.realisations <= 10**6, "realisations", f"{self.realisations} is above 1e6 per run")
+        need(integer(self.seed) and 0 <= self.seed < 2**63, "seed",
+             f"must be an integer in [0, 2^63) (it is stored as a 64-bit attribute), got {self.seed!r}")
+        need(integer(self.sample_every) and self.sample_every >= 1, "sample_every",
              f"must be an integer >= 1, got {self.sample_every!r}")
-        need(self.sample_every <= self.n_steps - self.burn_steps, "--sample-every",
+        need(self.sample_every <= self.n_steps - self.burn_steps, "sample_every",
              f"{self.sample_every} steps is longer than the measured part of the run "
              f"({self.n_steps - self.burn_steps} steps)")
-        need(isinstance(self.lags_per_level, int) and self.lags_per_level >= 4 and self.lags_per_level % 2 == 0,
-             "--lags-per-level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
-        need(self.lags_per_level <= 1024, "--lags-per-level", f"{self.lags_per_level} is above 1024 (memory and time "
-             "grow with it; 16 resolves every decay)")
-        need(self.realisations <= 10**6, "--realisations", f"{self.realisations} is above 1e6 per run")
-        need(self.fft_planning in ("estimate", "measure"), "--fft-planning",
-             f"must be 'estimate' or 'measure', got {self.fft_planning!r}")
-        need(self.precision in ("double", "single"), "--precision",
-             f"must be 'double' or 'single', got {self.precision!r}")
-        need(finite(self.init_amplitude) and self.init_amplitude >= 0, "--init-amplitude",
+        need(integer(self.lags_per_level) and self.lags_per_level >= 4 and self.lags_per_level % 2 == 0,
+             "lags_per_level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
+        need(self.lags_per_level <= 1024, "lags_per_level", f"{self.lags_per_level} is above 1024 (memory and "
+             "time grow with it; 16 resolves every decay)")
+        need(finite(self.init_amplitude) and self.init_amplitude >= 0, "init_amplitude",
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
-        need(self.init in ("flat", "sce", "bare"), "--init", f"must be 'flat', 'sce' or 'bare', got {self.init!r}")
-        need(self.init == "flat" or self.init_amplitude == 0, "--init-amplitude",
+        need(self.init == "flat" or self.init_amplitude == 0, "init_amplitude",
              f"only applies to --init flat (got --init {self.init})")
-        need(self.control_variate in ("auto", "none", "sce", "bare"), "--control-variate",
-             f"must be 'auto', 'none', 'sce' or 'bare', got {self.control_variate!r}")
-        for opt, v in (("--init", self.init), ("--control-variate", self.shadow)):
-            need(v != "bare" or self.g > 0, opt, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
+        for name, v in (("init", self.init), ("control_variate", self.shadow)):
+            need(v != "bare" or self.g > 0, name, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
         return self
 
     @classmethod
     def from_options(cls, options: dict) -> "RunConfig":
         """Build from a dict with underscore keys; unknown keys are refused by name."""
-        known = {f.name: f for f in fields(cls)}
+        import difflib
+
+        known = cls.declared()
         for key in options:
             if key not in known:
-                raise ConfigError(key, f"unknown option (known: {', '.join(known)})")
+                near = difflib.get_close_matches(key, list(known), n=1) or \
+                    [k for k in known if k.lower().endswith("_" + key.lower())]
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                raise ConfigError(key, f"unknown option ({hint}known: {', '.join(known)})")
         values = {}
         for key, v in options.items():
             if v is None:
                 continue
             values[key] = _coerce(key, v, known[key].type)
-        return cls(**values).validate()
+        return cls(**values)
 
 
 def _coerce(key, v, typ):
     typ = str(typ)
-    opt = "--" + key.replace("_", "-")
+    opt = RunConfig.flag(key)
     try:
         if typ.startswith("int"):
             if isinstance(v, float) and v.is_integer():

@@ -161,7 +161,7 @@ def default_checkpoint(out: str | None) -> str | None:
 
 
 def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | None = "auto",
-        checkpoint_every: float = 300.0, restart: bool = False, progress: bool = True,
+        checkpoint_every: float = ckpt.CHECKPOINT_EVERY, restart: bool = False, progress: bool = True,
         backend: str | None = None, log=None, progress_every: float | None = None,
         wisdom_file: str | None = None):
     """Run ``cfg``; returns the dataset on rank 0 (None elsewhere), writing ``out`` if given.

@@ -16,7 +16,7 @@ from fvk.numerics.integrators import Stepper, get_scheme, ou_coefficients
 from fvk.numerics.lattice import Lattice
 from fvk.numerics.noise import NoiseSource
 
-__all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "GUARD_FACTOR"]
+__all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "dt_warning", "GUARD_FACTOR"]
 
 #: a state with max |n||ξ_n| above GUARD_FACTOR x max(1, initial value) counts as exploding
 #: (in the steady state |n||ξ_n| is O(1) for every g, see docs/model.md §5)
@@ -87,7 +87,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
 
 
 def lattice_of(cfg: RunConfig) -> Lattice:
-    return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.M)
+    return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.grid_M)
 
 
 def predicted_dt_max(cfg: RunConfig) -> float:
@@ -107,6 +107,26 @@ def predicted_dt_max(cfg: RunConfig) -> float:
     gam = sce.solve_compact(lat, cfg.g)
     rate = float(np.max(np.where(lat.mask, np.abs(gam - cfg.g * lat.k2.astype(float) ** 2), 0.0)))
     return scheme.stability / max(rate, 1e-300)
+
+
+#: the time-step policy, in one place.  Long runs above SAFE_FRACTION x the predicted limit get a
+#: warning (a 10^4-step run at K = 10, g = 0.1 diverged at 1.0 x the limit although 3000-step runs
+#: there were stable up to 1.0 x); a divergence suggests DIVERGED_FRACTION x min(limit, dt).
+SAFE_FRACTION = 0.7
+LONG_RUN_STEPS = 10**4
+DIVERGED_FRACTION = 0.5
+
+
+def dt_warning(cfg: RunConfig) -> str | None:
+    """The warning ``fvk simulate`` prints for ``cfg.dt`` against :func:`predicted_dt_max`, or None."""
+    limit = predicted_dt_max(cfg)
+    if cfg.dt > limit:
+        return (f"dt = {cfg.dt:g} exceeds the predicted stability limit {limit:.3g} of integrator "
+                f"{cfg.integrator!r} (K = {cfg.K}, g = {cfg.g:g}); the run may diverge")
+    if cfg.dt > SAFE_FRACTION * limit and cfg.n_steps > LONG_RUN_STEPS:
+        return (f"dt = {cfg.dt:g} is above {SAFE_FRACTION:g} x the predicted stability limit {limit:.3g}; long "
+                "runs this close to it can diverge on a rare excursion (README, stability map)")
+    return None
 
 
 class Ensemble:
@@ -217,11 +237,11 @@ class Ensemble:
             self._maybe_sample()
         with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
             for _ in range(n):
-                z = noise.next()
-                scheme.step(st, xi, z)
+                normals = noise.next()
+                scheme.step(st, xi, normals)
                 if cv:                      # exact OU step on the same Z (same operations as eem's)
                     np.multiply(zeta, zE, out=zeta)
-                    np.multiply(z, zsig, out=ztmp)
+                    np.multiply(normals, zsig, out=ztmp)
                     np.add(zeta, ztmp, out=zeta)
                 self.step += 1
                 self._maybe_sample()
@@ -245,7 +265,7 @@ class Ensemble:
                 return
         cfg = self.cfg
         try:
-            safe = 0.5 * min(predicted_dt_max(cfg), cfg.dt)
+            safe = DIVERGED_FRACTION * min(predicted_dt_max(cfg), cfg.dt)
         except Exception:                      # never let the estimate hide the message
             safe = cfg.dt / 4
         err = Divergence(self.step, self.step * cfg.dt, tuple(int(v) for v in self.modes[j]),

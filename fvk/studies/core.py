@@ -75,22 +75,13 @@ def representative_shells(lat):
     return {"low": 0, "mid": mid, "top": len(n) - 1}
 
 
-def _shell_matrix(lat, sel):
-    """(S, m) averaging matrix from the independent modes ``sel`` to the |n| shells."""
-    n, index, _ = lat.shells()
-    idx = index[sel]
-    W = np.zeros((len(n), len(idx)))
-    W[idx, np.arange(len(idx))] = 1.0
-    return W / W.sum(axis=1, keepdims=True), np.asarray(n, float)
-
-
 def _observables(ens):
     """Per-realisation shell S(0) (R, S) and, for the realisation mean and its jackknife
     replicas, Γ^dyn and Γ^stat: dict of arrays (R+1, S), row 0 the full mean."""
     lags, sums, counts = ens.result()
     sums = sums[..., :ens.m]                                 # the plain estimate (a shadow follows it)
     S_r = sums / counts[None, :, None]                       # (R, Q, m)
-    W, n = _shell_matrix(ens.lat, ens.sel)
+    W, n = ens.lat.shell_matrix(ens.sel)
     S_r = np.einsum("sm,rqm->rqs", W, S_r)                   # (R, Q, S)
     R = S_r.shape[0]
     mean = S_r.mean(axis=0)
@@ -203,12 +194,14 @@ def stability_case(K, g, integrator, dt, steps, seed=0, workdir=None):
             ds = run(cfg, out=out, checkpoint=None, progress=False)
         except Divergence as e:
             left = os.listdir(d)
-            assert not left, f"divergence left files behind: {left}"
+            if left:
+                raise RuntimeError(f"a divergence left files behind: {left}") from e
             return "diverged", str(e)
-        assert os.path.exists(out), "no output although the run finished"
-        vals = ds.S.values
-        assert np.isfinite(vals[~np.isnan(vals)]).all() and np.isfinite(ds.S_shell.values).all(), \
-            "non-finite values in a written output"
+        if not os.path.exists(out):
+            raise RuntimeError("no output although the run finished")
+        on = ~np.isnan(ds.S_mode.values[..., 0])           # NaN marks only the modes off the lattice
+        if not (np.isfinite(ds.S_mode.values[on]).all() and np.isfinite(ds.S.values).all()):
+            raise RuntimeError("non-finite values in a written output")
         return "stable", ""
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from fvk.sweep.analysis import fit_decay
 from fvk.run.config import RunConfig
 from fvk.run.engine import Ensemble, predicted_dt_max
-from fvk.studies.core import _shell_matrix, interleaved
+from fvk.studies.core import interleaved
 
 __all__ = ["cv_case", "cv_study"]
 
@@ -54,7 +54,7 @@ def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progre
                     integrator=integrator, control_variate="sce", init="sce").validate()
     ens = Ensemble(cfg, range(R))
     lat, m = ens.lat, ens.m
-    W, n = _shell_matrix(lat, ens.sel)
+    W, n = lat.shell_matrix(ens.sel)
     per_block = int(round(block / dt))
     t0 = time.monotonic()
     ens.advance(cfg.burn_steps)
@@ -171,7 +171,7 @@ def burnin_case(K, g, dt, t_total, block, R, init, seed=0, integrator="eem", pro
     cfg = RunConfig(K=K, g=g, dt=dt, t_total=t_total, t_burn=0.0, realisations=R, seed=seed, integrator=integrator,
                     observables="static", init=init, control_variate="none").validate()
     ens = Ensemble(cfg, range(R))
-    W, n = _shell_matrix(ens.lat, ens.sel)
+    W, n = ens.lat.shell_matrix(ens.sel)
     per_block = int(round(block / dt))
     blocks = int(cfg.n_steps // per_block)
     prev = ens.estimator.acc.copy()

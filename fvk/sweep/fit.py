@@ -10,26 +10,14 @@ import numpy as np
 from fvk.sweep import analysis
 from fvk.theory import sce
 from fvk.io import encoding, provenance
+from fvk.run.config import RunConfig
 
-__all__ = ["merge_runs", "fit_sweep", "g_name", "run_paths"]
+__all__ = ["merge_runs", "fit_sweep"]
 
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config")
-#: shell-averaged fields of runs with a control variate, merged beside S
+#: shell-averaged fields of runs with a control variate, merged beside S (same names as in run files)
 CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact")
-
-
-def g_name(g) -> str:
-    """A g value as it appears in file names: 0, 0.01, 0.1, 1."""
-    g = float(g)
-    return str(int(g)) if g.is_integer() else repr(g)
-
-
-def run_paths(results: str, g: str, seed) -> dict:
-    """Where a sweep keeps the run (g as in file names, or a wildcard "{g}"): run file, checkpoint, log."""
-    return {"run": f"{results}/runs/g{g}/seed{seed}.nc",
-            "checkpoint": f"{results}/checkpoints/g{g}_seed{seed}.h5",
-            "log": f"{results}/logs/simulate/g{g}_seed{seed}.log"}
 
 
 def merge_runs(paths):
@@ -59,30 +47,30 @@ def merge_runs(paths):
     seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
     if len(runs) != len(gs) * len(seeds):
         raise ValueError(f"{len(runs)} runs do not fill the grid of {len(gs)} g x {len(seeds)} seeds")
-    cv = [v for v in CV_SHELL if v + "_shell" in runs[0]]
+    cv = [v for v in CV_SHELL if v in runs[0]]
+    for p, ds in zip(paths, runs):        # the same lattice and lags in every run: kept once, over (n) and (t)
+        for k in ("n_modes", "n_samples"):
+            if not np.array_equal(ds[k].values, runs[0][k].values):
+                raise ValueError(f"{p} differs from {paths[0]} in {k}: not one sweep")
     pieces = []
     for ds in runs:
-        d = ds[["S_shell", "S"] + [v + "_shell" for v in cv]].rename(
-            {"S_shell": "S", "S": "S_mode", **{v + "_shell": v for v in cv}})
+        d = ds[["S", "S_mode"] + cv]
         d = d.expand_dims(g=[float(ds.attrs["g"])], seed=[int(ds.attrs["seed"])])
         for k in ("wall_time_s", "steps", "ranks"):
             d[k] = (("g", "seed"), np.array([[ds.attrs[k]]]))
-        d["n_modes"] = ds["n_modes"]
-        d["n_samples"] = ds["n_samples"]
         pieces.append(d)
     m = xr.combine_by_coords(pieces, combine_attrs="drop", data_vars="all", coords="minimal", compat="override",
                              join="exact")
-    m["S"].attrs = {"long_name": "shell-averaged dynamic structure factor S(|n|, t)", "units": "1"}
-    m["S_mode"].attrs = {"long_name": "per-mode dynamic structure factor S_n(t)", "units": "1"}
-    for v in cv:
-        m[v].attrs = {"long_name": "shell average of " + runs[0][v].attrs["long_name"], "units": "1"}
-    if cv:
-        m["S"].attrs["long_name"] += ", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact)"
+    m["n_modes"] = runs[0]["n_modes"]
+    m["n_samples"] = runs[0]["n_samples"]
+    for v in ["S", "S_mode"] + cv:          # the run files' own names and attributes
+        m[v].attrs = dict(runs[0][v].attrs)
     m["wall_time_s"].attrs = {"long_name": "wall time of the stepping loop", "units": "s"}
     m["steps"].attrs = {"long_name": "time steps taken", "units": "1"}
     m["ranks"].attrs = {"long_name": "MPI ranks of the run", "units": "1"}
-    m["g"].attrs = {"long_name": "bending parameter g", "units": "1"}
-    m["seed"].attrs = {"long_name": "run seed", "units": "1"}
+    for c in ("g", "seed"):                 # as declared in RunConfig
+        m[c].attrs = {"long_name": RunConfig.declared()[c].metadata["long_name"],
+                      "units": RunConfig.declared()[c].metadata["units"]}
     for c in ("n", "t", "nx", "ny"):
         m[c].attrs = dict(runs[0][c].attrs)
     m["n_modes"].attrs = dict(runs[0]["n_modes"].attrs)
@@ -112,7 +100,7 @@ def fit_sweep(merged, theory: dict):
     dyn, dyn_err, stat, stat_err = _rates(t, n, S.values)
     gs = merged["g"].values
     K = int(merged.attrs["K"])
-    n_max = float(merged.attrs.get("n_max_lattice", K * math.sqrt(2)))
+    n_max = float(merged.attrs["n_max"])
     gsce = np.full(dyn.shape, np.nan)
     for i, g in enumerate(gs):
         th = theory.get(float(g))

@@ -68,6 +68,13 @@ def _seed_sem(da):
     return da.std("seed", ddof=1) / math.sqrt(ns) if ns > 1 else da.isel(seed=0) * np.nan
 
 
+def _png(name: str) -> str:
+    """The file name of a declared figure (FIGURES is the one list: the Snakemake rule builds its outputs from it)."""
+    if name not in FIGURES:
+        raise KeyError(f"{name} is not in fvk.sweep.plots.FIGURES")
+    return name + ".png"
+
+
 def make_figures(merged, fits, outdir: str) -> list[str]:
     import matplotlib
 
@@ -107,7 +114,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel(r"$S_{\mathbf{n}}(t)$")
     ax.set_title(rf"$g = {gs[ig]:g}$: $S_{{\mathbf{{n}}}}(t)$, lines: fits of $\log S$")
     ax.legend(fontsize=8)
-    paths.append(save_figure(fig, outdir, "fig1_S_t.png"))
+    paths.append(save_figure(fig, outdir, _png("fig1_S_t")))
 
     # 2: Γ_dyn vs n, and Γ_dyn / n^4, with the paper's fit form in its window
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
@@ -134,7 +141,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     a1.legend(fontsize=7)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/n^4$")
-    paths.append(save_figure(fig, outdir, "fig2_gamma_dyn.png"))
+    paths.append(save_figure(fig, outdir, _png("fig2_gamma_dyn")))
 
     # 3: Γ_stat and Γ_dyn at g = 0 (nearest)
     i0 = _nearest(gs, 0.0)
@@ -149,7 +156,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel(r"$\Gamma_n$")
     ax.set_title(rf"$g = {gs[i0]:g}$")
     ax.legend()
-    paths.append(save_figure(fig, outdir, "fig3_gamma_g0.png"))
+    paths.append(save_figure(fig, outdir, _png("fig3_gamma_g0")))
 
     # 4: ratio, every g, the y range from the data
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
@@ -168,7 +175,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_xlabel(NLABEL)
     ax.set_ylabel(GAMMA_STAT + r"$/$" + GAMMA_DYN)
     ax.legend(fontsize=8)
-    paths.append(save_figure(fig, outdir, "fig4_ratio.png"))
+    paths.append(save_figure(fig, outdir, _png("fig4_ratio")))
 
     # 5: simulation vs lattice SCE
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
@@ -186,7 +193,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     _window(a2, n_max)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/\Gamma^{\rm SCE}_n$")
-    paths.append(save_figure(fig, outdir, "fig5_sce.png"))
+    paths.append(save_figure(fig, outdir, _png("fig5_sce")))
 
     # 6: anisotropy: along the axes against the diagonals, relative to the lattice SCE's own values
     if "gamma_dyn_axis" in fits:
@@ -207,7 +214,7 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
             ax.set_xlabel(NLABEL)
             ax.set_ylabel(lab + r"$/\Gamma^{\rm SCE}$ (same direction)")
         axes[0].legend(fontsize=6, ncol=2)
-        paths.append(save_figure(fig, outdir, "fig6_anisotropy.png"))
+        paths.append(save_figure(fig, outdir, _png("fig6_anisotropy")))
     return paths
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from fvk.numerics.lattice import Lattice, fast_grid_size
 
 __all__ = ["solve", "solve_compact", "rhs", "rhs_dense", "solve_dense", "A_series", "B_series",
-           "asymptotic", "fit_asymptotic", "shell_average", "directional", "SCEResult"]
+           "asymptotic", "fit_asymptotic", "directional", "SCEResult"]
 
 #: default relative tolerance of the fixed point (max over modes of |Γ_new/Γ − 1|)
 TOL = 1e-12
@@ -53,15 +53,6 @@ def asymptotic(n, n_max, A, B):
 
 
 # ---------------------------------------------------------------------- the lattice
-def _full_mask(K, cutoff, n_max):
-    r = np.arange(-K, K + 1)
-    nx, ny = np.meshgrid(r, r, indexing="ij")
-    keep = (nx != 0) | (ny != 0)
-    if cutoff == "disk":
-        keep &= nx**2 + ny**2 <= n_max**2 * (1 + 1e-12)
-    return nx, ny, keep
-
-
 class _Convolver:
     """Σ_l |n×l|^4/|n−l|^4 f_l for one K by FFT convolutions, in two exact expansions.
 
@@ -110,18 +101,22 @@ def _convolver(K):
     return _Convolver(K)
 
 
-def rhs(gamma: np.ndarray, K: int, g: float, cutoff: str = "square", n_max: float | None = None) -> np.ndarray:
-    """g|n|^4 + ½ Σ_{l≠n} |l|²|n×l|^4/(Γ_l|n−l|^4) by FFT convolutions; centred layout, NaN off lattice."""
-    nx, ny, keep = _full_mask(K, cutoff, _nmax(K, cutoff, n_max))
+def rhs(gamma: np.ndarray, lat: Lattice, g: float) -> np.ndarray:
+    """g|n|^4 + ½ Σ_{l≠n} |l|²|n×l|^4/(Γ_l|n−l|^4) by FFT convolutions.
+
+    gamma : ndarray, shape (2K+1, 2K+1), centred layout; the result has the same layout, NaN off
+    the lattice ``lat``.
+    """
+    nx, ny, keep = lat.centred_modes()
     k2 = (nx**2 + ny**2).astype(float)
     f = np.where(keep, k2 / np.where(keep, gamma, 1.0), 0.0)
-    out = g * k2**2 + 0.5 * _convolver(K)(f)
+    out = g * k2**2 + 0.5 * _convolver(lat.K)(f)
     return np.where(keep, out, np.nan)
 
 
-def rhs_dense(gamma, K, g, cutoff="square", n_max=None):
+def rhs_dense(gamma: np.ndarray, lat: Lattice, g: float) -> np.ndarray:
     """The same sum as :func:`rhs`, O(N²) by direct summation (for tests and small K)."""
-    nx, ny, keep = _full_mask(K, cutoff, _nmax(K, cutoff, n_max))
+    nx, ny, keep = lat.centred_modes()
     mx, my = nx[keep].astype(float), ny[keep].astype(float)
     G = gamma[keep]
     dx = mx[:, None] - mx[None, :]
@@ -134,16 +129,10 @@ def rhs_dense(gamma, K, g, cutoff="square", n_max=None):
     return out
 
 
-def _nmax(K, cutoff, n_max):
-    if cutoff == "square":
-        return K * math.sqrt(2.0)
-    return float(K if n_max is None else n_max)
-
-
-def initial_guess(K, g, cutoff="square", n_max=None):
-    """The paper's asymptotic form with A(g), B(g), floored at g|n|^4 and kept positive."""
-    nm = _nmax(K, cutoff, n_max)
-    nx, ny, keep = _full_mask(K, cutoff, nm)
+def initial_guess(lat: Lattice, g: float) -> np.ndarray:
+    """The paper's asymptotic form with A(g), B(g), floored at g|n|^4 and kept positive (centred)."""
+    nm = lat.n_max
+    nx, ny, keep = lat.centred_modes()
     n = np.sqrt(np.where(keep, nx**2 + ny**2, 1.0))
     A = max(A_series(g), 0.137)
     B = B_series(min(g, 1.0))
@@ -154,69 +143,51 @@ def initial_guess(K, g, cutoff="square", n_max=None):
 class SCEResult:
     """Converged Γ (centred, NaN off lattice) with the iteration record."""
 
-    def __init__(self, gamma, iterations, residual, K, g, cutoff, n_max):
-        self.gamma, self.iterations, self.residual = gamma, iterations, residual
-        self.K, self.g, self.cutoff, self.n_max = K, g, cutoff, n_max
+    def __init__(self, gamma, iterations, residual, lat, g):
+        self.gamma, self.iterations, self.residual, self.lat, self.g = gamma, iterations, residual, lat, g
 
 
-def _iterate(K, g, cutoff, n_max, rhs_fn, tol=TOL, max_iter=MAX_ITER, gamma0=None):
-    if not (isinstance(K, (int, np.integer)) and K >= 1):
-        raise ValueError(f"K must be an integer >= 1, got {K!r}")
+def _iterate(lat: Lattice, g, rhs_fn, tol=TOL, max_iter=MAX_ITER, gamma0=None):
+    if not isinstance(lat, Lattice):
+        raise TypeError(f"the SCE solver takes a Lattice, got {type(lat).__name__}")
     if not (np.isfinite(g) and g >= 0):
         raise ValueError(f"g must be a finite number >= 0, got {g!r}")
-    if cutoff not in ("square", "disk"):
-        raise ValueError(f"cutoff must be 'square' or 'disk', got {cutoff!r}")
-    nm = _nmax(K, cutoff, n_max)
-    if cutoff == "disk" and not (1 <= nm <= K * math.sqrt(2)):
-        raise ValueError(f"n_max must lie in [1, K*sqrt(2)], got {nm}")
-    gam = initial_guess(K, g, cutoff, nm) if gamma0 is None else np.array(gamma0, float)
+    gam = initial_guess(lat, g) if gamma0 is None else np.array(gamma0, float)
     keep = np.isfinite(gam)
     res, best, best_it = math.inf, math.inf, 0
     for it in range(1, max_iter + 1):
-        r = rhs_fn(gam, K, g, cutoff, nm)
+        r = rhs_fn(gam, lat, g)
         new = np.sqrt(gam * r)
         res = float(np.nanmax(np.abs(new[keep] / gam[keep] - 1)))
         gam = new
         if res < tol:
-            return SCEResult(gam, it, res, K, g, cutoff, nm)
+            return SCEResult(gam, it, res, lat, g)
         if res < best * 0.9:
             best, best_it = res, it
         elif it - best_it > STALL_ITER and res < FLOOR_TOL:
             # the iteration has reached the round-off floor of the FFT sums (large K)
-            return SCEResult(gam, it, res, K, g, cutoff, nm)
+            return SCEResult(gam, it, res, lat, g)
     raise RuntimeError(f"SCE iteration did not converge in {max_iter} iterations (residual {res:.3g})")
 
 
-def solve_dense(K, g, cutoff="square", n_max=None, tol=TOL):
-    """Dense O(N²)-per-iteration solution (reference for tests); returns :class:`SCEResult`."""
-    return _iterate(K, g, cutoff, n_max, rhs_dense, tol)
+def solve_dense(lat: Lattice, g: float, tol: float = TOL) -> SCEResult:
+    """Dense O(N²)-per-iteration solution (reference for tests)."""
+    return _iterate(lat, g, rhs_dense, tol)
 
 
-def solve_array(K, g, cutoff="square", n_max=None, tol=TOL) -> SCEResult:
-    """FFT solution as a plain array (centred, NaN off lattice)."""
-    return _iterate(K, g, cutoff, n_max, rhs, tol)
+def solve(lat: Lattice, g: float, tol: float = TOL) -> SCEResult:
+    """The lattice SCE Γ_n by FFT convolutions.
 
-
-def solve(K: int, g: float, cutoff: str = "square", n_max: float | None = None, tol: float = TOL):
-    """The lattice SCE Γ_n as ``xarray.DataArray`` named ``gamma``, dims (nx, ny).
-
-    Integer coordinates −K..K; NaN at the origin and outside the cutoff; converged so
-    that max_n |Γ_new/Γ − 1| < ``tol``.  Attributes record K, g, cutoff, n_max, iterations.
+    Returns :class:`SCEResult` with ``gamma``, ndarray shape (2K+1, 2K+1) on the centred layout
+    (NaN at the origin and outside the cutoff), converged so that max_n |Γ_new/Γ − 1| < ``tol``,
+    and the iteration count and final residual.
     """
-    import xarray as xr
-
-    res = solve_array(K, g, cutoff, n_max, tol)
-    r = np.arange(-K, K + 1)
-    return xr.DataArray(
-        res.gamma, dims=("nx", "ny"), coords={"nx": r, "ny": r}, name="gamma",
-        attrs={"long_name": "SCE decay rate Gamma_n (lattice solution)", "units": "1",
-               "K": K, "g": float(g), "cutoff": cutoff, "n_max": res.n_max,
-               "iterations": res.iterations, "residual": res.residual})
+    return _iterate(lat, g, rhs, tol)
 
 
 @lru_cache(maxsize=32)
 def _solve_cached(K, g, cutoff, n_max):
-    return solve_array(K, g, cutoff, n_max).gamma
+    return solve(Lattice(K, cutoff, n_max if cutoff == "disk" else None), g).gamma
 
 
 def solve_compact(lat: Lattice, g: float) -> np.ndarray:
@@ -227,31 +198,15 @@ def solve_compact(lat: Lattice, g: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- summaries
-def shell_average(values: np.ndarray, K: int):
-    """Average a centred (2K+1, 2K+1) array over shells of equal |n|² (NaN entries skipped).
+def directional(gamma: np.ndarray):
+    """Γ along the axis (n, 0) and the diagonal (n, n) of a centred (2K+1, 2K+1) array.
 
-    Returns (n, mean, n_modes) with n the shell radii.
+    Returns (n_axis, axis, n_diag, diagonal), each shape (K,): |n| = 1..K and k√2, k = 1..K
+    (NaN where the cutoff excludes the mode).
     """
-    r = np.arange(-K, K + 1)
-    nx, ny = np.meshgrid(r, r, indexing="ij")
-    k2 = nx**2 + ny**2
-    ok = np.isfinite(values) & (k2 > 0)
-    vals, inv = np.unique(k2[ok], return_inverse=True)
-    sums = np.bincount(inv, weights=values[ok], minlength=len(vals))
-    counts = np.bincount(inv, minlength=len(vals))
-    return np.sqrt(vals.astype(float)), sums / counts, counts
-
-
-def directional(gamma):
-    """Γ along the axis (n, 0) and the diagonal (n, n) of a centred DataArray, vs |n|."""
-    import xarray as xr
-
     K = (gamma.shape[0] - 1) // 2
     k = np.arange(1, K + 1)
-    axis = xr.DataArray(gamma.sel(nx=k, ny=0).values, dims="n_axis", coords={"n_axis": k.astype(float)})
-    diag = xr.DataArray(np.array([float(gamma.sel(nx=i, ny=i)) for i in k]), dims="n_diag",
-                        coords={"n_diag": k * math.sqrt(2.0)})
-    return axis, diag
+    return k.astype(float), gamma[K + k, K], k * math.sqrt(2.0), gamma[K + k, K + k]
 
 
 def fit_asymptotic(n, gamma_shell, n_max, n_min=1.0):

@@ -13,6 +13,7 @@ FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
+from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import ConfigError, RunConfig  # noqa: E402
 from fvk.sweep import g_name, run_paths  # noqa: E402
 
@@ -53,7 +54,7 @@ wildcard_constraints:
 #: sweep keys that are not options of one run
 SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config")
 #: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
-SIM_KEYS = [f for f in RunConfig.__dataclass_fields__ if f not in ("g", "seed") and f in config]
+SIM_KEYS = [f for f in RunConfig.declared() if f not in ("g", "seed") and f in config]
 
 
 def _check_runs():
@@ -94,7 +95,7 @@ def all_runs():
     return [run_file(g, s) for g in G for s in SEEDS]
 
 
-FIGURES = ["fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"]
+from fvk.sweep.plots import FIGURES  # noqa: E402  (the one list of figures)
 
 
 def all_targets():
@@ -107,7 +108,7 @@ def all_targets():
 
 def simulate_options():
     """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
-    opts = " ".join(f"--{k.replace('_', '-')} {config[k]}" for k in SIM_KEYS if config[k] is not None)
+    opts = " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in SIM_KEYS if config[k] is not None)
     if config.get("fft_planning") == "measure":          # one wisdom file: every job plans alike
         opts += f" --fft-wisdom {RESULTS}/fftw_wisdom.npz"
     return opts

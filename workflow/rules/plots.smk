@@ -1,4 +1,4 @@
-# The paper's four figures plus simulation vs SCE, registered for `snakemake --report`.
+# The paper's four figures plus simulation vs SCE and the anisotropy, registered for `snakemake --report`.
 
 
 rule plots:
@@ -6,12 +6,9 @@ rule plots:
         merged=f"{RESULTS}/merged/S.nc",
         fits=f"{RESULTS}/fits/gamma.nc",
     output:
-        fig1=report(f"{RESULTS}/figures/fig1_S_t.png", caption="../report/fig1.rst", category="Figures"),
-        fig2=report(f"{RESULTS}/figures/fig2_gamma_dyn.png", caption="../report/fig2.rst", category="Figures"),
-        fig3=report(f"{RESULTS}/figures/fig3_gamma_g0.png", caption="../report/fig3.rst", category="Figures"),
-        fig4=report(f"{RESULTS}/figures/fig4_ratio.png", caption="../report/fig4.rst", category="Figures"),
-        fig5=report(f"{RESULTS}/figures/fig5_sce.png", caption="../report/fig5.rst", category="Figures"),
-        fig6=report(f"{RESULTS}/figures/fig6_anisotropy.png", caption="../report/fig6.rst", category="Figures"),
+        # one output per declared figure (fvk.sweep.plots.FIGURES), caption report/figN.rst
+        **{name.split("_")[0]: report(f"{RESULTS}/figures/{name}.png", caption=f"../report/{name.split('_')[0]}.rst",
+                                      category="Figures") for name in FIGURES},
         summary=f"{RESULTS}/summary.txt",
     log:
         f"{RESULTS}/logs/plots.log",

@@ -11,7 +11,7 @@ rule simulate:
     params:
         options=simulate_options(),
         checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
-        every=config.get("checkpoint_every", 300),
+        every=config.get("checkpoint_every", CHECKPOINT_EVERY),
         fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
     threads: config["ranks"]
     resources:

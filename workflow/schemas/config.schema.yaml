@@ -21,24 +21,24 @@ properties:
       - {type: [number, string]}
     description: alias of g for --config, e.g. --config 'g_values=[0, 0.1]'
   n_max: {type: [number, "null"], description: disk radius (cutoff disk; default K)}
-  M: {type: [integer, "null"], description: real-space grid per axis (default the fastest exact size)}
+  grid_M: {type: [integer, "null"], description: real-space grid M per axis (default the fastest exact size)}
   lags_per_level: {type: integer, minimum: 4, description: multi-tau lags per level}
   init_amplitude: {type: number, minimum: 0, description: random initial amplitude (init flat)}
   init: {type: string, enum: [flat, sce, bare], description: "start: flat, or stationary OU law at the SCE / bare rate"}
-  control_variate: {type: string, enum: [none, sce, bare], description: "shadow OU process (variance reduction)"}
+  control_variate: {type: string, enum: [auto, none, sce, bare], description: "shadow OU process (variance reduction); auto: sce in the full scene"}
   fft_planning: {type: string, enum: [estimate, measure], description: "FFTW planning (measure: shared wisdom)"}
   dt: {type: number, exclusiveMinimum: 0, description: time step}
   t_total: {type: number, exclusiveMinimum: 0, description: simulated time incl. burn-in}
   t_burn: {type: number, minimum: 0, description: burn-in}
   realisations: {type: integer, minimum: 1, description: realisations per run}
   ranks: {type: integer, minimum: 1, description: MPI ranks per simulate job}
-  integrator: {type: string, description: registered integrator name}
-  scene: {type: string, enum: [full, linear]}
-  observables: {type: string, enum: [dynamic, static]}
-  cutoff: {type: string, enum: [square, disk]}
-  sample_every: {type: integer, minimum: 1}
+  integrator: {type: string, enum: [eem, eem-sce, etd2], description: registered integrator (`fvk integrators`)}
+  scene: {type: string, enum: [full, linear], description: "full, or linear (cubic term off)"}
+  observables: {type: string, enum: [dynamic, static], description: "dynamic (S_n(t)) or static (S_n(0) only)"}
+  cutoff: {type: string, enum: [square, disk], description: "square |nx|,|ny| <= K or disk |n| <= n_max"}
+  sample_every: {type: integer, minimum: 1, description: correlator sampling interval in steps}
   precision: {type: string, enum: [double, single], description: "float64 (default) or float32 state and FFTs"}
-  checkpoint_every: {type: number, exclusiveMinimum: 0}
-  results: {type: string}
+  checkpoint_every: {type: number, exclusiveMinimum: 0, description: wall seconds between checkpoints of a simulate job}
+  results: {type: string, description: output directory}
   studies_config: {type: string, description: parameters of the studies target (default config/studies.yaml)}
 required: [g, seeds, K, dt, t_total, t_burn, realisations, ranks]
