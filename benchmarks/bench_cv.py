@@ -12,7 +12,7 @@ import argparse
 
 from fvk import RunConfig
 from fvk.run.engine import Ensemble
-from fvk.studies.core import interleaved
+from fvk.studies.common import interleaved
 
 
 def main():

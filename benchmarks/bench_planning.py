@@ -13,7 +13,7 @@ import time
 from fvk import RunConfig
 from fvk.numerics import fft
 from fvk.run.engine import Ensemble
-from fvk.studies.core import interleaved
+from fvk.studies.common import interleaved
 from fvk.run.driver import SerialComm, _shared_wisdom
 
 

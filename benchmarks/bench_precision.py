@@ -6,7 +6,7 @@
 import argparse
 
 from fvk import RunConfig
-from fvk.studies.core import step_cost
+from fvk.studies.common import step_cost
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--K", type=int, default=20)

@@ -38,7 +38,7 @@ from fvk.studies import budget
 from fvk.run.engine import predicted_dt_max
 from fvk.numerics.lattice import Lattice
 from fvk.theory.sce import solve
-from fvk.studies.core import step_cost
+from fvk.studies.common import step_cost
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")

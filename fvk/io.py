@@ -1,8 +1,19 @@
-"""The one place that builds and writes NetCDF datasets (per-run files, theory files).
+"""The I/O layer: every file fvk writes goes through here.
 
-Attributes are attached where a variable is built; encodings are passed at write time;
-files are written atomically (temporary file in the same directory, fsync, rename), so
-a reader never sees a half-written output.
+* Datasets of the lower layers are built here from their plain arrays: the run file
+  (:func:`run_dataset`, from the driver's arrays) and the theory file (:func:`theory_dataset`,
+  from :func:`fvk.theory.tables.solution`); the numerics and the theory never build datasets.
+  The sweep (merge, fits) and the studies work on labelled data by nature and build their own
+  datasets, but write them only through :func:`write_dataset` with :func:`encoding` and
+  :func:`provenance` from here.
+* One atomic writer (:func:`atomic_write`: temporary file in the same folder, fsync, the umask's
+  mode, rename, folder fsync; never over a non-regular file) for NetCDF, HDF5 checkpoints,
+  wisdom, figures and texts, so a reader never sees a half-written output; a full disk is
+  :class:`NoSpace` with the previous file intact.
+* Path checks before any work (:func:`check_target`, :func:`check_distinct`) and one-line errors
+  for unreadable inputs (:func:`open_input`).
+
+Attributes are attached where a variable is built; encodings are passed at write time.
 """
 
 from __future__ import annotations

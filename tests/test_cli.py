@@ -70,6 +70,10 @@ def test_simulate_writes_complete_netcdf(tmp_path):
                 "steps", "wall_time_s", "fvk_version", "git_commit"):
         assert key in ds.attrs, key
     assert ds.attrs["K"] == 3 and ds.attrs["seed"] == 5 and ds.attrs["steps"] == 500
+    from fvk import RunConfig
+    for key in RunConfig.declared():                 # every declared option under its own name
+        assert key in ds.attrs, key
+    assert ds.attrs["n_max"] == pytest.approx(3 * 2**0.5) and ds.attrs["grid_M"] == 14   # resolved by the lattice
     assert json.loads(ds.attrs["config"])["dt"] == 1e-3
     S = ds.S_mode.values
     assert np.allclose(S, S[::-1, ::-1], equal_nan=True)             # S_{-n} = S_n
@@ -112,3 +116,51 @@ def test_warning_for_long_runs_close_to_the_limit(tmp_path):
             "--out", str(tmp_path / "r.nc"))
     assert r.returncode == 0, r.stderr
     assert "above 0.7 x the predicted stability limit" in r.stderr
+
+
+def test_every_declared_option_is_a_flag_and_a_yaml_key(tmp_path):
+    """The declaration is the source: each RunConfig field parses as --flag (and as a --config key)
+    into the same value, and its help text is the declared one."""
+    from fvk import RunConfig
+    from fvk.cli import build_parser
+    from fvk.cli.simulate import config_from_args
+
+    p = build_parser()
+    given = {"K": "5", "g": "0.25", "dt": "0.001", "t_total": "0.7", "t_burn": "0.2", "realisations": "3",
+             "seed": "9", "integrator": "etd2", "scene": "full", "observables": "static", "cutoff": "disk",
+             "n_max": "4.5", "grid_M": "24", "sample_every": "2", "lags_per_level": "8", "init_amplitude": "0",
+             "init": "sce", "control_variate": "bare", "fft_planning": "measure", "precision": "single"}
+    assert set(given) == set(RunConfig.declared())
+    argv = ["simulate", "--out", "x.nc"] + [a for k, v in given.items() for a in (RunConfig.flag(k), v)]
+    cfg = config_from_args(p.parse_args(argv))
+    yaml_file = tmp_path / "c.yaml"
+    yaml_file.write_text("".join(f"{k}: {v}\n" for k, v in given.items()))
+    from_yaml = config_from_args(p.parse_args(["simulate", "--out", "x.nc", "--config", str(yaml_file)]))
+    assert cfg == from_yaml
+    for k, v in given.items():
+        assert str(getattr(cfg, k)) == v or float(getattr(cfg, k)) == float(v), k
+    help_text = " ".join(fvk("simulate", "--help").stdout.split())
+    for name, f in RunConfig.declared().items():
+        assert RunConfig.flag(name) in help_text
+        assert " ".join(f.metadata["help"].split())[:40] in help_text, name
+
+
+def test_runconfig_validates_on_construction():
+    from fvk import ConfigError, RunConfig
+
+    with pytest.raises(ConfigError, match="--K"):
+        RunConfig(K=0)
+    with pytest.raises(ConfigError, match="--scene: must be 'full' or 'linear'"):
+        RunConfig(scene="cubic")
+    with pytest.raises(ConfigError, match="--n-max: only applies to --cutoff disk"):
+        RunConfig(n_max=3.0)
+    with pytest.raises(ConfigError, match="did you mean 'grid_M'"):
+        RunConfig.from_options({"M": 40})
+
+
+def test_theory_uses_the_same_checks(tmp_path):
+    r = fvk("theory", "--K", "4", "--g", "0.1", "--n-max", "3", "--out", str(tmp_path / "t.nc"))
+    assert r.returncode == 2 and r.stderr.strip() == ("fvk theory: error: --n-max: only applies to --cutoff disk "
+                                                      "(the square's n_max is K*sqrt(2))")
+    r = fvk("theory", "--g", "0.1", "--out", str(tmp_path / "t.nc"))
+    assert r.returncode == 2 and "--K" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -7,7 +7,7 @@ from fvk import Lattice, RunConfig
 from fvk.run.engine import Ensemble
 from fvk.numerics.nonlinear import CubicTerm
 from fvk.run.driver import run
-from fvk.studies.core import _jackknife, _observables
+from fvk.studies.common import jackknife, observables
 
 EPS32 = np.finfo(np.float32).eps
 
@@ -43,8 +43,8 @@ def test_single_precision_statistics_agree_with_double():
         ens = Ensemble(cfg, range(4))
         ens.advance(cfg.n_steps)
         assert ens.xi.dtype == (np.complex64 if prec == "single" else np.complex128)
-        reps, _ = _observables(ens)
-        out[prec] = _jackknife(reps["S0"])
+        reps, _ = observables(ens)
+        out[prec] = jackknife(reps["S0"])
     (vd, ed), (vs, es) = out["double"], out["single"]
     z = (vs - vd) / np.hypot(ed, es)
     assert np.all(np.isfinite(z)) and np.all(np.abs(z) < 4.5)

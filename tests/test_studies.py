@@ -4,18 +4,20 @@ import numpy as np
 
 from fvk import RunConfig
 from fvk.run.engine import Ensemble, predicted_dt_max
-from fvk.studies.core import CoupledNoise, ladder, stability_case
+from fvk.studies.common import CoupledNoise
+from fvk.studies.ladder import ladder
+from fvk.studies.stability import stability_case
 
 
-def _ens(dt, scene="linear", integrator="eem", R=2):
+def _ens(dt, scene="linear", integrator="eem", R=2, noise=None):
     cfg = RunConfig(K=4, g=0.1, dt=dt, t_total=1.0, t_burn=0.0, realisations=R, scene=scene,
                     integrator=integrator, seed=5)
-    return Ensemble(cfg, range(R))
+    return Ensemble(cfg, range(R), noise=noise)
 
 
 def test_factor_one_is_the_plain_stream():
-    a, b = _ens(1e-3), _ens(1e-3)
-    b.noise = CoupledNoise(b.lat, 5, range(2), b.stepper.lam, 1e-3, 1)
+    a = _ens(1e-3)
+    b = _ens(1e-3, noise=lambda lat, idx, lam: CoupledNoise(lat, 5, idx, lam, 1e-3, 1))
     a.advance(50)
     b.advance(50)
     assert np.allclose(a.xi, b.xi, rtol=1e-14, atol=0)
@@ -23,8 +25,8 @@ def test_factor_one_is_the_plain_stream():
 
 def test_coarse_step_is_two_exact_fine_ou_steps():
     """Linear scene, eem = exact OU: one coupled step of 4h equals four steps of h on the same path."""
-    fine, coarse = _ens(1e-3), _ens(4e-3)
-    coarse.noise = CoupledNoise(coarse.lat, 5, range(2), coarse.stepper.lam, 1e-3, 4)
+    fine = _ens(1e-3)
+    coarse = _ens(4e-3, noise=lambda lat, idx, lam: CoupledNoise(lat, 5, idx, lam, 1e-3, 4))
     fine.advance(400)
     coarse.advance(100)
     scale = np.abs(fine.xi).max()

@@ -67,7 +67,6 @@ def test_schema_rejects_bad_config(workdir, override, key):
 
 
 def test_tiny_sweep_end_to_end(workdir):
-    t0 = time.time()
     r = smk(workdir, "--cores", "2", "--configfile", "config/tiny.yaml")
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     res = workdir / "results" / "tiny"
@@ -76,6 +75,8 @@ def test_tiny_sweep_end_to_end(workdir):
     assert m.S_mode.dims == ("g", "seed", "nx", "ny", "t") and m.sizes["nx"] == 9
     assert list(m.g.values) == [0.0, 0.1] and list(m.seed.values) == [0, 1]
     assert "units" in m.S.attrs and "units" in m.t.attrs
+    assert m.n_modes.dims == ("n",) and m.n_samples.dims == ("t",)         # kept once, not per (g, seed)
+    assert m.attrs["n_max"] == pytest.approx(m.attrs["K"] * 2**0.5)        # the lattice's radius
     # the merged data are the run files' data
     run = xr.open_dataset(res / "runs" / "g0.1" / "seed1.nc")
     assert np.array_equal(m.S.sel(g=0.1, seed=1).values, run.S.values, equal_nan=True)
@@ -92,7 +93,7 @@ def test_tiny_sweep_end_to_end(workdir):
     r = subprocess.run([sys.executable, "-m", "fvk.cli", "publish", "--results", str(res), "--out", str(pub)],
                        capture_output=True, text=True, timeout=120, env=env())
     assert r.returncode == 0, r.stderr
-    sh = xr.open_dataset(pub / "S_shell.nc")
+    sh = xr.open_dataset(pub / "S.nc")
     assert "S_mode" not in sh and np.array_equal(sh.S.values, m.S.values, equal_nan=True)
     assert (pub / "gamma.nc").exists() and (pub / "figures" / "fig6_anisotropy.png").exists()
     assert "wall time" in (pub / "README.md").read_text()
@@ -150,6 +151,10 @@ def test_studies_target_end_to_end_tiny(workdir):
     for part in ("Time-step bias", "Recommended", "Linear scene", "Statistical error", "Stability",
                  "Single against double", "Control variate"):
         assert part in summary
+    for f in sorted(res.glob("*.nc")):              # CF: a unit on every number a study writes
+        d = xr.open_dataset(f)
+        bare = [v for v in list(d.data_vars) + list(d.coords) if d[v].dtype.kind in "fiu" and "units" not in d[v].attrs]
+        assert not bare, (f.name, bare)
     st = xr.open_dataset(res / "stability.nc")
     assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
     cv = xr.open_dataset(res / "control_variate.nc")
@@ -164,7 +169,7 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
     assert r.returncode == 0, r.stderr
     out = r.stdout + r.stderr
     assert "--g 0.5" in out and "--g 2" in out and "--g 0.1" not in out
-    for override, words in (("integrator=rk4", ("config integrator", "rk4")),
+    for override, words in (("integrator=rk4", ("['integrator']", "rk4")),          # the schema's enum
                             ("sample_every=100000000", ("config sample_every",)),
                             ("results=/proc/fvk", ("config results",))):
         r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", "--config", override)

@@ -1,7 +1,74 @@
-"""``fvk study KIND``: the numerical studies (error against run time, stability, estimators)."""
+"""``fvk study KIND``: one numerical study to a NetCDF file; ``fvk study report``: figures and summary.md."""
 
 from __future__ import annotations
 
+import sys
+import time
+
+from fvk.cli import _fail
+
+REPORT_INPUTS = ("error", "linear", "statistics", "stability", "precision")
+
+
+def cmd_study(args) -> int:
+    from fvk.io import NoSpace, PathError, check_target, provenance, write_dataset
+    from fvk.run.config import ConfigError
+    from fvk.studies import load_config, study_function
+
+    try:
+        check_target(args.out, "--out")
+        spec = load_config(args.config)
+    except (PathError, ValueError) as e:
+        return _fail("study", str(e))
+    fn, section = study_function(args.kind)
+    t0 = time.monotonic()
+    try:
+        ds = fn(spec[section], progress=not args.quiet)
+    except ConfigError as e:            # a value the schema allows but a run refuses (say dt too large)
+        return _fail("study", f"--config {args.config}: {e}")
+    for v in list(ds.data_vars) + list(ds.coords):   # every number is dimensionless unless it says so
+        if ds[v].dtype.kind in "fiu":
+            ds[v].attrs.setdefault("units", "1")
+    ds.attrs.update(provenance())
+    ds.attrs["wall_time_s"] = time.monotonic() - t0
+    try:
+        write_dataset(ds, args.out)
+    except NoSpace as e:
+        return _fail("study", f"{e.strerror} (ENOSPC)", 5)
+    if not args.quiet:
+        print(f"fvk study: wrote {args.out} ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from fvk.io import PathError, open_input
+    from fvk.studies.report import report
+
+    try:
+        dss = {k: open_input(getattr(args, k), f"--{k}").load() for k in REPORT_INPUTS}
+        cv = open_input(args.cv, "--cv").load() if args.cv else None
+    except PathError as e:
+        return _fail("study", str(e))
+    print(report(args.out, **dss, cv=cv))
+    return 0
+
 
 def add_commands(sub):
-    pass
+    from fvk.studies import STUDIES
+
+    p = sub.add_parser("study", help="numerical studies: error against run time, stability, estimators",
+                       description="Run one study of config/studies.yaml (schema fvk/studies/studies.schema.yaml) "
+                                   "to a NetCDF file, or `fvk study report` the figures and summary from the files.")
+    kinds = p.add_subparsers(dest="kind", required=True)
+    for kind in STUDIES:
+        q = kinds.add_parser(kind, help=f"the {kind} study")
+        q.add_argument("--config", default="config/studies.yaml", metavar="STUDIES.yaml", help="study parameters")
+        q.add_argument("--out", required=True, metavar="STUDY.nc")
+        q.add_argument("--quiet", action="store_true", help="no progress lines")
+        q.set_defaults(func=cmd_study)
+    q = kinds.add_parser("report", help="figures and summary.md from the study files")
+    for k in REPORT_INPUTS:
+        q.add_argument(f"--{k}", required=True, metavar=f"{k.upper()}.nc", help=f"the {k} study")
+    q.add_argument("--cv", metavar="CONTROL_VARIATE.nc", help="the control-variate study (optional)")
+    q.add_argument("--out", required=True, metavar="FOLDER", help="where the figures and summary.md go")
+    q.set_defaults(func=cmd_report)

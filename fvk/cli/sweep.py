@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 
 from fvk.cli import _fail
 
@@ -187,7 +186,7 @@ def cmd_publish(args):
         os.makedirs(args.out, exist_ok=True)
         shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
         shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
-        write_dataset(shells, os.path.join(args.out, "S_shell.nc"), encoding(shells, 6))
+        write_dataset(shells, os.path.join(args.out, "S.nc"), encoding(shells, 6))
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
         figs = os.path.join(src, "figures")
         os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
@@ -203,7 +202,7 @@ def cmd_publish(args):
                 f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
                 f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
                 f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
-                f"(one core each)\n\nFiles: S_shell.nc (S(g, seed, n, t) and the control-variate shells), gamma.nc "
+                f"(one core each)\n\nFiles: S.nc (the merged file without per-mode fields: S(g, seed, n, t) and the control-variate shells), gamma.nc "
                 f"(fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
         write_text(os.path.join(args.out, "README.md"), text)
         print(text)

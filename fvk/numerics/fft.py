@@ -17,7 +17,6 @@ do not change the plan.
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 

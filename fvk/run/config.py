@@ -1,7 +1,11 @@
-"""Run configuration: one dataclass, validated at the public boundary.
+"""The one declared run configuration.
 
-Every invalid value raises :class:`ConfigError` naming the option and the reason; the
-CLI turns it into a one-line message and exit code 2.
+Each field of :class:`RunConfig` is declared once, with :func:`option` (default, help text, units,
+long_name, choices).  From that declaration come the ``fvk simulate`` flags and their help
+(fvk.cli.simulate), the ``--config`` keys, the options the workflow passes to every job and the
+checks of its schema (tests/test_workflow.py), and the run file's global attributes (fvk.io).
+A RunConfig validates itself on construction: every invalid value raises :class:`ConfigError`
+naming the flag and the reason; the CLI turns it into one line and exit code 2.
 """
 
 from __future__ import annotations

@@ -138,7 +138,10 @@ class Ensemble:
     step : int                                   steps taken
     """
 
-    def __init__(self, cfg: RunConfig, indices, backend: str | None = None):
+    def __init__(self, cfg: RunConfig, indices, backend: str | None = None, noise=None):
+        """``noise``: optional ``noise(lattice, indices, lam) -> source`` with a ``next()`` giving each step's
+        standard normals (R, 2K+1, K+1), used instead of the realisations' own seeded streams (the
+        studies couple a dt ladder through one Brownian path this way); λ is the exactly integrated rate."""
         self.cfg = cfg
         self.indices = [int(i) for i in indices]
         self.R = R = len(self.indices)
@@ -151,7 +154,8 @@ class Ensemble:
         real = np.float32 if cfg.precision == "single" else np.float64
         self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
                                gamma_lin=gamma_lin, backend=backend, dtype=real, effort=cfg.fft_planning)
-        self.noise = NoiseSource(lat, cfg.seed, self.indices)
+        self.noise = NoiseSource(lat, cfg.seed, self.indices) if noise is None else \
+            noise(lat, self.indices, self.stepper.lam)
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
         self._sel_idx = np.flatnonzero(self.sel)

@@ -1,1 +1,63 @@
-"""Studies of the numerics: error against run time, stability, estimators, the paper's budget."""
+"""Studies of the numerics: error against run time, stability, estimators, the paper's budget.
+
+common      coupled noise, per-shell observables with jackknife replicas, timing
+ladder      coupled dt ladders: the work–precision study, the linear scene against exact OU
+statistics  statistical error against simulated time; single against double precision
+stability   the stability map
+cv          the control variate's variance reduction; burn-in from flat and stationary starts
+budget      the paper's error budget and the cheapest configuration meeting it
+report      figures and summary.md from the study files
+
+Each study is a function ``study(spec, progress) -> xarray.Dataset`` of one section of the
+studies config (schema: studies.schema.yaml beside this file); ``fvk study KIND`` runs one.
+"""
+
+from __future__ import annotations
+
+import os
+
+__all__ = ["STUDIES", "SCHEMA", "load_config", "study_function"]
+
+#: kind -> (module, function, config section)
+STUDIES = {
+    "error": ("ladder", "error_study", "error"),
+    "linear": ("ladder", "linear_check", "error"),
+    "statistics": ("statistics", "stat_error_study", "error"),
+    "precision": ("statistics", "precision_study", "error"),
+    "stability": ("stability", "stability_dataset", "stability"),
+    "cv": ("cv", "cv_study", "error"),
+    "burnin": ("cv", "burnin_study", "error"),
+}
+
+#: the JSON schema of a studies config
+SCHEMA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "studies.schema.yaml")
+
+
+def study_function(kind: str):
+    import importlib
+
+    module, name, section = STUDIES[kind]
+    return getattr(importlib.import_module(f"fvk.studies.{module}"), name), section
+
+
+def load_config(path: str) -> dict:
+    """A studies config, checked against :data:`SCHEMA`; ValueError (one line) when it is not readable or
+    does not conform."""
+    import jsonschema
+    import yaml
+
+    try:
+        with open(path) as fh:
+            spec = yaml.safe_load(fh)
+    except OSError as e:
+        raise ValueError(f"--config: cannot read {path}: {e.strerror}") from None
+    except yaml.YAMLError as e:
+        raise ValueError(f"--config: {path} is not valid YAML: {str(e).splitlines()[0]}") from None
+    with open(SCHEMA) as fh:
+        schema = yaml.safe_load(fh)
+    try:
+        jsonschema.validate(spec, schema)
+    except jsonschema.ValidationError as e:
+        where = "/".join(str(p) for p in e.absolute_path) or "top level"
+        raise ValueError(f"--config: {path}: {where}: {e.message}") from None
+    return spec

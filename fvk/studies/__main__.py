@@ -1,5 +1,7 @@
+"""``python -m fvk.studies KIND ...`` is ``fvk study KIND ...``."""
+
 import sys
 
-from fvk.studies.core import main
+from fvk.cli import main
 
-sys.exit(main())
+sys.exit(main(["study"] + sys.argv[1:]))

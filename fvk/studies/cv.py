@@ -29,7 +29,7 @@ import numpy as np
 from fvk.sweep.analysis import fit_decay
 from fvk.run.config import RunConfig
 from fvk.run.engine import Ensemble, predicted_dt_max
-from fvk.studies.core import interleaved
+from fvk.studies.common import interleaved
 
 __all__ = ["cv_case", "cv_study"]
 

@@ -5,6 +5,12 @@ STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
 STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
                "precision": "precision", "stability": "stability", "cv": "control_variate", "burnin": "burnin"}
 REPORTED = ("error", "linear", "statistics", "stability", "precision")
+from snakemake.exceptions import WorkflowError  # noqa: E402
+
+from fvk.studies import STUDIES as _KINDS  # noqa: E402
+
+if set(STUDY_FILES) != set(_KINDS):
+    raise WorkflowError(f"studies.smk names {sorted(STUDY_FILES)}, fvk.studies has {sorted(_KINDS)}")
 
 
 rule study:
@@ -25,13 +31,12 @@ rule study:
     conda:
         ENV
     shell:
-        "PYTHONPATH={params.root} python -m fvk.studies {params.kind} --config {input} --out {output} > {log} 2>&1"
+        "PYTHONPATH={params.root} python -m fvk.cli study {params.kind} --config {input} --out {output} > {log} 2>&1"
 
 
 rule studies:
     input:
-        reported=[f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in REPORTED],
-        extra=[f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in ("cv", "burnin")],
+        **{k: f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in REPORTED + ("cv", "burnin")},
     output:
         report(f"{STUDIES}/work_precision.png", caption="../report/studies.rst", category="Studies"),
         report(f"{STUDIES}/stability_map.png", caption="../report/studies.rst", category="Studies"),
@@ -49,5 +54,6 @@ rule studies:
     conda:
         ENV
     shell:
-        "PYTHONPATH={params.root} python -m fvk.studies report --inputs {input.reported} --cv {input.extra[0]} "
+        "PYTHONPATH={params.root} python -m fvk.cli study report --error {input.error} --linear {input.linear} "
+        "--statistics {input.statistics} --stability {input.stability} --precision {input.precision} --cv {input.cv} "
         "--out {params.outdir} > {log} 2>&1"
