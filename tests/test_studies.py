@@ -48,3 +48,30 @@ def test_stability_case_outcomes():
     assert stability_case(4, 0.1, "eem", 0.5 * dtp, 300)[0] == "stable"
     outcome, msg = stability_case(4, 0.1, "eem", 3.0 * dtp, 300)
     assert outcome == "diverged" and "try dt <=" in msg
+
+
+def test_study_config_checked_against_its_schema(tmp_path):
+    """A typo in a studies config is one line naming its place, before any study runs (schema
+    fvk/studies/studies.schema.yaml); the shipped configs conform."""
+    import subprocess
+    import sys
+
+    import yaml
+
+    from fvk.studies import load_config
+
+    import pathlib
+
+    config = pathlib.Path(__file__).resolve().parent.parent / "config"
+    for name in ("studies.yaml", "studies_tiny.yaml"):
+        assert "error" in load_config(str(config / name))
+    spec = yaml.safe_load((config / "studies_tiny.yaml").read_text())
+    spec["error"]["cases"][0]["levles"] = spec["error"]["cases"][0].pop("levels")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "e.nc"
+    r = subprocess.run([sys.executable, "-m", "fvk.cli", "study", "error", "--config", str(bad), "--out", str(out)],
+                       capture_output=True, text=True, timeout=60)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "error/cases/0" in lines[0] and "levles" in lines[0], r.stderr
+    assert not out.exists()
