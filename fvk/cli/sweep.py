@@ -186,7 +186,16 @@ def cmd_publish(args):
         os.makedirs(args.out, exist_ok=True)
         shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
         shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
-        write_dataset(shells, os.path.join(args.out, "S.nc"), encoding(shells, 6))
+        if "S_shadow_exact" in shells:      # exact, so the same for every seed: kept once
+            X = shells["S_shadow_exact"]
+            if all(np.array_equal(X.isel(seed=0).values, X.isel(seed=i).values, equal_nan=True)
+                   for i in range(X.sizes["seed"])):
+                shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
+        enc = encoding(shells, 6)
+        for v in ("S", "S_plain", "S_shadow", "S_shadow_exact"):   # float32: 6e-8 relative, far below the
+            if v in shells:                                           # statistical errors; keeps the file small
+                enc[v] = {**enc.get(v, {}), "dtype": "float32"}
+        write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
         figs = os.path.join(src, "figures")
         os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
@@ -202,7 +211,7 @@ def cmd_publish(args):
                 f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
                 f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
                 f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
-                f"(one core each)\n\nFiles: S.nc (the merged file without per-mode fields: S(g, seed, n, t) and the control-variate shells), gamma.nc "
+                f"(one core each)\n\nFiles: S.nc (the merged file without per-mode fields, in float32: S(g, seed, n, t) and the control-variate shells, S_shadow_exact once), gamma.nc "
                 f"(fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
         write_text(os.path.join(args.out, "README.md"), text)
         print(text)
