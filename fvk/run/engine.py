@@ -1,6 +1,6 @@
 """A batch of realisations of one run: state, noise, integrator and estimator.
 
-No I/O and no MPI here: :mod:`fvk.run` drives an :class:`Ensemble`, reports progress,
+No I/O and no MPI here: :mod:`fvk.run.driver` drives an :class:`Ensemble`, reports progress,
 writes checkpoints and reduces results over ranks.
 """
 
