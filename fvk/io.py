@@ -228,6 +228,14 @@ CV_FIELDS = {
     "S_plain": "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)",
     "S_shadow": "measured S of the shadow OU process zeta (same noise, rate shadow_rate)",
     "S_shadow_exact": "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)",
+    "S_cross": "cross correlation Re<xi_n(t0) conj zeta_n(t0+t)> of the simulation and the shadow",
+    "S_internal": "internal control-variate estimate S_plain - (S_cross - e S_cross(0)) + e (S_poisson - "
+                  "S_plain(0)), e = exp(-shadow_rate t)",
+}
+#: static fields of the Poisson estimator (compact (2K+1, K+1) in ``extra``, no t axis)
+POISSON_FIELDS = {
+    "S_poisson": "Poisson-equation estimate of S(0) (internal control variate at c = 1/(1 - exp(-2 shadow_rate dt)))",
+    "S_poisson_control": "the Poisson estimator's mean-zero control D: S_poisson = S_plain(0) + D over its samples",
 }
 
 
@@ -320,14 +328,21 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     )
     extra = extra or {}
     if extra:
-        cv = ", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact)"
+        cv = (", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact) at t > 0 and the Poisson "
+              "estimate S_poisson at t = 0")
         ds["S"].attrs["long_name"] += cv
         ds["S_mode"].attrs["long_name"] += cv
         for name, long_name in CV_FIELDS.items():
+            if name not in extra:           # S_cross, S_internal: dynamic runs only
+                continue
             full, shell = per_mode(extra[name])
             ds[name] = (("n", "t"), shell.T, {"long_name": "shell average of the " + long_name, "units": "1"})
             ds[name + "_mode"] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1),
                                   {"long_name": "per-mode " + long_name, "units": "1"})
+        for name, long_name in POISSON_FIELDS.items():
+            full, shell = per_mode(extra[name])
+            ds[name] = (("n",), shell, {"long_name": "shell average of the " + long_name, "units": "1"})
+            ds[name + "_mode"] = (("nx", "ny"), full, {"long_name": "per-mode " + long_name, "units": "1"})
         rate = per_mode(extra["shadow_rate"])[0]
         ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
     attrs = provenance()

@@ -33,7 +33,9 @@ def test_linear_scene_bare_shadow_is_exact(integrator):
               integrator=integrator, control_variate="bare", init="bare")
     assert np.array_equal(ds.S_plain_mode.values, ds.S_shadow_mode.values, equal_nan=True)     # ρ = 1
     exact = ds.S_shadow_exact_mode.values
-    assert np.array_equal(ds.S_mode.values, exact, equal_nan=True)          # S = (S^ξ − S^ζ) + exact
+    # t > 0: S = (S^ξ − S^ζ) + exact to the bit; t = 0 is the Poisson estimate, exact to round-off here
+    assert np.array_equal(ds.S_mode.values[..., 1:], exact[..., 1:], equal_nan=True)
+    np.testing.assert_allclose(ds.S_mode.values[..., 0], exact[..., 0], rtol=1e-12)
     # while the plain estimate carries statistical error of a few per cent
     assert np.nanmax(np.abs(ds.S_plain_mode.values[..., 0] / exact[..., 0] - 1)) > 1e-3
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
@@ -89,7 +91,7 @@ def test_control_variate_unbiased_and_smaller_spread():
     for seed in range(16):
         ds = _run(K=K, g=g, dt=dt, t_total=2.0, t_burn=0.2, realisations=1, seed=seed, control_variate="sce",
                   init="sce")
-        cv.append(ds.S.values[:, 0])
+        cv.append(ds.S_plain.values[:, 0] - (ds.S_shadow.values[:, 0] - ds.S_shadow_exact.values[:, 0]))
         plain.append(ds.S_plain.values[:, 0])
     cv, plain = np.array(cv), np.array(plain)
     d = cv - plain

@@ -68,3 +68,49 @@ def test_static_accumulator():
     lags, sums, counts = s.result()
     assert list(lags) == [0] and counts[0] == 50
     assert np.allclose(sums[:, 0], (x**2).reshape(50, 2, 3, 2).sum((0, 3)))
+
+
+def brute_cross(x, p, L, later, earlier):
+    """Σ_s Re(x_earlier[s−j] conj x_later[s]) on the decimated series (re·re + im·im pairs)."""
+    out = {}
+    for k in range(L):
+        y = x[:: 2**k].reshape(len(x[:: 2**k]), x.shape[1], -1, 2)
+        for j in range(0 if k == 0 else p // 2, p):
+            if j < len(y):
+                prod = (y[j:, :, later] * y[: len(y) - j, :, earlier]).sum(-1)
+                out.setdefault(j * 2**k, prod.sum(0))
+    return out
+
+
+@pytest.mark.parametrize("nsamp", [5, 17, 100, 333])
+def test_cross_sums_match_brute_force(nsamp):
+    """The cross columns (ζ later, ξ earlier) against the direct sum; the auto columns are unchanged, and
+    swapping the roles gives other numbers (the sum is not symmetric in time: the negative control)."""
+    rng = np.random.default_rng(100 + nsamp)
+    R, m, p = 2, 4, 8
+    x = rng.standard_normal((nsamp, R, 2 * m))
+    L = levels_for(nsamp, p)
+    c = MultiTau(R, m, L, p, block=8, cross=(slice(2, 4), slice(0, 2)))
+    plain = MultiTau(R, m, L, p, block=8)
+    for s in x:
+        c.push(s)
+        plain.push(s)
+    lags, sums, counts = c.result()
+    assert sums.shape == (R, len(lags), m + 2)
+    assert np.array_equal(sums[..., :m], plain.result()[1])
+    ref = brute_cross(x, p, L, slice(2, 4), slice(0, 2))
+    swapped = brute_cross(x, p, L, slice(0, 2), slice(2, 4))
+    for q, lag in enumerate(lags):
+        assert np.allclose(sums[:, q, m:], ref[lag], rtol=1e-13, atol=1e-13)
+        if lag > 0 and nsamp > 16:
+            assert not np.allclose(sums[:, q, m:], swapped[lag])
+    # checkpoint round trip with the cross sums
+    b = MultiTau(R, m, L, p, block=8, cross=(slice(2, 4), slice(0, 2)))
+    for s in x[: nsamp // 2]:
+        b.push(s)
+    d = MultiTau(R, m, L, p, block=8, cross=(slice(2, 4), slice(0, 2)))
+    d.set_state({k: np.array(v) for k, v in b.get_state().items()})
+    for s in x[nsamp // 2:]:
+        d.push(s)
+    for u, v in zip(c.result(), d.result()):
+        assert np.array_equal(u, v)

@@ -52,7 +52,7 @@ def test_rank_invariance_bit_for_bit(tmp_path, extra):
     serial = tmp_path / "serial.nc"
     assert subprocess.run(FVK + RUN + extra + ["--out", str(serial)], timeout=300).returncode == 0
     if extra:
-        assert "S_shadow" in xr.open_dataset(serial)
+        assert "S_shadow" in xr.open_dataset(serial) and "S_poisson_control" in xr.open_dataset(serial)
     for o in outs:
         assert same(serial, o)
 

@@ -192,7 +192,8 @@ def cmd_publish(args):
                    for i in range(X.sizes["seed"])):
                 shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
         enc = encoding(shells, 6)
-        for v in ("S", "S_plain", "S_shadow", "S_shadow_exact"):   # float32: 6e-8 relative, far below the
+        for v in ("S", "S_plain", "S_shadow", "S_shadow_exact", "S_poisson", "S_poisson_control", "S_cross",
+                  "S_internal"):   # float32: 6e-8 relative, far below the
             if v in shells:                                           # statistical errors; keeps the file small
                 enc[v] = {**enc.get(v, {}), "dtype": "float32"}
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)

@@ -8,6 +8,8 @@ O(levels · p · modes) per realisation, independent of run length.
 
 :class:`StaticAccumulator` keeps only Σ |ξ_n|² (lag 0), for ``observables=static``.
 
+:class:`Poisson` is the internal (Poisson-equation) control variate of S_n(0) (docs/model.md §13).
+
 Sums are kept per realisation so an MPI reduction can add realisations in a fixed order
 (bit-identical results for any number of ranks).  Samples are given as real views of
 complex arrays, ``x : float ndarray, shape (R, 2m)`` (re, im interleaved), so that
@@ -20,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["MultiTau", "StaticAccumulator", "levels_for"]
+__all__ = ["MultiTau", "StaticAccumulator", "Poisson", "levels_for"]
 
 #: lags per level
 DEFAULT_P = 16
@@ -53,7 +55,10 @@ class MultiTau:
     #: columns per einsum call (fits the level-0 block in L2 cache)
     CHUNK = 2048
 
-    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64):
+    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None):
+        """``cross`` = (later, earlier): two equal-length ranges of the m complex values; the
+        correlator then also sums Re(x_earlier(t0) conj x_later(t0 + t)) per lag, returned after
+        the m auto-correlations (the Poisson lag control, docs/model.md §13)."""
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
         self.R, self.m, self.L, self.p = R, m, int(levels), p
@@ -67,6 +72,14 @@ class MultiTau:
         self.seen = np.zeros(self.L, np.int64)       # samples received per level
         self.n = 0                                   # samples pushed
         self.PER_REALISATION = {f"H{k}": 1 for k in range(self.L)} | {"acc": 2}
+        self.cross = None
+        if cross is not None:
+            later, earlier = (range(m)[c] for c in cross)
+            if len(later) != len(earlier) or not len(later):
+                raise ValueError("cross: two non-empty ranges of equal length")
+            self.cross = (slice(2 * later.start, 2 * later.stop), slice(2 * earlier.start, 2 * earlier.stop))
+            self.accx = np.zeros((self.L, p, R, 2 * len(later)))
+            self.PER_REALISATION["accx"] = 2
 
     def lags(self) -> np.ndarray:
         """Lag of each (level, j) in units of the sampling interval, shape (L, p); −1 unused."""
@@ -86,17 +99,19 @@ class MultiTau:
             self.fill[k] = f + 1
             self.seen[k] += 1
             if f + 1 == self.B[k]:
-                self._flush(k, self.acc[k], self.count[k])
+                self._flush(k, self.acc[k], self.count[k], self.accx[k] if self.cross else None)
                 self._shift(k)
             k += 1
         self.n += 1
 
-    def _flush(self, k, acc, count):
-        """Add the products of level k's current block to ``acc`` (p, R, w) and ``count``."""
+    def _flush(self, k, acc, count, accx=None):
+        """Add the products of level k's current block to ``acc`` (p, R, w), ``count`` and, with
+        ``cross``, the cross products to ``accx`` (p, R, wx)."""
         p, b = self.p, int(self.fill[k])
         if b == 0:
             return
-        H = self.H[k].reshape(p + self.B[k], -1)
+        H3 = self.H[k]
+        H = H3.reshape(p + self.B[k], -1)
         first = int(self.seen[k]) - b                # global index of the block's first sample
         j0 = 0 if k == 0 else p // 2
         D = H.shape[1]
@@ -108,6 +123,9 @@ class MultiTau:
             for c in range(0, D, self.CHUNK):
                 cs = slice(c, min(c + self.CHUNK, D))
                 acc2[j, cs] += np.einsum("sd,sd->d", H[p:p + b, cs], H[p - j:p - j + b, cs])
+            if accx is not None:
+                later, earlier = self.cross
+                accx[j] += np.einsum("srd,srd->rd", H3[p:p + b, :, later], H3[p - j:p - j + b, :, earlier])
             count[j] += valid
 
     def _shift(self, k):
@@ -130,8 +148,8 @@ class MultiTau:
         lag order: (lags (Q,), sums (R, Q, m) of Re products, counts (Q,))."""
         order = np.argsort(lag[use], kind="stable")
         lags = lag[use][order]
-        sums = acc[use][order]                                       # (Q, R, 2m)
-        sums = sums.reshape(len(lags), self.R, self.m, 2).sum(-1)    # Re(a conj b)
+        sums = acc[use][order]                                       # (Q, R, 2m) (+ cross columns)
+        sums = sums.reshape(len(lags), self.R, -1, 2).sum(-1)        # Re(a conj b)
         return lags, np.moveaxis(sums, 1, 0), count[use][order]
 
     def totals(self):
@@ -139,8 +157,11 @@ class MultiTau:
         blocks included, the correlator's state unchanged (differences of two calls are the sums
         over the samples in between)."""
         acc, count = self.acc.copy(), self.count.copy()
+        accx = self.accx.copy() if self.cross else None
         for k in range(self.L):
-            self._flush(k, acc[k], count[k])
+            self._flush(k, acc[k], count[k], accx[k] if self.cross else None)
+        if self.cross:                               # the cross sums as further columns
+            acc = np.concatenate([acc, accx], axis=-1)
         return self.lags(), acc, count
 
     # ------------------------------------------------------------------ checkpoints
@@ -148,11 +169,17 @@ class MultiTau:
         st = {f"H{k}": h for k, h in enumerate(self.H)}
         st.update({"acc": self.acc, "count": self.count, "seen": self.seen, "fill": self.fill,
                    "n": np.int64(self.n)})
+        if self.cross:
+            st["accx"] = self.accx
         return st
 
     def set_state(self, st: dict) -> None:
         arrays = {f"H{k}": h for k, h in enumerate(self.H)}
         arrays.update({"acc": self.acc, "count": self.count, "seen": self.seen, "fill": self.fill})
+        if self.cross:
+            if "accx" not in st:
+                raise ValueError("correlator state has no cross sums (accx)")
+            arrays["accx"] = self.accx
         for key, a in arrays.items():
             v = np.asarray(st[key])
             if v.shape != a.shape:
@@ -187,3 +214,57 @@ class StaticAccumulator:
     def set_state(self, st: dict) -> None:
         self.acc[...] = np.asarray(st["acc"])
         self.n = int(st["n"])
+
+
+class Poisson:
+    """Poisson-equation (internal) control variate of S_n(0) = E|ξ_n|².
+
+    For the chain ξ_{k+1} = B_k + σ_n Z_k (B_k a function of ξ_k, Z_k independent of ξ_k with
+    E|Z|² = 1) and u_n(ξ) = c_n |ξ_n|², each sampled step k adds
+
+        A += |ξ_k|²,    D += c_n (|ξ_{k+1}|² − |ξ_k|² − 2 Re(conj(B_k) σZ_k) − (|σZ_k|² − σ_n²)),
+
+    whose D-term is u(ξ_{k+1}) − u(ξ_k) minus a martingale increment: E[D-term] = 0 exactly in the
+    stationary law, for any scheme, dt and c_n.  With c_n = 1/(1 − e^{−2Γ_n dt}) and B_k the noise-free
+    part of the step (eem: the term is then c_n(|B_k|² + σ_n² − |ξ_k|²)), (A + D)/n removes the
+    Ornstein–Uhlenbeck part of the fluctuations of A/n: in the linear scene at Γ_n = the scheme's own
+    rate it is |n|²/(2Γ_n) for every sample, with zero variance.  (A + β D)/n is unbiased for any β.
+
+    Sums are per realisation (R, m) in float64, like the correlators'.
+    """
+
+    PER_REALISATION = {"poisson_A": 0, "poisson_D": 0}
+
+    def __init__(self, R: int, c, sigma2):
+        self.c = np.asarray(c, float)              # (m,)
+        self.sigma2 = np.asarray(sigma2, float)    # (m,)
+        m = self.c.shape[0]
+        self.A = np.zeros((R, m))
+        self.D = np.zeros((R, m))
+        self.n = 0
+
+    def push(self, x0, x1, B, sz) -> None:
+        """One sampled step: ξ_k ``x0``, ξ_{k+1} ``x1``, noise-free part ``B``, this step's noise σZ ``sz``
+        (complex (R, m), float64 precision)."""
+        a0 = x0.real**2 + x0.imag**2
+        term = x1.real**2 + x1.imag**2 - a0
+        term -= 2 * (B.real * sz.real + B.imag * sz.imag)
+        term -= sz.real**2 + sz.imag**2 - self.sigma2
+        self.A += a0
+        self.D += self.c * term
+        self.n += 1
+
+    def result(self):
+        """(A sums (R, m), D sums (R, m), samples n)."""
+        return self.A, self.D, self.n
+
+    def get_state(self) -> dict:
+        return {"poisson_A": self.A, "poisson_D": self.D, "poisson_n": np.int64(self.n)}
+
+    def set_state(self, st: dict) -> None:
+        for key, a in (("poisson_A", self.A), ("poisson_D", self.D)):
+            v = np.asarray(st[key])
+            if v.shape != a.shape:
+                raise ValueError(f"Poisson state {key}: shape {v.shape} != {a.shape}")
+            a[...] = v
+        self.n = int(st["poisson_n"])

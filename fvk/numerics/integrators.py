@@ -82,6 +82,10 @@ class Scheme:
                         #: limit for g <= 1, K = 4..40; long runs: keep dt <= 0.7 x
     linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
     doc: str
+    #: after ``step``: the array whose noise part is exactly this step's σZ, so that
+    #: ``predictor(st, xi) − σZ`` is a function of the state before the step alone (the
+    #: noise-free part B_k that the Poisson estimator needs, fvk.numerics.correlator.Poisson)
+    predictor: Callable = lambda st, xi: xi
 
 
 REGISTRY: dict[str, Scheme] = {}
@@ -201,7 +205,8 @@ register(Scheme(
 register(Scheme(
     name="etd2", step=_etd2_step, evals=2, stability=0.6, linear="bare",
     doc="Exponential stochastic Heun: ETD2RK corrector (Cox & Matthews 2002) on an EEM "
-        "predictor; weak order 2 for additive noise as g→0 (Kloeden & Platen 1992, §15.1)."))
+        "predictor; weak order 2 for additive noise as g→0 (Kloeden & Platen 1992, §15.1).",
+    predictor=lambda st, xi: st.a if st.explicit else xi))
 
 register(Scheme(
     name="eem-sce", step=_eem_step, evals=1, stability=0.6, linear="sce",

@@ -293,6 +293,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     lags, sums, counts = ens.result()
     gathered = comm.gather(sums, root=0)
     walls = comm.gather(wall, root=0)
+    pgathered = comm.gather(ens.poisson.result()[:2], root=0) if ens.poisson is not None else None
     if rank != 0:
         return None
     allsums = np.concatenate(gathered, axis=0)              # (R, Q, m) in realisation order
@@ -313,10 +314,23 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     extra = {}
     if ens.cv:
         # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
-        S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:])
+        S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:2 * m])
         S_exact = ens.shadow_exact(t)
         S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
-        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate}
+        # the Poisson estimate of S(0): (A + D)/n summed in realisation order (rank-independent)
+        A = np.concatenate([a for a, _ in pgathered], axis=0).sum(axis=0)
+        D = np.concatenate([d for _, d in pgathered], axis=0).sum(axis=0)
+        npois = cfg.realisations * ens.poisson.n
+        P_ctrl, P_est = compact((D / npois)[None])[0], compact(((A + D) / npois)[None])[0]
+        S[0] = P_est                                # t = 0: the Poisson estimate (the better of the two)
+        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate,
+                 "S_poisson": P_est, "S_poisson_control": P_ctrl}
+        if S_sel.shape[1] == 3 * m:                 # dynamic: the internal (lag) control
+            X = compact(S_sel[:, 2 * m:])           # Re<ξ(t0) conj ζ(t0 + t)>
+            decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
+            extra["S_cross"] = X
+            # = S_plain - (X - e X(0)) + e (S_poisson - S_plain(0)): S_poisson at t = 0
+            extra["S_internal"] = S_plain - (X - decay * X[:1]) + decay * (P_est[None] - S_plain[:1])
     else:
         S = compact(S_sel)
     meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),
@@ -325,6 +339,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             if ens.stepper.N is not None else "none"}
     if ens.cv:
         meta["cv_beta"] = 1.0
+        meta["poisson_samples"] = int(ens.poisson.n)
     if wisdom:
         import hashlib
         meta["fftw_wisdom_sha256"] = hashlib.sha256(b"".join(wisdom)).hexdigest()

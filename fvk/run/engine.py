@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from fvk.run.config import RunConfig
-from fvk.numerics.correlator import MultiTau, StaticAccumulator, levels_for
+from fvk.numerics.correlator import MultiTau, Poisson, StaticAccumulator, levels_for
 from fvk.numerics.integrators import Stepper, get_scheme, ou_coefficients
 from fvk.numerics.lattice import Lattice
 from fvk.numerics.noise import NoiseSource
@@ -66,7 +66,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     f, c = (4, 8) if cfg.precision == "single" else (8, 16)
     fft = c * (3 * M * (K + 1) + 2 * 3 * M * Mh + 2 * M * Mh + M * (K + 1)) + f * (3 * M * M * 2 + 3 * M * M)
     compact = (2 * K + 1) * (K + 1)
-    width = 2 * compact * (2 if cfg.shadow != "none" else 1)        # float64 values per sample
+    width = 2 * compact * (3 if cfg.shadow != "none" else 1)        # float64 values per sample (+ cross sums)
     if cfg.observables == "dynamic":
         p = cfg.lags_per_level
         L = levels_for((cfg.n_steps - cfg.burn_steps) / cfg.sample_every / 10.0, p)
@@ -195,11 +195,22 @@ class Ensemble:
         width = 2 * self.m if self.cv else self.m        # shadow modes follow the real ones
         if cfg.observables == "dynamic":
             max_lag = measured / cfg.sample_every / 10.0
-            self.estimator = MultiTau(R, width, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level)
+            # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/model.md §13)
+            cross = (slice(self.m, 2 * self.m), slice(0, self.m)) if self.cv else None
+            self.estimator = MultiTau(R, width, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level,
+                                      cross=cross)
         else:
             self.estimator = StaticAccumulator(R, width)
         self.step = 0
         self._sample_buf = np.empty((R, width), np.complex128)
+        #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
+        self.poisson = None
+        if self.cv:
+            c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
+            sig = self.stepper.sigma.astype(np.float64)[self.sel]
+            self.poisson = Poisson(R, c, sig**2)
+            self._p = {k: np.empty((R, self.m), np.complex128) for k in ("x0", "x1", "a", "sz")}
+            self._sz = np.empty_like(self.xi)
 
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
@@ -219,6 +230,27 @@ class Ensemble:
         return stationary_amplitude(self.lat, rate)[None] ** 2 * np.exp(-rate[None] * np.asarray(t)[:, None, None])
 
     # ------------------------------------------------------------------ stepping
+    def _sampling(self, step: int) -> bool:
+        k = step - self.cfg.burn_steps
+        return k >= 0 and k % self.cfg.sample_every == 0
+
+    def _take(self, a, out):
+        """The independent modes of compact ``a`` (R, 2K+1, K+1) into complex128 ``out`` (R, m)."""
+        if a.dtype == out.dtype:
+            np.take(a.reshape(self.R, -1), self._sel_idx, axis=1, out=out)
+        else:                           # single precision: cast on assignment
+            out[...] = a.reshape(self.R, -1)[:, self._sel_idx]
+
+    def _poisson_push(self, normals):
+        """After the step from the sampled state ``_p["x0"]``: its Poisson-estimator term."""
+        st, p = self.stepper, self._p
+        np.multiply(normals, st.sigma, out=self._sz)   # the step's own σZ (same operation, same values)
+        self._take(self._sz, p["sz"])
+        self._take(self.xi, p["x1"])
+        self._take(self.scheme.predictor(st, self.xi), p["a"])
+        np.subtract(p["a"], p["sz"], out=p["a"])       # B_k: the noise-free part of the step
+        self.poisson.push(p["x0"], p["x1"], p["a"], p["sz"])
+
     def _maybe_sample(self):
         cfg = self.cfg
         k = self.step - cfg.burn_steps
@@ -242,7 +274,12 @@ class Ensemble:
         with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
             for _ in range(n):
                 normals = noise.next()
+                track = self.poisson is not None and self._sampling(self.step)
+                if track:
+                    self._take(xi, self._p["x0"])
                 scheme.step(st, xi, normals)
+                if track:
+                    self._poisson_push(normals)
                 if cv:                      # exact OU step on the same Z (same operations as eem's)
                     np.multiply(zeta, zE, out=zeta)
                     np.multiply(normals, zsig, out=ztmp)
@@ -284,6 +321,9 @@ class Ensemble:
         """{"step", "shared": {...}, "realisations": {index: {"xi", "rng", "est"}}}."""
         est = self.estimator.get_state()
         per = self.estimator.PER_REALISATION
+        if self.poisson is not None:
+            est = {**est, **self.poisson.get_state()}
+            per = {**per, **self.poisson.PER_REALISATION}
         rng = self.noise.get_state()
         recs = {}
         for r, i in enumerate(self.indices):
@@ -297,11 +337,19 @@ class Ensemble:
 
     def set_state(self, payload: dict) -> None:
         per = self.estimator.PER_REALISATION
+        if self.poisson is not None:
+            per = {**per, **self.poisson.PER_REALISATION}
         recs = payload["realisations"]
         est = {k: np.asarray(v) for k, v in payload["shared"].items() if k != "step"}
         for k, ax in per.items():
+            if any(k not in recs[i]["est"] for i in self.indices):
+                raise ValueError(f"checkpoint has no {k} for this run's estimators")
             est[k] = np.stack([np.asarray(recs[i]["est"][k]) for i in self.indices], axis=ax)
         self.estimator.set_state(est)
+        if self.poisson is not None:
+            if "poisson_n" not in est:
+                raise ValueError("checkpoint has no Poisson-estimator state")
+            self.poisson.set_state(est)
         self.noise.set_state([recs[i]["rng"] for i in self.indices])
         for r, i in enumerate(self.indices):
             self.xi[r] = recs[i]["xi"]

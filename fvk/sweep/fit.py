@@ -17,7 +17,7 @@ __all__ = ["merge_runs", "fit_sweep"]
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config")
 #: shell-averaged fields of runs with a control variate, merged beside S (same names as in run files)
-CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact")
+CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact", "S_poisson", "S_poisson_control", "S_cross", "S_internal")
 
 
 def merge_runs(paths):
@@ -200,6 +200,27 @@ def _add_cv_fits(ds, merged, t, n):
                                     {**u, "long_name": "jackknife (leave one seed out) error of gamma_stat_optbeta"})
     ds["cv_beta_opt"] = (("g", "n"), beta[..., 0],
                          {**u, "long_name": "optimal beta of S(0): Cov(S_plain, S_shadow)/Var(S_shadow) over seeds"})
+    if "S_poisson_control" in merged:
+        _add_poisson_fits(ds, merged, n)
+
+
+def _add_poisson_fits(ds, merged, n):
+    """Γ^stat from the Poisson pieces with β fitted across seeds: S = A + β D (A = S_poisson − D, the plain
+    mean over the estimator's samples; D its mean-zero control), β = −Cov(A, D)/Var(D), errors from the
+    jackknife with β re-fitted without the left-out seed (so every replica is cross-fitted)."""
+    u = {"units": "1"}
+    D = merged["S_poisson_control"].transpose("g", "seed", "n").values
+    A = merged["S_poisson"].transpose("g", "seed", "n").values - D
+    est, reps, beta = analysis.cv_optimal(A, -D, np.zeros(A.shape[:1] + A.shape[2:]))
+    stat = analysis.gamma_stat(n, est)
+    stat_r = np.array([analysis.gamma_stat(n, r) for r in reps])
+    ds["gamma_stat_poisson_optbeta"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat from the Poisson pieces "
+                                                           "with beta fitted across seeds (A + beta D)"})
+    ds["gamma_stat_poisson_optbeta_err"] = (("g", "n"), analysis.jackknife_error(stat_r),
+                                            {**u, "long_name": "jackknife (leave one seed out, beta re-fitted) "
+                                                               "error of gamma_stat_poisson_optbeta"})
+    ds["poisson_beta_opt"] = (("g", "n"), beta, {**u, "long_name": "optimal beta of the Poisson control: "
+                                                                  "-Cov(A, D)/Var(D) over seeds (1: the run files' S(0))"})
 
 
 def _add_directional(ds, merged, theory, t):
