@@ -16,10 +16,23 @@ fvk.studies ← fvk.cli.  README "Layout" and docs/model.md describe them.
 
 __version__ = "0.1.0"
 
-from fvk.numerics.integrators import REGISTRY  # noqa: E402
-from fvk.numerics.lattice import Lattice  # noqa: E402
-from fvk.numerics.nonlinear import nonlinear_term, stretching_energy  # noqa: E402
-from fvk.run.config import ConfigError, RunConfig  # noqa: E402
-
 __all__ = ["__version__", "nonlinear_term", "stretching_energy", "Lattice", "RunConfig", "ConfigError",
            "REGISTRY"]
+
+#: where each public name lives; imported on first use, so that ``fvk`` (and the command line, which
+#: installs its signal handlers first thing) starts without loading numpy and FFTW
+_LAZY = {"REGISTRY": "fvk.numerics.integrators", "Lattice": "fvk.numerics.lattice",
+         "nonlinear_term": "fvk.numerics.nonlinear", "stretching_energy": "fvk.numerics.nonlinear",
+         "RunConfig": "fvk.run.config", "ConfigError": "fvk.run.config"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'fvk' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_LAZY))

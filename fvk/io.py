@@ -31,7 +31,7 @@ import tempfile
 import numpy as np
 
 __all__ = ["run_dataset", "theory_dataset", "write_dataset", "write_text", "provenance", "check_target",
-           "check_distinct", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
+           "check_distinct", "OutputLock", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -79,6 +79,18 @@ class NoSpace(OSError):
         self.path = path
 
 
+#: a write that fails with less than this left on its filesystem counts as "no space left"
+FULL_BELOW_BYTES = 64 * 1024
+
+
+def _disk_full(folder: str) -> bool:
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < FULL_BELOW_BYTES
+
+
 def _is_enospc(e: BaseException) -> bool:
     return (isinstance(e, OSError) and e.errno == errno.ENOSPC) or "No space left" in str(e)
 
@@ -88,8 +100,26 @@ def check_target(path: str, option: str = "--out") -> None:
     (device, FIFO, socket), or in a folder that cannot be made or written (probe file)."""
     if not isinstance(path, str) or not path.strip():
         raise PathError(f"{option}: empty path")
+    try:
+        path.encode("utf-8")
+    except UnicodeEncodeError:
+        raise PathError(f"{option}: {ascii(path)} is not a UTF-8 name (NetCDF and HDF5 cannot write it); "
+                        "choose a name in UTF-8") from None
+    if "\0" in path:
+        raise PathError(f"{option}: {ascii(path)} contains a NUL byte")
+    if path.endswith(("/", os.sep)):
+        raise PathError(f"{option}: {path} ends with '/', which names a folder: give a file name")
     if os.path.isdir(path):
         raise PathError(f"{option}: {path} is a directory")
+    base = os.path.basename(path)
+    limit = _name_max(os.path.dirname(os.path.abspath(path)))
+    if len(os.fsencode(base)) > limit:
+        raise PathError(f"{option}: the file name is {len(os.fsencode(base))} bytes, more than this filesystem's "
+                        f"{limit}")
+    if os.path.islink(path):
+        raise PathError(f"{option}: {path} is a symbolic link (to {os.readlink(path)}): fvk replaces outputs by "
+                        "renaming a new file over them, which would replace the link, not its target; give the "
+                        "target's own path")
     if os.path.lexists(path) and not stat.S_ISREG(os.stat(path).st_mode if os.path.exists(path)
                                                    else os.lstat(path).st_mode):
         raise PathError(f"{option}: {path} exists and is not a regular file")
@@ -101,6 +131,31 @@ def check_target(path: str, option: str = "--out") -> None:
         os.unlink(tmp)
     except OSError as e:
         raise PathError(f"{option}: cannot write {path}: {e.strerror or e}") from None
+
+
+def _name_max(folder: str) -> int:
+    """The longest file name (bytes) the filesystem of ``folder`` (or its nearest existing parent) takes."""
+    d = folder
+    while d and not os.path.isdir(d):
+        d = os.path.dirname(d) if os.path.dirname(d) != d else ""
+    try:
+        return int(os.pathconf(d or ".", "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return 255
+
+
+#: temporary names are "." + name + "." + 8 random characters + ".tmp"; a name longer than this is
+#: shortened to its first TEMP_NAME_KEEP characters and a hash, so every name the filesystem takes works
+TEMP_NAME_KEEP = 100
+
+
+def _temp_prefix(path: str) -> str:
+    base = os.path.basename(path)
+    if len(os.fsencode(base)) > TEMP_NAME_KEEP + 40:
+        import hashlib
+
+        base = base[:TEMP_NAME_KEEP] + "~" + hashlib.sha1(os.fsencode(base)).hexdigest()[:12]
+    return "." + base + "."
 
 
 def check_distinct(paths: dict) -> None:
@@ -122,6 +177,48 @@ def check_distinct(paths: dict) -> None:
         seen[opt] = (key, p)
 
 
+class OutputLock:
+    """An exclusive lock on an output name, held while one process produces it (``flock`` on the hidden
+    file ``.<name>.lock`` beside it, removed on release; a killed holder's lock dies with it).  A second
+    process asking for the same name gets :class:`PathError` naming the holder's pid."""
+
+    def __init__(self, path: str, option: str = "--out"):
+        import fcntl
+
+        self.lockfile = os.path.join(os.path.dirname(os.path.abspath(path)), _temp_prefix(path) + "lock")
+        while True:
+            fd = os.open(self.lockfile, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                try:
+                    holder = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+                finally:
+                    os.close(fd)
+                raise PathError(f"{option}: another fvk process (pid {holder}) is writing {path}; wait for it "
+                                "to finish or choose another name") from None
+            try:                            # the file we locked must still be the one under the name
+                same = os.path.samestat(os.fstat(fd), os.stat(self.lockfile))
+            except OSError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.lockfile)
+        except OSError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+
+
 def _umask() -> int:
     m = os.umask(0)
     os.umask(m)
@@ -137,7 +234,7 @@ def atomic_write(path: str, write) -> None:
     d = os.path.dirname(os.path.abspath(path)) or "."
     try:
         os.makedirs(d, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=_temp_prefix(path), suffix=".tmp")
         os.close(fd)
     except OSError as e:
         if _is_enospc(e):
@@ -160,9 +257,12 @@ def atomic_write(path: str, write) -> None:
         except OSError:
             pass
     except BaseException as e:
+        # libraries (netCDF4/HDF5) report a full disk as their own error ("NetCDF: HDF error"): judge by
+        # the space left while the temporary file still holds what it took
+        full = _is_enospc(e) or (isinstance(e, Exception) and _disk_full(d))
         if os.path.exists(tmp):
             os.unlink(tmp)
-        if _is_enospc(e):
+        if full:
             raise NoSpace(path) from None
         raise
 
@@ -173,7 +273,7 @@ def remove_stale_temps(path: str) -> list[str]:
     import glob
 
     d = os.path.dirname(os.path.abspath(path)) or "."
-    pattern = os.path.join(glob.escape(d), "." + glob.escape(os.path.basename(path)) + ".*.tmp")
+    pattern = os.path.join(glob.escape(d), glob.escape(_temp_prefix(path)) + "*.tmp")
     removed = []
     for p in glob.glob(pattern):
         try:

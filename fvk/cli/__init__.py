@@ -55,8 +55,45 @@ def build_parser():
     return p
 
 
+#: SIGTERM/SIGINT received before a command's own handling starts (fvk.run.driver takes them over)
+EARLY_SIGNALS: list[int] = []
+
+
+def _early(signum, frame):
+    EARLY_SIGNALS.append(signum)
+
+
+def _install_early_handlers():
+    """Record SIGTERM/SIGINT from the first moment on: a signal during start-up (imports, planning,
+    the SCE solve) then stops ``fvk simulate`` at its first synchronisation point with a checkpoint
+    and exit code 3, instead of killing it before its handler exists."""
+    import signal
+
+    for s in (signal.SIGTERM, signal.SIGINT):
+        try:
+            signal.signal(s, _early)
+        except (ValueError, OSError):       # not the main thread
+            pass
+
+
+def _restore_handlers():
+    import signal
+
+    for s, h in ((signal.SIGTERM, signal.SIG_DFL), (signal.SIGINT, signal.default_int_handler)):
+        try:
+            signal.signal(s, h)
+        except (ValueError, OSError):
+            pass
+
+
 def main(argv=None) -> int:
+    _install_early_handlers()
     args = build_parser().parse_args(argv)
+    if args.command != "simulate":          # only simulate checkpoints; the others stop as usual
+        _restore_handlers()
+        if EARLY_SIGNALS:
+            print(f"fvk {args.command}: interrupted", file=sys.stderr)
+            return 130
     try:
         return args.func(args)
     except KeyboardInterrupt:

@@ -77,11 +77,9 @@ def _restartable(path: str) -> bool:
 
 
 def cmd_simulate(args) -> int:
-    from fvk.run import checkpoint as ckpt
-    from fvk.run.engine import Divergence, dt_warning, memory_estimate
-    from fvk.io import NoSpace, PathError, check_distinct, check_target
-    from fvk.run.driver import (EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, default_checkpoint,
-                      progress_every_default, run, world)
+    from fvk.run.engine import memory_estimate
+    from fvk.io import OutputLock, PathError, check_distinct, check_target
+    from fvk.run.driver import default_checkpoint, progress_every_default, world
 
     try:
         comm = world()
@@ -104,12 +102,13 @@ def cmd_simulate(args) -> int:
     if size > cfg.realisations:
         return fail(f"--realisations: {cfg.realisations} is fewer than the {size} MPI ranks")
     ckpt_path = None if args.no_checkpoint else (args.checkpoint or default_checkpoint(args.out))
-    err = None
+    err, lock = None, None
     if rank == 0:                           # checked once, before any work; the verdict goes to every rank
         try:
             check_target(args.out, "--out")
             if ckpt_path:
-                check_target(ckpt_path, "--checkpoint")
+                check_target(ckpt_path, "--checkpoint" if args.checkpoint else
+                             "--checkpoint (default: the --out name + .ckpt.h5)")
                 if args.restart and os.path.exists(ckpt_path) and not _restartable(ckpt_path):
                     raise PathError(f"--checkpoint: {ckpt_path} is not an fvk checkpoint; --restart does not "
                                     "delete it (name another --checkpoint)")
@@ -119,15 +118,30 @@ def cmd_simulate(args) -> int:
                             "--fft-wisdom": args.fft_wisdom})
             need, have = memory_estimate(cfg, size)
             if have is not None and need > 0.8 * have:
-                raise PathError(f"--realisations/--K/--M/--lags-per-level: this run needs about {need / 2**30:.3g} "
+                raise PathError(f"--realisations/--K/--grid-M/--lags-per-level: this run needs about {need / 2**30:.3g} "
                                 f"GiB of memory per node, {have / 2**30:.3g} GiB are available")
+            lock = OutputLock(args.out, "--out")     # two runs on one --out: the second is refused
         except PathError as e:
             err = str(e)
     if size > 1:
         err = comm.bcast(err, root=0)
     if err:
         return fail(err)
-    checkpoint = ckpt_path
+    try:
+        return _simulate(args, cfg, comm, ckpt_path, every, fail)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:
+    """The run itself, after every check passed (the output's lock held by rank 0)."""
+    from fvk.run import checkpoint as ckpt
+    from fvk.run.engine import Divergence, dt_warning
+    from fvk.io import NoSpace
+    from fvk.run.driver import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, run
+
+    rank, size = comm.Get_rank(), comm.Get_size()
     if rank == 0:
         try:
             warning = dt_warning(cfg)
@@ -150,8 +164,10 @@ def cmd_simulate(args) -> int:
     except ckpt.CheckpointError as e:
         return fail(f"--checkpoint: {e}")
     except NoSpace as e:
-        return fail(f"{e.strerror} (ENOSPC); the last good checkpoint is kept: free space and run the same "
-                    "command again to resume", EXIT_NOSPACE)
+        kept = (f"the last good checkpoint {checkpoint} is kept: free space and run the same command again to "
+                "resume") if checkpoint and os.path.exists(checkpoint) else \
+            "no checkpoint had been written: free space and run the same command again"
+        return fail(f"{e.strerror} (ENOSPC); {kept}", EXIT_NOSPACE)
     except BaseException:
         if size > 1:                  # never leave the other ranks waiting in a collective
             import traceback

@@ -125,12 +125,15 @@ def cmd_status(args):
     try:
         cfg = {}
         for f in args.configfile:
-            cfg.update(load_yaml_options(f))
+            cfg.update(load_yaml_options(f, "--configfile"))
     except ConfigError as e:
         return _fail("status", str(e))
     if args.results:
         cfg["results"] = args.results
     gs, seeds, results = _sweep_grid(cfg)
+    if os.path.exists(results) and not os.path.isdir(results):
+        return _fail("status", f"--results: {results} is not a folder (a sweep's results folder holds runs/, "
+                               "merged/, fits/, ...)")
     done, running, missing = [], [], []
     for g in gs:
         for s in seeds:

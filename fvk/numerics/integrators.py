@@ -54,8 +54,9 @@ def phi2(z):
     small = np.abs(z) < PHI2_SERIES_Z
     zs = np.where(small, 1.0, z)
     series = np.zeros_like(z)
+    zz = np.where(small, z, 0.0)                 # the series only where it is used (no overflow elsewhere)
     for c in _PHI2_COEF[::-1]:
-        series = series * z + c
+        series = series * zz + c
     return np.where(small, series, (np.expm1(-zs) + zs) / zs**2)
 
 

@@ -14,9 +14,10 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 from dataclasses import dataclass, fields
 
-__all__ = ["RunConfig", "ConfigError", "load_yaml_options"]
+__all__ = ["RunConfig", "ConfigError", "load_yaml_options", "read_yaml", "numeric_strings"]
 
 
 class ConfigError(ValueError):
@@ -61,7 +62,7 @@ class RunConfig:
     construction and raises :class:`ConfigError` naming the flag.
     """
 
-    K: int = option(8, "lattice half-width: modes |nx|, |ny| <= K")
+    K: int = option(6, "lattice half-width: modes |nx|, |ny| <= K")
     g: float = option(0.1, "bending parameter g >= 0 of the linear rate g|n|^4")
     dt: float = option(2e-4, "time step")
     t_total: float = option(20.0, "simulated time, burn-in included")
@@ -180,11 +181,14 @@ class RunConfig:
         need(finite(self.dt) and self.dt > 0, "dt", f"must be a finite number > 0, got {self.dt!r}")
         need(finite(self.t_total) and self.t_total > 0, "t_total", f"must be > 0, got {self.t_total!r}")
         need(finite(self.t_burn) and self.t_burn >= 0, "t_burn", f"must be >= 0, got {self.t_burn!r}")
+        for name in ("t_total", "t_burn"):               # before anything counts steps: t/dt can overflow
+            ratio = getattr(self, name) / self.dt
+            need(math.isfinite(ratio) and ratio <= 1e12, name if getattr(self, name) > 1e6 else "dt",
+                 f"--{name.replace('_', '-')} / --dt = {ratio:.3g} steps is more than 1e12")
         need(self.t_burn < self.t_total, "t_burn",
              f"burn-in {self.t_burn} must be shorter than --t-total {self.t_total}")
         need(self.n_steps - self.burn_steps >= 1, "t_total",
              f"leaves no measured step after burn-in at dt={self.dt} (t_total - t_burn < dt)")
-        need(self.n_steps <= 10**12, "t_total", f"{self.n_steps} steps is more than 1e12")
         need(integer(self.realisations) and self.realisations >= 1, "realisations",
              f"must be an integer >= 1, got {self.realisations!r}")
         need(self.realisations <= 10**6, "realisations", f"{self.realisations} is above 1e6 per run")
@@ -252,19 +256,127 @@ def _coerce(key, v, typ):
     return v
 
 
-def load_yaml_options(path: str) -> dict:
-    """Options from a YAML mapping (keys with '-' or '_'); clear errors for bad files."""
+#: the largest config file read (a config is a few hundred bytes; this stops a runaway file early)
+CONFIG_MAX_BYTES = 1 << 20
+#: the deepest nesting of lists/mappings a config may have (fvk's own use 2)
+CONFIG_MAX_DEPTH = 16
+
+
+def read_yaml(path: str, option: str = "--config"):
+    """The one reader of every YAML config file fvk takes (run options, sweep configs, studies).
+
+    Refused, each as one :class:`ConfigError` line naming ``option`` and the file: a missing or
+    unreadable file, anything but a regular file (a FIFO would block the read for ever), a file over
+    :data:`CONFIG_MAX_BYTES`, binary content (NUL bytes; NetCDF/HDF5 files), text that is not UTF-8,
+    invalid YAML, nesting deeper than :data:`CONFIG_MAX_DEPTH`, numbers too long to read, and a key
+    given twice in one mapping (YAML would keep the last silently).
+    """
+    import stat as _stat
+
     import yaml
 
     try:
-        with open(path) as fh:
-            data = yaml.safe_load(fh)
+        st = os.stat(path)
     except OSError as e:
-        raise ConfigError("--config", f"cannot read {path}: {e.strerror}") from None
+        raise ConfigError(option, f"cannot read {path}: {e.strerror}") from None
+    except ValueError as e:                       # e.g. an embedded NUL in the name
+        raise ConfigError(option, f"cannot read {path!r}: {e}") from None
+    if not _stat.S_ISREG(st.st_mode):
+        what = "a directory" if _stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, device or socket)"
+        raise ConfigError(option, f"{path} is {what}")
+    if st.st_size > CONFIG_MAX_BYTES:
+        raise ConfigError(option, f"{path} is {st.st_size / 2**20:.1f} MiB; a config file is at most "
+                                  f"{CONFIG_MAX_BYTES >> 20} MiB")
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(CONFIG_MAX_BYTES + 1)
+    except OSError as e:
+        raise ConfigError(option, f"cannot read {path}: {e.strerror}") from None
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ConfigError(option, f"{path} is UTF-16 text; save it as UTF-8")
+    if raw[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02") or b"\x00" in raw:
+        kind = "a NetCDF/HDF5 file" if raw[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02") else "a binary file"
+        raise ConfigError(option, f"{path} is {kind}, not a YAML config")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ConfigError(option, f"{path} is not UTF-8 text (byte 0x{raw[e.start]:02x} at offset {e.start}); "
+                                  "save it as UTF-8") from None
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            try:
+                dup = key in seen
+            except TypeError:                       # an unhashable key: YAML refuses it below
+                break
+            if dup:
+                raise ConfigError(option, f"{path}: key {key!r} is given twice (line {key_node.start_mark.line + 1})")
+            seen.add(key)
+        return loader.construct_mapping(node, deep=deep)
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    try:
+        data = yaml.load(text, Loader=Loader)        # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
-        raise ConfigError("--config", f"{path} is not valid YAML: {str(e).splitlines()[0]}") from None
+        raise ConfigError(option, f"{path} is not valid YAML: {str(e).splitlines()[0]}") from None
+    except ConfigError:
+        raise
+    except RecursionError:
+        raise ConfigError(option, f"{path} is nested too deeply (at most {CONFIG_MAX_DEPTH} levels)") from None
+    except ValueError as e:                          # e.g. Python's limit on the digits of an int
+        why = str(e).split(";")[0].replace(" for integer string conversion", "")
+        raise ConfigError(option, f"{path} holds a value that cannot be read ({why})") from None
+
+    def depth(v, d=0):
+        if d > CONFIG_MAX_DEPTH:
+            raise ConfigError(option, f"{path} is nested too deeply (at most {CONFIG_MAX_DEPTH} levels)")
+        if isinstance(v, dict):
+            for x in v.values():
+                depth(x, d + 1)
+        elif isinstance(v, list):
+            for x in v:
+                depth(x, d + 1)
+
+    depth(data)
+    return data
+
+
+def load_yaml_options(path: str, option: str = "--config") -> dict:
+    """Run options from a YAML mapping (keys with '-' or '_', each once); clear errors for bad files."""
+    data = read_yaml(path, option)
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError("--config", f"{path} must hold a mapping of option: value")
-    return {str(k).replace("-", "_"): v for k, v in data.items()}
+        raise ConfigError(option, f"{path} must hold a mapping of option: value")
+    out = {}
+    for k, v in data.items():
+        key = str(k).replace("-", "_")
+        if key in out:
+            raise ConfigError(option, f"{path}: {key!r} is given twice (as {k!r} and with the other spelling)")
+        out[key] = v
+    return out
+
+
+def numeric_strings(config: dict, schema: dict) -> dict:
+    """``config`` with strings that read as numbers turned into numbers where ``schema`` wants a number
+    (PyYAML reads ``5e-4`` as a string: YAML 1.1 needs ``5.0e-4``); other values unchanged."""
+    props = schema.get("properties", {})
+    out = dict(config)
+    for k, v in config.items():
+        kinds = props.get(k, {}).get("type", [])
+        kinds = [kinds] if isinstance(kinds, str) else kinds
+        if isinstance(v, str) and ("number" in kinds or "integer" in kinds):
+            try:
+                x = float(v)
+            except ValueError:
+                continue
+            if "integer" in kinds and x.is_integer() and "number" not in kinds:
+                out[k] = int(x)
+            elif "number" in kinds and math.isfinite(x):
+                out[k] = x
+    return out

@@ -141,6 +141,9 @@ class _Signals:
                 self._old[s] = signal.signal(s, self._handler)
             except ValueError:          # not the main thread
                 pass
+        early = sys.modules.get("fvk.cli")          # a signal that came during start-up (fvk.cli.main)
+        if early is not None and getattr(early, "EARLY_SIGNALS", None):
+            self.caught = early.EARLY_SIGNALS[0]
         return self
 
     def _handler(self, signum, frame):

@@ -46,13 +46,12 @@ def load_config(path: str) -> dict:
     import jsonschema
     import yaml
 
+    from fvk.run.config import ConfigError, read_yaml
+
     try:
-        with open(path) as fh:
-            spec = yaml.safe_load(fh)
-    except OSError as e:
-        raise ValueError(f"--config: cannot read {path}: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise ValueError(f"--config: {path} is not valid YAML: {str(e).splitlines()[0]}") from None
+        spec = read_yaml(path, "--config")
+    except ConfigError as e:
+        raise ValueError(str(e)) from None
     with open(SCHEMA) as fh:
         schema = yaml.safe_load(fh)
     try:

@@ -5,8 +5,6 @@ import sys
 
 from snakemake.utils import validate
 
-validate(config, schema="../schemas/config.schema.yaml")
-
 #: how rules call the package: this checkout's fvk with the environment's python
 _ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
 FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
@@ -14,8 +12,13 @@ ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
-from fvk.run.config import ConfigError, RunConfig  # noqa: E402
+from fvk.run.config import ConfigError, RunConfig, numeric_strings, read_yaml  # noqa: E402
 from fvk.sweep import g_name, run_paths  # noqa: E402
+
+# YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
+_SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
+config.update(numeric_strings(config, read_yaml(_SCHEMA, "schema")))
+validate(config, schema="../schemas/config.schema.yaml")
 
 # `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two
 # characters), so K can also be given as Kmax and g as g_values, which win when both are set

@@ -1,0 +1,285 @@
+"""Faults produced for real (issue 22): a real full filesystem, real non-UTF-8 and binary files, real
+FIFOs, real long and non-UTF-8 names, real signals, a real second process.  Each ends in one line and
+the documented exit code, with nothing half-written; the monkeypatched variants stay in
+test_reliability.py for what cannot be produced here.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+from fvk.run.config import CONFIG_MAX_BYTES, ConfigError, numeric_strings, read_yaml
+
+FVK = [sys.executable, "-m", "fvk.cli"]
+TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "1",
+        "--seed", "1", "--quiet"]
+
+
+def fvk(*args, **kw):
+    return subprocess.run(FVK + [*args], capture_output=True, timeout=120, **kw)
+
+
+def one_line(r, code, *words, errors_only=False):
+    """Exit ``code`` and one line on stderr (with ``errors_only``: one error line beside progress notes)."""
+    err = r.stderr.decode(errors="replace") if isinstance(r.stderr, bytes) else r.stderr
+    lines = [ln for ln in err.strip().splitlines() if ln and (not errors_only or "error" in ln)]
+    assert r.returncode == code, err
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+# ---------------------------------------------------------------- config files
+def _write(path, data: bytes):
+    with open(path, "wb") as fh:
+        fh.write(data)
+    return str(path)
+
+
+BAD_CONFIGS = {
+    "binary": (lambda p: _write(p, open(sys.executable, "rb").read(4096)), "binary file"),
+    "latin1": (lambda p: _write(p, "# café\nK: 4\n".encode("latin-1")), "not UTF-8 text (byte 0xe9"),
+    "utf16": (lambda p: _write(p, "K: 4\n".encode("utf-16")), "UTF-16"),
+    "duplicate": (lambda p: _write(p, b"K: 4\nK: 5\n"), "'K' is given twice"),
+    "two_spellings": (lambda p: _write(p, b"t_total: 1\nt-total: 2\n"), "'t_total' is given twice"),
+    "deep": (lambda p: _write(p, b"K: " + b"[" * 5000 + b"]" * 5000 + b"\n"), "nested too deeply"),
+    "long_int": (lambda p: _write(p, b"seed: " + b"1" * 5000 + b"\n"), "cannot be read"),
+    "huge": (lambda p: _write(p, b"x: '" + b"a" * (CONFIG_MAX_BYTES + 10) + b"'\n"), "a config file is at most"),
+    "fifo": (lambda p: (os.mkfifo(p), str(p))[1], "not a regular file"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_config_files_one_line(tmp_path, case):
+    """Each real bad file: exit 2, one line naming --config and the reason, nothing written.  A FIFO must not
+    block (the subprocess would time out)."""
+    make, words = BAD_CONFIGS[case]
+    path = make(tmp_path / f"{case}.yaml")
+    out = tmp_path / "x.nc"
+    r = fvk("simulate", *TINY, "--config", path, "--out", str(out))
+    one_line(r, 2, "--config", words)
+    assert not out.exists()
+
+
+def test_netcdf_file_as_config(tmp_path):
+    out = tmp_path / "run.nc"
+    assert fvk("simulate", *TINY, "--out", str(out)).returncode == 0
+    one_line(fvk("simulate", *TINY, "--config", str(out), "--out", str(tmp_path / "y.nc")), 2, "--config",
+             "NetCDF/HDF5 file")
+    one_line(fvk("status", "--configfile", str(out)), 2, "--configfile", "NetCDF/HDF5 file")
+    latin = _write(tmp_path / "l.yaml", "# café\n".encode("latin-1"))
+    one_line(fvk("status", "--configfile", latin), 2, "--configfile", "not UTF-8")
+
+
+def test_studies_config_uses_the_same_reader(tmp_path):
+    path = _write(tmp_path / "s.yaml", b"error: 1\nerror: 2\n")
+    one_line(fvk("study", "error", "--config", path, "--out", str(tmp_path / "o.nc")), 2, "given twice")
+
+
+def test_numeric_strings_taken_as_numbers():
+    """PyYAML reads 5e-4 as a string; the workflow turns it into the number where the schema wants one."""
+    schema = {"properties": {"dt": {"type": "number"}, "seeds": {"type": ["integer", "array"]},
+                             "scene": {"type": "string"}}}
+    got = numeric_strings({"dt": "5e-4", "seeds": "3", "scene": "1e3", "K": "x"}, schema)
+    assert got == {"dt": 5e-4, "seeds": 3, "scene": "1e3", "K": "x"}
+    assert numeric_strings({"dt": "fast"}, schema) == {"dt": "fast"}     # left for the schema to refuse
+
+
+def test_read_yaml_accepts_a_plain_config(tmp_path):
+    path = _write(tmp_path / "ok.yaml", "\ufeff# UTF-8 with a BOM: ü\nK: 4\ng: [0, 0.1]\n".encode("utf-8"))
+    assert read_yaml(path) == {"K": 4, "g": [0, 0.1]}
+    with pytest.raises(ConfigError):
+        read_yaml(str(tmp_path / "missing.yaml"))
+
+
+# ---------------------------------------------------------------- numbers and defaults
+@pytest.mark.parametrize("args, option", [
+    (["--dt", "1e-320"], "--dt"),
+    (["--t-total", "1e308"], "--t-total"),
+    (["--dt", "1e-300"], "--dt"),
+])
+def test_extreme_step_counts_one_short_line(tmp_path, args, option):
+    line = one_line(fvk("simulate", *TINY, *args, "--out", str(tmp_path / "x.nc")), 2, option, "1e12")
+    assert len(line) < 200, line
+
+
+def test_huge_g_no_numpy_warning(tmp_path):
+    r = fvk("simulate", *TINY, "--g", "1e30", "--out", str(tmp_path / "x.nc"))
+    assert r.returncode == 0, r.stderr
+    assert b"RuntimeWarning" not in r.stderr
+    from fvk.numerics.integrators import phi1, phi2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.isfinite(phi2(np.array([1e40, 1e-3]))).all() and np.isfinite(phi1(np.array([1e40]))).all()
+
+
+def test_the_built_in_defaults_run(tmp_path):
+    """A user's first command, with every run option at its default (an empty --config too), runs: the
+    default K and dt sit at 0.57 x eem's predicted stability limit."""
+    from fvk import RunConfig
+    from fvk.run.engine import SAFE_FRACTION, predicted_dt_max
+
+    d = RunConfig()
+    assert d.dt <= SAFE_FRACTION * predicted_dt_max(d)
+    empty = _write(tmp_path / "empty.yaml", b"")
+    r = fvk("simulate", "--t-total", "0.05", "--t-burn", "0.01", "--config", empty, "--out", str(tmp_path / "d.nc"))
+    assert r.returncode == 0, r.stderr
+    assert b"warning" not in r.stderr
+
+
+# ---------------------------------------------------------------- output names
+def test_long_names(tmp_path):
+    """Every name the filesystem takes is written (the temporary name is shortened); a name it does not take,
+    or a default checkpoint name that becomes too long, is refused in one line."""
+    limit = os.pathconf(tmp_path, "PC_NAME_MAX")
+    ok = "a" * (limit - 3 - len(".ckpt.h5")) + ".nc"
+    r = fvk("simulate", *TINY, "--out", str(tmp_path / ok))
+    assert r.returncode == 0, r.stderr
+    longest = "b" * (limit - 3) + ".nc"
+    assert fvk("simulate", *TINY, "--no-checkpoint", "--out", str(tmp_path / longest)).returncode == 0
+    assert (tmp_path / longest).exists()
+    one_line(fvk("simulate", *TINY, "--out", str(tmp_path / longest)), 2, "--checkpoint (default", "bytes")
+    one_line(fvk("simulate", *TINY, "--out", str(tmp_path / ("c" * (limit + 1)))), 2, "--out", "bytes")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([ok, longest])
+
+
+def test_non_utf8_name_and_trailing_slash(tmp_path):
+    bad = os.fsencode(str(tmp_path)) + b"/bad\xff\xfe.nc"
+    r = subprocess.run([os.fsencode(a) for a in FVK + ["simulate", *TINY, "--out"]] + [bad], capture_output=True,
+                       timeout=120)
+    one_line(r, 2, "--out", "not a UTF-8 name")
+    one_line(fvk("simulate", *TINY, "--out", str(tmp_path / "new.nc") + "/"), 2, "--out", "ends with '/'")
+    assert list(tmp_path.iterdir()) == []                 # nothing made, no folder 'new.nc'
+
+
+def test_symlink_output_refused(tmp_path):
+    target = tmp_path / "run.nc"
+    assert fvk("simulate", *TINY, "--out", str(target)).returncode == 0
+    before = target.read_bytes()
+    os.symlink("run.nc", tmp_path / "link.nc")
+    one_line(fvk("simulate", *TINY, "--out", str(tmp_path / "link.nc")), 2, "--out", "symbolic link")
+    assert os.path.islink(tmp_path / "link.nc") and target.read_bytes() == before
+
+
+def test_status_results_must_be_a_folder(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    one_line(fvk("status", "--results", str(f)), 2, "--results", "not a folder")
+
+
+# ---------------------------------------------------------------- real signals, a real second process
+LONG = ["--K", "6", "--g", "0.1", "--dt", "2e-4", "--t-total", "4", "--t-burn", "0.2", "--realisations", "1",
+        "--quiet"]
+
+
+def _handler_installed(pid, sig=signal.SIGTERM, timeout=30.0):
+    """Wait until process ``pid`` catches ``sig`` (its SigCgt mask in /proc), without a fixed sleep."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        try:
+            with open(f"/proc/{pid}/status") as fh:
+                for line in fh:
+                    if line.startswith("SigCgt:") and int(line.split()[1], 16) >> (sig - 1) & 1:
+                        return True
+        except OSError:
+            return False
+        time.sleep(0.002)
+    return False
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs /proc")
+def test_sigterm_during_start_up_exits_3(tmp_path):
+    """The first moment the process catches SIGTERM — before numpy, FFTW, the SCE solve — a real SIGTERM
+    stops it at its first synchronisation point with a checkpoint and exit 3; the same command resumes."""
+    out = tmp_path / "run.nc"
+    p = subprocess.Popen(FVK + ["simulate", *LONG, "--out", str(out)], stderr=subprocess.PIPE)
+    assert _handler_installed(p.pid)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 3, err
+    assert b"checkpoint written" in err and os.path.exists(str(out) + ".ckpt.h5") and not out.exists()
+
+
+def test_second_run_on_the_same_output_refused(tmp_path):
+    """A real second process on the same --out is refused in one line while the first holds it; the first
+    finishes normally and the lock file is gone afterwards."""
+    out = tmp_path / "run.nc"
+    first = subprocess.Popen(FVK + ["simulate", *LONG, "--out", str(out)], stderr=subprocess.PIPE)
+    lock = tmp_path / ".run.nc.lock"
+    t0 = time.monotonic()
+    while not lock.exists() and time.monotonic() - t0 < 60:
+        time.sleep(0.01)
+    assert lock.exists()
+    one_line(fvk("simulate", *LONG, "--out", str(out)), 2, "--out", "another fvk process")
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    assert out.exists() and not lock.exists()
+
+
+# ---------------------------------------------------------------- a real full filesystem
+def _tmpfs(path, size):
+    os.makedirs(path, exist_ok=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], capture_output=True)
+    return r.returncode == 0
+
+
+needs_root = pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root (.ci/run is root)")
+
+
+@needs_root
+def test_real_full_disk_one_line(tmp_path):
+    """A 64 KiB tmpfs: netCDF4 reports the full disk only as 'NetCDF: HDF error'; fvk says 'no space left'
+    in one line, exit 5, and leaves no temporary file (with and without a checkpoint)."""
+    full = tmp_path / "full"
+    if not _tmpfs(full, "64k"):
+        pytest.skip("mount -t tmpfs failed here")
+    try:
+        run = ["simulate", "--K", "10", "--g", "0.1", "--dt", "2e-5", "--t-total", "0.02", "--t-burn", "0.002",
+               "--realisations", "1", "--seed", "1", "--quiet", "--out", str(full / "o.nc")]
+        one_line(fvk(*run, "--no-checkpoint"), 5, "no space left", "o.nc", "no checkpoint had been written")
+        assert os.listdir(full) == []
+        one_line(fvk(*run), 5, "no space left")
+        assert os.listdir(full) == []
+    finally:
+        subprocess.run(["umount", str(full)])
+
+
+@needs_root
+def test_real_full_disk_keeps_the_checkpoint(tmp_path):
+    """A checkpoint written elsewhere, copied onto a tmpfs with little room beyond it: the resumed run cannot
+    write its output, says so in one line with exit 5, and the checkpoint is unchanged; given room, the same
+    command resumes and finishes."""
+    import shutil
+
+    work = tmp_path / "work"
+    work.mkdir()
+    out = work / "o.nc"
+    args = ["simulate", *LONG, "--out"]
+    p = subprocess.Popen(FVK + args + [str(out)], stderr=subprocess.PIPE)
+    assert _handler_installed(p.pid)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=120) == 3
+    ck = str(out) + ".ckpt.h5"
+    size = os.path.getsize(ck)
+    full = tmp_path / "full"
+    if not _tmpfs(full, str(size + 48 * 1024)):
+        pytest.skip("mount -t tmpfs failed here")
+    try:
+        shutil.copy(ck, full / "o.nc.ckpt.h5")
+        before = (full / "o.nc.ckpt.h5").read_bytes()
+        one_line(fvk(*args, str(full / "o.nc")), 5, "no space left", "checkpoint", "is kept", errors_only=True)
+        assert (full / "o.nc.ckpt.h5").read_bytes() == before
+        assert sorted(os.listdir(full)) == ["o.nc.ckpt.h5"]
+        shutil.move(str(full / "o.nc.ckpt.h5"), ck)          # room again: the same command resumes
+        r = fvk(*args, str(out))
+        assert r.returncode == 0 and b"resumed from" in r.stderr, r.stderr
+        assert out.exists() and not os.path.exists(ck)
+    finally:
+        subprocess.run(["umount", str(full)])
