@@ -130,6 +130,31 @@ def test_sweep_killed_and_resumed(workdir):
     assert (res / "merged" / "S.nc").exists() and not list((res / "checkpoints").glob("*.h5"))
 
 
+def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
+    """A real SIGINT to snakemake alone (not its jobs) while a simulation runs: Snakemake waits for the job,
+    which writes its run file, and records it as incomplete; the same command again goes on (common.smk drops
+    the marker of a complete run file) instead of stopping with IncompleteFilesException."""
+    args = ["--cores", "1", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "seeds=1",
+            "g_values=[0.1]"]
+    res = workdir / "results" / "tiny"
+    p = subprocess.Popen([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory", str(workdir), *args],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env())
+    lock = res / "runs" / "g0.1" / ".seed0.nc.lock"
+    t0 = time.time()
+    while not lock.exists():                                    # the job is running: it holds its output's lock
+        assert p.poll() is None and time.time() - t0 < 120
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=300)
+    assert p.returncode != 0 and "Terminating processes on user request" in out, out[-2000:]
+    assert (res / "runs" / "g0.1" / "seed0.nc").exists()
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "IncompleteFiles" not in r.stdout + r.stderr
+    assert "kept as complete" in r.stderr
+    assert (res / "merged" / "S.nc").exists()
+
+
 def test_studies_target_dry_run(workdir):
     """`snakemake studies` plans the seven study files and the report, from config/studies.yaml."""
     r = smk(workdir, "-n", "--cores", "2", "studies")

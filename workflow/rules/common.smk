@@ -117,6 +117,28 @@ def simulate_options():
     return opts
 
 
+def _mark_complete(path):
+    """A run file that exists is complete (fvk writes it by an atomic rename), yet Snakemake marks it
+    incomplete when snakemake itself was interrupted while the job ran on to its end (Snakemake waits for
+    running local jobs, then records their outputs as incomplete): drop that marker, so the plain re-run
+    goes on instead of stopping with IncompleteFilesException.  The marker is Snakemake's record
+    .snakemake/incomplete/<urlsafe base64 of the path> (split into folders past the name limit); if
+    Snakemake changes that layout, nothing is found and its own message stands."""
+    import base64
+
+    b64 = base64.urlsafe_b64encode(path.encode()).decode()
+    top = os.path.join(".snakemake", "incomplete")
+    try:
+        limit = os.pathconf(top, "PC_NAME_MAX") if os.path.isdir(top) else 255
+    except OSError:
+        limit = 255
+    parts = [b64[i:i + limit - 1] for i in range(0, len(b64), limit - 1)]
+    marker = os.path.join(top, *(["@" + q for q in parts[:-1]] + parts[-1:]))
+    if os.path.isfile(marker):
+        os.unlink(marker)
+        print(f"fvk: {path} was finished by its job after snakemake stopped: kept as complete", file=sys.stderr)
+
+
 def _repair_runs():
     """In the main process: a run file that cannot be read is moved aside (and so re-made); a
     missing run file with the merged file present removes the merged file (derived, cheap), so
@@ -140,6 +162,8 @@ def _repair_runs():
             print(f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
                   file=sys.stderr)
             missing = True
+        else:
+            _mark_complete(path)
     merged = f"{RESULTS}/merged/S.nc"
     if missing and os.path.exists(merged):
         os.unlink(merged)
