@@ -96,3 +96,23 @@ def test_poisson_single_precision_close_to_double():
     d = run(RunConfig(**kw), progress=False, checkpoint=None)
     s = run(RunConfig(**kw, precision="single"), progress=False, checkpoint=None)
     np.testing.assert_allclose(s.S_poisson.values, d.S_poisson.values, rtol=1e-4)
+
+
+def test_poisson_xfit_unbiased_and_exact_in_the_linear_limit():
+    """fvk.sweep.analysis.poisson_xfit on synthetic per-seed data of the linear chain's structure: the chain
+    relaxes at Γ, c_n is set at the SCE rate Γ(1 + ε), so D = (S − A)/(1 + ε) + S b (b: what is not linear)
+    and A + D keeps S a ε/(1 + ε) of the amplitude fluctuation a; the SCE's S(0) is S/(1 + ε), so β from the
+    other seeds is ≈ 1 + ε and A + β D = S(1 + (1 + ε) b).  With a ~ 0.2, b ~ 0.01, ε = 0.3 the variance
+    falls 13 x against β = 1 (asserted > 4: the sample variances of 4000 seeds scatter by ~3 %), and the
+    mean over the 4000 seeds is within 4 s.e. of S (unbiased: β does not depend on the seed's own data)."""
+    from fvk.sweep.analysis import poisson_xfit
+
+    rng = np.random.default_rng(5)
+    N, S, eps = 4000, 2.0, 0.3
+    a, b = rng.normal(0, 0.2, N), rng.normal(0, 0.01, N)
+    A = S * (1 + a)
+    D = (S - A) / (1 + eps) + S * b
+    P = A + D
+    got = poisson_xfit(P[:, None], D[:, None], S / (1 + eps))[:, 0]
+    assert abs(got.mean() - S) < 4 * got.std() / np.sqrt(N)
+    assert P.var() / got.var() > 4, (P.var(), got.var())

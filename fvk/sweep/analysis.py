@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["fit_decay", "gamma_stat", "fit_C", "cv_optimal", "jackknife_error", "WINDOW_FLOOR", "MIN_POINTS",
+__all__ = ["fit_decay", "gamma_stat", "fit_C", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "WINDOW_FLOOR", "MIN_POINTS",
            "PAPER_WINDOW"]
 
 WINDOW_FLOOR = math.exp(-2.0)
@@ -93,6 +93,57 @@ def cv_optimal(plain, shadow, exact):
     reps = np.array([one(np.delete(P, k, axis=1), np.delete(Z, k, axis=1))[0] for k in range(N)]) if N > 2 \
         else np.full((N,) + est.shape, np.nan)
     return est, reps, beta
+
+
+def poisson_xfit(S_poisson, D, S_sce):
+    """Per-seed Poisson estimates of S(0) with the control's coefficient set from the *other* seeds' rate.
+
+    ``S_poisson``, ``D`` : (..., seed, k) per-seed S_poisson and its control D (c_n at the SCE rate);
+    ``S_sce`` : the shadow's exact S(0) = |n|²/(2Γ_SCE), broadcastable.  The best c_n is that of the chain's
+    own rate Γ_n, so the control is rescaled by β = S_(−s)/S_sce ≈ Γ_SCE/Γ_n with S_(−s) the mean S_poisson of
+    the other seeds: S_s = A_s + β_s D_s, A_s = S_poisson_s − D_s.  β_s depends on the other seeds alone and
+    E[D_s] = 0, so every S_s is unbiased; returns (..., seed, k).  The seed axis is -2 (at least 2 seeds).
+    """
+    P, D = np.asarray(S_poisson, float), np.asarray(D, float)
+    N = P.shape[-2]
+    others = (P.sum(axis=-2, keepdims=True) - P) / (N - 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        beta = others / np.asarray(S_sce, float)
+    beta = np.where(np.isfinite(beta), beta, 1.0)
+    return (P - D) + beta * D
+
+
+def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None):
+    """Per-seed lag estimates with the internal control tuned to the rate the *other* seeds measure.
+
+    ``S_plain``, ``S_cross`` : (..., seed, k, t) per-seed plain S(t) and X(t) = Re<ξ(t0) conj ζ(t0 + t)>;
+    ``S_poisson`` : (..., seed, k) per-seed Poisson S(0); ``t`` : (t,); ``rate_shadow`` : (..., k) or
+    broadcastable, the shadow's rate Γ_s; ``n2`` : |n|² (broadcastable to (..., k)).  With Γ = the other
+    seeds' static rate n²/(2 S_(−s)) (quasi-linearity makes it the decay rate to ~1 %), the estimate is
+
+        C(t) = S_plain(t) − β(t) (X(t) − e^{−Γ_s t} X(0)) + e^{−Γ t} (S_poisson − S_plain(0)),
+        β(t) = 2Γ_s/(Γ + Γ_s) · (1 − e^{−(Γ + Γ_s) t}) / (1 − e^{−2Γ_s t}),
+
+    β(t) being Cov/Var of the noise the simulation and the shadow integrate over (0, t) when their rates
+    are Γ and Γ_s (1 when Γ = Γ_s: the run files' S_internal).  Both controls have mean zero exactly and their
+    coefficients do not depend on the seed's own data, so every C is unbiased.  ``S0`` (default S_poisson)
+    replaces S_poisson in the last term, e.g. :func:`poisson_xfit`'s S(0), which C(0) then equals.
+    Returns (..., seed, k, t).
+    """
+    P, X, Pois = (np.asarray(a, float) for a in (S_plain, S_cross, S_poisson))
+    N = Pois.shape[-2]
+    others = (Pois.sum(axis=-2, keepdims=True) - Pois) / (N - 1)           # (..., seed, k)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        G = np.asarray(n2, float) / (2 * others)
+        Gs = np.broadcast_to(np.asarray(rate_shadow, float), G.shape)
+        G = np.where(np.isfinite(G) & (G > 0), G, Gs)
+        tt = np.asarray(t, float)
+        num = -np.expm1(-(G + Gs)[..., None] * tt)
+        den = -np.expm1(-2 * Gs[..., None] * tt)
+        beta = np.where(tt > 0, 2 * Gs[..., None] / (G + Gs)[..., None] * num / np.where(den > 0, den, 1.0), 1.0)
+        es, et = np.exp(-Gs[..., None] * tt), np.exp(-G[..., None] * tt)
+    target = Pois if S0 is None else np.asarray(S0, float)
+    return P - beta * (X - es * X[..., :1]) + et * (target - P[..., 0])[..., None]
 
 
 def jackknife_error(replicas):

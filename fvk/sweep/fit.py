@@ -63,6 +63,12 @@ def merge_runs(paths):
                              join="exact")
     m["n_modes"] = runs[0]["n_modes"]
     m["n_samples"] = runs[0]["n_samples"]
+    if "S_cross_mode" in runs[0] and len(seeds) >= 2:
+        m["S_xfit"] = (("g", "seed", "n", "t"), _xfit_shells(runs, gs, seeds, m["n"].values),
+                       {"units": "1", "long_name": "per-seed S(t) with both internal controls tuned to the other seeds' "
+                                                   "measured rate (fvk.sweep.analysis.poisson_xfit at t = 0, "
+                                                   "internal_xfit at t > 0), per mode, then shell-averaged",
+                        "comment": "unbiased: each seed's coefficients come from the other seeds alone"})
     for v in ["S", "S_mode"] + cv:          # the run files' own names and attributes
         m[v].attrs = dict(runs[0][v].attrs)
     m["wall_time_s"].attrs = {"long_name": "wall time of the stepping loop", "units": "s"}
@@ -81,6 +87,31 @@ def merge_runs(paths):
     m.attrs["runs"] = json.dumps([str(p) for p in paths])
     enc = encoding(m)
     return m, enc
+
+
+def _xfit_shells(runs, gs, seeds, radius):
+    """S_xfit (g, seed, n, t): per mode from each run's per-mode pieces with the other seeds' rates, then the
+    shell average over the lattice modes of each |n| (as the run files' S)."""
+    r0 = runs[0]
+    nx, ny = np.meshgrid(r0.nx.values, r0.ny.values, indexing="ij")
+    on = np.isfinite(r0.S_plain_mode.values[..., 0])
+    k2 = (nx**2 + ny**2)[on].astype(float)
+    shell = np.argmin(np.abs(np.sqrt(k2)[:, None] - radius[None, :]), axis=1)
+    W = np.zeros((len(radius), len(k2)))
+    W[shell, np.arange(len(k2))] = 1.0
+    W /= W.sum(axis=1, keepdims=True)
+    by = {(float(r.attrs["g"]), int(r.attrs["seed"])): r for r in runs}
+    out = np.full((len(gs), len(seeds), len(radius), r0.sizes["t"]), np.nan)
+    t = r0.t.values
+    for i, g in enumerate(gs):
+        rs = [by[(g, s)] for s in seeds]
+        get = lambda v: np.array([r[v].values[on] for r in rs])
+        P, C, X = get("S_plain_mode"), get("S_cross_mode"), get("S_shadow_exact_mode")
+        Pois, D = get("S_poisson_mode"), get("S_poisson_control_mode")
+        S0 = analysis.poisson_xfit(Pois, D, X[..., 0])
+        est = analysis.internal_xfit(P, C, Pois, t, r0.shadow_rate.values[on], k2, S0=S0)   # (seed, mode, t)
+        out[i] = np.einsum("sm,kmt->kst", W, est)
+    return out
 
 
 def fit_sweep(merged, theory: dict):
@@ -146,6 +177,15 @@ def fit_sweep(merged, theory: dict):
     )
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
+    if "S_xfit" in merged:
+        dyn_x, dyn_x_err, stat_x, stat_x_err = _rates(t, n, merged["S_xfit"].transpose("g", "seed", "n", "t").values)
+        for name, v, what in (("gamma_dyn_xfit", dyn_x, "gamma_dyn"), ("gamma_stat_xfit", stat_x, "gamma_stat")):
+            ds[name] = (("g", "n"), v, {**u, "long_name": f"{what} from S_xfit (internal controls at the other seeds' "
+                                                          "measured rate)"})
+        ds["gamma_dyn_xfit_err"] = (("g", "n"), dyn_x_err, {**u, "long_name": "seed-to-seed standard error of "
+                                                                             "gamma_dyn_xfit"})
+        ds["gamma_stat_xfit_err"] = (("g", "n"), stat_x_err, {**u, "long_name": "seed-to-seed standard error of "
+                                                                               "gamma_stat_xfit"})
     if "S_mode" in merged:
         _add_directional(ds, merged, theory, t)
     ds.attrs.update(provenance())

@@ -1,0 +1,127 @@
+"""Variance of the estimators of S(0) = Γ^stat and of Γ^dyn, measured on production run files.
+
+    python benchmarks/cv_production.py --runs 'results/paper_run/runs/g0.1/seed*.nc' [--save c.nc] [--out t.md]
+    python benchmarks/cv_production.py --from results/cv_production/g0.1.nc      # from the committed values
+
+Per mode and seed: S(0) from the plain, shadow (S_plain − S_shadow + exact) and Poisson estimators, and
+Γ^dyn (fvk.sweep.analysis.fit_decay on the per-mode S(t)) from the plain, shadow and internal ones.  For
+each shell the seed-to-seed variance is taken per mode (modes of one shell but different lattice
+directions have different means on the square lattice) and averaged over the shell's independent modes;
+the table gives plain / estimator ratios of these averages, per shell, for n <= n_max/4.  With N seeds and
+k independent modes in a shell a ratio carries ~k (N − 1) degrees of freedom: say which when quoting it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import sys
+
+import numpy as np
+import xarray as xr
+
+from fvk.sweep import analysis
+
+
+def load(paths):
+    runs = [xr.open_dataset(p) for p in sorted(paths)]
+    need = ("S_plain_mode", "S_shadow_mode", "S_shadow_exact_mode", "S_poisson_mode", "S_internal_mode")
+    for p, r in zip(paths, runs):
+        missing = [v for v in need if v not in r]
+        if missing:
+            raise SystemExit(f"{p}: no {', '.join(missing)} (a run without the internal control variates)")
+    return runs
+
+
+def poisson_xfit(Pois, D, S_sce):
+    """Per seed: A + β D with β = S_(−seed)/S_sce, the other seeds' mean Poisson S(0) over the shadow's exact one
+    (≈ Γ_SCE/Γ_true: c_n at the measured rate instead of the SCE one); β does not depend on the seed's own
+    data, so the estimate stays unbiased (fvk.sweep.analysis.poisson_xfit)."""
+    return analysis.poisson_xfit(Pois, D, S_sce)
+
+
+def measure(runs):
+    """The per-seed, per-mode values the table compares (a compact dataset: seed x mode)."""
+    r0 = runs[0]
+    nx, ny = np.meshgrid(r0.nx.values, r0.ny.values, indexing="ij")
+    one = ((ny > 0) | ((ny == 0) & (nx > 0))) & np.isfinite(r0.S_plain_mode.values[..., 0])
+    t = r0.t.values
+    get = lambda v: np.array([r[v].values[one] for r in runs])        # (seed, mode[, t])
+    P, Z, X, I = (get(v) for v in ("S_plain_mode", "S_shadow_mode", "S_shadow_exact_mode", "S_internal_mode"))
+    Pois, Dp, C = get("S_poisson_mode"), get("S_poisson_control_mode"), get("S_cross_mode")
+    k2 = (nx**2 + ny**2)[one].astype(float)
+    rate = r0.shadow_rate.values[one]
+    sh = P - Z + X
+    S0x = poisson_xfit(Pois, Dp, X[..., 0])
+    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": Pois, "S0_xfit": S0x,
+              "gamma_dyn_plain": analysis.fit_decay(t, P), "gamma_dyn_shadow": analysis.fit_decay(t, sh),
+              "gamma_dyn_internal": analysis.fit_decay(t, I),
+              "gamma_dyn_xfit": analysis.fit_decay(t, analysis.internal_xfit(P, C, Pois, t, rate, k2, S0=S0x))}
+    ds = xr.Dataset({k: (("seed", "mode"), v, {"units": "1"}) for k, v in values.items()},
+                    coords={"seed": [int(r.attrs["seed"]) for r in runs], "nx": ("mode", nx[one]),
+                            "ny": ("mode", ny[one])})
+    ds.attrs.update({k: r0.attrs[k] for k in ("K", "g", "integrator", "dt", "t_total", "realisations", "n_max")})
+    ds.attrs["title"] = "fvk benchmark: per-mode estimators of production runs (benchmarks/cv_production.py)"
+    return ds
+
+
+def table(ds, window=analysis.PAPER_WINDOW):
+    radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
+    n_max = float(ds.attrs["n_max"])
+    shells = np.unique(np.round(radius, 9))
+    rows = []
+    for n in shells[shells <= window * n_max + 1e-9]:
+        m = np.abs(radius - n) < 1e-6
+        var = lambda k: float(np.nanmean(np.nanvar(ds[k].values[:, m], axis=0, ddof=1)))
+        s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
+        rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), d("plain", "shadow"),
+                     d("plain", "internal"), d("plain", "xfit"), d("shadow", "internal"), d("shadow", "xfit")))
+    return rows
+
+
+def render(rows, ds):
+    a, N = ds.attrs, ds.sizes["seed"]
+    head = (f"K = {a['K']}, g = {a['g']}, {a['integrator']} dt = {a['dt']}, t_total = {a['t_total']}, "
+            f"{N} seeds x {a['realisations']} realisation(s); per-mode seed-to-seed variances averaged "
+            f"over each shell's independent modes (k of them: ~k x {N - 1} degrees of freedom)\n\n")
+    lines = ["| n | k | S(0) plain/shadow | S(0) plain/Poisson | S(0) plain/Poisson cross-fitted rate | "
+             "Γdyn plain/shadow | Γdyn plain/internal | Γdyn plain/internal cross-fitted | Γdyn shadow/internal | "
+             "Γdyn shadow/internal cross-fitted |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for n, k, *r in rows:
+        lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{v:.1f}" for v in r) + " |")
+    med = np.median(np.array([r[2:] for r in rows]), axis=0)
+    lines.append("| median | | " + " | ".join(f"{v:.1f}" for v in med) + " |")
+    return head + "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--runs", help="glob of run files of one g")
+    src.add_argument("--from", dest="compact", help="a compact file written by --save (committed ones: "
+                                                    "results/cv_production/)")
+    p.add_argument("--save", help="write the per-seed, per-mode values (compact NetCDF) here")
+    p.add_argument("--out", help="write the table (markdown) here as well")
+    args = p.parse_args(argv)
+    if args.runs:
+        paths = glob.glob(args.runs)
+        if len(paths) < 2:
+            raise SystemExit(f"--runs: {len(paths)} files match {args.runs!r}; need >= 2 seeds")
+        ds = measure(load(paths))
+        if args.save:
+            from fvk.io import encoding, write_dataset
+
+            write_dataset(ds, args.save, {k: {**v, "dtype": "float32"} for k, v in encoding(ds).items()})
+    else:
+        ds = xr.open_dataset(args.compact)
+    text = render(table(ds), ds)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
