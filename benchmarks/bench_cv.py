@@ -1,16 +1,18 @@
-"""Overhead of the SCE control variate (shadow OU process + its correlator columns) per step.
+"""Overhead of the control variates per step: the shadow OU process with its correlator columns, and the
+internal controls on top (the Poisson terms of S(0) and the cross correlator of the lag control).
 
-    python benchmarks/bench_cv.py [--K 20] [--R 1] [--steps 256] [--repeat 7]
+    python benchmarks/bench_cv.py [--K 20] [--R 1] [--steps 256] [--repeat 7] [--integrator etd2]
 
 Builds two ensembles of the same run (t_total = 10, so the multi-tau correlator has the levels of a
 production run), with --control-variate none and sce, and times them interleaved in this process
-(CPU time, median of the repeats).  Prints both and the ratio.
+(CPU time, median of the repeats).  Prints all three and the ratios.
 """
 
 import argparse
 
 
 from fvk import RunConfig
+from fvk.numerics.correlator import MultiTau
 from fvk.run.engine import Ensemble
 from fvk.studies.common import interleaved
 
@@ -22,18 +24,26 @@ def main():
     ap.add_argument("--dt", type=float, default=1e-6)
     ap.add_argument("--steps", type=int, default=256)
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--integrator", default="etd2")
     a = ap.parse_args()
     ens = {}
-    for cv in ("none", "sce"):
+    for name, cv in (("none", "none"), ("shadow", "sce"), ("shadow+internal", "sce")):
         cfg = RunConfig(K=a.K, g=0.1, dt=a.dt, t_total=10.0, t_burn=0.0, realisations=a.R, control_variate=cv,
-                        init="sce")
-        ens[cv] = Ensemble(cfg, range(a.R))
-        ens[cv].advance(a.steps)                      # warm-up
+                        init="sce", integrator=a.integrator)
+        e = Ensemble(cfg, range(a.R))
+        if name == "shadow":                          # the shadow alone: no Poisson terms, no cross sums
+            e.poisson = None
+            old = e.estimator
+            e.estimator = MultiTau(old.R, old.m, old.L, old.p)
+        ens[name] = e
+        e.advance(a.steps)                            # warm-up
     med = interleaved(ens, a.steps, a.repeat)
-    print(f"K = {a.K}, R = {a.R}: per realisation-step (CPU, median of {a.repeat} x {a.steps} steps)")
-    for cv in ens:
-        print(f"  control_variate = {cv:4s}: {med[cv] * 1e6:8.1f} us")
-    print(f"shadow overhead: {100 * (med['sce'] / med['none'] - 1):.1f} % of a step (ratio {med['sce'] / med['none']:.3f})")
+    print(f"K = {a.K}, R = {a.R}, {a.integrator}: per realisation-step (CPU, median of {a.repeat} x {a.steps} steps)")
+    for name in ens:
+        print(f"  {name:16s}: {med[name] * 1e6:8.1f} us")
+    print(f"shadow overhead: {100 * (med['shadow'] / med['none'] - 1):.1f} % of a plain step; internal controls on "
+          f"top: {100 * (med['shadow+internal'] / med['shadow'] - 1):.1f} % (all: ratio "
+          f"{med['shadow+internal'] / med['none']:.3f})")
 
 
 if __name__ == "__main__":

@@ -53,14 +53,15 @@ def measure(runs):
     rate = r0.shadow_rate.values[one]
     sh = P - Z + X
     S0x = poisson_xfit(Pois, Dp, X[..., 0])
-    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": Pois, "S0_xfit": S0x,
+    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": Pois, "S0_xfit": S0x, "S0_sce": X[..., 0],
               "gamma_dyn_plain": analysis.fit_decay(t, P), "gamma_dyn_shadow": analysis.fit_decay(t, sh),
               "gamma_dyn_internal": analysis.fit_decay(t, I),
               "gamma_dyn_xfit": analysis.fit_decay(t, analysis.internal_xfit(P, C, Pois, t, rate, k2, S0=S0x))}
     ds = xr.Dataset({k: (("seed", "mode"), v, {"units": "1"}) for k, v in values.items()},
                     coords={"seed": [int(r.attrs["seed"]) for r in runs], "nx": ("mode", nx[one]),
                             "ny": ("mode", ny[one])})
-    ds.attrs.update({k: r0.attrs[k] for k in ("K", "g", "integrator", "dt", "t_total", "realisations", "n_max")})
+    ds.attrs.update({k: r0.attrs[k] for k in ("K", "g", "integrator", "dt", "t_total", "t_burn", "realisations",
+                                              "n_max", "init")})
     ds.attrs["title"] = "fvk benchmark: per-mode estimators of production runs (benchmarks/cv_production.py)"
     return ds
 

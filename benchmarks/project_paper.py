@@ -1,27 +1,31 @@
-"""Error budget and wall time of the paper-scale sweep: the paper's own budget against a configuration.
+"""Error budget and wall time of the paper-scale sweep: the paper's own budget against a configuration,
+for Γ^stat and Γ^dyn, with variance constants measured on the paper's lattice itself.
 
-    python benchmarks/project_paper.py [--config config/paper.yaml] [--derive] [--cores 2]
+    python benchmarks/project_paper.py [--config config/paper.yaml] [--measured results/cv_production]
+                                       [--studies results/studies] [--cores 2] [--derive]
 
 Reference ("paper"): 10 seeds x 1e7 steps of eem at dt = 1e-6 per g, one realisation each, plain
-estimator, flat start.  The paper names no integrator and no burn-in: eem is the scheme our studies
-measured at its dt, and for the burn-in the reference takes, shell by shell, the best of
-t_burn = 0, 0.25, 0.5, 1, 2 out of the 10 time units (the reading most favourable to the paper).
-Biases enter with their measured central values for both configurations; the line "with +2σ bias"
-repeats the comparison with the configuration's bias raised by twice its measurement error.  For every shell n <= n_max/4 of K = 20 it prints the
-relative statistical error and the time-step (+ burn-in) bias of S(0) (= those of Γ^stat) for the
-reference and for ``--config``, from the studies' measured numbers (fvk/studies/budget.py says how):
+estimator, flat start — the integrator, the estimator and the burn-in are not stated in paper.tex: eem,
+plain and the most favourable burn-in of t_burn = 0, 0.25, 0.5, 1, 2 (shell by shell) are this
+project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
 
-* results/studies/control_variate.nc — variance constants v (plain and control variate) per shell;
-  at K = 20 its blocks are short, so for shells whose block is under 4 correlation times the K = 10
-  value at the same |n| is used, scaled by Γ_SCE(K=10)/Γ_SCE(K=20);
-* results/studies/error_vs_runtime.nc — time-step bias per shell and integrator (g = 0.1);
-* the start's deficit b0 per shell: 1 for a flat start; |S_SCE/S − 1| for the SCE-stationary start,
-  with S from the control-variate study (results/studies/burnin.nc shows the relaxation itself).
+* variance constants v (variance x measured time) of S(0) and of Γ^dyn, for the plain estimator (the
+  paper's) and for the configuration's (the cross-fitted internal controls of `fvk merge`'s S_xfit), from
+  real K = 20 production runs: ``--measured`` holds one compact file per g written by
+  ``benchmarks/cv_production.py --save`` (committed: results/cv_production/g*.nc).  The seed-to-seed
+  variance of each mode, averaged over the shell's independent modes and divided by their number k
+  (the shell average of k nearly independent modes), times the runs' measured time;
+* the start's deficit b0 = |S_SCE/S − 1| of the SCE-stationary start (1 for a flat sheet) from the same
+  runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias);
+* the time-step bias of S(0) per integrator and dt from the work-precision study
+  (``--studies``/error_vs_runtime.nc, g = 0.1, K = 20 ladder; committed compactly under results/studies/):
+  central values, and the line "with +2σ bias" with the configuration's bias raised by twice its error.
+  The study measures no Γ^dyn bias: Γ^dyn's budget is its statistical error alone (said in the output).
 
-The step costs (CPU s per realisation-step, with and without the shadow) are measured here, in
-this process.  ``--derive`` searches integrators, time steps and burn-ins for the cheapest
-configuration whose error is no larger than the reference's at every shell and prints it as YAML.
-The last line is ``projected wall time on N cores: X h`` for ``--config``.
+The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
+``--derive`` prints the shortest measured time per run for which the configuration's error is no larger
+than the paper's at every shell, for Γ^stat and Γ^dyn, with the conservative bias.  The last line is
+``projected wall time on N cores: X h`` for ``--config``.
 """
 
 import argparse
@@ -52,33 +56,44 @@ def shell_gamma(K, g):
     return np.asarray(lat.shells()[0]), lat.shell_average_centred(solve(lat, g).gamma)
 
 
-def variance_table(cv, g, n20, gam20):
-    """Relative variance constants v/S0² (plain, cv) per K = 20 shell, and where each came from."""
-    d20 = cv.sel(K=20, g=g)
-    d10 = cv.sel(K=10, g=g)
-    n10 = d10.n.values
-    _, gam10 = shell_gamma(10, g)
-    block20 = float(d20.block)
-    out = {"plain": np.full(len(n20), np.nan), "cv": np.full(len(n20), np.nan), "opt": np.full(len(n20), np.nan),
-           "b0": np.full(len(n20), np.nan), "source": []}
-    for s, n in enumerate(n20):
-        S0 = float(d20.S0.values[s])
-        if block20 * 2 * gam20[s] >= 4:
-            out["plain"][s] = float(d20.v_plain.values[s]) / S0**2
-            out["cv"][s] = float(d20.v_cv.values[s]) / S0**2
-            out["opt"][s] = out["plain"][s] / float(d20.f_opt.values[s])
-            out["b0"][s] = abs(float(d20.exact_S0.values[s]) / float(d20.S0_cv.values[s]) - 1)
-            out["source"].append("K=20")
-        else:
-            j = int(np.nanargmin(np.abs(n10 - n)))
-            scale = gam10[j] / gam20[s]
-            S10 = float(d10.S0.values[j])
-            out["plain"][s] = float(d10.v_plain.values[j]) / S10**2 * scale
-            out["cv"][s] = float(d10.v_cv.values[j]) / S10**2 * scale
-            out["opt"][s] = out["plain"][s] / float(d10.f_opt.values[j])
-            out["b0"][s] = abs(float(d10.exact_S0.values[j]) / float(d10.S0_cv.values[j]) - 1)
-            out["source"].append("K=10")
-    return out
+#: burn-ins tried by --derive (after the SCE-stationary start; the burn-in bias model is the plain
+#: estimator's, b0 e^{-2Γ t_burn}/(2Γ T): the Poisson controls remove the linear part of the start's deficit
+#: too, so this over-states the configuration's burn-in bias)
+BURNS = (0.1, 0.25, 0.5, 1.0)
+
+
+def evaluated_all(best, evaluated):
+    return [e for e in evaluated if e["feasible"]] or [{"t_burn": b, "t_meas": math.inf} for b in BURNS]
+
+
+def measured_constants(path, n_max):
+    """Per shell n <= n_max/4 of one g's compact production file: {quantity: (mean, v per estimator)}
+    with v = T_meas x (mean over the shell's modes of the seed-to-seed variance) / k; plus b0, rates."""
+    d = xr.open_dataset(path)
+    T = float(d.attrs["t_total"]) - float(d.attrs["t_burn"])
+    radius = np.sqrt(d.nx.values.astype(float) ** 2 + d.ny.values.astype(float) ** 2)
+    shells = np.unique(np.round(radius, 9))
+    shells = shells[shells <= n_max / 4 * (1 + 1e-12)]
+    out = {"n": shells, "k": [], "seeds": d.sizes["seed"], "T": T}
+    for q in ("S0", "gamma_dyn"):
+        for est in ("plain", "xfit"):
+            out[(q, est)] = []
+        out[(q, "mean")] = []
+    out["b0"], out["gamma"] = [], []
+    for n in shells:
+        m = np.abs(radius - n) < 1e-6
+        k = int(m.sum())
+        out["k"].append(k)
+        for q in ("S0", "gamma_dyn"):
+            mean = float(np.nanmean(d[f"{q}_xfit"].values[:, m]))
+            out[(q, "mean")].append(mean)
+            for est in ("plain", "xfit"):
+                var = float(np.nanmean(np.nanvar(d[f"{q}_{est}"].values[:, m], axis=0, ddof=1)))
+                out[(q, est)].append(T * var / k / mean**2)          # relative: (v / mean²)
+        S = float(np.nanmean(d["S0_xfit"].values[:, m]))
+        out["b0"].append(abs(float(np.nanmean(d["S0_sce"].values[:, m])) / S - 1))
+        out["gamma"].append(n**2 / (2 * S))
+    return {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in out.items()}
 
 
 def bias_table(err, integrator, dt, n20, conservative):
@@ -95,141 +110,100 @@ def bias_table(err, integrator, dt, n20, conservative):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default=os.path.join(ROOT, "config", "paper.yaml"))
-    ap.add_argument("--studies", default=STUDIES, help="folder with control_variate.nc, error_vs_runtime.nc, burnin.nc")
+    ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"),
+                    help="folder of benchmarks/cv_production.py --save files, one per g (g0.1.nc, ...)")
+    ap.add_argument("--studies", default=STUDIES, help="folder with error_vs_runtime.nc (time-step bias)")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
-    ap.add_argument("--derive", action="store_true", help="search for the cheapest configuration")
-    ap.add_argument("--beta", choices=["1", "optimal"], default="1",
-                    help="control-variate coefficient: 1 (per run, the run files' S) or optimal across seeds "
-                         "(fvk fit's *_optbeta fields)")
+    ap.add_argument("--derive", action="store_true", help="the shortest run that meets the paper's error")
     a = ap.parse_args()
-    with open(a.config) as fh:
-        p = yaml.safe_load(fh)
+    from fvk.run.config import ConfigError, read_yaml
+
     try:
-        cv = xr.open_dataset(os.path.join(a.studies, "control_variate.nc"))
+        p = read_yaml(a.config)
+    except ConfigError as e:
+        sys.exit(f"project_paper: {e}")
+    files = sorted(f for f in os.listdir(a.measured) if f.startswith("g") and f.endswith(".nc")) \
+        if os.path.isdir(a.measured) else []
+    if not files:
+        sys.exit(f"project_paper: no production measurements in {a.measured} (benchmarks/cv_production.py --save)")
+    err = None
+    try:
         err = xr.open_dataset(os.path.join(a.studies, "error_vs_runtime.nc"))
-    except OSError as e:
-        sys.exit(f"project_paper: {e}; run `python -m fvk.studies cv|error --out {a.studies}/...` first")
-    gs = [float(g) for g in cv.g.values]
-    n_seeds = len(p["g"]) * (p["seeds"] if isinstance(p["seeds"], int) else len(p["seeds"]))
-    runs = n_seeds
+    except (OSError, ValueError):
+        print(f"note: {a.studies}/error_vs_runtime.nc not found: time-step bias left out "
+              "(python -m fvk.studies error --out ...)")
     lat = Lattice(K)
-    n20_all = np.asarray(lat.shells()[0])
-    win = n20_all <= lat.n_max / 4 * (1 + 1e-12)
-    n20 = n20_all[win]
-
-    # step costs, measured here
-    costs = {}
-    for integ in ("eem", "etd2", "eem-sce"):
-        for cvk in ("none", "sce"):
-            for prec in ("double", "single"):
-                if prec == "single" and integ != "eem":
-                    continue
-                cfg = RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=integ, control_variate=cvk,
-                                precision=prec)
-                costs[(integ, cvk, prec)] = step_cost(cfg, a.steps, 5)
-    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process):")
-    for k, c in costs.items():
-        print(f"  {k[0]:8s} control_variate={k[1]:4s} {k[2]:6s}: {c * 1e6:7.1f}")
-
-    def b0_for(init, g, vt=None):
-        """Relative deficit of S(0) at the start: 1 for a flat sheet; for the SCE-stationary start
-        |S_SCE / S - 1| with S the control-variate estimate of the control-variate study (its
-        best-measured stationary value; the burn-in study's 16 realisations show the relaxation but
-        pin b0 down only to ~±20 %)."""
-        if init == "flat":
-            return np.ones(len(n20))
-        return vt["b0"][win]
-
-    cfg_over = {"integrator": p["integrator"], "dt": float(p["dt"]), "seeds": int(p["seeds"]),
-                "realisations": int(p["realisations"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
-                "t_burn": float(p["t_burn"]), "control_variate": RunConfig(control_variate=p.get("control_variate", "auto")).shadow,
-                "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
-    worst_ratio = worst2 = 0.0
-    derived = []
-    for g in gs:
-        n_, gam_all = shell_gamma(K, g)
-        gam = gam_all[win]
-        vt = variance_table(cv, g, n20_all, gam_all)
-        v_plain = vt["plain"][win]
-        # beta = 1 (the run files' S), or the optimal beta across N seeds: (1 - rho^2) inflated by the
-        # (N - 2)/(N - 3) of a regression coefficient estimated from N seeds
-        v_cv = vt["cv"][win] if a.beta == "1" else vt["opt"][win] * (int(p["seeds"]) - 2) / (int(p["seeds"]) - 3)
-        ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n20, conservative=False)
-        best = None
-        for tb in (0.0, 0.25, 0.5, 1.0, 2.0):
-            e3 = budget.errors(v_plain, 1.0, gam, ref_b, b0_for("flat", g), PAPER["seeds"], 1,
-                               PAPER["t_meas"] - tb, tb)
-            best = e3 if best is None else tuple(np.where(e3[2] < best[2], a, b) for a, b in zip(e3, best))
-        st_p, bi_p, tot_p = best
-        c = cfg_over
-        v = v_cv if c["control_variate"] != "none" else v_plain
-        bb = bias_table(err, c["integrator"], c["dt"], n20, conservative=False)
-        st_c, bi_c, tot_c = budget.errors(v, 1.0, gam, bb, b0_for(c["init"], g, vt), c["seeds"], c["realisations"],
-                                          c["t_meas"], c["t_burn"])
-        bb2 = bias_table(err, c["integrator"], c["dt"], n20, conservative=True)
-        tot_c2 = budget.errors(v, 1.0, gam, bb2, b0_for(c["init"], g, vt), c["seeds"], c["realisations"],
-                               c["t_meas"], c["t_burn"])[2]
-        worst2 = max(worst2, float(np.max(tot_c2 / tot_p)))
-        print(f"\ng = {g:g}: relative error of S(0) = Γstat per shell n <= n_max/4, in % "
-              f"(stat | bias incl. burn-in | total)")
-        print(f"{'n':>6s} {'v from':>6s} | {'paper stat':>10s} {'bias':>6s} {'total':>6s} | "
-              f"{'config stat':>11s} {'bias':>6s} {'total':>6s} | ratio")
-        for s in range(len(n20)):
-            r = tot_c[s] / tot_p[s]
-            print(f"{n20[s]:6.3f} {vt['source'][np.nonzero(win)[0][s]]:>6s} | {100 * st_p[s]:10.3f} "
-                  f"{100 * bi_p[s]:6.3f} {100 * tot_p[s]:6.3f} | {100 * st_c[s]:11.3f} {100 * bi_c[s]:6.3f} "
-                  f"{100 * tot_c[s]:6.3f} | {r:5.2f}")
-        worst_ratio = max(worst_ratio, float(np.max(tot_c / tot_p)))
-        if a.derive:
-            cands = []
-            for integ in ("eem", "etd2", "eem-sce"):
-                lim = min(predicted_dt_max(RunConfig(K=K, g=float(gg), integrator=integ)) for gg in p["g"])
-                for frac in (0.2, 0.3, 0.4, 0.5, 0.6, 0.7):
-                    dt = frac * lim
-                    for prec in ("double", "single") if integ == "eem" else ("double",):
-                        cands.append({"integrator": integ, "dt": dt, "precision": prec,
-                                      "v": v_cv, "bias": bias_table(err, integ, dt, n20, conservative=False),
-                                      "step_cost": costs[(integ, "sce", prec)]})
-            _, evaluated = budget.cheapest(tot_p, cands, 1.0, gam, b0_for("sce", g, vt), int(p["seeds"]), 1,
-                                           (0.1, 0.25, 0.5, 1.0), runs, a.cores)
-            derived.append(evaluated)
+    n_max = float(lat.n_max)
+    seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
+    runs = len(p["g"]) * seeds
+    c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
+         "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
+    cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"], control_variate="sce",
+                               precision=c["precision"]), a.steps, 5)
+    cost_paper = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator="eem", control_variate="none"),
+                           a.steps, 5)
+    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process): "
+          f"{c['integrator']} with the control variates {cost * 1e6:.1f}; eem plain (the paper's) {cost_paper * 1e6:.1f}")
+    worst = {"S0": 0.0, "gamma_dyn": 0.0}
+    worst2 = {"S0": 0.0, "gamma_dyn": 0.0}
+    need = {}
+    for f in files:
+        mc = measured_constants(os.path.join(a.measured, f), n_max)
+        g = float(xr.open_dataset(os.path.join(a.measured, f)).attrs["g"])
+        n = mc["n"]
+        zero = np.zeros(len(n))
+        if err is not None:
+            ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n, conservative=False)
+            cb = bias_table(err, c["integrator"], c["dt"], n, conservative=False)
+            cb2 = bias_table(err, c["integrator"], c["dt"], n, conservative=True)
+        else:
+            ref_b = cb = cb2 = zero
+        print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "
+              f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config")
+        for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn (statistical only)")):
+            is_s = q == "S0"
+            best = None
+            for tb in (0.0, 0.25, 0.5, 1.0, 2.0):
+                e3 = budget.errors(mc[(q, "plain")], 1.0, mc["gamma"], ref_b if is_s else zero,
+                                   np.ones(len(n)) if is_s else zero, PAPER["seeds"], 1, PAPER["t_meas"] - tb, tb)
+                best = e3 if best is None else tuple(np.where(e3[2] < best[2], x, y) for x, y in zip(e3, best))
+            st_p, bi_p, tot_p = best
+            b0 = (mc["b0"] if c["init"] != "flat" else np.ones(len(n))) if is_s else zero
+            st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], cb if is_s else zero, b0, seeds, 1,
+                                              c["t_meas"], c["t_burn"])
+            tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], cb2 if is_s else zero, b0, seeds, 1,
+                                   c["t_meas"], c["t_burn"])[2]
+            worst[q] = max(worst[q], float(np.max(tot_c / tot_p)))
+            worst2[q] = max(worst2[q], float(np.max(tot_c2 / tot_p)))
+            print(f"  {label}: variance gain of the estimator (plain/xfit, median over shells) "
+                  f"{np.median(mc[(q, 'plain')] / mc[(q, 'xfit')]):.1f}")
+            print(f"  {'n':>6s} {'k':>2s} | {'paper stat':>10s} {'bias':>6s} {'total':>6s} | {'config stat':>11s} "
+                  f"{'bias':>6s} {'total':>6s} | ratio")
+            for s_ in range(len(n)):
+                print(f"  {n[s_]:6.3f} {mc['k'][s_]:2d} | {100 * st_p[s_]:10.3f} {100 * bi_p[s_]:6.3f} "
+                      f"{100 * tot_p[s_]:6.3f} | {100 * st_c[s_]:11.3f} {100 * bi_c[s_]:6.3f} {100 * tot_c[s_]:6.3f} | "
+                      f"{tot_c[s_] / tot_p[s_]:5.2f}")
+            if a.derive:
+                best_c, _ = budget.cheapest(tot_p, [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
+                                                    "bias": cb2 if is_s else zero, "step_cost": cost}],
+                                            1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
+                for e in evaluated_all(best_c, _):
+                    need[e["t_burn"]] = max(need.get(e["t_burn"], 0.0), e["t_meas"])
+                print(f"  shortest measured time per run meeting the paper's {label} at every shell: "
+                      + ", ".join(f"{e['t_meas']:.3g} (t_burn {e['t_burn']:g})" for e in _))
+    for q, label in (("S0", "Γstat"), ("gamma_dyn", "Γdyn")):
+        print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
+              f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if q == "S0" else ""))
     if a.derive:
-        # one setting for every g: the measured time each candidate needs is the largest over g
-        # (g = 0.01 is taken as g = 0: the studies ran g = 0, 0.1, 1)
-        joint = {}
-        for evaluated in derived:
-            for e in evaluated:
-                key = (e["integrator"], e["precision"], e["dt"], e["t_burn"])
-                j = joint.setdefault(key, dict(e))
-                j["t_meas"] = max(j["t_meas"], e["t_meas"])
-        for j in joint.values():
-            j["hours"] = runs * (j["t_meas"] + j["t_burn"]) / j["dt"] * j["step_cost"] / a.cores / 3600
-        ok = sorted((j for j in joint.values() if math.isfinite(j["hours"])), key=lambda j: j["hours"])
-        print("\ncheapest settings for every g (control_variate: sce, init: sce; 10 seeds x 1 realisation):")
-        for j in ok[:6]:
-            print(f"  {j['integrator']:8s} {j['precision']:6s} dt = {j['dt']:.3g}  t_burn = {j['t_burn']:<5g} "
-                  f"t_meas = {j['t_meas']:.3g} per seed: {j['hours']:.2f} h on {a.cores} cores")
-        if ok:
-            b = ok[0]
-            print("\nsuggested config:")
-            print(yaml.safe_dump({"integrator": b["integrator"], "precision": b["precision"],
-                                  "dt": float(f"{b['dt']:.3g}"), "t_burn": b["t_burn"],
-                                  "t_total": float(f"{b['t_burn'] + b['t_meas']:.3g}"), "control_variate": "sce",
-                                  "init": "sce"}, sort_keys=False))
-    steps = (cfg_over["t_meas"] + cfg_over["t_burn"]) / cfg_over["dt"]
-    cost = costs.get((cfg_over["integrator"], "sce" if cfg_over["control_variate"] != "none" else "none",
-                      cfg_over["precision"]))
-    if cost is None:
-        cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=cfg_over["integrator"],
-                                   control_variate=cfg_over["control_variate"], precision=cfg_over["precision"]),
-                         a.steps, 5)
-    ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * costs[("eem", "none", "double")] / a.cores / 3600
-    print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g: {worst_ratio:.2f} "
-          f"(with +2σ bias: {worst2:.2f})")
+        tb, T = min(need.items(), key=lambda kv: kv[0] + kv[1])
+        hours = runs * (T + tb) / c["dt"] * cost / a.cores / 3600
+        print(f"derived ({c['integrator']}, dt = {c['dt']:g}, {seeds} seeds; Γstat and Γdyn at every shell and g, "
+              f"+2σ bias): t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
+    ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * cost_paper / a.cores / 3600
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
-    hours = runs * steps * cfg_over["realisations"] * cost / a.cores / 3600
-    print(f"projected wall time on {a.cores} cores: {hours:.2f} h")
+    steps = (c["t_meas"] + c["t_burn"]) / c["dt"]
+    print(f"projected wall time on {a.cores} cores: {runs * steps * cost / a.cores / 3600:.2f} h")
 
 
 if __name__ == "__main__":
