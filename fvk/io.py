@@ -428,8 +428,8 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     )
     extra = extra or {}
     if extra:
-        cv = (", control-variate estimate S_plain - cv_beta (S_shadow - S_shadow_exact) at t > 0 and the Poisson "
-              "estimate S_poisson at t = 0")
+        cv = (", internal control-variate estimate S_internal (dynamic runs; S_poisson at t = 0)" if "S_internal" in extra
+              else ", Poisson estimate S_poisson")
         ds["S"].attrs["long_name"] += cv
         ds["S_mode"].attrs["long_name"] += cv
         for name, long_name in CV_FIELDS.items():

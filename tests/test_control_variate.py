@@ -33,9 +33,11 @@ def test_linear_scene_bare_shadow_is_exact(integrator):
               integrator=integrator, control_variate="bare", init="bare")
     assert np.array_equal(ds.S_plain_mode.values, ds.S_shadow_mode.values, equal_nan=True)     # ρ = 1
     exact = ds.S_shadow_exact_mode.values
-    # t > 0: S = (S^ξ − S^ζ) + exact to the bit; t = 0 is the Poisson estimate, exact to round-off here
-    assert np.array_equal(ds.S_mode.values[..., 1:], exact[..., 1:], equal_nan=True)
-    np.testing.assert_allclose(ds.S_mode.values[..., 0], exact[..., 0], rtol=1e-12)
+    # (S^ξ − S^ζ) + exact to the bit; the run file's S (the internal controls: X = S^ξ here, and S_poisson
+    # exact) is e^{−Γt} S_poisson, exact to round-off
+    shadow_est = (ds.S_plain_mode.values - ds.S_shadow_mode.values) + exact
+    assert np.array_equal(shadow_est, exact, equal_nan=True)
+    np.testing.assert_allclose(ds.S_mode.values, exact, rtol=1e-12, atol=1e-14)      # S(0) ~ 0.05-1
     # while the plain estimate carries statistical error of a few per cent
     assert np.nanmax(np.abs(ds.S_plain_mode.values[..., 0] / exact[..., 0] - 1)) > 1e-3
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2

@@ -155,6 +155,18 @@ def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
     assert (res / "merged" / "S.nc").exists()
 
 
+def test_theory_gets_the_simulations_lattice(workdir):
+    """A disk sweep with n_max: the theory jobs are built on the same lattice (K, cutoff and n_max), so
+    `fvk fit` finds theory and runs alike (theory.smk once passed K and cutoff only)."""
+    cfg = workdir / "disk.yaml"
+    cfg.write_text((workdir / "config" / "tiny.yaml").read_text().replace("cutoff: square", "") +
+                   "\ncutoff: disk\nn_max: 3.5\n")
+    r = smk(workdir, "-n", "-p", "--cores", "1", "--configfile", str(cfg))
+    assert r.returncode == 0, r.stderr[-2000:]
+    theory = [ln for ln in r.stdout.splitlines() if "fvk.cli theory" in ln]
+    assert theory and all("--cutoff disk" in ln and "--n-max 3.5" in ln and "--K 4" in ln for ln in theory), theory
+
+
 def test_studies_target_dry_run(workdir):
     """`snakemake studies` plans the seven study files and the report, from config/studies.yaml."""
     r = smk(workdir, "-n", "--cores", "2", "studies")

@@ -334,6 +334,8 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             extra["S_cross"] = X
             # = S_plain - (X - e X(0)) + e (S_poisson - S_plain(0)): S_poisson at t = 0
             extra["S_internal"] = S_plain - (X - decay * X[:1]) + decay * (P_est[None] - S_plain[:1])
+            extra["S_internal"][0] = P_est          # the same to round-off; exactly S_poisson
+            S = extra["S_internal"]                 # the run's best estimate (K = 20: README, "Control variates")
     else:
         S = compact(S_sel)
     meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),

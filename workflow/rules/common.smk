@@ -139,6 +139,15 @@ def _mark_complete(path):
         print(f"fvk: {path} was finished by its job after snakemake stopped: kept as complete", file=sys.stderr)
 
 
+def theory_options():
+    """The theory's options: every field of ``fvk theory`` (fvk.cli.simulate.THEORY_OPTIONS) the config sets,
+    except g (per job), so the theory is built on the simulations' lattice (K, cutoff and n_max alike)."""
+    from fvk.cli.simulate import THEORY_OPTIONS
+
+    return " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in THEORY_OPTIONS
+                    if k != "g" and config.get(k) is not None)
+
+
 def _repair_runs():
     """In the main process: a run file that cannot be read is moved aside (and so re-made); a
     missing run file with the merged file present removes the merged file (derived, cheap), so

@@ -1,4 +1,4 @@
-# Lattice SCE theory at the simulation's K and cutoff, one file per g.
+# Lattice SCE theory on the simulation's lattice (every theory option the config sets), one file per g.
 
 
 rule theory:
@@ -8,12 +8,11 @@ rule theory:
         f"{RESULTS}/logs/theory/g{{g}}.log",
     params:
         fvk=FVK,
-        K=config["K"],
-        cutoff=config.get("cutoff", "square"),
+        options=theory_options(),
     resources:
         mem_mb=2000,
         runtime=10,
     conda:
         ENV
     shell:
-        "{params.fvk} theory --K {params.K} --g {wildcards.g} --cutoff {params.cutoff} --out {output} > {log} 2>&1"
+        "{params.fvk} theory {params.options} --g {wildcards.g} --out {output} > {log} 2>&1"
