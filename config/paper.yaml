@@ -25,3 +25,5 @@ cutoff: square
 sample_every: 1
 checkpoint_every: 300
 results: results/paper_run     # publish: fvk publish --results results/paper_run --out results/paper
+keep_runs: results/paper/runs  # every finished run kept as a slim run file (fvk slim, ~1.25 MB), committed: the
+                               # sweep goes on across sessions from what is committed (the merge reads these)

@@ -2,6 +2,7 @@
 the control-variate fields and the shell average."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -165,3 +166,37 @@ def test_shell_average_is_mode_count_weighted():
             sel = inside & (k2 == round(nn**2))
             assert counts[s] == sel.sum()
             assert got[s] == pytest.approx(full[sel].mean(), rel=1e-12)
+
+
+def test_slim_run_file_round_trip(tmp_path):
+    """fvk slim drops what can be re-made and casts to float32; fvk merge re-makes it: every per-mode field
+    the merge and fits use agrees with the full run file to float32 round-off (S_mode: by the run's own
+    formula), the merged shells too, and the slim file is smaller (0.5 x here, where shells dominate; 0.15 x
+    at K = 20: 1.25 of 8.2 MB)."""
+    import subprocess
+    import sys
+
+    from fvk.sweep.fit import expand_run, merge_runs
+
+    fvk = [sys.executable, "-m", "fvk.cli"]
+    base = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "1.0", "--t-burn", "0.1", "--realisations", "1",
+            "--control-variate", "sce", "--init", "sce", "--quiet"]
+    full, slim = [], []
+    for seed in (0, 1, 2):
+        f, s = tmp_path / f"full{seed}.nc", tmp_path / f"slim{seed}.nc"
+        assert subprocess.run(fvk + ["simulate", *base, "--seed", str(seed), "--out", str(f)]).returncode == 0
+        r = subprocess.run(fvk + ["slim", "--run", str(f), "--out", str(s)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        full.append(str(f))
+        slim.append(str(s))
+    a = xr.open_dataset(full[0]).load()
+    b = expand_run(xr.open_dataset(slim[0]).load())
+    for v in ("S_mode", "S_plain_mode", "S_cross_mode", "S_shadow_exact_mode", "S_poisson_mode", "S"):
+        scale = np.nanmax(np.abs(a[v].values))
+        assert np.array_equal(np.isnan(a[v].values), np.isnan(b[v].values)), v
+        assert np.nanmax(np.abs(a[v].values - b[v].values)) <= 1e-6 * scale, v
+    mf, _ = merge_runs(full)
+    ms, _ = merge_runs(slim)
+    for v in ("S", "S_plain", "S_xfit", "S_poisson"):
+        np.testing.assert_allclose(ms[v].values, mf[v].values, rtol=2e-6, atol=1e-7 * float(np.nanmax(mf[v])))
+    assert os.path.getsize(slim[0]) < 0.6 * os.path.getsize(full[0])

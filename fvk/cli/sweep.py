@@ -44,6 +44,19 @@ def cmd_merge(args):
     return _guard("merge", body)
 
 
+def cmd_slim(args):
+    from fvk.io import open_input, write_dataset
+    from fvk.sweep.fit import slim_run
+
+    def body():
+        _outputs({"--run": args.run}, {"--out": args.out})
+        with open_input(args.run, "--run", "run") as ds:
+            out, enc = slim_run(ds.load())
+        write_dataset(out, args.out, enc)
+        return 0
+    return _guard("slim", body)
+
+
 def check_theory_matches(merged, theory: dict, paths: dict) -> None:
     """Each theory file must be for the sweep's lattice: same K, cutoff and effective n_max."""
     K = int(merged.attrs["K"])
@@ -120,7 +133,7 @@ def _sweep_grid(cfg: dict):
 def cmd_status(args):
     """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
     from fvk.run.config import ConfigError, load_yaml_options
-    from fvk.sweep import run_paths
+    from fvk.sweep import kept_path, run_paths
 
     try:
         cfg = {}
@@ -139,7 +152,8 @@ def cmd_status(args):
         for s in seeds:
             name = f"g{g}/seed{s}"
             paths = run_paths(results, g, s)
-            if os.path.exists(paths["run"]):
+            keep = cfg.get("keep_runs")
+            if os.path.exists(paths["run"]) or (keep and os.path.exists(kept_path(keep, g, s))):
                 done.append(name)
                 continue
             ck, log = paths["checkpoint"], paths["log"]
@@ -235,7 +249,11 @@ def add_commands(sub):
     p.add_argument("--results", help="results folder (default: the config's)")
     p.add_argument("-v", "--verbose", action="store_true", help="also list the runs not started")
     p.set_defaults(func=cmd_status)
-    p = sub.add_parser("merge", help="merge per-run files into S(g, seed, n, t)")
+    p = sub.add_parser("slim", help="a run file without what can be re-made (~1/10 the size; fvk merge takes it)")
+    p.add_argument("--run", required=True, metavar="RUN.nc")
+    p.add_argument("--out", required=True, metavar="SLIM.nc")
+    p.set_defaults(func=cmd_slim)
+    p = sub.add_parser("merge", help="merge per-run files (full or slim) into S(g, seed, n, t)")
     p.add_argument("runs", nargs="+", metavar="RUN.nc")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_merge)

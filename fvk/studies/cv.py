@@ -75,7 +75,7 @@ def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progre
         lags, sums, counts = ens.estimator.arrange(lag, d, c, use)
         Sb = sums / counts[None, :, None]                            # (R, Q, 2m)
         plain.append(np.einsum("sm,rqm->rqs", W, Sb[..., :m]))
-        shadow.append(np.einsum("sm,rqm->rqs", W, Sb[..., m:]))
+        shadow.append(np.einsum("sm,rqm->rqs", W, Sb[..., m:2 * m]))     # (the cross sums follow)
     # samples: (R*B, Q, S)
     P = np.concatenate(plain, axis=0)
     Z = np.concatenate(shadow, axis=0)

@@ -12,12 +12,67 @@ from fvk.theory import sce
 from fvk.io import encoding, provenance
 from fvk.run.config import RunConfig
 
-__all__ = ["merge_runs", "fit_sweep"]
+__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run"]
 
 #: run attributes that may differ between the runs of a sweep
-PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config")
+PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim")
 #: shell-averaged fields of runs with a control variate, merged beside S (same names as in run files)
 CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact", "S_poisson", "S_poisson_control", "S_cross", "S_internal")
+
+
+#: per-mode fields a slim run file keeps (float32, the ny < 0 half, a copy of ny > 0, left out); the
+#: others are re-made from them by :func:`expand_run` (S_shadow_mode is not: its shells stay)
+SLIM_MODES = ("S_plain_mode", "S_cross_mode")
+#: per-mode fields dropped by :func:`slim_run` and re-made by :func:`expand_run`
+REMADE_MODES = ("S_mode", "S_internal_mode", "S_shadow_exact_mode")
+
+
+def slim_run(ds):
+    """The run file ``ds`` (with the internal controls) without what can be re-made: its shells and static
+    fields as they are, S_plain_mode and S_cross_mode in float32 on the ny >= 0 half (S is even in n),
+    S_shadow_mode dropped.  ~1/10 of the full file at K = 20: small enough to commit per run, so that a sweep
+    longer than one session accumulates from what is committed.  Returns (dataset, encoding)."""
+    from fvk.io import encoding
+
+    if "S_cross_mode" not in ds:
+        raise ValueError("only a run with the internal control variates (control_variate sce or bare, dynamic) "
+                         "can be slimmed")
+    out = ds.drop_vars([v for v in (*REMADE_MODES, "S_shadow_mode") if v in ds])
+    half = out["ny"] >= 0
+    for v in SLIM_MODES:
+        out[v] = out[v].where(half)
+    out.attrs = {**ds.attrs, "slim": 1}
+    enc = encoding(out)
+    for v in SLIM_MODES + tuple(x for x in out.data_vars if x.startswith("S") and "nx" not in out[x].dims):
+        enc[v] = {**enc[v], "dtype": "float32"}
+    return out, enc
+
+
+def expand_run(ds):
+    """A slim run file with the per-mode fields the merge and fits use re-made: the ny < 0 half by
+    S_{−n} = S_n; S_shadow_exact_mode = |n|²/(2Γ) e^{−Γt} from shadow_rate; S_mode = S_internal_mode by the
+    run's own formula (fvk.run.driver; S_poisson at t = 0).  A full run file is returned unchanged."""
+    if not int(ds.attrs.get("slim", 0)):
+        return ds
+    ds = ds.copy()
+    for v in SLIM_MODES:
+        a = ds[v].values.astype(float)
+        flip = a[::-1, ::-1]                       # (nx, ny) -> (-nx, -ny) on the centred grid
+        ds[v] = (ds[v].dims, np.where(np.isnan(a), flip, a), ds[v].attrs)
+    t = ds.t.values
+    rate = ds.shadow_rate.values
+    k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exact = (k2 / (2 * rate))[..., None] * np.exp(-rate[..., None] * t)
+    P, X = ds["S_plain_mode"].values, ds["S_cross_mode"].values
+    decay = np.exp(-rate[..., None] * t)
+    S = P - (X - decay * X[..., :1]) + decay * (ds["S_poisson_mode"].values - P[..., 0])[..., None]
+    S[..., 0] = ds["S_poisson_mode"].values
+    dims = ds["S_plain_mode"].dims
+    ds["S_shadow_exact_mode"] = (dims, exact, {"units": "1", "long_name": "per-mode exact S of the shadow (re-made)"})
+    ds["S_mode"] = (dims, S, {"units": "1", "long_name": "per-mode S_internal (re-made from the slim run file)"})
+    ds["S_internal_mode"] = ds["S_mode"]
+    return ds
 
 
 def merge_runs(paths):
@@ -35,7 +90,7 @@ def merge_runs(paths):
     runs = []
     for p in paths:
         with open_input(p, "RUN.nc", "run") as ds:
-            runs.append(ds.load())
+            runs.append(expand_run(ds.load()))
     ref = {k: v for k, v in runs[0].attrs.items() if k not in PER_RUN}
     for p, ds in zip(paths, runs):
         a = {k: v for k, v in ds.attrs.items() if k not in PER_RUN}

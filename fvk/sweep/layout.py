@@ -1,6 +1,6 @@
 """Where a sweep keeps its files (one source for the Snakemake rules and ``fvk status``)."""
 
-__all__ = ["g_name", "run_paths"]
+__all__ = ["g_name", "run_paths", "kept_path"]
 
 
 def g_name(g) -> str:
@@ -14,3 +14,8 @@ def run_paths(results: str, g: str, seed) -> dict:
     return {"run": f"{results}/runs/g{g}/seed{seed}.nc",
             "checkpoint": f"{results}/checkpoints/g{g}_seed{seed}.h5",
             "log": f"{results}/logs/simulate/g{g}_seed{seed}.log"}
+
+
+def kept_path(keep: str, g: str, seed) -> str:
+    """Where a sweep with ``keep_runs: KEEP`` keeps a run as a slim run file (fvk slim)."""
+    return f"{keep}/g{g}/seed{seed}.nc"

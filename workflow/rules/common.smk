@@ -13,7 +13,7 @@ ENV = "../envs/fvk.yaml"
 sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import ConfigError, RunConfig, numeric_strings, read_yaml  # noqa: E402
-from fvk.sweep import g_name, run_paths  # noqa: E402
+from fvk.sweep import g_name, kept_path, run_paths  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
@@ -55,7 +55,7 @@ wildcard_constraints:
 
 
 #: sweep keys that are not options of one run
-SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config")
+SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config", "keep_runs")
 #: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
 SIM_KEYS = [f for f in RunConfig.declared() if f not in ("g", "seed") and f in config]
 
@@ -94,8 +94,19 @@ def run_file(g, seed):
     return run_paths(RESULTS, g, seed)["run"]
 
 
+#: keep_runs: a folder (e.g. results/paper/runs, committed) where every run is kept as a slim run file
+#: (fvk slim: ~1/10 of the run file); the merge then reads those, so a sweep longer than one session goes
+#: on from what is committed (the full run files are intermediates)
+KEEP = config.get("keep_runs")
+
+
+def kept_file(g, seed):
+    return kept_path(KEEP, g, seed)
+
+
 def all_runs():
-    return [run_file(g, s) for g in G for s in SEEDS]
+    """What the merge reads: the kept slim runs with keep_runs, else the run files."""
+    return [kept_file(g, s) if KEEP else run_file(g, s) for g in G for s in SEEDS]
 
 
 from fvk.sweep.plots import FIGURES  # noqa: E402  (the one list of figures)
@@ -133,7 +144,7 @@ def _mark_complete(path):
     except OSError:
         limit = 255
     parts = [b64[i:i + limit - 1] for i in range(0, len(b64), limit - 1)]
-    marker = os.path.join(top, *(["@" + q for q in parts[:-1]] + parts[-1:]))
+    marker = os.path.join(top, *[f"@{q}" for q in parts[:-1]], parts[-1])
     if os.path.isfile(marker):
         os.unlink(marker)
         print(f"fvk: {path} was finished by its job after snakemake stopped: kept as complete", file=sys.stderr)
@@ -148,31 +159,37 @@ def theory_options():
                     if k != "g" and config.get(k) is not None)
 
 
+def _readable_run(path):
+    try:
+        import netCDF4
+
+        with netCDF4.Dataset(path) as nc:
+            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
+    except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
+        return False
+
+
 def _repair_runs():
-    """In the main process: a run file that cannot be read is moved aside (and so re-made); a
-    missing run file with the merged file present removes the merged file (derived, cheap), so
+    """In the main process: a run file (or kept slim run) that cannot be read is moved aside (and so
+    re-made); a missing one with the merged file present removes the merged file (derived, cheap), so
     that Snakemake re-makes the run instead of keeping the stale merge."""
     if not workflow.is_main_process:
         return
     missing = False
-    for path in all_runs():
-        if not os.path.exists(path):
-            missing = True
-            continue
-        try:
-            import netCDF4
-
-            with netCDF4.Dataset(path) as nc:
-                ok = "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
-        except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
-            ok = False
-        if not ok:
-            os.replace(path, f"{path}.corrupt")
-            print(f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
-                  file=sys.stderr)
-            missing = True
-        else:
-            _mark_complete(path)
+    for g in G:
+        for s in SEEDS:
+            full = run_file(g, s)
+            for path in (kept_file(g, s), full) if KEEP else (full,):
+                if not os.path.exists(path):
+                    continue
+                if not _readable_run(path):
+                    os.replace(path, f"{path}.corrupt")
+                    print(f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
+                          file=sys.stderr)
+                elif path == full:
+                    _mark_complete(path)
+            if not os.path.exists(kept_file(g, s) if KEEP else full):
+                missing = True
     merged = f"{RESULTS}/merged/S.nc"
     if missing and os.path.exists(merged):
         os.unlink(merged)

@@ -29,3 +29,22 @@ rule simulate:
         "{params.fvk} simulate {params.options} --g {wildcards.g} --seed {wildcards.seed} "
         "--checkpoint {params.checkpoint} --checkpoint-every {params.every} --progress-every 30 "
         "--out {output.run} > {log} 2>&1"
+
+
+rule slim:
+    """A run kept as a slim run file under keep_runs (committed for the paper's sweep)."""
+    input:
+        run_paths(RESULTS, "{g}", "{seed}")["run"],
+    output:
+        kept_path(str(KEEP), "{g}", "{seed}"),
+    log:
+        f"{RESULTS}/logs/slim/g{{g}}_seed{{seed}}.log",
+    params:
+        fvk=FVK,
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    conda:
+        ENV
+    shell:
+        "{params.fvk} slim --run {input} --out {output} > {log} 2>&1"

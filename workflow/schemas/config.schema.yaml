@@ -40,5 +40,6 @@ properties:
   precision: {type: string, enum: [double, single], description: "float64 (default) or float32 state and FFTs"}
   checkpoint_every: {type: number, exclusiveMinimum: 0, description: wall seconds between checkpoints of a simulate job}
   results: {type: string, description: output directory}
+  keep_runs: {type: [string, "null"], description: "folder where each run is kept as a slim run file (fvk slim) that the merge reads; commit it to carry a sweep over sessions"}
   studies_config: {type: string, description: parameters of the studies target (default config/studies.yaml)}
 required: [g, seeds, K, dt, t_total, t_burn, realisations, ranks]
