@@ -91,8 +91,9 @@ def render(rows, ds):
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for n, k, *r in rows:
         lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{v:.1f}" for v in r) + " |")
-    med = np.median(np.array([r[2:] for r in rows]), axis=0)
-    lines.append("| median | | " + " | ".join(f"{v:.1f}" for v in med) + " |")
+    arr = np.array([r[2:] for r in rows])
+    lines.append("| median | | " + " | ".join(f"{v:.1f}" for v in np.median(arr, axis=0)) + " |")
+    lines.append("| min–max | | " + " | ".join(f"{lo:.1f}–{hi:.0f}" for lo, hi in zip(arr.min(0), arr.max(0))) + " |")
     return head + "\n".join(lines) + "\n"
 
 

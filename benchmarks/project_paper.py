@@ -35,13 +35,10 @@ import sys
 
 import numpy as np
 import xarray as xr
-import yaml
 
 from fvk import RunConfig
 from fvk.studies import budget
-from fvk.run.engine import predicted_dt_max
 from fvk.numerics.lattice import Lattice
-from fvk.theory.sce import solve
 from fvk.studies.common import step_cost
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -49,11 +46,6 @@ STUDIES = os.path.join(ROOT, "results", "studies")
 K = 20
 PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_meas": 10.0, "t_burn": 0.0,
          "control_variate": "none", "init": "flat"}
-
-
-def shell_gamma(K, g):
-    lat = Lattice(K)
-    return np.asarray(lat.shells()[0]), lat.shell_average_centred(solve(lat, g).gamma)
 
 
 #: burn-ins tried by --derive (after the SCE-stationary start; the burn-in bias model is the plain

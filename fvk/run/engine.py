@@ -105,7 +105,10 @@ def predicted_dt_max(cfg: RunConfig) -> float:
         return math.inf
     lat = lattice_of(cfg)
     gam = sce.solve_compact(lat, cfg.g)
-    rate = float(np.max(np.where(lat.mask, np.abs(gam - cfg.g * lat.k2.astype(float) ** 2), 0.0)))
+    bare = cfg.g * lat.k2.astype(float) ** 2
+    diff = np.abs(gam - bare)
+    diff = np.where(diff <= 1e-9 * bare, 0.0, diff)        # round-off of Γ ≈ g|n|^4 at huge g is no rate
+    rate = float(np.max(np.where(lat.mask, diff, 0.0)))
     return scheme.stability / max(rate, 1e-300)
 
 
