@@ -189,7 +189,7 @@ def cmd_status(args):
 
 def cmd_publish(args):
     """The compact outputs of a finished sweep: fits, shell-averaged S (no per-mode field), figures,
-    summary and a README with the wall times, into ``--out`` (for committing; < 10 MB at K = 20)."""
+    summary and a README with the wall times, into ``--out`` (for committing: every file under the 5 MB limit at K = 20 with 4 seeds)."""
     import shutil
 
     from fvk.io import encoding, open_input, write_dataset, write_text

@@ -6,7 +6,7 @@ Each realisation r draws from ``Generator(PCG64(SeedSequence(seed, spawn_key=(r,
 so its trajectory depends only on (seed, r), never on how realisations are grouped into
 batches or spread over MPI ranks.  Draws are made ``chunk`` steps at a time (one Python
 call per realisation per chunk, none per step); a stream consumed in chunks gives the
-same numbers as one consumed step by step (tests/test_noise.py).
+same numbers as one consumed step by step (tests/test_integrators.py::test_noise_chunking_invariant).
 
 This module returns *standard* complex normals Z (E|Z|² = 1, Hermitian on the ny = 0
 column, zero at the origin); integrators scale them by the per-mode amplitude.

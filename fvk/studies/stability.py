@@ -26,7 +26,7 @@ def stability_case(K, g, integrator, dt, steps, seed=0, workdir=None):
     """Run one case through fvk.run.run with an output file.
 
     Returns (outcome, message): "stable" (output written, finite), "diverged" (the message; no
-    output written).  Raises AssertionError on a corrupt outcome (NaN written, or a torn file).
+    output written).  Raises RuntimeError on a corrupt outcome (NaN written, files left behind, no output).
     """
     from fvk.run.driver import run
 
