@@ -216,6 +216,10 @@ class StaticAccumulator:
         self.n = int(st["n"])
 
 
+#: weights of the products |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² in Poisson.push_stacked's term
+_WEIGHTS = np.array([1.0, -1.0, -2.0, 1.0])
+
+
 class Poisson:
     """Poisson-equation (internal) control variate of S_n(0) = E|ξ_n|².
 
@@ -240,23 +244,37 @@ class Poisson:
         self.sigma2 = np.asarray(sigma2, float)    # (m,)
         m = self.c.shape[0]
         self.A = np.zeros((R, m))
-        self.D = np.zeros((R, m))
+        self.D = np.zeros((R, m))          # without the constant c σ² per sample (result() adds n c σ²)
         self.n = 0
+        self._P = self._Q = None
 
     def push(self, x0, x1, B, sz) -> None:
         """One sampled step: ξ_k ``x0``, ξ_{k+1} ``x1``, noise-free part ``B``, this step's noise σZ ``sz``
         (complex (R, m), float64 precision)."""
-        a0 = x0.real**2 + x0.imag**2
-        term = x1.real**2 + x1.imag**2 - a0
-        term -= 2 * (B.real * sz.real + B.imag * sz.imag)
-        term -= sz.real**2 + sz.imag**2 - self.sigma2
-        self.A += a0
-        self.D += self.c * term
+        V = np.stack([x1, x0, B + sz, sz])
+        self.push_stacked(V)
+
+    def push_stacked(self, V) -> None:
+        """The same from one complex array V (4, R, m) = [ξ_{k+1}, ξ_k, a, σZ] with a = B + σZ the array
+        whose noise is σZ (the engine fills it in place): |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² from
+        one product, then the term |ξ_{k+1}|² − |ξ_k|² − 2Re(conj(a) σZ) + |σZ|² (+ σ², added in
+        :meth:`result`: it is the same every sample) = the bracket above with B = a − σZ."""
+        if self._P is None or self._P.shape[:3] != V.shape:
+            self._P = np.empty(V.shape + (2,))
+            self._Q = np.empty(V.shape)
+        Vr = V.view(np.float64).reshape(V.shape + (2,))
+        np.multiply(Vr[:2], Vr[:2], out=self._P[:2])            # |ξ_{k+1}|², |ξ_k|² (re², im²)
+        np.multiply(Vr[2:], Vr[3], out=self._P[2:])             # conj(a) σZ, |σZ|² (re·re, im·im)
+        np.add(self._P[..., 0], self._P[..., 1], out=self._Q)
+        term = (_WEIGHTS @ self._Q.reshape(4, -1)).reshape(self.D.shape)
+        term *= self.c
+        self.D += term
+        self.A += self._Q[1]
         self.n += 1
 
     def result(self):
         """(A sums (R, m), D sums (R, m), samples n)."""
-        return self.A, self.D, self.n
+        return self.A, self.D + self.n * (self.c * self.sigma2), self.n
 
     def get_state(self) -> dict:
         return {"poisson_A": self.A, "poisson_D": self.D, "poisson_n": np.int64(self.n)}

@@ -212,8 +212,9 @@ class Ensemble:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
             sig = self.stepper.sigma.astype(np.float64)[self.sel]
             self.poisson = Poisson(R, c, sig**2)
-            self._p = {k: np.empty((R, self.m), np.complex128) for k in ("x0", "x1", "a", "sz")}
-            self._sz = np.empty_like(self.xi)
+            #: [ξ_{k+1}, ξ_k, a, σZ] on the independent modes, complex128 (Poisson.push_stacked)
+            self._pv = np.empty((4, R, self.m), np.complex128)
+            self._psig = self.stepper.sigma[self.sel]          # the state's precision, as the step uses it
 
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
@@ -245,14 +246,17 @@ class Ensemble:
             out[...] = a.reshape(self.R, -1)[:, self._sel_idx]
 
     def _poisson_push(self, normals):
-        """After the step from the sampled state ``_p["x0"]``: its Poisson-estimator term."""
-        st, p = self.stepper, self._p
-        np.multiply(normals, st.sigma, out=self._sz)   # the step's own σZ (same operation, same values)
-        self._take(self._sz, p["sz"])
-        self._take(self.xi, p["x1"])
-        self._take(self.scheme.predictor(st, self.xi), p["a"])
-        np.subtract(p["a"], p["sz"], out=p["a"])       # B_k: the noise-free part of the step
-        self.poisson.push(p["x0"], p["x1"], p["a"], p["sz"])
+        """After the step from the sampled state ``_pv[1]``: its Poisson-estimator term."""
+        V = self._pv
+        self._take(self.xi, V[0])
+        self._take(self.scheme.predictor(self.stepper, self.xi), V[2])
+        # the step's own σZ on these modes: the same product in the same precision as the step's
+        np.take(normals.reshape(self.R, -1), self._sel_idx, axis=1, out=V[3])
+        if self._psig.dtype == np.float64:
+            np.multiply(V[3], self._psig, out=V[3])
+        else:
+            V[3] = (V[3] * self._psig).astype(self.xi.dtype)
+        self.poisson.push_stacked(V)
 
     def _maybe_sample(self):
         cfg = self.cfg
@@ -279,7 +283,7 @@ class Ensemble:
                 normals = noise.next()
                 track = self.poisson is not None and self._sampling(self.step)
                 if track:
-                    self._take(xi, self._p["x0"])
+                    self._take(xi, self._pv[1])
                 scheme.step(st, xi, normals)
                 if track:
                     self._poisson_push(normals)
