@@ -200,3 +200,10 @@ def test_slim_run_file_round_trip(tmp_path):
     for v in ("S", "S_plain", "S_xfit", "S_poisson"):
         np.testing.assert_allclose(ms[v].values, mf[v].values, rtol=2e-6, atol=1e-7 * float(np.nanmax(mf[v])))
     assert os.path.getsize(slim[0]) < 0.6 * os.path.getsize(full[0])
+    # a plain run (no control variate) keeps S_mode itself
+    f, sl = tmp_path / "plain.nc", tmp_path / "plain_slim.nc"
+    plain = [a for a in base if a not in ("--control-variate", "sce", "--init")]
+    assert subprocess.run(fvk + ["simulate", *plain, "--control-variate", "none", "--out", str(f)]).returncode == 0
+    assert subprocess.run(fvk + ["slim", "--run", str(f), "--out", str(sl)]).returncode == 0
+    a, b = xr.open_dataset(f).load(), expand_run(xr.open_dataset(sl).load())
+    assert np.nanmax(np.abs(a.S_mode.values - b.S_mode.values)) <= 1e-6 * np.nanmax(a.S_mode.values)

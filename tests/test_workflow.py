@@ -155,6 +155,30 @@ def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
     assert (res / "merged" / "S.nc").exists()
 
 
+def test_kept_runs_carry_a_sweep_over_a_fresh_checkout(workdir):
+    """keep_runs: every run is kept as a slim run file that the merge reads; with the run files, checkpoints and
+    Snakemake's records gone (a fresh checkout of what was committed), the same command re-makes no
+    simulation and gives the same merged S to float32 round-off."""
+    args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=2", "g_values=[0.1]",
+            "keep_runs=kept"]
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    res = workdir / "results" / "tiny"
+    kept = sorted((workdir / "kept").rglob("*.nc"))
+    assert len(kept) == 2
+    before = xr.open_dataset(res / "merged" / "S.nc").load()
+    shutil.rmtree(res)
+    shutil.rmtree(workdir / ".snakemake")
+    r = smk(workdir, *args)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "rule simulate" not in r.stdout + r.stderr and not (res / "runs").exists()
+    after = xr.open_dataset(res / "merged" / "S.nc")
+    np.testing.assert_allclose(after["S"].values, before["S"].values, rtol=1e-6, atol=1e-7)
+    s = subprocess.run([sys.executable, "-m", "fvk.cli", "status", "--configfile", "config/tiny.yaml"],
+                       cwd=workdir, capture_output=True, text=True, env=env())
+    assert s.returncode == 0
+
+
 def test_theory_gets_the_simulations_lattice(workdir):
     """A disk sweep with n_max: the theory jobs are built on the same lattice (K, cutoff and n_max), so
     `fvk fit` finds theory and runs alike (theory.smk once passed K and cutoff only)."""

@@ -28,22 +28,21 @@ REMADE_MODES = ("S_mode", "S_internal_mode", "S_shadow_exact_mode")
 
 
 def slim_run(ds):
-    """The run file ``ds`` (with the internal controls) without what can be re-made: its shells and static
-    fields as they are, S_plain_mode and S_cross_mode in float32 on the ny >= 0 half (S is even in n),
-    S_shadow_mode dropped.  ~1/10 of the full file at K = 20: small enough to commit per run, so that a sweep
+    """The run file ``ds`` without what can be re-made: its shells and static fields as they are; with the
+    internal controls S_plain_mode and S_cross_mode in float32 on the ny >= 0 half (S is even in n) and the
+    other per-mode fields dropped (S_shadow_mode included); without them S_mode alone, the same way.  ~1/10 of the full file at K = 20: small enough to commit per run, so that a sweep
     longer than one session accumulates from what is committed.  Returns (dataset, encoding)."""
     from fvk.io import encoding
 
-    if "S_cross_mode" not in ds:
-        raise ValueError("only a run with the internal control variates (control_variate sce or bare, dynamic) "
-                         "can be slimmed")
-    out = ds.drop_vars([v for v in (*REMADE_MODES, "S_shadow_mode") if v in ds])
+    internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
+    keep = SLIM_MODES if internal else ("S_mode",)
+    out = ds.drop_vars([v for v in (*REMADE_MODES, "S_shadow_mode") if v in ds and v not in keep])
     half = out["ny"] >= 0
-    for v in SLIM_MODES:
+    for v in keep:
         out[v] = out[v].where(half)
     out.attrs = {**ds.attrs, "slim": 1}
     enc = encoding(out)
-    for v in SLIM_MODES + tuple(x for x in out.data_vars if x.startswith("S") and "nx" not in out[x].dims):
+    for v in keep + tuple(x for x in out.data_vars if x.startswith("S") and "nx" not in out[x].dims):
         enc[v] = {**enc[v], "dtype": "float32"}
     return out, enc
 
@@ -55,10 +54,12 @@ def expand_run(ds):
     if not int(ds.attrs.get("slim", 0)):
         return ds
     ds = ds.copy()
-    for v in SLIM_MODES:
+    for v in (SLIM_MODES if "S_cross_mode" in ds else ("S_mode",)):
         a = ds[v].values.astype(float)
         flip = a[::-1, ::-1]                       # (nx, ny) -> (-nx, -ny) on the centred grid
         ds[v] = (ds[v].dims, np.where(np.isnan(a), flip, a), ds[v].attrs)
+    if "S_cross_mode" not in ds:
+        return ds
     t = ds.t.values
     rate = ds.shadow_rate.values
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
