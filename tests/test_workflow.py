@@ -239,26 +239,6 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
         assert all(w in r.stdout + r.stderr for w in words), r.stderr[-1500:]
 
 
-def test_every_run_option_is_in_the_schema():
-    """One declared source: each RunConfig field (but g, seed, given per job) has a schema entry with
-    the declared type and choices (a choice added to RunConfig and not to the schema fails here)."""
-    import yaml
-
-    from fvk import RunConfig
-
-    with open(os.path.join(REPO, "workflow", "schemas", "config.schema.yaml")) as fh:
-        props = yaml.safe_load(fh)["properties"]
-    for name in RunConfig.declared():
-        if name in ("g", "seed"):
-            continue
-        want = RunConfig.json_schema(name)
-        assert name in props, f"schema lacks {name}: {want}"
-        got = props[name]
-        assert got.get("type") == want["type"], (name, got, want)
-        assert got.get("enum") == want.get("enum"), (name, got, want)
-        assert got.get("description"), name
-
-
 def test_corrupt_or_deleted_run_file_is_remade(workdir):
     args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=1", "g_values=[0.1]"]
     r = smk(workdir, *args)

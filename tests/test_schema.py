@@ -1,0 +1,37 @@
+"""The workflow's config schema is generated from the declarations (fvk.sweep.schema), not written twice."""
+
+import os
+
+import yaml
+
+from fvk import RunConfig
+from fvk.sweep import schema
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+COMMITTED = os.path.join(REPO, "workflow", "schemas", "config.schema.yaml")
+
+
+def test_committed_schema_is_the_generated_one():
+    """Regenerate with `python -m fvk.sweep.schema > workflow/schemas/config.schema.yaml`."""
+    with open(COMMITTED) as fh:
+        assert fh.read() == schema.render(), "workflow/schemas/config.schema.yaml is stale: regenerate it"
+
+
+def test_every_run_option_and_sweep_key_is_in_the_schema():
+    """Each RunConfig field (but g, seed, given per job) carries its declared type, choices and help; a
+    sweep key is declared once in SWEEP_KEYS; the defaults config validates."""
+    import jsonschema
+
+    with open(COMMITTED) as fh:
+        sch = yaml.safe_load(fh)
+    props = sch["properties"]
+    for name, f in RunConfig.declared().items():
+        if name in ("g", "seed"):
+            continue
+        assert props[name] == RunConfig.json_schema(name), name
+        assert props[name]["description"] == f.metadata["help"]
+    for name in schema.SWEEP_KEYS:
+        assert name in props
+    for cfg in ("config.yaml", "paper.yaml", "tiny.yaml"):
+        with open(os.path.join(REPO, "config", cfg)) as fh:
+            jsonschema.validate(yaml.safe_load(fh), sch)
