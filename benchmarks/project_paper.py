@@ -23,8 +23,9 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   The study measures no Γ^dyn bias: Γ^dyn's budget is its statistical error alone (said in the output).
 
 The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
-``--derive`` prints the shortest measured time per run for which the configuration's error is no larger
-than the paper's at every shell, for Γ^stat and Γ^dyn, with the conservative bias.  The last line is
+``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
+time per run for which the error is no larger than the paper's at every shell, for Γ^stat and Γ^dyn, with the
+conservative bias, and the cheapest of them.  The last line is
 ``projected wall time on N cores: X h`` for ``--config``.
 """
 
@@ -52,6 +53,8 @@ PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_mea
 #: estimator's, b0 e^{-2Γ t_burn}/(2Γ T): the Poisson controls remove the linear part of the start's deficit
 #: too, so this over-states the configuration's burn-in bias)
 BURNS = (0.1, 0.25, 0.5, 1.0)
+#: time steps tried by --derive, as fractions of the configuration's
+DT_FACTORS = (1.0, 0.5, 0.25)
 
 
 def evaluated_all(best, evaluated):
@@ -177,21 +180,30 @@ def main():
                       f"{100 * tot_p[s_]:6.3f} | {100 * st_c[s_]:11.3f} {100 * bi_c[s_]:6.3f} {100 * tot_c[s_]:6.3f} | "
                       f"{tot_c[s_] / tot_p[s_]:5.2f}")
             if a.derive:
-                best_c, _ = budget.cheapest(tot_p, [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
-                                                    "bias": cb2 if is_s else zero, "step_cost": cost}],
-                                            1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
-                for e in evaluated_all(best_c, _):
-                    need[e["t_burn"]] = max(need.get(e["t_burn"], 0.0), e["t_meas"])
+                # the configuration's integrator at its dt and at dt/2, dt/4 (the bias scaled by the study's
+                # order; the variance constants, measured at the config's dt, taken as they are)
+                cands = []
+                for f in DT_FACTORS:
+                    dt = c["dt"] * f
+                    b = bias_table(err, c["integrator"], dt, n, conservative=True) if (is_s and err is not None) \
+                        else zero
+                    cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
+                                  "step_cost": cost})
+                _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
+                for e in evaluated:
+                    key = (e["dt"], e["t_burn"])
+                    need[key] = max(need.get(key, 0.0), e["t_meas"])
                 print(f"  shortest measured time per run meeting the paper's {label} at every shell: "
-                      + ", ".join(f"{e['t_meas']:.3g} (t_burn {e['t_burn']:g})" for e in _))
+                      + ", ".join(f"{e['t_meas']:.3g} (dt {e['dt']:.3g}, t_burn {e['t_burn']:g})" for e in evaluated
+                                  if e["t_burn"] == BURNS[0]) + " (first burn-in shown)")
     for q, label in (("S0", "Γstat"), ("gamma_dyn", "Γdyn")):
         print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
               f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if q == "S0" else ""))
     if a.derive:
-        tb, T = min(need.items(), key=lambda kv: kv[0] + kv[1])
-        hours = runs * (T + tb) / c["dt"] * cost / a.cores / 3600
-        print(f"derived ({c['integrator']}, dt = {c['dt']:g}, {seeds} seeds; Γstat and Γdyn at every shell and g, "
-              f"+2σ bias): t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
+        (dt, tb), T = min(need.items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
+        hours = runs * (T + tb) / dt * cost / a.cores / 3600
+        print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, +2σ bias): dt = {dt:.3g}, "
+              f"t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * cost_paper / a.cores / 3600
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
     steps = (c["t_meas"] + c["t_burn"]) / c["dt"]

@@ -1,12 +1,12 @@
-# The paper's experiment (Steinbock & Katzav) re-derived for error per CPU-second: the 41 x 41 lattice
-# (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs per g, as in the paper.  The paper ran 1e7 steps of
-# dt = 1e-6 per run and names no integrator; this setting was chosen by
-#     python benchmarks/project_paper.py --derive
-# as the cheapest whose relative error of S(0) = Gamma_stat at every shell n <= n_max/4 (statistical
-# error from the control-variate study, time-step bias from the work-precision study, burn-in
-# remainder from the burn-in study) is no larger than that of 10 x 1e7 steps of eem at dt = 1e-6 with
-# the plain estimator (worst ratio 1.04): 5.4 h on 2 cores here against 27 h (README, "The paper's
-# result").  It differs from the paper in integrator, dt, run length, start and estimator.
+# The paper's experiment (Steinbock & Katzav): the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs
+# per g, as in the paper.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator.  Budget
+# (python benchmarks/project_paper.py --derive, from committed K = 20 measurements; README, "The paper's
+# experiment"): with the internal control variates this setting's worst error over the shells n <= n_max/4,
+# against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.87 for Gamma_stat (1.97 with the time-step bias
+# raised by 2 sigma) and 0.63 for Gamma_dyn: 3.7 h on 2 cores against 16.4 h.  The setting meeting the +2
+# sigma bias too is etd2 at dt = 1.13e-6, T = 1.4, t_burn 0.5 (4.3 h); it is kept as is so that the kept
+# runs (results/paper/runs) stay one sweep.  It differs from the paper in integrator, dt, run length, start
+# and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 20
