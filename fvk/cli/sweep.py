@@ -148,11 +148,11 @@ def cmd_status(args):
         return _fail("status", f"--results: {results} is not a folder (a sweep's results folder holds runs/, "
                                "merged/, fits/, ...)")
     done, running, missing = [], [], []
+    keep = cfg.get("keep_runs")
     for g in gs:
         for s in seeds:
             name = f"g{g}/seed{s}"
             paths = run_paths(results, g, s)
-            keep = cfg.get("keep_runs")
             if os.path.exists(paths["run"]) or (keep and os.path.exists(kept_path(keep, g, s))):
                 done.append(name)
                 continue
@@ -193,6 +193,7 @@ def cmd_publish(args):
     import shutil
 
     from fvk.io import encoding, open_input, write_dataset, write_text
+    from fvk.sweep.fit import CV_SHELL
 
     def body():
         src = args.results
@@ -209,9 +210,8 @@ def cmd_publish(args):
                    for i in range(X.sizes["seed"])):
                 shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
         enc = encoding(shells, 6)
-        for v in ("S", "S_plain", "S_shadow", "S_shadow_exact", "S_poisson", "S_poisson_control", "S_cross",
-                  "S_internal"):   # float32: 6e-8 relative, far below the
-            if v in shells:                                           # statistical errors; keeps the file small
+        for v in ("S", "S_xfit") + CV_SHELL:         # float32: 6e-8 relative, far below the
+            if v in shells:                            # statistical errors; keeps the file small
                 enc[v] = {**enc.get(v, {}), "dtype": "float32"}
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["MultiTau", "StaticAccumulator", "Poisson", "levels_for"]
+__all__ = ["MultiTau", "StaticAccumulator", "Poisson", "internal_estimate", "levels_for"]
 
 #: lags per level
 DEFAULT_P = 16
@@ -246,22 +246,15 @@ class Poisson:
         self.A = np.zeros((R, m))
         self.D = np.zeros((R, m))          # without the constant c σ² per sample (result() adds n c σ²)
         self.n = 0
-        self._P = self._Q = None
-
-    def push(self, x0, x1, B, sz) -> None:
-        """One sampled step: ξ_k ``x0``, ξ_{k+1} ``x1``, noise-free part ``B``, this step's noise σZ ``sz``
-        (complex (R, m), float64 precision)."""
-        V = np.stack([x1, x0, B + sz, sz])
-        self.push_stacked(V)
+        self._P = np.empty((4, R, m, 2))   # push_stacked's products and moduli
+        self._Q = np.empty((4, R, m))
 
     def push_stacked(self, V) -> None:
-        """The same from one complex array V (4, R, m) = [ξ_{k+1}, ξ_k, a, σZ] with a = B + σZ the array
-        whose noise is σZ (the engine fills it in place): |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² from
-        one product, then the term |ξ_{k+1}|² − |ξ_k|² − 2Re(conj(a) σZ) + |σZ|² (+ σ², added in
-        :meth:`result`: it is the same every sample) = the bracket above with B = a − σZ."""
-        if self._P is None or self._P.shape[:3] != V.shape:
-            self._P = np.empty(V.shape + (2,))
-            self._Q = np.empty(V.shape)
+        """One sampled step from one complex array V (4, R, m) = [ξ_{k+1}, ξ_k, a, σZ] (float64 precision),
+        a = B_k + σZ_k the array whose noise is this step's σZ (the engine fills V in place):
+        |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² from two products, then the term |ξ_{k+1}|² − |ξ_k|² −
+        2Re(conj(a) σZ) + |σZ|² (+ σ², added in :meth:`result`: it is the same every sample) = the bracket
+        above with B = a − σZ."""
         Vr = V.view(np.float64).reshape(V.shape + (2,))
         np.multiply(Vr[:2], Vr[:2], out=self._P[:2])            # |ξ_{k+1}|², |ξ_k|² (re², im²)
         np.multiply(Vr[2:], Vr[3], out=self._P[2:])             # conj(a) σZ, |σZ|² (re·re, im·im)
@@ -286,3 +279,14 @@ class Poisson:
                 raise ValueError(f"Poisson state {key}: shape {v.shape} != {a.shape}")
             a[...] = v
         self.n = int(st["poisson_n"])
+
+
+def internal_estimate(S_plain, S_cross, S_poisson, decay):
+    """The internal control-variate estimate of S(t) (docs/model.md §13), lags on axis 0:
+
+        S_plain(t) − (X(t) − e X(0)) + e (S_poisson − S_plain(0)),   e = ``decay`` = e^{−Γt} (broadcastable),
+
+    with X = ``S_cross`` = Re<ξ(t0) conj ζ(t0 + t)>; S_poisson exactly at t = 0."""
+    S = S_plain - (S_cross - decay * S_cross[:1]) + decay * (S_poisson[None] - S_plain[:1])
+    S[0] = S_poisson
+    return S

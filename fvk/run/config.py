@@ -258,6 +258,8 @@ def _coerce(key, v, typ):
 
 #: the largest config file read (a config is a few hundred bytes; this stops a runaway file early)
 CONFIG_MAX_BYTES = 1 << 20
+#: the first bytes of HDF5 (NetCDF-4) and classic NetCDF files
+NETCDF_SIGNATURES = (b"\x89HDF", b"CDF\x01", b"CDF\x02")
 #: the deepest nesting of lists/mappings a config may have (fvk's own use 2)
 CONFIG_MAX_DEPTH = 16
 
@@ -294,8 +296,8 @@ def read_yaml(path: str, option: str = "--config"):
         raise ConfigError(option, f"cannot read {path}: {e.strerror}") from None
     if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
         raise ConfigError(option, f"{path} is UTF-16 text; save it as UTF-8")
-    if raw[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02") or b"\x00" in raw:
-        kind = "a NetCDF/HDF5 file" if raw[:4] in (b"\x89HDF", b"CDF\x01", b"CDF\x02") else "a binary file"
+    if raw[:4] in NETCDF_SIGNATURES or b"\x00" in raw:
+        kind = "a NetCDF/HDF5 file" if raw[:4] in NETCDF_SIGNATURES else "a binary file"
         raise ConfigError(option, f"{path} is {kind}, not a YAML config")
     try:
         text = raw.decode("utf-8-sig")

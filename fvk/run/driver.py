@@ -21,6 +21,7 @@ from fvk.run import checkpoint as ckpt
 from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.io import NoSpace
+from fvk.numerics.correlator import internal_estimate
 from fvk.numerics.noise import DEFAULT_CHUNK
 
 __all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
@@ -332,9 +333,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             X = compact(S_sel[:, 2 * m:])           # Re<ξ(t0) conj ζ(t0 + t)>
             decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
             extra["S_cross"] = X
-            # = S_plain - (X - e X(0)) + e (S_poisson - S_plain(0)): S_poisson at t = 0
-            extra["S_internal"] = S_plain - (X - decay * X[:1]) + decay * (P_est[None] - S_plain[:1])
-            extra["S_internal"][0] = P_est          # the same to round-off; exactly S_poisson
+            extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay)
             S = extra["S_internal"]                 # the run's best estimate (K = 20: README, "Control variates")
     else:
         S = compact(S_sel)

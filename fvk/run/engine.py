@@ -239,7 +239,8 @@ class Ensemble:
         return k >= 0 and k % self.cfg.sample_every == 0
 
     def _take(self, a, out):
-        """The independent modes of compact ``a`` (R, 2K+1, K+1) into complex128 ``out`` (R, m)."""
+        """The independent modes of compact ``a`` (R, 2K+1, K+1) into complex128 ``out`` (R, m) (np.take
+        into the buffer: half the time of boolean indexing)."""
         if a.dtype == out.dtype:
             np.take(a.reshape(self.R, -1), self._sel_idx, axis=1, out=out)
         else:                           # single precision: cast on assignment
@@ -259,17 +260,11 @@ class Ensemble:
         self.poisson.push_stacked(V)
 
     def _maybe_sample(self):
-        cfg = self.cfg
-        k = self.step - cfg.burn_steps
-        if k >= 0 and k % cfg.sample_every == 0:
-            s, m, R = self._sample_buf, self.m, self.R
-            # np.take into the buffer: half the time of boolean indexing
-            if self.xi.dtype == s.dtype:
-                np.take(self.xi.reshape(R, -1), self._sel_idx, axis=1, out=s[:, :m])
-            else:                       # single precision: cast on assignment
-                s[:, :m] = self.xi.reshape(R, -1)[:, self._sel_idx]
+        if self._sampling(self.step):
+            s, m = self._sample_buf, self.m
+            self._take(self.xi, s[:, :m])
             if self.cv:
-                np.take(self.zeta.reshape(R, -1), self._sel_idx, axis=1, out=s[:, m:])
+                self._take(self.zeta, s[:, m:])
             self.estimator.push(s.view(np.float64))
 
     def advance(self, n: int) -> None:

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from fvk.numerics.correlator import internal_estimate
 from fvk.sweep import analysis
 from fvk.theory import sce
 from fvk.io import encoding, provenance
@@ -65,10 +66,9 @@ def expand_run(ds):
     k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         exact = (k2 / (2 * rate))[..., None] * np.exp(-rate[..., None] * t)
-    P, X = ds["S_plain_mode"].values, ds["S_cross_mode"].values
-    decay = np.exp(-rate[..., None] * t)
-    S = P - (X - decay * X[..., :1]) + decay * (ds["S_poisson_mode"].values - P[..., 0])[..., None]
-    S[..., 0] = ds["S_poisson_mode"].values
+    lags_first = lambda a: np.moveaxis(a, -1, 0)
+    S = np.moveaxis(internal_estimate(lags_first(ds["S_plain_mode"].values), lags_first(ds["S_cross_mode"].values),
+                                      ds["S_poisson_mode"].values, lags_first(np.exp(-rate[..., None] * t))), 0, -1)
     dims = ds["S_plain_mode"].dims
     ds["S_shadow_exact_mode"] = (dims, exact, {"units": "1", "long_name": "per-mode exact S of the shadow (re-made)"})
     ds["S_mode"] = (dims, S, {"units": "1", "long_name": "per-mode S_internal (re-made from the slim run file)"})

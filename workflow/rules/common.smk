@@ -54,8 +54,6 @@ wildcard_constraints:
 
 
 
-#: sweep keys that are not options of one run
-SWEEP_ONLY = ("g", "seeds", "ranks", "checkpoint_every", "results", "studies_config", "keep_runs")
 #: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
 SIM_KEYS = [f for f in RunConfig.declared() if f not in ("g", "seed") and f in config]
 
