@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from fvk.sweep import analysis
+from fvk.sweep.fit import xfit_modes
 
 
 def load(paths):
@@ -33,13 +34,6 @@ def load(paths):
     return runs
 
 
-def poisson_xfit(Pois, D, S_sce):
-    """Per seed: A + β D with β = S_(−seed)/S_sce, the other seeds' mean Poisson S(0) over the shadow's exact one
-    (≈ Γ_SCE/Γ_true: c_n at the measured rate instead of the SCE one); β does not depend on the seed's own
-    data, so the estimate stays unbiased (fvk.sweep.analysis.poisson_xfit)."""
-    return analysis.poisson_xfit(Pois, D, S_sce)
-
-
 def measure(runs):
     """The per-seed, per-mode values the table compares (a compact dataset: seed x mode)."""
     r0 = runs[0]
@@ -48,15 +42,12 @@ def measure(runs):
     t = r0.t.values
     get = lambda v: np.array([r[v].values[one] for r in runs])        # (seed, mode[, t])
     P, Z, X, I = (get(v) for v in ("S_plain_mode", "S_shadow_mode", "S_shadow_exact_mode", "S_internal_mode"))
-    Pois, Dp, C = get("S_poisson_mode"), get("S_poisson_control_mode"), get("S_cross_mode")
-    k2 = (nx**2 + ny**2)[one].astype(float)
-    rate = r0.shadow_rate.values[one]
     sh = P - Z + X
-    S0x = poisson_xfit(Pois, Dp, X[..., 0])
-    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": Pois, "S0_xfit": S0x, "S0_sce": X[..., 0],
-              "gamma_dyn_plain": analysis.fit_decay(t, P), "gamma_dyn_shadow": analysis.fit_decay(t, sh),
-              "gamma_dyn_internal": analysis.fit_decay(t, I),
-              "gamma_dyn_xfit": analysis.fit_decay(t, analysis.internal_xfit(P, C, Pois, t, rate, k2, S0=S0x))}
+    S0x, xfit = xfit_modes(runs, one)
+    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": get("S_poisson_mode"), "S0_xfit": S0x,
+              "S0_sce": X[..., 0], "gamma_dyn_plain": analysis.fit_decay(t, P),
+              "gamma_dyn_shadow": analysis.fit_decay(t, sh), "gamma_dyn_internal": analysis.fit_decay(t, I),
+              "gamma_dyn_xfit": analysis.fit_decay(t, xfit)}
     ds = xr.Dataset({k: (("seed", "mode"), v, {"units": "1"}) for k, v in values.items()},
                     coords={"seed": [int(r.attrs["seed"]) for r in runs], "nx": ("mode", nx[one]),
                             "ny": ("mode", ny[one])})

@@ -207,3 +207,23 @@ def test_slim_run_file_round_trip(tmp_path):
     assert subprocess.run(fvk + ["slim", "--run", str(f), "--out", str(sl)]).returncode == 0
     a, b = xr.open_dataset(f).load(), expand_run(xr.open_dataset(sl).load())
     assert np.nanmax(np.abs(a.S_mode.values - b.S_mode.values)) <= 1e-6 * np.nanmax(a.S_mode.values)
+
+
+def test_xfit_of_one_g_does_not_depend_on_the_other_gs(tmp_path):
+    """S_xfit of each g is made from that g's runs alone (its own shadow rates): merging two g gives the same
+    S_xfit at g = 1 as merging the g = 1 runs by themselves (the merge once took every g's rates from the
+    first run, g = 0.1 here)."""
+    from fvk import RunConfig
+    from fvk.run.driver import run
+    from fvk.sweep.fit import merge_runs
+
+    paths = {}
+    for g in (0.1, 1.0):
+        for seed in (0, 1, 2):
+            p = str(tmp_path / f"g{g}_s{seed}.nc")
+            run(RunConfig(K=3, g=g, dt=2e-4, t_total=0.4, t_burn=0.05, realisations=1, seed=seed,
+                          control_variate="sce", init="sce"), out=p, progress=False, checkpoint=None)
+            paths.setdefault(g, []).append(p)
+    both, _ = merge_runs(paths[0.1] + paths[1.0])
+    alone, _ = merge_runs(paths[1.0])
+    np.testing.assert_allclose(both.S_xfit.sel(g=1.0).values, alone.S_xfit.sel(g=1.0).values, rtol=1e-12)

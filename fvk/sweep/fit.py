@@ -13,7 +13,7 @@ from fvk.theory import sce
 from fvk.io import encoding, provenance
 from fvk.run.config import RunConfig
 
-__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run"]
+__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes"]
 
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim")
@@ -120,7 +120,7 @@ def merge_runs(paths):
     m["n_modes"] = runs[0]["n_modes"]
     m["n_samples"] = runs[0]["n_samples"]
     if "S_cross_mode" in runs[0] and len(seeds) >= 2:
-        m["S_xfit"] = (("g", "seed", "n", "t"), _xfit_shells(runs, gs, seeds, m["n"].values),
+        m["S_xfit"] = (("g", "seed", "n", "t"), _xfit_shells(runs, gs, seeds),
                        {"units": "1", "long_name": "per-seed S(t) with both internal controls tuned to the other seeds' "
                                                    "measured rate (fvk.sweep.analysis.poisson_xfit at t = 0, "
                                                    "internal_xfit at t > 0), per mode, then shell-averaged",
@@ -145,29 +145,35 @@ def merge_runs(paths):
     return m, enc
 
 
-def _xfit_shells(runs, gs, seeds, radius):
-    """S_xfit (g, seed, n, t): per mode from each run's per-mode pieces with the other seeds' rates, then the
-    shell average over the lattice modes of each |n| (as the run files' S)."""
+def xfit_modes(runs, modes):
+    """Per-mode estimates with both internal controls tuned to the other seeds' measured rate, for the runs
+    (one g, one per seed, in seed order) on the centred-grid modes ``modes`` (a boolean (2K+1, 2K+1) mask):
+    (S(0) (seed, k) from :func:`analysis.poisson_xfit`, S(t) (seed, k, t) from :func:`analysis.internal_xfit`)."""
     r0 = runs[0]
-    nx, ny = np.meshgrid(r0.nx.values, r0.ny.values, indexing="ij")
+    get = lambda v: np.array([r[v].values[modes] for r in runs])
+    P, C, X = get("S_plain_mode"), get("S_cross_mode"), get("S_shadow_exact_mode")
+    Pois, D = get("S_poisson_mode"), get("S_poisson_control_mode")
+    k2 = (r0.nx.values[:, None] ** 2 + r0.ny.values[None, :] ** 2)[modes].astype(float)
+    S0 = analysis.poisson_xfit(Pois, D, X[..., 0])
+    return S0, analysis.internal_xfit(P, C, Pois, r0.t.values, r0.shadow_rate.values[modes], k2, S0=S0)
+
+
+def _xfit_shells(runs, gs, seeds):
+    """S_xfit (g, seed, n, t): :func:`xfit_modes` on every lattice mode, then the run files' shell average."""
+    from fvk.numerics.lattice import Lattice
+
+    r0 = runs[0]
+    a = r0.attrs
+    lat = Lattice(int(a["K"]), cutoff=a["cutoff"], n_max=float(a["n_max"]) if a["cutoff"] == "disk" else None)
     on = np.isfinite(r0.S_plain_mode.values[..., 0])
-    k2 = (nx**2 + ny**2)[on].astype(float)
-    shell = np.argmin(np.abs(np.sqrt(k2)[:, None] - radius[None, :]), axis=1)
-    W = np.zeros((len(radius), len(k2)))
-    W[shell, np.arange(len(k2))] = 1.0
-    W /= W.sum(axis=1, keepdims=True)
     by = {(float(r.attrs["g"]), int(r.attrs["seed"])): r for r in runs}
-    out = np.full((len(gs), len(seeds), len(radius), r0.sizes["t"]), np.nan)
-    t = r0.t.values
-    for i, g in enumerate(gs):
-        rs = [by[(g, s)] for s in seeds]
-        get = lambda v: np.array([r[v].values[on] for r in rs])
-        P, C, X = get("S_plain_mode"), get("S_cross_mode"), get("S_shadow_exact_mode")
-        Pois, D = get("S_poisson_mode"), get("S_poisson_control_mode")
-        S0 = analysis.poisson_xfit(Pois, D, X[..., 0])
-        est = analysis.internal_xfit(P, C, Pois, t, r0.shadow_rate.values[on], k2, S0=S0)   # (seed, mode, t)
-        out[i] = np.einsum("sm,kmt->kst", W, est)
-    return out
+    out = []
+    for g in gs:
+        _, est = xfit_modes([by[(g, s)] for s in seeds], on)                 # (seed, mode, t)
+        full = np.full((len(seeds), r0.sizes["t"]) + on.shape, np.nan)
+        full[:, :, on] = np.moveaxis(est, -1, 1)
+        out.append(np.moveaxis(lat.shell_average_centred(full), 1, -1))      # (seed, n, t)
+    return np.array(out)
 
 
 def fit_sweep(merged, theory: dict):
