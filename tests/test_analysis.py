@@ -109,8 +109,8 @@ def test_C_fit_paper_window_and_all_shells():
     n, gam = _truth(0.1)
     wrong = np.where(n <= N_MAX / 4, gam, 2 * gam)
     err = 0.01 * gam
-    C_win = analysis.fit_C(n, wrong, err, N_MAX, sce.A_series(0.1), n_upper=N_MAX / 4)[0]
-    C_all = analysis.fit_C(n, wrong, err, N_MAX, sce.A_series(0.1))[0]
+    C_win = analysis.fit_paper_form(n, wrong, err, N_MAX, sce.A_series(0.1), n_upper=N_MAX / 4).C
+    C_all = analysis.fit_paper_form(n, wrong, err, N_MAX, sce.A_series(0.1)).C
     assert abs(C_win - C0) < 1e-9 and C_all > 1.5 * C0
 
 

@@ -94,8 +94,10 @@ def test_tiny_sweep_end_to_end(workdir):
                        capture_output=True, text=True, timeout=120, env=env())
     assert r.returncode == 0, r.stderr
     sh = xr.open_dataset(pub / "S.nc")
-    assert "S_mode" not in sh and sh.S.dtype == np.float32
-    assert np.array_equal(sh.S.values, m.S.values.astype(np.float32), equal_nan=True)
+    head = f.attrs["estimator"]                                # the estimate the fits use, per seed
+    assert "S_mode" not in sh and sh[head].dtype == np.float32
+    assert np.array_equal(sh[head].values, m[head].values.astype(np.float32), equal_nan=True)
+    assert all(v == head or "seed" not in sh[v].dims for v in sh.data_vars if "t" in sh[v].dims)
     assert (pub / "gamma.nc").exists() and (pub / "figures" / "fig6_anisotropy.png").exists()
     assert "wall time" in (pub / "README.md").read_text()
     # nothing left to do

@@ -209,6 +209,13 @@ def cmd_publish(args):
             if all(np.array_equal(X.isel(seed=0).values, X.isel(seed=i).values, equal_nan=True)
                    for i in range(X.sizes["seed"])):
                 shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
+        head = fits.attrs.get("estimator", "S")
+        # per seed only the estimate the fits use (float32 at 10 seeds x 4 g at K = 20: 3.8 MB); the other
+        # per-seed shells are re-made from the run files by fvk merge
+        dropped = [v for v in ("S", "S_xfit") + CV_SHELL
+                   if v != head and v in shells and "seed" in shells[v].dims and "t" in shells[v].dims]
+        shells = shells.drop_vars(dropped)
+        shells.attrs["dropped_by_publish"] = ", ".join(dropped)
         enc = encoding(shells, 6)
         for v in ("S", "S_xfit") + CV_SHELL:         # float32: 6e-8 relative, far below the
             if v in shells:                            # statistical errors; keeps the file small
@@ -229,8 +236,10 @@ def cmd_publish(args):
                 f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
                 f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
                 f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
-                f"(one core each)\n\nFiles: S.nc (the merged file without per-mode fields, in float32: S(g, seed, n, t) and the control-variate shells, S_shadow_exact once), gamma.nc "
-                f"(fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
+                f"(one core each)\n\nFiles: S.nc (the merged shells in float32: {head}(g, seed, n, t), the estimate the fits "
+                f"use{'; S_shadow_exact once' if 'S_shadow_exact' in shells else ''}; "
+                f"{'the other per-seed shells (' + ', '.join(dropped) + ') are re-made from the run files by fvk merge' if dropped else 'no other per-seed shells'}), "
+                f"gamma.nc (fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
         write_text(os.path.join(args.out, "README.md"), text)
         print(text)
         return 0

@@ -1,20 +1,25 @@
 """Fits of the measured structure factor (plain arrays in, plain arrays out).
 
-Decay rate Γ^dyn: a straight-line least-squares fit of log S(t) against t over a window
-chosen from the data: from t = 0 up to the last lag before S(t)/S(0) first falls below
-:data:`WINDOW_FLOOR` (e^−2 ≈ 0.135, where the relative noise of S(t) starts to dominate);
-at least :data:`MIN_POINTS` lags are needed, else NaN (modes that decay within a sampling
-interval).  Static rate Γ^stat = |n|²/(2 S(0)).
+Decay rate Γ^dyn: a straight-line fit of log S(t) against t over a window chosen from the data: from
+t = 0 up to the last lag before S(t)/S(0) first falls below :data:`WINDOW_FLOOR` (e^−2 ≈ 0.135, where
+the relative noise of S(t) starts to dominate); at least :data:`MIN_POINTS` lags are needed, else NaN
+(modes that decay within a sampling interval).  :func:`fit_decay_seeds` is the sweep's fit: to the seed
+mean, weighted by the per-lag errors from the seeds, with jackknife errors, the window reached per shell
+and the window systematic (:data:`WINDOW_FLOORS`); :func:`fit_decay` is the plain unweighted fit of one
+estimate per row (the studies' per-realisation fits).  Static rate Γ^stat = |n|²/(2 S(0)).  The paper's
+form Γ/n_max^4 = C x^4 sqrt(A − ln x): :func:`fit_paper_form`, χ² judged against its small-sample law.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["fit_decay", "gamma_stat", "fit_C", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "WINDOW_FLOOR", "MIN_POINTS",
-           "PAPER_WINDOW"]
+__all__ = ["fit_decay", "fit_decay_seeds", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
+           "gamma_stat", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "WINDOW_FLOOR",
+           "WINDOW_FLOORS", "MIN_POINTS", "PAPER_WINDOW"]
 
 WINDOW_FLOOR = math.exp(-2.0)
 MIN_POINTS = 3
@@ -23,7 +28,7 @@ PAPER_WINDOW = 0.25
 
 
 def fit_decay(t: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """Γ^dyn from S(..., t): fits along the last axis; shape S.shape[:-1]."""
+    """Γ^dyn from S(..., t), unweighted, each row on its own: fits along the last axis; shape S.shape[:-1]."""
     t = np.asarray(t, float)
     S = np.asarray(S, float)
     flat = S.reshape(-1, S.shape[-1])
@@ -31,14 +36,10 @@ def fit_decay(t: np.ndarray, S: np.ndarray) -> np.ndarray:
     for i, s in enumerate(flat):
         if not (np.isfinite(s[0]) and s[0] > 0):
             continue
-        ratio = s / s[0]
-        below = np.nonzero(~(ratio >= WINDOW_FLOOR))[0]          # NaN counts as below
-        end = below[0] if len(below) else len(s)
+        end = _window_end(s / s[0], WINDOW_FLOOR)
         if end < MIN_POINTS:
             continue
-        tt, ls = t[:end], np.log(s[:end])
-        slope = np.polyfit(tt, ls, 1)[0]
-        out[i] = -slope
+        out[i] = -np.polyfit(t[:end], np.log(s[:end]), 1)[0]
     return out.reshape(S.shape[:-1])
 
 
@@ -48,28 +49,212 @@ def gamma_stat(n: np.ndarray, S0: np.ndarray) -> np.ndarray:
         return np.asarray(n, float) ** 2 / (2 * np.asarray(S0, float))
 
 
-def fit_C(n, gamma, err, n_max, A, n_upper=None):
-    """Weighted least squares of Γ/n_max^4 = C (n/n_max)^4 sqrt(A − ln(n/n_max)) over the shells
-    n <= ``n_upper`` (all when None).
+#: the fit-window floors: the central one (WINDOW_FLOOR) and the two whose spread is the window systematic
+WINDOW_FLOORS = (math.exp(-1.0), WINDOW_FLOOR, math.exp(-3.0))
 
-    Returns (C, C_err, chi2/dof); the error is scaled by sqrt(chi2/dof) when that exceeds 1.
+
+def _window_end(ratio, floor):
+    """End (exclusive) of the lags before ``ratio`` first falls below ``floor`` (NaN counts as below)."""
+    below = np.nonzero(~(ratio >= floor))[0]
+    return int(below[0]) if len(below) else len(ratio)
+
+
+def _wls_rate(t, y, w):
+    """−slope of the w-weighted straight-line fit of y (..., lag) on t (lag,)."""
+    sw = w.sum()
+    tc = t - np.sum(w * t) / sw
+    return -np.sum(w * tc * y, axis=-1) / np.sum(w * tc**2)
+
+
+class DecayFit(NamedTuple):
+    """:func:`fit_decay_seeds` per shell: the central fit, its jackknife replicas and error, the window."""
+    gamma: np.ndarray           # (shell,) rate of the seed mean, central floor
+    err: np.ndarray             # (shell,) jackknife standard error over seeds (NaN with one seed)
+    reps: np.ndarray            # (seed, shell) leave-one-seed-out rates (same window and weights)
+    by_floor: np.ndarray        # (floor, shell) rates at every floor of ``floors``
+    syst: np.ndarray            # (shell,) max |by_floor − gamma|: the window systematic
+    t_end: np.ndarray           # (shell,) last lag of the central window
+    reached: np.ndarray         # (shell,) S(t_end)/S(0) of the seed mean: how far the window decays
+    n_seeds: int
+
+
+def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFit:
+    """Γ^dyn per shell of one g from its per-seed S (seed, shell, t), fitted to the seed mean.
+
+    Window: the lags from t = 0 up to the last one before S̄(t)/S̄(0) first falls below the floor; where
+    the largest lag comes first the window ends there, and ``reached`` (S̄ there / S̄(0)) says how far it
+    got.  Fit: straight line to log S̄(t) weighted by 1/var(log S̄(t)), the variance from the seeds
+    (unweighted with one seed).  The lags are strongly correlated, which these diagonal weights ignore;
+    the error does not: it is the jackknife over seeds (every leave-one-out mean refitted with the same
+    window and weights), which carries the covariance between lags, with N − 1 degrees of freedom
+    (intervals from Student's t).  The systematic is the largest move of Γ when the floor is any other
+    of ``floors`` (e^-1, e^-3 around e^-2).  Shells with fewer than :data:`MIN_POINTS` lags in a window
+    get NaN.
+    """
+    t = np.asarray(t, float)
+    S = np.asarray(S, float)
+    N, m, L = S.shape
+    floors = tuple(floors)
+    if central not in floors:
+        floors = floors + (central,)
+    ic = floors.index(central)
+    mean = S.mean(axis=0)
+    loo = (N * mean[None] - S) / (N - 1) if N > 1 else np.full_like(S, np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if N > 1:
+            w_all = mean**2 / (S.var(axis=0, ddof=1) / N)
+            w_all = np.where(np.isfinite(w_all) & (w_all > 0), w_all, 0.0)
+        else:
+            w_all = np.ones_like(mean)
+        log_mean, log_loo = np.log(mean), np.log(loo)
+    by_floor = np.full((len(floors), m), np.nan)
+    reps = np.full((N, m), np.nan)
+    t_end = np.full(m, np.nan)
+    reached = np.full(m, np.nan)
+    for k in range(m):
+        if not (np.isfinite(mean[k, 0]) and mean[k, 0] > 0):
+            continue
+        ratio = mean[k] / mean[k, 0]
+        for j, floor in enumerate(floors):
+            end = _window_end(ratio, floor)
+            w = w_all[k, :end]
+            if end < MIN_POINTS or np.count_nonzero(w) < MIN_POINTS:
+                continue
+            by_floor[j, k] = _wls_rate(t[:end], log_mean[k, :end], w)
+            if j == ic:
+                t_end[k], reached[k] = t[end - 1], ratio[end - 1]
+                if N > 1:
+                    reps[:, k] = _wls_rate(t[:end], log_loo[:, k, :end], w)
+    gamma = by_floor[ic]
+    with np.errstate(invalid="ignore"):
+        syst = np.nanmax(np.abs(by_floor - gamma[None]), axis=0) if len(floors) > 1 else np.zeros(m)
+    syst = np.where(np.isfinite(gamma), syst, np.nan)
+    return DecayFit(gamma, jackknife_error(reps), reps, by_floor, syst, t_end, reached, N)
+
+
+def t_quantile(n_seeds, level=0.6826894921370859):
+    """Half-width factor of a two-sided ``level`` interval from an error with n_seeds − 1 degrees of freedom
+    (Student's t; the Gaussian factor 1 at 68 % for infinitely many seeds).  NaN below two seeds."""
+    from scipy import stats
+
+    if n_seeds < 2:
+        return math.nan
+    return float(stats.t.ppf(0.5 + level / 2, n_seeds - 1))
+
+
+def paper_form(x, A):
+    """The paper's shape x^4 sqrt(A − ln x) (NaN where A < ln x)."""
+    with np.errstate(invalid="ignore"):
+        return x**4 * np.sqrt(A - np.log(x))
+
+
+class FormFit(NamedTuple):
+    """:func:`fit_paper_form`: Γ/n_max^4 = C x^4 sqrt(A − ln x), x = n/n_max, over the selected shells."""
+    C: float
+    C_err: float                # jackknife over seeds when replicas are given, else 1/sqrt(Σ w f²)
+    A: float                    # the given A, or the fitted one
+    A_err: float                # 0 for a given A
+    chi2: float                 # χ² per degree of freedom with weights 1/err²
+    dof: int
+    p_value: float              # P(χ² ≥ observed) under the model with errors from n_seeds seeds
+    chi2_null: float            # median χ²/dof under the model with errors from n_seeds seeds
+    n_shells: int
+
+
+def _form_lsq(y, w, x, A_grid):
+    """Weighted least squares of y (..., shell) by C · paper_form(x, A) for every A of A_grid: returns C and
+    the χ² sum, both (..., grid)."""
+    f = paper_form(x[None, :], A_grid[:, None])                            # (grid, shell)
+    yw = y[..., None, :] * w[..., None, :]
+    C = np.sum(yw * f, axis=-1) / np.sum(w[..., None, :] * f**2, axis=-1)
+    chi2 = np.sum(w[..., None, :] * (y[..., None, :] - C[..., None] * f) ** 2, axis=-1)
+    return C, chi2
+
+
+def _form_fit(y, w, x, A):
+    """(C, A, χ² sum) of one weighted fit; A None: fitted (profile over a grid, refined by Brent)."""
+    from scipy.optimize import minimize_scalar
+
+    if A is not None:
+        C, chi2 = _form_lsq(y, w, x, np.array([A]))
+        return float(C[0]), float(A), float(chi2[0])
+    lo = float(np.max(np.log(x)))
+    grid = lo + np.geomspace(1e-4, 1e3, 200)
+    C, chi2 = _form_lsq(y, w, x, grid)
+    j = int(np.nanargmin(chi2))
+    a, b = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
+    res = minimize_scalar(lambda A: float(_form_lsq(y, w, x, np.array([A]))[1][0]), bounds=(a, b),
+                          method="bounded", options={"xatol": 1e-10 * max(1.0, abs(b))})
+    Ab = float(res.x)
+    C, chi2 = _form_lsq(y, w, x, np.array([Ab]))
+    return float(C[0]), Ab, float(chi2[0])
+
+
+def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seeds=None,
+                   n_ref=2000, seed=0) -> FormFit:
+    """Weighted fit of the paper's form Γ/n_max^4 = C x^4 sqrt(A − ln x) over the shells n <= ``n_upper``
+    (all when None) with a finite Γ and error; A given (the series A(g)) or, when None, fitted with C.
+
+    Errors: the jackknife over seeds when ``reps`` (seed, shell) — the leave-one-seed-out Γ — are given
+    (every replica refitted with the same weights, so the covariance between shells counts), else the
+    weighted-least-squares error at fixed A (no χ² scaling).  χ²/dof is judged against what it is when the
+    errors come from ``n_seeds`` seeds (default: the replicas' count): a Monte Carlo of the fit with every
+    shell's n_seeds pseudo-values drawn Gaussian about the fitted curve with the shell's error and that error
+    re-estimated from them (shells independent); with four seeds the median χ²/dof is ~2, not 1.  ``p_value``
+    is the fraction of ``n_ref`` such fits with a larger χ²; infinite seeds gives the χ² law.
     """
     n, y, e = (np.asarray(v, float) for v in (n, gamma, err))
     x = n / n_max
-    with np.errstate(invalid="ignore"):
-        f = x**4 * np.sqrt(A - np.log(x))
-    yy, ee = y / n_max**4, e / n_max**4
-    use = np.isfinite(yy) & np.isfinite(f) & np.isfinite(ee) & (ee > 0)
+    use = np.isfinite(y) & np.isfinite(e) & (e > 0) & (x > 0)
     if n_upper is not None:
         use &= n <= n_upper * (1 + 1e-12)
-    if use.sum() < 1:
-        return math.nan, math.nan, math.nan
-    w = 1 / ee[use] ** 2
-    C = float(np.sum(w * yy[use] * f[use]) / np.sum(w * f[use] ** 2))
-    err = 1 / math.sqrt(float(np.sum(w * f[use] ** 2)))
-    dof = max(int(use.sum()) - 1, 1)
-    chi2 = float(np.sum(w * (yy[use] - C * f[use]) ** 2)) / dof
-    return C, err * max(1.0, math.sqrt(chi2)), chi2
+    npar = 1 if A is not None else 2
+    nan = FormFit(*(math.nan,) * 5, 0, math.nan, math.nan, int(use.sum()))
+    if use.sum() < npar:
+        return nan
+    xs, ys, es = x[use], y[use] / n_max**4, e[use] / n_max**4
+    w = 1 / es**2
+    C, Af, chi2 = _form_fit(ys, w, xs, A)
+    dof = int(use.sum()) - npar
+    if reps is not None:
+        R = np.asarray(reps, float)[:, use] / n_max**4
+        fits = [_form_fit(r, w, xs, A) for r in R if np.all(np.isfinite(r))]
+        C_err = float(jackknife_error(np.array([f[0] for f in fits]))) if len(fits) > 1 else math.nan
+        A_err = float(jackknife_error(np.array([f[1] for f in fits]))) if (len(fits) > 1 and A is None) else 0.0
+        if n_seeds is None:
+            n_seeds = R.shape[0]
+    else:
+        f = paper_form(xs, Af)
+        C_err = 1 / math.sqrt(float(np.sum(w * f**2))) if A is not None else math.nan
+        A_err = 0.0 if A is not None else math.nan
+    p_value = chi2_null = math.nan
+    if dof > 0:
+        ref = _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed) / dof
+        p_value = float(np.mean(ref >= chi2 / dof))
+        chi2_null = float(np.median(ref))
+    return FormFit(C, C_err, Af, A_err, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
+                   int(use.sum()))
+
+
+def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed):
+    """χ² sums of ``n_ref`` fits to data drawn from the model ``mu`` with errors ``err`` re-estimated from
+    ``n_seeds`` pseudo-values per shell (None: errors known, the χ² law)."""
+    rng = np.random.default_rng(seed)
+    m = len(mu)
+    if n_seeds is None:
+        y = mu + err * rng.standard_normal((n_ref, m))
+        w = np.broadcast_to(1 / err**2, y.shape)
+    else:
+        N = int(n_seeds)
+        if N < 2:
+            return np.full(n_ref, np.nan)
+        p = mu[None, :, None] + err[None, :, None] * math.sqrt(N) * rng.standard_normal((n_ref, m, N))
+        y = p.mean(axis=-1)
+        w = N / p.var(axis=-1, ddof=1)
+    if A is not None:
+        return _form_lsq(y, w, x, np.array([A]))[1][:, 0]
+    lo = float(np.max(np.log(x)))
+    return np.nanmin(_form_lsq(y, w, x, lo + np.geomspace(1e-4, 1e3, 200))[1], axis=-1)
 
 
 def cv_optimal(plain, shadow, exact):
@@ -148,8 +333,13 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None):
 
 def jackknife_error(replicas):
     """Jackknife standard error from leave-one-out replicas along axis 0."""
+    import warnings
+
     r = np.asarray(replicas, float)
     N = r.shape[0]
-    with np.errstate(invalid="ignore"):
-        return np.sqrt((N - 1) / N * np.nansum((r - np.nanmean(r, axis=0)) ** 2, axis=0)) if N > 1 \
-            else np.full(r.shape[1:], np.nan)
+    if N < 2:
+        return np.full(r.shape[1:], np.nan)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)             # all-NaN columns give NaN
+        mean = np.nanmean(r, axis=0)
+        return np.where(np.all(np.isnan(r), axis=0), np.nan, np.sqrt((N - 1) / N * np.nansum((r - mean) ** 2, axis=0)))

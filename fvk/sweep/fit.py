@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -177,7 +178,14 @@ def _xfit_shells(runs, gs, seeds):
 
 
 def fit_sweep(merged, theory: dict):
-    """Decay rates per (g, n) with seed-to-seed errors, SCE Γ, C(g) fits and ratios.
+    """Decay rates per (g, n) with seed-to-seed errors, SCE Γ, fits of the paper's form and ratios.
+
+    The headline rates come from the best estimate the merged file holds: ``S_xfit`` (the internal controls
+    cross-fitted across seeds) when present, else ``S`` (each run's own estimate); the dataset's
+    ``estimator`` attribute names it.  Γ^dyn: :func:`analysis.fit_decay_seeds` (weighted fit to the seed
+    mean, jackknife errors over seeds, window systematic, the window reached per shell); every error is a
+    jackknife standard error with ``seeds`` − 1 degrees of freedom (the ``t68``/``t95`` attributes turn it
+    into intervals).  C: :func:`analysis.fit_paper_form`, χ²/dof with its small-sample p-value.
 
     Parameters
     ----------
@@ -186,15 +194,15 @@ def fit_sweep(merged, theory: dict):
     """
     import xarray as xr
 
-    S = merged["S"].transpose("g", "seed", "n", "t")
+    estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values
     n = merged["n"].values
-    nseed = S.sizes["seed"]
-    dyn, dyn_err, stat, stat_err = _rates(t, n, S.values)
+    r = _rates(t, n, merged[estimator].transpose("g", "seed", "n", "t").values)
+    nseed = r.n_seeds
     gs = merged["g"].values
     K = int(merged.attrs["K"])
     n_max = float(merged.attrs["n_max"])
-    gsce = np.full(dyn.shape, np.nan)
+    gsce = np.full(r.dyn.shape, np.nan)
     for i, g in enumerate(gs):
         th = theory.get(float(g))
         if th is None:
@@ -202,75 +210,163 @@ def fit_sweep(merged, theory: dict):
         shell = th["gamma_shell"].reindex(n=n, method="nearest", tolerance=1e-9)
         gsce[i] = shell.values
     n_upper = n_max * analysis.PAPER_WINDOW
-    Cfit = np.full((2, 3, len(gs)), np.nan)                  # (paper window, all shells) x (C, err, chi2)
+    in_window = n <= n_upper * (1 + 1e-12)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = r.stat / r.dyn
+        ratio_reps = r.stat_reps / r.dyn_reps
+        ratio_syst = np.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
+        dyn_sce = r.dyn / gsce
+    ratio_err = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
+    forms = {key: [] for key in ("C", "C_all", "C_freeA")}
     for i, g in enumerate(gs):
         A = sce.A_series(float(g))
-        Cfit[0, :, i] = analysis.fit_C(n, dyn[i], dyn_err[i], n_max, A, n_upper=n_upper)
-        Cfit[1, :, i] = analysis.fit_C(n, dyn[i], dyn_err[i], n_max, A)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = stat / dyn
-        ratio_err = np.abs(ratio) * np.sqrt((stat_err / stat) ** 2 + (dyn_err / dyn) ** 2)
-        dyn_sce = dyn / gsce
+        args = dict(n=n, gamma=r.dyn[i], err=r.dyn_err[i], n_max=n_max, reps=r.dyn_reps[i])
+        for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
+                        ("C_freeA", dict(A=None, n_upper=n_upper))):
+            fit = analysis.fit_paper_form(**args, **kw)
+            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, **kw).C
+                   for j in range(r.by_floor.shape[1])]
+            forms[key].append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+    qlin = _window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window)
+    t68, t95 = analysis.t_quantile(nseed), analysis.t_quantile(nseed, 0.95)
+    jack = (f"jackknife standard error over the {nseed} seeds (leave one seed out, same window and weights): "
+            f"{nseed - 1} degrees of freedom, 68 % interval +- t68 x err, 95 % +- t95 x err (dataset attributes)")
     u = {"units": "1"}
+    floors = np.array(analysis.WINDOW_FLOORS)
     ds = xr.Dataset(
         {
-            "gamma_dyn": (("g", "n"), dyn, {**u, "long_name": "decay rate from exponential fits of S(t)",
-                                           "comment": f"fit of log S over t from 0 to the lag before S/S(0) < "
-                                                      f"{analysis.WINDOW_FLOOR:.4f}; >= {analysis.MIN_POINTS} lags"}),
-            "gamma_dyn_err": (("g", "n"), dyn_err, {**u, "long_name": "seed-to-seed standard error of gamma_dyn"}),
-            "gamma_stat": (("g", "n"), stat, {**u, "long_name": "static rate n^2/(2 S(0))"}),
-            "gamma_stat_err": (("g", "n"), stat_err, {**u, "long_name": "seed-to-seed standard error of gamma_stat"}),
+            "gamma_dyn": (("g", "n"), r.dyn, {**u, "long_name": "decay rate from exponential fits of S(t)",
+                                             "comment": f"fit of log S over t from 0 to the lag before S/S(0) < "
+                                                        f"{analysis.WINDOW_FLOOR:.4f} (or the largest lag), weighted by "
+                                                        f"the per-lag seed-to-seed errors; >= {analysis.MIN_POINTS} lags",
+                                             "estimator": estimator}),
+            "gamma_dyn_err": (("g", "n"), r.dyn_err, {**u, "long_name": "statistical error of gamma_dyn", "comment": jack}),
+            "gamma_dyn_syst": (("g", "n"), r.dyn_syst, {**u, "long_name": "fit-window systematic of gamma_dyn: its largest "
+                                                                       "move with the window floor at e^-1 or e^-3"}),
+            "gamma_dyn_floor": (("g", "floor", "n"), r.by_floor, {**u, "long_name": "gamma_dyn with the window floor at "
+                                                                               "S/S(0) = floor"}),
+            "gamma_dyn_window_end": (("g", "n"), r.t_end, {"units": "1", "long_name": "last lag of the gamma_dyn window"}),
+            "gamma_dyn_window_reached": (("g", "n"), r.reached, {**u, "long_name": "S/S(0) of the seed mean at the last "
+                                                                                "lag of the window",
+                                                                 "comment": f"{analysis.WINDOW_FLOOR:.4f} or a little "
+                                                                            "above where the window reaches its floor; "
+                                                                            "larger where the largest lag ends it"}),
+            "gamma_stat": (("g", "n"), r.stat, {**u, "long_name": "static rate n^2/(2 S(0))", "estimator": estimator}),
+            "gamma_stat_err": (("g", "n"), r.stat_err, {**u, "long_name": "statistical error of gamma_stat",
+                                                       "comment": jack}),
             "gamma_sce": (("g", "n"), gsce, {**u, "long_name": "lattice SCE Gamma (shell average)"}),
             "ratio_stat_dyn": (("g", "n"), ratio, {**u, "long_name": "gamma_stat / gamma_dyn"}),
-            "ratio_stat_dyn_err": (("g", "n"), ratio_err, {**u, "long_name": "standard error of ratio_stat_dyn"}),
+            "ratio_stat_dyn_err": (("g", "n"), ratio_err, {**u, "long_name": "statistical error of ratio_stat_dyn",
+                                                           "comment": jack + "; the ratio of each replica, so the "
+                                                                             "correlation of the two rates counts"}),
+            "ratio_stat_dyn_syst": (("g", "n"), ratio_syst, {**u, "long_name": "fit-window systematic of "
+                                                                               "ratio_stat_dyn"}),
             "ratio_dyn_sce": (("g", "n"), dyn_sce, {**u, "long_name": "gamma_dyn / gamma_sce"}),
-            "C": (("g",), Cfit[0, 0], {**u, "long_name": "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A(g) - ln(n/n_max))",
-                                       "window": f"n <= n_max/4 = {n_upper:.4g} (the range of the paper's Fig. 2)",
-                                       "comment": "A(g) from the paper's series, only C fitted; weights 1/gamma_dyn_err^2"}),
-            "C_err": (("g",), Cfit[0, 1], {**u, "long_name": "standard error of C (scaled by sqrt(chi2/dof) if > 1)"}),
-            "C_chi2": (("g",), Cfit[0, 2], {**u, "long_name": "chi^2 per degree of freedom of the C fit"}),
-            "C_all": (("g",), Cfit[1, 0], {**u, "long_name": "C fitted over all shells (error-weighted)",
-                                           "window": "all shells with a finite gamma_dyn"}),
-            "C_all_err": (("g",), Cfit[1, 1], {**u, "long_name": "standard error of C_all"}),
-            "C_all_chi2": (("g",), Cfit[1, 2], {**u, "long_name": "chi^2 per degree of freedom of the C_all fit"}),
             "A_paper": (("g",), np.array([sce.A_series(float(g)) for g in gs]), {**u, "long_name": "A(g) series"}),
         },
-        coords={"g": merged["g"], "n": merged["n"]},
+        coords={"g": merged["g"], "n": merged["n"], "floor": ("floor", floors, {"units": "1", "long_name":
+                                                                           "S/S(0) that ends the gamma_dyn window"})},
     )
+    for key, what in (("qlin_ratio", "error-weighted mean of ratio_stat_dyn over n <= n_max/4"),):
+        mean, err, syst, z, nout = qlin
+        ds[key] = (("g",), mean, {**u, "long_name": what, "window": f"n <= n_max/4 = {n_upper:.4g}",
+                                  "comment": "weights 1/ratio_stat_dyn_err^2; error the jackknife of the weighted "
+                                             "mean with the same weights"})
+        ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
+        ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})
+        ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})
+        ds[key + "_outliers"] = (("g",), nout, {**u, "long_name": "shells of the window with |ratio - 1| > 2 "
+                                                                  "(err^2 + syst^2)^(1/2)"})
+    _add_form_fits(ds, forms, n_upper, jack)
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
-    if "S_xfit" in merged:
-        dyn_x, dyn_x_err, stat_x, stat_x_err = _rates(t, n, merged["S_xfit"].transpose("g", "seed", "n", "t").values)
-        for name, v, what in (("gamma_dyn_xfit", dyn_x, "gamma_dyn"), ("gamma_stat_xfit", stat_x, "gamma_stat")):
-            ds[name] = (("g", "n"), v, {**u, "long_name": f"{what} from S_xfit (internal controls at the other seeds' "
-                                                          "measured rate)"})
-        ds["gamma_dyn_xfit_err"] = (("g", "n"), dyn_x_err, {**u, "long_name": "seed-to-seed standard error of "
-                                                                             "gamma_dyn_xfit"})
-        ds["gamma_stat_xfit_err"] = (("g", "n"), stat_x_err, {**u, "long_name": "seed-to-seed standard error of "
-                                                                               "gamma_stat_xfit"})
+    if estimator != "S":
+        run = _rates(t, n, merged["S"].transpose("g", "seed", "n", "t").values)
+        for name, v, what in (("gamma_dyn_run", run.dyn, "gamma_dyn"), ("gamma_stat_run", run.stat, "gamma_stat"),
+                              ("gamma_dyn_run_err", run.dyn_err, "statistical error of gamma_dyn"),
+                              ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
+            ds[name] = (("g", "n"), v, {**u, "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
     if "S_mode" in merged:
         _add_directional(ds, merged, theory, t)
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
-                     "cutoff": merged.attrs.get("cutoff", "square")})
+                     "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
+                     "t68": t68, "t95": t95})
     enc = encoding(ds)
     return ds, enc
 
 
-def _sem(v):
-    """Seed-to-seed standard error along axis 1 (NaN with fewer than two seeds)."""
-    if v.shape[1] < 2:
-        return np.full(v.shape[:1] + v.shape[2:], np.nan)
-    with np.errstate(invalid="ignore"):
-        return np.nanstd(v, axis=1, ddof=1) / np.sqrt(np.sum(np.isfinite(v), axis=1))
+class _Rates(NamedTuple):
+    dyn: np.ndarray             # (g, n)
+    dyn_err: np.ndarray
+    dyn_reps: np.ndarray        # (g, seed, n)
+    dyn_syst: np.ndarray
+    by_floor: np.ndarray        # (g, floor, n)
+    t_end: np.ndarray
+    reached: np.ndarray
+    stat: np.ndarray
+    stat_err: np.ndarray
+    stat_reps: np.ndarray       # (g, seed, n)
+    n_seeds: int
 
 
-def _rates(t, radius, S):
-    """(Γ^dyn, its error, Γ^stat, its error) from per-seed S (g, seed, shell, t): rates of the seed
-    mean, errors from the per-seed rates."""
-    mean = S.mean(axis=1)
-    return (analysis.fit_decay(t, mean), _sem(analysis.fit_decay(t, S)),
-            analysis.gamma_stat(radius, mean[..., 0]), _sem(analysis.gamma_stat(radius, S[..., 0])))
+def _rates(t, radius, S) -> _Rates:
+    """Γ^dyn (:func:`analysis.fit_decay_seeds`) and Γ^stat of the seed mean of per-seed S (g, seed, shell, t),
+    with their leave-one-seed-out replicas and jackknife errors."""
+    fits = [analysis.fit_decay_seeds(t, s) for s in S]
+    N = S.shape[1]
+    mean0 = S[..., 0].mean(axis=1)
+    loo0 = (N * mean0[:, None] - S[..., 0]) / (N - 1) if N > 1 else np.full(S.shape[:-1], np.nan)
+    stat_reps = analysis.gamma_stat(radius, loo0)
+    stack = lambda name: np.array([getattr(f, name) for f in fits])          # noqa: E731
+    return _Rates(stack("gamma"), stack("err"), stack("reps"), stack("syst"), stack("by_floor"), stack("t_end"),
+                  stack("reached"), analysis.gamma_stat(radius, mean0),
+                  analysis.jackknife_error(np.moveaxis(stat_reps, 1, 0)), stat_reps, N)
+
+
+def _window_mean(ratio, reps, syst, err, use):
+    """Per g: the error-weighted mean of ``ratio`` (g, n) over the shells ``use``, its jackknife error (the
+    replicas (g, seed, n) averaged with the same weights), its window systematic, z = (mean − 1)/err and the
+    count of shells more than 2 (err² + syst²)^½ from 1."""
+    G = ratio.shape[0]
+    out = np.full((5, G), np.nan)
+    for i in range(G):
+        ok = use & np.isfinite(ratio[i]) & np.isfinite(err[i]) & (err[i] > 0)
+        if not ok.any():
+            continue
+        w = 1 / err[i, ok] ** 2
+        mean = float(np.sum(w * ratio[i, ok]) / w.sum())
+        e = float(analysis.jackknife_error(reps[i][:, ok] @ w / w.sum()))
+        s = float(np.sum(w * syst[i, ok]) / w.sum())
+        tot = np.sqrt(err[i, ok] ** 2 + np.nan_to_num(syst[i, ok]) ** 2)
+        out[:, i] = mean, e, s, (mean - 1) / e, np.count_nonzero(np.abs(ratio[i, ok] - 1) > 2 * tot)
+    return out
+
+
+def _add_form_fits(ds, forms, n_upper, jack):
+    """The paper's form fitted three ways: A from the series over n <= n_max/4 (C), over all shells (C_all),
+    A and C both fitted over n <= n_max/4 (C_freeA, A_freeA)."""
+    u = {"units": "1"}
+    win = f"n <= n_max/4 = {n_upper:.4g} (the range of the paper's Fig. 2)"
+    for key, window, how in (("C", win, "A(g) from the paper's series, only C fitted"),
+                             ("C_all", "all shells with a finite gamma_dyn", "A(g) from the paper's series"),
+                             ("C_freeA", win, "A and C both fitted")):
+        fits = [f for f, _ in forms[key]]
+        col = lambda name: np.array([getattr(f, name) for f in fits], float)     # noqa: E731
+        ds[key] = (("g",), col("C"), {**u, "long_name": "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A - ln(n/n_max))",
+                                      "window": window, "comment": how + "; weights 1/gamma_dyn_err^2"})
+        ds[key + "_err"] = (("g",), col("C_err"), {**u, "long_name": f"statistical error of {key}", "comment": jack})
+        ds[key + "_syst"] = (("g",), np.array([s for _, s in forms[key]], float),
+                             {**u, "long_name": f"fit-window systematic of {key} (gamma_dyn at the other floors)"})
+        ds[key + "_chi2"] = (("g",), col("chi2"), {**u, "long_name": f"chi^2 per degree of freedom of the {key} fit"})
+        ds[key + "_chi2_null"] = (("g",), col("chi2_null"),
+                                  {**u, "long_name": f"median chi^2/dof of the {key} fit if the form held, with errors "
+                                                     "from this many seeds (Monte Carlo; 1 for known errors)"})
+        ds[key + "_p"] = (("g",), col("p_value"), {**u, "long_name": f"p-value of {key}_chi2 against that law"})
+        if key == "C_freeA":
+            ds["A_freeA"] = (("g",), col("A"), {**u, "long_name": "A fitted with C_freeA", "window": window})
+            ds["A_freeA_err"] = (("g",), col("A_err"), {**u, "long_name": "statistical error of A_freeA",
+                                                        "comment": jack})
 
 
 def _add_cv_fits(ds, merged, t, n):
@@ -281,7 +377,8 @@ def _add_cv_fits(ds, merged, t, n):
     P = merged["S_plain"].transpose(*order).values
     Z = merged["S_shadow"].transpose(*order).values
     X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
-    dyn, dyn_err, stat, stat_err = _rates(t, n, P)
+    pr = _rates(t, n, P)
+    dyn, dyn_err, stat, stat_err = pr.dyn, pr.dyn_err, pr.stat, pr.stat_err
     ds["gamma_dyn_plain"] = (("g", "n"), dyn, {**u, "long_name": "gamma_dyn from the plain estimate S_plain"})
     ds["gamma_dyn_plain_err"] = (("g", "n"), dyn_err, {**u, "long_name": "seed-to-seed standard error"})
     ds["gamma_stat_plain"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat from the plain estimate S_plain"})
@@ -341,7 +438,8 @@ def _add_directional(ds, merged, theory, t):
                       .assign_coords(k=k) for sx in (1, -1) for sy in (1, -1)], "dir").mean("dir")
     u = {"units": "1"}
     for name, S, radius in (("axis", axis, k.astype(float)), ("diag", diag, k * math.sqrt(2.0))):
-        dyn, dyn_err, stat, stat_err = _rates(t, radius, S.transpose("g", "seed", "k", "t").values)
+        rr = _rates(t, radius, S.transpose("g", "seed", "k", "t").values)
+        dyn, dyn_err, stat, stat_err = rr.dyn, rr.dyn_err, rr.stat, rr.stat_err
         dim = f"n_{name}"
         where = "along the axes (k, 0), (0, k)" if name == "axis" else "along the diagonals (k, k)"
         ds[f"gamma_dyn_{name}"] = (("g", dim), dyn, {**u, "long_name": f"gamma_dyn {where}"})

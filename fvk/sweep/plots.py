@@ -229,12 +229,33 @@ def summary(fits, n_frac=0.5) -> str:
         q = fits["ratio_dyn_sce"].values[i][sel]
         lines.append(f"  g = {g:<5g} Gamma_stat/Gamma_dyn = {np.nanmean(r):.3f} (range {np.nanmin(r):.3f}-"
                      f"{np.nanmax(r):.3f})   Gamma_dyn/Gamma_SCE = {np.nanmean(q):.3f}")
-    lines.append(f"C of the paper's fit form ({fits['C'].attrs.get('window', 'n <= n_max/4')}; all shells separately):")
+    seeds = int(fits.attrs.get("seeds", 0))
+    if "qlin_ratio" in fits:
+        lines.append(f"Quasi-linearity over n <= n_max/4: error-weighted mean of Gamma_stat/Gamma_dyn +- stat "
+                     f"(jackknife, {seeds} seeds) +- window systematic; shells off 1 by > 2 sigma:")
+        for i, g in enumerate(fits["g"].values):
+            q = {k: float(fits[k].values[i]) for k in ("qlin_ratio", "qlin_ratio_err", "qlin_ratio_syst",
+                                                        "qlin_ratio_z", "qlin_ratio_outliers")}
+            lines.append(f"  g = {g:<5g} {q['qlin_ratio']:.4f} +- {q['qlin_ratio_err']:.4f} +- "
+                         f"{q['qlin_ratio_syst']:.4f}   (z = {q['qlin_ratio_z']:+.1f}; {q['qlin_ratio_outliers']:.0f} "
+                         "shells off)")
+    if "gamma_dyn_window_reached" in fits:
+        sel4 = n <= 0.25 * n_max * (1 + 1e-12)
+        short = [f"{g:g}: {int(np.sum(fits['gamma_dyn_window_reached'].values[i][sel4] > 0.2))}"
+                 for i, g in enumerate(fits["g"].values)]
+        lines.append("Gamma_dyn windows that end at the largest lag before S/S(0) = 0.2 (shells n <= n_max/4, per g): "
+                     + ", ".join(short))
+    lines.append(f"C of the paper's fit form ({fits['C'].attrs.get('window', 'n <= n_max/4')}; all shells separately); "
+                 "chi2/dof with its median if the form held and the p-value:")
     for i, g in enumerate(fits["g"].values):
-        lines.append(f"  g = {g:<5g} C = {float(fits['C'].values[i]):.4g} +- {float(fits['C_err'].values[i]):.2g} "
-                     f"(chi2/dof {float(fits['C_chi2'].values[i]):.3g});  all shells: C = "
-                     f"{float(fits['C_all'].values[i]):.4g} +- {float(fits['C_all_err'].values[i]):.2g} "
-                     f"(chi2/dof {float(fits['C_all_chi2'].values[i]):.3g})")
+        v = lambda k: float(fits[k].values[i]) if k in fits else math.nan          # noqa: E731
+        lines.append(f"  g = {g:<5g} C = {v('C'):.4g} +- {v('C_err'):.2g} +- {v('C_syst'):.2g} "
+                     f"(chi2/dof {v('C_chi2'):.3g}, null {v('C_chi2_null'):.2g}, p {v('C_p'):.2g});  all shells: C = "
+                     f"{v('C_all'):.4g} +- {v('C_all_err'):.2g} (chi2/dof {v('C_all_chi2'):.3g}, p {v('C_all_p'):.2g})")
+        if "C_freeA" in fits:
+            lines.append(f"          A free: A = {v('A_freeA'):.3g} +- {v('A_freeA_err'):.2g} (series {v('A_paper'):.3g}), "
+                         f"C = {v('C_freeA'):.4g} +- {v('C_freeA_err'):.2g} (chi2/dof {v('C_freeA_chi2'):.3g}, "
+                         f"p {v('C_freeA_p'):.2g})")
     if "gamma_dyn_axis" in fits:
         lines.append("Anisotropy: Gamma/Gamma_SCE along the axes | along the diagonals (same direction's SCE), "
                      "mean over |n| <= n_max/2:")
