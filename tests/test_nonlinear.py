@@ -95,3 +95,28 @@ def test_stretching_energy_direct(rng):
                     P[q] = P.get(q, 0) + 0.5 * cr * xi[a, b] * xi[c, d]
     E = 0.5 * sum(abs(v) ** 2 / (q[0] ** 2 + q[1] ** 2) ** 2 for q, v in P.items() if q != (0, 0))
     assert abs(stretching_energy(xi) - E) < 1e-12 * E
+
+
+def test_aliased_product_only_by_name(tmp_path):
+    """A run below 4K+1 needs ``product: aliased`` (refused otherwise, naming the option); its run file
+    says so, its cubic term is the aliased one (differs from the exact run on the same noise), and an
+    exact configuration's record has no ``product`` key (kept runs and checkpoints of earlier versions,
+    whose hash lacks it, stay valid)."""
+    import xarray as xr
+
+    from fvk import RunConfig
+    from fvk.run import run
+    from fvk.run.config import ConfigError
+
+    with pytest.raises(ConfigError, match="--product aliased"):
+        RunConfig(K=4, grid_M=13)
+    with pytest.raises(ConfigError, match="--grid-M"):
+        RunConfig(K=4, product="aliased")
+    exact = RunConfig(K=4, g=0.1, dt=1e-3, t_total=0.05, t_burn=0.01, realisations=1, seed=3)
+    assert "product" not in exact.as_dict()
+    al = RunConfig(**{**exact.as_dict(), "grid_M": 13, "product": "aliased"})
+    assert al.as_dict()["product"] == "aliased" and al.hash() != exact.hash()
+    a, e = (run(c, out=str(tmp_path / f"{name}.nc"), progress=False) for name, c in (("a", al), ("e", exact)))
+    assert xr.open_dataset(tmp_path / "a.nc").attrs["product"] == "aliased"
+    assert "product" not in xr.open_dataset(tmp_path / "e.nc").attrs
+    assert not np.allclose(a.S_plain.values, e.S_plain.values, rtol=1e-6)

@@ -37,12 +37,16 @@ def _one_of(choices) -> str:
     return q[0] if len(q) == 1 else ", ".join(q[:-1]) + " or " + q[-1]
 
 
-def option(default, help: str, *, units: str = "1", choices=None, long_name: str | None = None):
+def option(default, help: str, *, units: str = "1", choices=None, long_name: str | None = None,
+           record_default: bool = True):
     """A declared RunConfig field: its default, one-line ``help`` (CLI and schema), CF ``units`` (every
     option is dimensionless in the model's units, docs/model.md §1) and ``long_name`` (NetCDF), and
-    ``choices`` for a string option (a tuple, or a callable giving one)."""
+    ``choices`` for a string option (a tuple, or a callable giving one).  ``record_default=False``: the
+    field is left out of :meth:`RunConfig.as_dict` (run-file attributes, checkpoint hash) while it has its
+    default, so an option added later keeps the records of earlier runs (kept runs, checkpoints) valid."""
     return dataclasses.field(default=default, metadata={"help": help, "units": units, "choices": choices,
-                                                         "long_name": long_name or help.split(";")[0]})
+                                                         "long_name": long_name or help.split(";")[0],
+                                                         "record_default": record_default})
 
 
 def _integrators():
@@ -76,6 +80,9 @@ class RunConfig:
                          choices=("square", "disk"))
     n_max: float | None = option(None, "disk radius n_max (cutoff disk only; default K)")
     grid_M: int | None = option(None, "real-space grid M per axis (default: fastest even size >= 4K+1, exact)")
+    product: str = option("exact", "cubic term: exact (grid_M >= 4K+1: the triple sum), or aliased (allows grid_M "
+                                   "below 4K+1: NOT the triple sum; only to bracket codes whose product aliases)",
+                          choices=("exact", "aliased"), record_default=False)
     sample_every: int = option(1, "correlator sampling interval in steps (the run file's sampling_interval "
                                   "is sample_every*dt)")
     lags_per_level: int = option(16, "multi-tau lags per level (even, >= 4)")
@@ -143,7 +150,12 @@ class RunConfig:
         return hashlib.sha256(json.dumps(self.as_dict(), sort_keys=True).encode()).hexdigest()
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """Every option, less those declared ``record_default=False`` while at their default."""
+        d = dataclasses.asdict(self)
+        for name, f in self.declared().items():
+            if not f.metadata["record_default"] and d[name] == f.default:
+                del d[name]
+        return d
 
     # ------------------------------------------------------------------ validation
     def validate(self) -> "RunConfig":
@@ -170,9 +182,12 @@ class RunConfig:
         need(self.n_max is None or finite(self.n_max), "n_max", f"must be a finite number, got {self.n_max!r}")
         need(self.grid_M is None or integer(self.grid_M), "grid_M", f"must be an integer, got {self.grid_M!r}")
         try:                                              # the lattice's own rules (one place: Lattice)
-            check_geometry(self.K, self.cutoff, self.n_max, self.grid_M)
+            check_geometry(self.K, self.cutoff, self.n_max, self.grid_M, aliased=self.product == "aliased")
         except GeometryError as e:
-            need(False, {"M": "grid_M"}.get(e.param, e.param), e.reason)
+            hint = " (--product aliased allows it, for studies)" if "would alias" in e.reason else ""
+            need(False, {"M": "grid_M"}.get(e.param, e.param), e.reason + hint)
+        need(self.product == "exact" or self.grid_M is not None, "product",
+             "aliased needs an explicit --grid-M (the default grid is exact)")
         if self.grid_M is not None:
             need(self.grid_M <= 16 * self.K + 64, "grid_M", f"grid {self.grid_M} is far above the exact size 4K+1 = "
                  f"{4 * self.K + 1}: larger grids add cost and nothing else (at most 16K+64)")

@@ -87,7 +87,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
 
 
 def lattice_of(cfg: RunConfig) -> Lattice:
-    return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.grid_M)
+    return Lattice(cfg.K, cutoff=cfg.cutoff, n_max=cfg.n_max, M=cfg.grid_M, aliased=cfg.product == "aliased")
 
 
 def predicted_dt_max(cfg: RunConfig) -> float:

@@ -55,6 +55,13 @@ properties:
     - integer
     - 'null'
     description: 'real-space grid M per axis (default: fastest even size >= 4K+1, exact)'
+  product:
+    type: string
+    description: 'cubic term: exact (grid_M >= 4K+1: the triple sum), or aliased (allows grid_M below 4K+1: NOT
+      the triple sum; only to bracket codes whose product aliases)'
+    enum:
+    - exact
+    - aliased
   sample_every:
     type: integer
     description: correlator sampling interval in steps (the run file's sampling_interval is sample_every*dt)
