@@ -316,6 +316,9 @@ class Ensemble:
         if cfg.init_amplitude > 10 and self.step <= 4 * GUARD_EVERY:
             err.args = (str(err) + f"; or --init-amplitude {cfg.init_amplitude:g} is too large (the cubic term "
                         "grows as its cube: a sheet this rough explodes in the first steps at any practical dt)",)
+        if cfg.product == "aliased":
+            err.args = (str(err) + f"; or the aliased product (grid_M {cfg.grid_M} < 4K+1 = {4 * cfg.K + 1}) is "
+                        "unstable: it is not the gradient of an energy, and a smaller dt need not help",)
         raise err
 
     # ------------------------------------------------------------------ checkpoints
