@@ -71,8 +71,11 @@ def test_simulate_writes_complete_netcdf(tmp_path):
         assert key in ds.attrs, key
     assert ds.attrs["K"] == 3 and ds.attrs["seed"] == 5 and ds.attrs["steps"] == 500
     from fvk import RunConfig
-    for key in RunConfig.declared():                 # every declared option under its own name
-        assert key in ds.attrs, key
+    for key, f in RunConfig.declared().items():      # every declared option under its own name (those
+        if f.metadata["record_default"]:             # declared record_default=False only when not default)
+            assert key in ds.attrs, key
+        else:
+            assert key not in ds.attrs and getattr(RunConfig(K=3), key) == f.default, key
     assert ds.attrs["n_max"] == pytest.approx(3 * 2**0.5) and ds.attrs["grid_M"] == 14   # resolved by the lattice
     assert json.loads(ds.attrs["config"])["dt"] == 1e-3
     S = ds.S_mode.values
@@ -130,6 +133,10 @@ def test_every_declared_option_is_a_flag_and_a_yaml_key(tmp_path):
              "seed": "9", "integrator": "etd2", "scene": "full", "observables": "static", "cutoff": "disk",
              "n_max": "4.5", "grid_M": "24", "sample_every": "2", "lags_per_level": "8", "init_amplitude": "0",
              "init": "sce", "control_variate": "bare", "fft_planning": "measure", "precision": "single"}
+    for name, f in RunConfig.declared().items():   # an option added later: a choice other than its default
+        if name not in given:
+            alt = [c for c in (RunConfig.choices(name) or ()) if c != f.default]
+            given[name] = str(alt[0] if alt else f.default)
     assert set(given) == set(RunConfig.declared())
     argv = ["simulate", "--out", "x.nc"] + [a for k, v in given.items() for a in (RunConfig.flag(k), v)]
     cfg = config_from_args(p.parse_args(argv))

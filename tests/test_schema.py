@@ -35,3 +35,22 @@ def test_every_run_option_and_sweep_key_is_in_the_schema():
     for cfg in ("config.yaml", "paper.yaml", "tiny.yaml"):
         with open(os.path.join(REPO, "config", cfg)) as fh:
             jsonschema.validate(yaml.safe_load(fh), sch)
+
+
+def _repeated_defaults(text):
+    """The RunConfig fields a YAML config sets to their declared default, and the keys set without a comment."""
+    cfg = yaml.safe_load(text)
+    declared = RunConfig.declared()
+    same = [k for k, v in cfg.items() if k in declared and k not in ("g", "seed") and v == declared[k].default]
+    bare = [line.split(":")[0] for line in text.splitlines()
+            if line and not line.startswith((" ", "#")) and ":" in line and "#" not in line]
+    return same, bare
+
+
+def test_default_config_sets_only_what_differs():
+    """config/config.yaml holds only what the default sweep sets differently from RunConfig's defaults, each
+    key with a comment saying why; the check itself flags a repeated default and a key without a comment."""
+    with open(os.path.join(REPO, "config", "config.yaml")) as fh:
+        same, bare = _repeated_defaults(fh.read())
+    assert same == [] and bare == [], (same, bare)
+    assert _repeated_defaults("K: 6   # why\ndt: 1.0e-3\n") == (["K"], ["dt"])

@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from fvk.studies.ladder import trusted_order
+
 __all__ = ["stat_error", "bias_at", "burnin_bias", "errors", "cheapest"]
 
 
@@ -40,7 +42,7 @@ def bias_at(dt, dts, bias, bias_err, order, conservative):
     dts = np.asarray(dts, float)
     ok = np.isfinite(dts)
     j = int(np.argmin(np.where(ok, np.abs(np.log(dts / dt)), np.inf)))
-    p = order if (order is not None and math.isfinite(order) and 0.5 <= order <= 3.0) else 1.0
+    p = trusted_order(order)
     scale = (dt / dts[j]) ** p
     b = np.abs(np.asarray(bias[j], float))
     if conservative:

@@ -11,7 +11,7 @@ import numpy as np
 from fvk.numerics.integrators import ou_coefficients
 from fvk.numerics.noise import NoiseSource
 from fvk.run.engine import Ensemble
-from fvk.sweep.analysis import fit_decay
+from fvk.sweep.analysis import fit_decay, jackknife_error
 
 __all__ = ["CoupledNoise", "OBSERVABLES", "representative_shells", "observables", "jackknife", "measured",
            "interleaved", "step_cost"]
@@ -75,11 +75,7 @@ def observables(ens):
 
 def jackknife(reps):
     """(value, error) from rows [full, leave-one-out...] along axis 0."""
-    full, loo = reps[0], reps[1:]
-    R = len(loo)
-    if R < 2:
-        return full, np.full_like(full, np.nan)
-    return full, np.sqrt((R - 1) / R * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
+    return reps[0], jackknife_error(reps[1:])
 
 
 def measured(cfg, noise=None):

@@ -21,10 +21,17 @@ from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, lattice_of
 from fvk.studies.common import OBSERVABLES, CoupledNoise, jackknife, measured, representative_shells, step_cost
 
-__all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS"]
+__all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS", "trusted_order"]
 
 #: an observed order outside this range is not trusted for the Richardson reference (first order is used)
 RICHARDSON_ORDERS = (0.5, 3.0)
+
+
+def trusted_order(p) -> float:
+    """The order a Richardson extrapolation or a dt^p scaling uses: the observed ``p`` inside
+    :data:`RICHARDSON_ORDERS`, else 1 (first order; also for None or NaN)."""
+    return float(p) if (p is not None and math.isfinite(p) and RICHARDSON_ORDERS[0] <= p <= RICHARDSON_ORDERS[1]) \
+        else 1.0
 
 
 def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="full", progress=True,
@@ -114,7 +121,7 @@ def error_study(spec, progress=True):
                 p = float(_order(r["diff"][1, top], r["diff"][2, top])) if L >= 3 else math.nan
                 order[o][a, b] = p
                 # Richardson: X(dt0) − X0 ≈ diff(2 dt0)/(2^p − 1); first order assumed when p is unresolved
-                pe = p if (math.isfinite(p) and RICHARDSON_ORDERS[0] <= p <= RICHARDSON_ORDERS[1]) else 1.0
+                pe = trusted_order(p)
                 corr = r["diff"][1] / (2.0**pe - 1.0)
                 corr_err = r["diff_err"][1] / (2.0**pe - 1.0)
                 data[o][a, b, :L, :S] = r["value"]

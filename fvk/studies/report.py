@@ -8,7 +8,7 @@ import os
 import numpy as np
 
 from fvk.studies.common import OBSERVABLES
-from fvk.studies.ladder import RICHARDSON_ORDERS
+from fvk.studies.ladder import trusted_order
 from fvk.sweep.plots import save_figure
 
 __all__ = ["recommend", "report", "TARGET", "PAPER_DT"]
@@ -123,7 +123,7 @@ def _work_precision(err_ds, outdir, plt, paper_dt) -> list[str]:
         b = np.abs(d.S0_bias.sel(integrator=name).isel(level=0).values[reps] /
                    d.S0.sel(integrator=name).isel(level=0).values[reps])
         p = float(d.S0_order.sel(integrator=name))
-        pe = p if math.isfinite(p) and RICHARDSON_ORDERS[0] <= p <= RICHARDSON_ORDERS[1] else 1.0
+        pe = trusted_order(p)
         scale = (paper_dt / float(d.dt.sel(integrator=name).isel(level=0))) ** pe
         lines += ["", f"The paper's dt = {paper_dt:g} at K = 20, priced with eem (the paper does not name its "
                   f"scheme): {cost_paper:.3g} CPU s per unit time per "

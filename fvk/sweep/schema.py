@@ -28,7 +28,7 @@ SWEEP_KEYS = {
     "g_values": {"oneOf": [{"type": "array", "items": {"type": ["number", "string"]}, "minItems": 1},
                            {"type": ["number", "string"]}],
                  "description": "alias of g for --config, e.g. --config 'g_values=[0, 0.1]'"},
-    "ranks": {"type": "integer", "minimum": 1, "description": "MPI ranks per simulate job"},
+    "ranks": {"type": "integer", "minimum": 1, "description": "MPI ranks per simulate job (default 1)"},
     "checkpoint_every": {"type": "number", "exclusiveMinimum": 0,
                          "description": "wall seconds between checkpoints of a simulate job"},
     "results": {"type": "string", "description": "output directory"},
@@ -38,8 +38,8 @@ SWEEP_KEYS = {
     "studies_config": {"type": "string",
                        "description": "parameters of the studies target (default config/studies.yaml)"},
 }
-#: what every sweep config must set
-REQUIRED = ["g", "seeds", "K", "dt", "t_total", "t_burn", "realisations", "ranks"]
+#: what every sweep config must set (a run option left out takes RunConfig's default; ranks is 1)
+REQUIRED = ["g", "seeds"]
 
 
 def schema() -> dict:

@@ -42,10 +42,17 @@ G = [g_name(g) for g in config["g"]]
 SEEDS = list(range(config["seeds"])) if isinstance(config["seeds"], int) else [int(s) for s in config["seeds"]]
 if len(set(G)) != len(G):
     raise ValueError(f"config g: repeated values {config['g']}")
-if config["t_burn"] >= config["t_total"]:
-    raise ValueError(f"config t_burn = {config['t_burn']} must be below t_total = {config['t_total']}")
-if config["ranks"] > config["realisations"]:
-    raise ValueError(f"config ranks = {config['ranks']} exceeds realisations = {config['realisations']}")
+config.setdefault("ranks", 1)
+
+
+def run_option(name):
+    """A run option of this sweep: the config's value, else RunConfig's default (config.yaml sets only what
+    differs from those)."""
+    return config[name] if name in config else RunConfig.declared()[name].default
+
+
+if config["ranks"] > run_option("realisations"):
+    raise ValueError(f"config ranks = {config['ranks']} exceeds realisations = {run_option('realisations')}")
 
 
 wildcard_constraints:
@@ -112,7 +119,7 @@ from fvk.sweep.plots import FIGURES  # noqa: E402  (the one list of figures)
 
 def all_targets():
     t = [f"{RESULTS}/merged/S.nc"]
-    if config.get("observables", "dynamic") == "dynamic":
+    if run_option("observables") == "dynamic":
         t += [f"{RESULTS}/fits/gamma.nc", f"{RESULTS}/summary.txt"]
         t += [f"{RESULTS}/figures/{f}.png" for f in FIGURES]
     return t
@@ -121,7 +128,7 @@ def all_targets():
 def simulate_options():
     """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
     opts = " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in SIM_KEYS if config[k] is not None)
-    if config.get("fft_planning") == "measure":          # one wisdom file: every job plans alike
+    if run_option("fft_planning") == "measure":          # one wisdom file: every job plans alike
         opts += f" --fft-wisdom {RESULTS}/fftw_wisdom.npz"
     return opts
 
@@ -149,12 +156,13 @@ def _mark_complete(path):
 
 
 def theory_options():
-    """The theory's options: every field of ``fvk theory`` (fvk.cli.simulate.THEORY_OPTIONS) the config sets,
-    except g (per job), so the theory is built on the simulations' lattice (K, cutoff and n_max alike)."""
+    """The theory's options: every field of ``fvk theory`` (fvk.cli.simulate.THEORY_OPTIONS) as the runs have
+    it (the config's or RunConfig's default), except g (per job), so the theory is built on the simulations'
+    lattice (K, cutoff and n_max alike)."""
     from fvk.cli.simulate import THEORY_OPTIONS
 
-    return " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in THEORY_OPTIONS
-                    if k != "g" and config.get(k) is not None)
+    return " ".join(f"{RunConfig.flag(k)} {run_option(k)}" for k in THEORY_OPTIONS
+                    if k != "g" and run_option(k) is not None)
 
 
 def _readable_run(path):

@@ -138,7 +138,7 @@ properties:
   ranks:
     type: integer
     minimum: 1
-    description: MPI ranks per simulate job
+    description: MPI ranks per simulate job (default 1)
   checkpoint_every:
     type: number
     exclusiveMinimum: 0
@@ -158,9 +158,3 @@ properties:
 required:
 - g
 - seeds
-- K
-- dt
-- t_total
-- t_burn
-- realisations
-- ranks
