@@ -6,6 +6,7 @@ import math
 import os
 
 from fvk.cli import _fail
+from fvk.sweep.layout import sweep_paths
 
 
 def _guard(cmd, body):
@@ -181,25 +182,26 @@ def cmd_status(args):
         print(f"  {name}: {'; '.join(x for x in (step, last) if x)}")
     if missing and args.verbose:
         print("  not started: " + ", ".join(missing))
-    merged = os.path.join(results, "merged", "S.nc")
-    print(f"merged: {'yes' if os.path.exists(merged) else 'no'}; fits: "
-          f"{'yes' if os.path.exists(os.path.join(results, 'fits', 'gamma.nc')) else 'no'}")
+    paths = sweep_paths(results)
+    print(f"merged: {'yes' if os.path.exists(paths['merged']) else 'no'}; fits: "
+          f"{'yes' if os.path.exists(paths['fits']) else 'no'}")
     return 0
 
 
 def cmd_publish(args):
     """The compact outputs of a finished sweep: fits, shell-averaged S (no per-mode field), figures,
-    summary and a README with the wall times, into ``--out`` (for committing: every file under the 5 MB limit at K = 20 with 4 seeds)."""
+    summary and a README with the wall times, into ``--out`` (for committing: every file under 5 MB at K = 20 with 10 seeds x 4 g)."""
     import shutil
 
-    from fvk.io import encoding, open_input, write_dataset, write_text
+    from fvk.io import atomic_write, encoding, open_input, write_dataset, write_text
     from fvk.sweep.fit import CV_SHELL
 
     def body():
         src = args.results
-        with open_input(os.path.join(src, "merged", "S.nc"), "--results", "sweep: merged") as m:
+        paths = sweep_paths(src)
+        with open_input(paths["merged"], "--results", "sweep: merged") as m:
             merged = m.load()
-        with open_input(os.path.join(src, "fits", "gamma.nc"), "--results", "sweep: decay-rate fits") as f:
+        with open_input(paths["fits"], "--results", "sweep: decay-rate fits") as f:
             fits = f.load()
         os.makedirs(args.out, exist_ok=True)
         shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
@@ -222,12 +224,13 @@ def cmd_publish(args):
                 enc[v] = {**enc.get(v, {}), "dtype": "float32"}
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
-        figs = os.path.join(src, "figures")
+        figs = paths["figures"]
         os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
         for name in sorted(os.listdir(figs)):
             if name.endswith(".png"):
-                shutil.copyfile(os.path.join(figs, name), os.path.join(args.out, "figures", name))
-        summary = open(os.path.join(src, "summary.txt")).read() if os.path.exists(os.path.join(src, "summary.txt")) \
+                atomic_write(os.path.join(args.out, "figures", name),
+                             lambda tmp, src=os.path.join(figs, name): shutil.copyfile(src, tmp))
+        summary = open(paths["summary"]).read() if os.path.exists(paths["summary"]) \
             else ""
         wall = merged["wall_time_s"].values
         a = merged.attrs

@@ -1,11 +1,11 @@
 """A sweep over g and seeds: file layout, merge, fits (Γ^dyn, Γ^stat, C), figures.
 
-layout    where a sweep keeps its files (g_name, run_paths, kept_path)
+layout    where a sweep keeps its files (g_name, run_paths, kept_path, sweep_paths)
 fit       merge_runs, fit_sweep, slim_run / expand_run (slim run files)
 analysis  rate fits, control-variate β, jackknife, the paper's C
 plots     figures and the text summary
 """
 
-from fvk.sweep.layout import g_name, kept_path, run_paths
+from fvk.sweep.layout import g_name, kept_path, run_paths, sweep_paths
 
-__all__ = ["g_name", "run_paths", "kept_path"]
+__all__ = ["g_name", "run_paths", "kept_path", "sweep_paths"]

@@ -1,6 +1,6 @@
 """Where a sweep keeps its files (one source for the Snakemake rules and ``fvk status``)."""
 
-__all__ = ["g_name", "run_paths", "kept_path"]
+__all__ = ["g_name", "run_paths", "kept_path", "sweep_paths"]
 
 
 def g_name(g) -> str:
@@ -19,3 +19,19 @@ def run_paths(results: str, g: str, seed) -> dict:
 def kept_path(keep: str, g: str, seed) -> str:
     """Where a sweep with ``keep_runs: KEEP`` keeps a run as a slim run file (fvk slim)."""
     return f"{keep}/g{g}/seed{seed}.nc"
+
+
+def sweep_paths(results: str) -> dict:
+    """Where a sweep keeps what it makes from the runs: merged file, theory per g ("{g}" a wildcard, or
+    format it), fits, figures folder, summary, wisdom, and the logs of those steps."""
+    return {"merged": f"{results}/merged/S.nc",
+            "theory": f"{results}/theory/g{{g}}.nc",
+            "fits": f"{results}/fits/gamma.nc",
+            "figures": f"{results}/figures",
+            "summary": f"{results}/summary.txt",
+            "wisdom": f"{results}/fftw_wisdom.npz",
+            "log_merge": f"{results}/logs/merge.log",
+            "log_theory": f"{results}/logs/theory/g{{g}}.log",
+            "log_fit": f"{results}/logs/fit.log",
+            "log_plots": f"{results}/logs/plots.log",
+            "log_slim": f"{results}/logs/slim/g{{g}}_seed{{seed}}.log"}

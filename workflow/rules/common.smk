@@ -13,7 +13,7 @@ ENV = "../envs/fvk.yaml"
 sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import ConfigError, RunConfig, numeric_strings, read_yaml  # noqa: E402
-from fvk.sweep import g_name, kept_path, run_paths  # noqa: E402
+from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
@@ -36,6 +36,8 @@ if any(not (g >= 0 and g == g) for g in config["g"]):
     raise ValueError(f"config g: values must be >= 0, got {config['g']}")
 
 RESULTS = config.get("results", "results")
+#: the files the sweep makes from its runs (fvk.sweep.layout, the one place)
+PATHS = sweep_paths(RESULTS)
 
 
 G = [g_name(g) for g in config["g"]]
@@ -118,10 +120,10 @@ from fvk.sweep.plots import FIGURES  # noqa: E402  (the one list of figures)
 
 
 def all_targets():
-    t = [f"{RESULTS}/merged/S.nc"]
+    t = [PATHS["merged"]]
     if run_option("observables") == "dynamic":
-        t += [f"{RESULTS}/fits/gamma.nc", f"{RESULTS}/summary.txt"]
-        t += [f"{RESULTS}/figures/{f}.png" for f in FIGURES]
+        t += [PATHS["fits"], PATHS["summary"]]
+        t += [f"{PATHS['figures']}/{f}.png" for f in FIGURES]
     return t
 
 
@@ -129,7 +131,7 @@ def simulate_options():
     """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
     opts = " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in SIM_KEYS if config[k] is not None)
     if run_option("fft_planning") == "measure":          # one wisdom file: every job plans alike
-        opts += f" --fft-wisdom {RESULTS}/fftw_wisdom.npz"
+        opts += f" --fft-wisdom {PATHS['wisdom']}"
     return opts
 
 
@@ -196,7 +198,7 @@ def _repair_runs():
                     _mark_complete(path)
             if not os.path.exists(kept_file(g, s) if KEEP else full):
                 missing = True
-    merged = f"{RESULTS}/merged/S.nc"
+    merged = PATHS["merged"]
     if missing and os.path.exists(merged):
         os.unlink(merged)
         print(f"fvk: run files are missing: removed {merged}, the missing runs and everything after them will "

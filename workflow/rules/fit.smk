@@ -3,12 +3,12 @@
 
 rule fit:
     input:
-        merged=f"{RESULTS}/merged/S.nc",
-        theory=expand(f"{RESULTS}/theory/g{{g}}.nc", g=G),
+        merged=PATHS["merged"],
+        theory=expand(PATHS["theory"], g=G),
     output:
-        f"{RESULTS}/fits/gamma.nc",
+        PATHS["fits"],
     log:
-        f"{RESULTS}/logs/fit.log",
+        PATHS["log_fit"],
     params:
         fvk=FVK,
     resources:

@@ -5,9 +5,9 @@ rule merge:
     input:
         all_runs(),
     output:
-        f"{RESULTS}/merged/S.nc",
+        PATHS["merged"],
     log:
-        f"{RESULTS}/logs/merge.log",
+        PATHS["log_merge"],
     params:
         fvk=FVK,
     resources:

@@ -3,15 +3,15 @@
 
 rule plots:
     input:
-        merged=f"{RESULTS}/merged/S.nc",
-        fits=f"{RESULTS}/fits/gamma.nc",
+        merged=PATHS["merged"],
+        fits=PATHS["fits"],
     output:
         # one output per declared figure (fvk.sweep.plots.FIGURES), caption report/figN.rst
-        **{name.split("_")[0]: report(f"{RESULTS}/figures/{name}.png", caption=f"../report/{name.split('_')[0]}.rst",
+        **{name.split("_")[0]: report(f"{PATHS['figures']}/{name}.png", caption=f"../report/{name.split('_')[0]}.rst",
                                       category="Figures") for name in FIGURES},
-        summary=f"{RESULTS}/summary.txt",
+        summary=PATHS["summary"],
     log:
-        f"{RESULTS}/logs/plots.log",
+        PATHS["log_plots"],
     params:
         fvk=FVK,
         outdir=lambda wc, output: os.path.dirname(output.fig1),

@@ -38,7 +38,7 @@ rule slim:
     output:
         kept_path(str(KEEP), "{g}", "{seed}"),
     log:
-        f"{RESULTS}/logs/slim/g{{g}}_seed{{seed}}.log",
+        PATHS["log_slim"],
     params:
         fvk=FVK,
     resources:

@@ -3,9 +3,9 @@
 
 rule theory:
     output:
-        f"{RESULTS}/theory/g{{g}}.nc",
+        PATHS["theory"],
     log:
-        f"{RESULTS}/logs/theory/g{{g}}.log",
+        PATHS["log_theory"],
     params:
         fvk=FVK,
         options=theory_options(),
