@@ -2,9 +2,9 @@
 # per g, as in the paper.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator.  Budget
 # (python benchmarks/project_paper.py --derive, from committed K = 20 measurements; README, "The paper's
 # experiment"): with the internal control variates this setting's worst error over the shells n <= n_max/4,
-# against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.87 for Gamma_stat (1.97 with the time-step bias
-# raised by 2 sigma) and 0.63 for Gamma_dyn: 3.7 h on 2 cores against 16.4 h.  The setting meeting the +2
-# sigma bias too is etd2 at dt = 1.13e-6, T = 1.4, t_burn 0.5 (4.3 h); it is kept as is so that the kept
+# against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.86 for Gamma_stat (2.01 with the time-step bias
+# raised by 2 sigma) and 0.56 for Gamma_dyn: 3.7 h on 2 cores against 16.3 h.  The setting meeting the +2
+# sigma bias too is etd2 at dt = 1.13e-6, T = 1.21, t_burn 0.5 (3.7 h); it is kept as is so that the kept
 # runs (results/paper/runs) stay one sweep.  It differs from the paper in integrator, dt, run length, start
 # and estimator.
 g: [0, 0.01, 0.1, 1]
