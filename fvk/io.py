@@ -27,6 +27,7 @@ import stat
 import subprocess
 import sys
 import tempfile
+from typing import NamedTuple
 
 import numpy as np
 
@@ -324,19 +325,32 @@ def encoding(ds, level: int = 4) -> dict:
 
 
 #: per-mode fields of a run with a control variate (compact arrays (Q, 2K+1, K+1) in ``extra``)
-CV_FIELDS = {
-    "S_plain": "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)",
-    "S_shadow": "measured S of the shadow OU process zeta (same noise, rate shadow_rate)",
-    "S_shadow_exact": "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)",
-    "S_cross": "cross correlation Re<xi_n(t0) conj zeta_n(t0+t)> of the simulation and the shadow",
-    "S_internal": "internal control-variate estimate S_plain - (S_cross - e S_cross(0)) + e (S_poisson - "
-                  "S_plain(0)), e = exp(-shadow_rate t)",
-}
-#: static fields of the Poisson estimator (compact (2K+1, K+1) in ``extra``, no t axis)
-POISSON_FIELDS = {
-    "S_poisson": "Poisson-equation estimate of S(0) (internal control variate at c = 1/(1 - exp(-2 shadow_rate dt)))",
-    "S_poisson_control": "the Poisson estimator's mean-zero control D: S_poisson = S_plain(0) + D over its samples",
-}
+class RunVariable(NamedTuple):
+    """An estimator field a run writes beside S: the shell average ``name`` and the per-mode ``name_mode``."""
+    name: str
+    long_name: str
+    lags: bool = True           # over t (S_n(t)); False: static, S_n(0) only
+    merged: bool = True         # fvk merge carries its shell average over (g, seed)
+    slim: str = "kept"          # its per-mode field in a slim run file (fvk slim): "kept" (float32, the
+                                # ny >= 0 half), "remade" (dropped, fvk.sweep.fit.expand_run re-makes it),
+                                # "dropped" (its shell average stays), "full" (kept as it is)
+
+
+#: every estimator field of a run with a control variate, in the order run files carry them: the one
+#: list that io (writing), merge, slim/expand and publish iterate over.  A run writes those of them that
+#: its estimators produce (S_cross and S_internal: dynamic runs only).
+RUN_VARIABLES = (
+    RunVariable("S_plain", "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)"),
+    RunVariable("S_shadow", "measured S of the shadow OU process zeta (same noise, rate shadow_rate)", slim="dropped"),
+    RunVariable("S_shadow_exact", "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)", slim="remade"),
+    RunVariable("S_cross", "cross correlation Re<xi_n(t0) conj zeta_n(t0+t)> of the simulation and the shadow"),
+    RunVariable("S_internal", "internal control-variate estimate S_plain - (S_cross - e S_cross(0)) + e (S_poisson - "
+                              "S_plain(0)), e = exp(-shadow_rate t)", slim="remade"),
+    RunVariable("S_poisson", "Poisson-equation estimate of S(0) (internal control variate at c = 1/(1 - "
+                             "exp(-2 shadow_rate dt)))", lags=False, slim="full"),
+    RunVariable("S_poisson_control", "the Poisson estimator's mean-zero control D: S_poisson = S_plain(0) + D over "
+                                     "its samples", lags=False, slim="full"),
+)
 
 
 def theory_dataset(sol: dict):
@@ -385,9 +399,9 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     counts : ndarray, shape (Q,)      samples (t0 values) per realisation behind each lag
     cfg : RunConfig
     meta : dict                       run facts (steps, wall time, ranks, ...)
-    extra : dict, optional            with a control variate: the compact S_plain, S_shadow,
-                                      S_shadow_exact (Q, 2K+1, K+1) and shadow_rate (2K+1, K+1);
-                                      ``S_compact`` is then the control-variate estimate
+    extra : dict, optional            with a control variate: the compact fields of :data:`RUN_VARIABLES`
+                                      the run has ((Q, 2K+1, K+1), static ones (2K+1, K+1)) and
+                                      shadow_rate (2K+1, K+1); ``S_compact`` is then the best estimate
 
     Names (the same in run and merged files): ``S`` is the shell average S(n, t), ``S_mode`` the
     per-mode S_n(t) on (nx, ny); likewise ``S_plain``/``S_plain_mode`` and the shadow's fields.
@@ -432,17 +446,16 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
               else ", Poisson estimate S_poisson")
         ds["S"].attrs["long_name"] += cv
         ds["S_mode"].attrs["long_name"] += cv
-        for name, long_name in CV_FIELDS.items():
-            if name not in extra:           # S_cross, S_internal: dynamic runs only
+        for v in RUN_VARIABLES:
+            if v.name not in extra:           # S_cross, S_internal: dynamic runs only
                 continue
-            full, shell = per_mode(extra[name])
-            ds[name] = (("n", "t"), shell.T, {"long_name": "shell average of the " + long_name, "units": "1"})
-            ds[name + "_mode"] = (("nx", "ny", "t"), np.moveaxis(full, 0, -1),
-                                  {"long_name": "per-mode " + long_name, "units": "1"})
-        for name, long_name in POISSON_FIELDS.items():
-            full, shell = per_mode(extra[name])
-            ds[name] = (("n",), shell, {"long_name": "shell average of the " + long_name, "units": "1"})
-            ds[name + "_mode"] = (("nx", "ny"), full, {"long_name": "per-mode " + long_name, "units": "1"})
+            full, shell = per_mode(extra[v.name])
+            if v.lags:
+                shell, full, dims = shell.T, np.moveaxis(full, 0, -1), ("t",)
+            else:
+                dims = ()
+            ds[v.name] = (("n",) + dims, shell, {"long_name": "shell average of the " + v.long_name, "units": "1"})
+            ds[v.name + "_mode"] = (("nx", "ny") + dims, full, {"long_name": "per-mode " + v.long_name, "units": "1"})
         rate = per_mode(extra["shadow_rate"])[0]
         ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
     attrs = provenance()

@@ -54,3 +54,42 @@ def test_negative_control_would_be_caught(tmp_path):
     f = tmp_path / "x.py"
     f.write_text("def f():\n    from fvk.sweep.plots import save_figure\n")
     assert list(_fvk_imports(f)) == [("sweep", 2)]
+
+
+def test_a_new_run_variable_is_one_registry_entry(tmp_path, monkeypatch):
+    """Adding an estimator field is one entry of fvk.io.RUN_VARIABLES: a dummy entry, written by run_dataset
+    from the run's pieces, reaches the run file (shell and per mode), the slim file (kept per mode) and the
+    merged file (g, seed, n, t) with no other change; without the entry it reaches none of them."""
+    import numpy as np
+
+    from fvk import RunConfig, io
+    from fvk.numerics.lattice import Lattice
+    from fvk.sweep.fit import merge_runs, slim_run
+
+    lat = Lattice(3)
+    t = np.linspace(0, 0.1, 5)
+    rng = np.random.default_rng(0)
+    comp = lambda *lead: rng.random(lead + lat.shape) + 0.5          # noqa: E731
+    paths = {}
+    base = io.RUN_VARIABLES
+    for with_entry in (True, False):
+        reg = base + ((io.RunVariable("S_dummy", "a test field"),) if with_entry else ())
+        monkeypatch.setattr(io, "RUN_VARIABLES", reg)
+        for seed in (0, 1):
+            cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.2, t_burn=0.05, realisations=1, seed=seed)
+            extra = {v.name: comp(len(t)) if v.lags else comp() for v in io.RUN_VARIABLES}
+            extra["S_dummy"] = comp(len(t))
+            extra["shadow_rate"] = comp()
+            ds, enc = io.run_dataset(lat, t, comp(len(t)), np.full(len(t), 10), cfg,
+                                     {"steps": 200, "wall_time_s": 1.0, "ranks": 1}, extra)
+            p = tmp_path / f"{with_entry}_s{seed}.nc"
+            io.write_dataset(ds, str(p), enc)
+            slim, senc = slim_run(ds)
+            assert ("S_dummy_mode" in slim) == with_entry
+            paths.setdefault(with_entry, []).append(str(p))
+        merged, _ = merge_runs(paths[with_entry])
+        assert ("S_dummy" in merged) == with_entry
+        if with_entry:
+            assert merged["S_dummy"].dims == ("g", "seed", "n", "t")
+            with io.open_input(paths[True][0], "RUN.nc", "run") as run0:
+                assert np.array_equal(merged["S_dummy"].sel(g=0.1, seed=0).values, run0["S_dummy"].values)

@@ -14,19 +14,24 @@ from fvk.theory import sce
 from fvk.io import encoding, provenance
 from fvk.run.config import RunConfig
 
-__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes"]
+__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes", "merged_fields"]
 
 #: run attributes that may differ between the runs of a sweep
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim")
-#: shell-averaged fields of runs with a control variate, merged beside S (same names as in run files)
-CV_SHELL = ("S_plain", "S_shadow", "S_shadow_exact", "S_poisson", "S_poisson_control", "S_cross", "S_internal")
 
 
-#: per-mode fields a slim run file keeps (float32, the ny < 0 half, a copy of ny > 0, left out); the
-#: others are re-made from them by :func:`expand_run` (S_shadow_mode is not: its shells stay)
-SLIM_MODES = ("S_plain_mode", "S_cross_mode")
-#: per-mode fields dropped by :func:`slim_run` and re-made by :func:`expand_run`
-REMADE_MODES = ("S_mode", "S_internal_mode", "S_shadow_exact_mode")
+def merged_fields():
+    """Shell-averaged estimator fields that the merge carries beside S (fvk.io.RUN_VARIABLES, same names)."""
+    from fvk.io import RUN_VARIABLES
+
+    return tuple(v.name for v in RUN_VARIABLES if v.merged)
+
+
+def _slim_modes(kind):
+    """Per-mode fields of fvk.io.RUN_VARIABLES whose slim-file treatment is ``kind``."""
+    from fvk.io import RUN_VARIABLES
+
+    return tuple(v.name + "_mode" for v in RUN_VARIABLES if v.slim == kind)
 
 
 def slim_run(ds):
@@ -37,8 +42,9 @@ def slim_run(ds):
     from fvk.io import encoding
 
     internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
-    keep = SLIM_MODES if internal else ("S_mode",)
-    out = ds.drop_vars([v for v in (*REMADE_MODES, "S_shadow_mode") if v in ds and v not in keep])
+    keep = _slim_modes("kept") if internal else ("S_mode",)
+    drop = ("S_mode",) + _slim_modes("remade") + _slim_modes("dropped")
+    out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
     half = out["ny"] >= 0
     for v in keep:
         out[v] = out[v].where(half)
@@ -56,7 +62,7 @@ def expand_run(ds):
     if not int(ds.attrs.get("slim", 0)):
         return ds
     ds = ds.copy()
-    for v in (SLIM_MODES if "S_cross_mode" in ds else ("S_mode",)):
+    for v in (_slim_modes("kept") if "S_cross_mode" in ds else ("S_mode",)):
         a = ds[v].values.astype(float)
         flip = a[::-1, ::-1]                       # (nx, ny) -> (-nx, -ny) on the centred grid
         ds[v] = (ds[v].dims, np.where(np.isnan(a), flip, a), ds[v].attrs)
@@ -104,7 +110,7 @@ def merge_runs(paths):
     seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
     if len(runs) != len(gs) * len(seeds):
         raise ValueError(f"{len(runs)} runs do not fill the grid of {len(gs)} g x {len(seeds)} seeds")
-    cv = [v for v in CV_SHELL if v in runs[0]]
+    cv = [v for v in merged_fields() if v in runs[0]]
     for p, ds in zip(paths, runs):        # the same lattice and lags in every run: kept once, over (n) and (t)
         for k in ("n_modes", "n_samples"):
             if not np.array_equal(ds[k].values, runs[0][k].values):
