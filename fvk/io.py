@@ -411,13 +411,13 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     K = lat.K
     r = lat.centred_coords()
     def per_mode(compact):
-        """(centred (..., 2K+1, 2K+1) with NaN off the lattice, shell average (..., S)) of a compact field."""
+        """(centred (..., 2K+1, 2K+1) with NaN off the lattice, shell average (..., n_sh)) of a compact field."""
         c = np.where(lat.mask, compact, np.nan)
         full = lat.to_centred(c, hermitian=False)
         full[..., K, K] = np.nan
         return full, lat.shell_average(np.nan_to_num(c))
 
-    S_full, S_shell = per_mode(S_compact)                    # (Q, 2K+1, 2K+1), (Q, S)
+    S_full, S_shell = per_mode(S_compact)                    # (Q, 2K+1, 2K+1), (Q, n_sh)
     n, _, n_modes = lat.shells()
     S_name = "dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>"
     ds = xr.Dataset(

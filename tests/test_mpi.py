@@ -24,7 +24,13 @@ CV = ["--control-variate", "sce", "--init", "sce"]
 with_cv = pytest.mark.parametrize("extra", [[], CV], ids=["plain", "cv"])
 
 needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found (pip install mpich)")
-pytestmark = pytest.mark.slow          # subprocess runs, kills and resumes: minutes in all
+slow = pytest.mark.slow                # subprocess runs, kills and resumes: minutes in all
+#: a toy run for the fast tier (seconds): the headline guarantees, rank invariance and SIGKILL-resume,
+#: at every commit; the slow tier repeats them at larger size and with every variant
+TOY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations", "2",
+       "--seed", "4", "--quiet"] + CV
+TOY_LONG = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "3", "--t-burn", "0.1", "--realisations", "2",
+            "--seed", "4", "--quiet"] + CV
 
 
 def mpirun(n, args, **kw):
@@ -38,6 +44,7 @@ def same(a, b):
         all(np.array_equal(A[v].values, B[v].values, equal_nan=True) for v in A.data_vars)
 
 
+@slow
 @pytest.mark.mpi
 @needs_mpi
 @with_cv
@@ -57,6 +64,7 @@ def test_rank_invariance_bit_for_bit(tmp_path, extra):
         assert same(serial, o)
 
 
+@slow
 @pytest.mark.mpi
 @needs_mpi
 def test_more_ranks_than_realisations(tmp_path):
@@ -66,14 +74,38 @@ def test_more_ranks_than_realisations(tmp_path):
     assert len(lines) == 1 and "fewer than the 4 MPI ranks" in lines[0]
 
 
-def _wait_for(path, proc, timeout=60):
+def _wait_for(path, proc, timeout=60, rewritten=False):
+    """Poll until ``path`` exists (with ``rewritten``: until it has been written a second time, so the
+    signal that follows lands after a checkpoint and while the run goes on — no fixed sleep)."""
     t0 = time.time()
-    while not os.path.exists(path):
+    first = None
+    while True:
         assert proc.poll() is None, "run ended before writing a checkpoint"
         assert time.time() - t0 < timeout, "no checkpoint appeared"
-        time.sleep(0.05)
+        try:
+            mtime = os.stat(path).st_mtime_ns
+        except FileNotFoundError:
+            mtime = None
+        if mtime is not None:
+            if not rewritten or (first is not None and mtime != first):
+                return
+            first = first if first is not None else mtime
+        time.sleep(0.02)
 
 
+def _wait_for_progress(proc, timeout=60):
+    """Read the run's stderr until its first progress line (the step loop is running); returns what was read."""
+    t0 = time.time()
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "steps/s" in line:
+            return "".join(seen)
+        assert time.time() - t0 < timeout, "no progress line"
+    raise AssertionError("run ended before a progress line: " + "".join(seen))
+
+
+@slow
 @with_cv
 def test_sigkill_then_resume_is_identical(tmp_path, extra):
     args = LONG + extra
@@ -82,8 +114,7 @@ def test_sigkill_then_resume_is_identical(tmp_path, extra):
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
     p = subprocess.Popen(FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
-    _wait_for(ck, p)
-    time.sleep(0.5)                                   # an arbitrary moment after a checkpoint
+    _wait_for(ck, p, rewritten=True)                  # after a checkpoint, with the run going on
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
     assert not out.exists()
@@ -94,19 +125,23 @@ def test_sigkill_then_resume_is_identical(tmp_path, extra):
     assert not os.path.exists(ck), "checkpoint must be removed once the output is complete"
 
 
+@slow
 def test_sigterm_writes_checkpoint_and_exits_3(tmp_path):
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
-    p = subprocess.Popen(FVK + LONG + ["--out", str(out), "--checkpoint-every", "1000"],
+    args = [a for a in LONG if a != "--quiet"] + ["--progress-every", "0.05"]
+    p = subprocess.Popen(FVK + args + ["--out", str(out), "--checkpoint-every", "1000"],
                          stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)
+    head = _wait_for_progress(p)                      # inside the step loop
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
+    err = head + err
     assert p.returncode == 3, err
     assert os.path.exists(ck) and not out.exists()
     assert "checkpoint written" in err
 
 
+@slow
 @pytest.mark.mpi
 @needs_mpi
 @with_cv
@@ -117,8 +152,7 @@ def test_resume_on_another_rank_count(tmp_path, extra):
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
     p = subprocess.Popen([MPIEXEC, "-n", "2"] + FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
-    _wait_for(ck, p)
-    time.sleep(0.4)
+    _wait_for(ck, p, rewritten=True)
     p.send_signal(signal.SIGTERM)                     # mpiexec forwards it to the ranks
     p.wait(timeout=60)
     assert os.path.exists(ck) and not out.exists()
@@ -137,6 +171,7 @@ def _make_checkpoint(tmp_path):
     return out, ck
 
 
+@slow
 def test_mismatched_checkpoint_refused(tmp_path):
     out, ck = _make_checkpoint(tmp_path)
     args = [a if a != "0.1" else "0.2" for a in LONG]            # --g 0.2
@@ -148,6 +183,7 @@ def test_mismatched_checkpoint_refused(tmp_path):
     assert r.returncode == 0 and out.exists()
 
 
+@slow
 def test_corrupt_checkpoint_refused(tmp_path):
     out, ck = _make_checkpoint(tmp_path)
     with open(ck, "r+b") as f:                                   # flip bytes in the middle
@@ -162,6 +198,7 @@ def test_corrupt_checkpoint_refused(tmp_path):
     assert r.returncode == 2 and "corrupt" in r.stderr
 
 
+@slow
 @pytest.mark.mpi
 @needs_mpi
 def test_divergence_under_mpi_stops_every_rank(tmp_path):
@@ -178,6 +215,7 @@ def test_divergence_under_mpi_stops_every_rank(tmp_path):
 MEASURE = ["--fft-planning", "measure"]
 
 
+@slow
 @pytest.mark.mpi
 @needs_mpi
 def test_measure_planning_rank_invariant_with_shared_wisdom(tmp_path):
@@ -200,6 +238,7 @@ def test_measure_planning_rank_invariant_with_shared_wisdom(tmp_path):
     assert a["fft_planning"] == "measure" and len(a["fftw_wisdom_sha256"]) == 64
 
 
+@slow
 def test_measure_planning_resume_uses_checkpoint_wisdom(tmp_path):
     """SIGKILL, then resume with a *different* wisdom file present: the checkpoint's wisdom wins and
     the result equals the uninterrupted run planned from that same wisdom."""
@@ -208,8 +247,7 @@ def test_measure_planning_resume_uses_checkpoint_wisdom(tmp_path):
     out = tmp_path / "run.nc"
     ck = str(out) + ".ckpt.h5"
     p = subprocess.Popen(FVK + args + ["--out", str(out), "--checkpoint-every", "0.3"])
-    _wait_for(ck, p)
-    time.sleep(0.3)
+    _wait_for(ck, p, rewritten=True)
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
     os.replace(w, str(tmp_path / "first.npz"))
@@ -225,3 +263,33 @@ def test_measure_planning_resume_uses_checkpoint_wisdom(tmp_path):
                                                   "--no-checkpoint"], timeout=300).returncode == 0
     assert same(ref, out)
     assert xr.open_dataset(ref).attrs["fftw_wisdom_sha256"] == xr.open_dataset(out).attrs["fftw_wisdom_sha256"]
+
+
+@pytest.mark.mpi
+@needs_mpi
+def test_rank_invariance_toy(tmp_path):
+    """Fast tier: a toy run with the control variates on 2 MPI ranks equals the serial run bit for bit
+    (every data variable: S, the plain, shadow, cross and Poisson fields)."""
+    serial, par = tmp_path / "serial.nc", tmp_path / "p2.nc"
+    assert subprocess.run(FVK + TOY + ["--out", str(serial)], timeout=120).returncode == 0
+    r = mpirun(2, TOY + ["--out", str(par)])
+    assert r.returncode == 0, r.stderr
+    assert xr.open_dataset(par).attrs["ranks"] == 2 and "S_poisson_control" in xr.open_dataset(par)
+    assert same(serial, par)
+
+
+def test_sigkill_resume_toy(tmp_path):
+    """Fast tier: SIGKILL after a checkpoint (waiting for the second checkpoint write, no sleep), resume,
+    and the result equals the uninterrupted run bit for bit (shadow and estimator state included)."""
+    ref, out = tmp_path / "ref.nc", tmp_path / "run.nc"
+    assert subprocess.run(FVK + TOY_LONG + ["--out", str(ref), "--no-checkpoint"], timeout=120).returncode == 0
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + TOY_LONG + ["--out", str(out), "--checkpoint-every", "0.1"])
+    _wait_for(ck, p, rewritten=True)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    assert not out.exists()
+    r = subprocess.run(FVK + TOY_LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "resumed from" in r.stderr, r.stderr
+    assert same(ref, out)
+

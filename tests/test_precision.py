@@ -1,6 +1,7 @@
 """Single precision (precision: single): float32 state and FFTs, checked against double."""
 
 import numpy as np
+import pytest
 from oracles import ou_zscores, random_hermitian
 
 from fvk import Lattice, RunConfig
@@ -51,6 +52,7 @@ def test_single_precision_statistics_agree_with_double():
     assert np.any(vs != vd)                                   # really a different computation
 
 
+@pytest.mark.mpi
 def test_single_precision_rank_invariant_and_resumable(tmp_path):
     """--precision single from the CLI: 2 MPI ranks give the serial run's bits; a run stopped at a
     checkpoint and resumed does too (float32 state stored and restored exactly)."""

@@ -80,9 +80,15 @@ def test_asymptotic_and_fit():
     n, _, counts = lat.shells()
     gs = lat.shell_average_centred(gam)
     fit = sce.fit_asymptotic(n, gs, K)
-    model = sce.asymptotic(n, K, fit["A"], fit["B"])
-    assert np.allclose(model[n >= 1] / gs[n >= 1] - 1, fit["residual"][n >= 1])
     assert fit["rms"] < 0.1
+    # an oracle for the fit: data made by the paper's formula with known (A, B), and the same formula
+    # scaled by 1.02 at the top half of the shells, whose residuals must show it
+    A0, B0 = 0.31, -0.22
+    exact = sce.asymptotic(n, K, A0, B0)
+    known = sce.fit_asymptotic(n, exact, K)
+    assert abs(known["A"] - A0) < 1e-6 and abs(known["B"] - B0) < 1e-6 and known["rms"] < 1e-8
+    bent = np.where(n > n.max() / 2, 1.02, 1.0) * exact
+    assert sce.fit_asymptotic(n, bent, K)["max"] > 2e-3
     assert counts.sum() == np.isfinite(gam).sum()
     # the shell average against a direct one over the centred array
     r = np.arange(-K, K + 1)

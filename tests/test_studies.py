@@ -35,11 +35,14 @@ def test_coarse_step_is_two_exact_fine_ou_steps():
 
 
 def test_coupled_ladder_bias_is_small_and_sharp():
-    """Full scene: the paired differences have errors far below the errors of the values."""
+    """Full scene: the paired difference is the difference of the two levels' estimates, and its error is
+    far below what two independent runs would give (measured 0.2-6 % of hypot(err0, err1) here; with
+    uncoupled noise the ratio would be ~1 give or take the jackknife's scatter at 3 realisations, so 0.3
+    fails it)."""
     res = ladder(4, 0.1, "eem", 1e-4, 2, t_total=0.5, t_burn=0.1, R=3, progress=False)
     r = res["S0"]
-    assert np.all(r["diff"][0] == 0)
-    assert np.all(np.isfinite(r["diff"][1])) and np.all(r["diff_err"][1] < r["err"][1])
+    assert np.allclose(r["diff"][1], r["value"][1] - r["value"][0], rtol=1e-12, atol=0)
+    assert np.all(np.isfinite(r["diff"][1])) and np.all(r["diff_err"][1] < 0.3 * np.hypot(r["err"][0], r["err"][1]))
 
 
 def test_stability_case_outcomes():

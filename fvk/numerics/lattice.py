@@ -211,13 +211,13 @@ class Lattice:
 
     # ------------------------------------------------------------------ shells
     def shells(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Distinct |n|² of the lattice.
+        """Distinct |n|² of the lattice (n_sh of them: the number of shells).
 
         Returns
         -------
-        n : ndarray, shape (S,)   shell radii |n|
+        n : ndarray, shape (n_sh,)   shell radii |n|
         index : ndarray, shape (2K+1, K+1)  shell index of each compact entry (−1 off lattice)
-        n_modes : ndarray, shape (S,)  number of lattice modes (full plane) in each shell
+        n_modes : ndarray, shape (n_sh,)  number of lattice modes (full plane) in each shell
         """
         k2 = self.k2
         w = self.weight
@@ -230,7 +230,7 @@ class Lattice:
         return np.sqrt(vals.astype(float)), index, n_modes
 
     def shell_average(self, values: np.ndarray) -> np.ndarray:
-        """Mode-count weighted shell average of (…, 2K+1, K+1) -> (…, S)."""
+        """Mode-count weighted shell average of (…, 2K+1, K+1) -> (…, n_sh)."""
         n, index, n_modes = self.shells()
         w = self.weight
         on = w > 0
@@ -242,15 +242,15 @@ class Lattice:
         return out / n_modes
 
     def shell_average_centred(self, values: np.ndarray) -> np.ndarray:
-        """Shell average of an even field on the centred layout (…, 2K+1, 2K+1) -> (…, S); entries
+        """Shell average of an even field on the centred layout (…, 2K+1, 2K+1) -> (…, n_sh); entries
         off the lattice (NaN there, say) are ignored."""
         c = self.to_compact(values)
         return self.shell_average(np.where(self.mask, c, 0.0))
 
     def shell_matrix(self, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(W, n): the (S, m) matrix that averages values on the independent modes ``sel`` (a
+        """(W, n): the (n_sh, m) matrix that averages values on the independent modes ``sel`` (a
         boolean compact mask picking one of each ±n pair, m of them) over each |n| shell, and
-        the shell radii n, shape (S,)."""
+        the shell radii n, shape (n_sh,)."""
         n, index, _ = self.shells()
         idx = index[sel]
         W = np.zeros((len(n), len(idx)))

@@ -57,13 +57,13 @@ def representative_shells(lat):
 
 
 def observables(ens):
-    """Per-realisation shell S(0) (R, S) and, for the realisation mean and its jackknife
-    replicas, Γ^dyn and Γ^stat: dict of arrays (R+1, S), row 0 the full mean."""
+    """Per-realisation shell S(0) (R, n_sh) and, for the realisation mean and its jackknife
+    replicas, Γ^dyn and Γ^stat: dict of arrays (R+1, n_sh), row 0 the full mean."""
     lags, sums, counts = ens.result()
     sums = sums[..., :ens.m]                                 # the plain estimate (a shadow follows it)
     S_r = sums / counts[None, :, None]                       # (R, Q, m)
     W, n = ens.lat.shell_matrix(ens.sel)
-    S_r = np.einsum("sm,rqm->rqs", W, S_r)                   # (R, Q, S)
+    S_r = np.einsum("sm,rqm->rqs", W, S_r)                   # (R, Q, n_sh)
     R = S_r.shape[0]
     mean = S_r.mean(axis=0)
     reps = [mean] + [(mean * R - S_r[r]) / (R - 1) for r in range(R)] if R > 1 else [mean]

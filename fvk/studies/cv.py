@@ -76,17 +76,17 @@ def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progre
         Sb = sums / counts[None, :, None]                            # (R, Q, 2m)
         plain.append(np.einsum("sm,rqm->rqs", W, Sb[..., :m]))
         shadow.append(np.einsum("sm,rqm->rqs", W, Sb[..., m:2 * m]))     # (the cross sums follow)
-    # samples: (R*B, Q, S)
+    # samples: (R*B, Q, n_sh)
     P = np.concatenate(plain, axis=0)
     Z = np.concatenate(shadow, axis=0)
     t = lags * dt
     rate = ens.shadow_rate
-    exact = ens.shadow_exact(t)[:, ens.sel] @ W.T                      # (Q, S)
+    exact = ens.shadow_exact(t)[:, ens.sel] @ W.T                      # (Q, n_sh)
     C = P - (Z - exact[None])
     var_p = P[:, 0].var(axis=0, ddof=1)
     var_c = C[:, 0].var(axis=0, ddof=1)
     rho = np.array([np.corrcoef(P[:, 0, s], Z[:, 0, s])[0, 1] for s in range(P.shape[2])])
-    gd_p = fit_decay(t, np.moveaxis(P, 1, 2))                         # (N, S)
+    gd_p = fit_decay(t, np.moveaxis(P, 1, 2))                         # (N, n_sh)
     gd_c = fit_decay(t, np.moveaxis(C, 1, 2))
     with np.errstate(invalid="ignore"):
         gvar_p = np.nanvar(gd_p, axis=0, ddof=1)
@@ -120,11 +120,11 @@ def cv_study(spec, progress=True):
             rows[(K, g)]["block"] = float(c["block"])
     Ks = sorted({k for k, _ in rows})
     gs = sorted({g for _, g in rows})
-    S_max = max(len(r["n"]) for r in rows.values())
+    n_sh_max = max(len(r["n"]) for r in rows.values())
     per_shell = ("n", "S0", "S0_cv", "exact_S0", "f_beta1", "f_opt", "rho", "v_plain", "v_cv", "gamma_dyn_plain",
                  "gamma_dyn_cv", "gamma_dyn_f", "gamma_dyn_sd_plain", "gamma_dyn_sd_cv")
     scalars = ("cost_plain", "cost_cv", "samples", "block_over_tau", "dt", "block", "wall_s")
-    data = {k: np.full((len(Ks), len(gs), S_max), np.nan) for k in per_shell}
+    data = {k: np.full((len(Ks), len(gs), n_sh_max), np.nan) for k in per_shell}
     sc = {k: np.full((len(Ks), len(gs)), np.nan) for k in scalars}
     for (K, g), r in rows.items():
         a, b = Ks.index(K), gs.index(g)
@@ -148,7 +148,7 @@ def cv_study(spec, progress=True):
         "gamma_dyn_sd_plain": ("block-to-block standard deviation of Gamma_dyn from S_plain", "1"),
         "gamma_dyn_sd_cv": ("block-to-block standard deviation of Gamma_dyn from S", "1"),
     }
-    ds = xr.Dataset(coords={"K": Ks, "g": gs, "shell": np.arange(S_max)})
+    ds = xr.Dataset(coords={"K": Ks, "g": gs, "shell": np.arange(n_sh_max)})
     for k in per_shell:
         ds[k] = (("K", "g", "shell"), data[k], {"long_name": long[k][0], "units": long[k][1]})
     units = {"cost_plain": "s", "cost_cv": "s", "samples": "1", "block_over_tau": "1", "dt": "1", "block": "1",
@@ -183,7 +183,7 @@ def burnin_case(K, g, dt, t_total, block, R, init, seed=0, integrator="eem", pro
         ens.check()
         cur = ens.estimator.acc.copy()
         S_r = (cur - prev).reshape(R, -1, 2).sum(-1) / (ens.estimator.n - nprev)       # (R, m)
-        sh = S_r @ W.T                                                                 # (R, S)
+        sh = S_r @ W.T                                                                 # (R, n_sh)
         means.append(sh.mean(axis=0))
         errs.append(sh.std(axis=0, ddof=1) / np.sqrt(R))
         prev, nprev = cur, ens.estimator.n

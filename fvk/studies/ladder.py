@@ -38,8 +38,8 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
            init_amplitude=0.0):
     """Coupled runs at dt0 · 2^j, j = 0..levels-1.
 
-    Returns dict with n (S,), dt (J,), per-observable "value" (J, S), "err" (J, S) and
-    "diff"/"diff_err" (J, S) = value − value at dt0 with paired jackknife errors, "diverged" (J,).
+    Returns dict with n (n_sh,), dt (J,), per-observable "value" (J, n_sh), "err" (J, n_sh) and
+    "diff"/"diff_err" (J, n_sh) = value − value at dt0 with paired jackknife errors, "diverged" (J,).
     """
     out = {"dt": dt0 * 2.0 ** np.arange(levels), "diverged": np.zeros(levels, bool)}
     reps_all = []
@@ -90,14 +90,14 @@ def error_study(spec, progress=True):
     integrators = list(spec["integrators"])
     Ks = [int(c["K"]) for c in spec["cases"]]
     levels = max(int(c["levels"]) for c in spec["cases"])
-    S_max = max(len(lattice_of(RunConfig(K=K)).shells()[0]) for K in Ks)
+    n_sh_max = max(len(lattice_of(RunConfig(K=K)).shells()[0]) for K in Ks)
     shape = (len(Ks), len(integrators), levels)
-    data = {k: np.full(shape + (S_max,), np.nan) for o in OBSERVABLES
+    data = {k: np.full(shape + (n_sh_max,), np.nan) for o in OBSERVABLES
             for k in (o, f"{o}_err", f"{o}_bias", f"{o}_bias_err")}
     dt = np.full(shape, np.nan)
     cost = np.full(shape, np.nan)
     order = {o: np.full(shape[:2], np.nan) for o in OBSERVABLES}
-    nval = np.full((len(Ks), S_max), np.nan)
+    nval = np.full((len(Ks), n_sh_max), np.nan)
     rep = np.zeros((len(Ks), 3), np.int64)
     for a, case in enumerate(spec["cases"]):
         K, L = int(case["K"]), int(case["levels"])
@@ -128,7 +128,7 @@ def error_study(spec, progress=True):
                 data[f"{o}_err"][a, b, :L, :S] = r["err"]
                 data[f"{o}_bias"][a, b, :L, :S] = r["diff"] + corr
                 data[f"{o}_bias_err"][a, b, :L, :S] = np.hypot(r["diff_err"], corr_err)
-    coords = {"K": Ks, "integrator": integrators, "level": np.arange(levels), "shell": np.arange(S_max),
+    coords = {"K": Ks, "integrator": integrators, "level": np.arange(levels), "shell": np.arange(n_sh_max),
               "role": ["low", "mid", "top"]}
     ds = xr.Dataset(coords=coords)
     ds["dt"] = (("K", "integrator", "level"), dt, {"long_name": "time step", "units": "1"})
