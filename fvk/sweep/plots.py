@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from typing import NamedTuple
 
 import numpy as np
 
@@ -75,24 +76,39 @@ def _png(name: str) -> str:
     return name + ".png"
 
 
+class _Figure(NamedTuple):
+    """What every figure function reads."""
+    plt: object
+    gs: np.ndarray
+    n: np.ndarray
+    n_max: float
+    t: np.ndarray
+    colors: list
+    markers: str
+    merged: object
+    fits: object
+    outdir: str
+
+
 def make_figures(merged, fits, outdir: str) -> list[str]:
+    """Every figure of :data:`FIGURES` that the data allow (fig6 needs the per-mode fits), one function each."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     os.makedirs(outdir, exist_ok=True)
-    gs = fits["g"].values
-    n = fits["n"].values
-    n_max = float(fits.attrs["n_max"])
-    t = merged["t"].values
-    paths = []
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    markers = "osD^vP*X"
+    c = _Figure(plt, fits["g"].values, fits["n"].values, float(fits.attrs["n_max"]), merged["t"].values,
+                plt.rcParams["axes.prop_cycle"].by_key()["color"], "osD^vP*X", merged, fits, outdir)
+    paths = [globals()["_" + name](c) for name in FIGURES]          # _fig1_S_t(c), ...
+    return [p for p in paths if p is not None]
 
-    # 1: S_n(t) at g ≈ 0.1, first shells, seed-to-seed error bars and the fits over their windows
+
+def _fig1_S_t(ctx):
+    """S_n(t) at g ≈ 0.1, first shells, seed-to-seed error bars and the fits over their windows."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
     ig = _nearest(gs, 0.1)
-    Sg = merged["S"].isel(g=ig).transpose("seed", "n", "t")
+    Sg = merged[fits.attrs.get("estimator", "S")].isel(g=ig).transpose("seed", "n", "t")   # what the fits used
     S, Se = Sg.mean("seed").values, _seed_sem(Sg).values
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     kmax = min(5, len(n))
@@ -114,9 +130,12 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel(r"$S_{\mathbf{n}}(t)$")
     ax.set_title(rf"$g = {gs[ig]:g}$: $S_{{\mathbf{{n}}}}(t)$, lines: fits of $\log S$")
     ax.legend(fontsize=8)
-    paths.append(save_figure(fig, outdir, _png("fig1_S_t")))
+    return save_figure(fig, outdir, _png("fig1_S_t"))
 
-    # 2: Γ_dyn vs n, and Γ_dyn / n^4, with the paper's fit form in its window
+
+def _fig2_gamma_dyn(ctx):
+    """Γ_dyn vs n, and Γ_dyn / n^4, with the paper's fit form in its window."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     nn = np.linspace(n.min(), n.max(), 200)
     for i, g in enumerate(gs):
@@ -141,9 +160,12 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     a1.legend(fontsize=7)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/n^4$")
-    paths.append(save_figure(fig, outdir, _png("fig2_gamma_dyn")))
+    return save_figure(fig, outdir, _png("fig2_gamma_dyn"))
 
-    # 3: Γ_stat and Γ_dyn at g = 0 (nearest)
+
+def _fig3_gamma_g0(ctx):
+    """Γ_stat and Γ_dyn at g = 0 (nearest)."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
     i0 = _nearest(gs, 0.0)
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.errorbar(n, fits["gamma_stat"].values[i0], fits["gamma_stat_err"].values[i0], fmt="+", ms=6, lw=0.8,
@@ -156,9 +178,12 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_ylabel(r"$\Gamma_n$")
     ax.set_title(rf"$g = {gs[i0]:g}$")
     ax.legend()
-    paths.append(save_figure(fig, outdir, _png("fig3_gamma_g0")))
+    return save_figure(fig, outdir, _png("fig3_gamma_g0"))
 
-    # 4: ratio, every g, the y range from the data
+
+def _fig4_ratio(ctx):
+    """Ratio, every g, the y range from the data."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     lo, hi = 1.0, 1.0
     for i, g in enumerate(gs):
@@ -175,9 +200,12 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     ax.set_xlabel(NLABEL)
     ax.set_ylabel(GAMMA_STAT + r"$/$" + GAMMA_DYN)
     ax.legend(fontsize=8)
-    paths.append(save_figure(fig, outdir, _png("fig4_ratio")))
+    return save_figure(fig, outdir, _png("fig4_ratio"))
 
-    # 5: simulation vs lattice SCE
+
+def _fig5_sce(ctx):
+    """Simulation vs lattice SCE."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     for i, g in enumerate(gs):
         c = colors[i % len(colors)]
@@ -193,29 +221,32 @@ def make_figures(merged, fits, outdir: str) -> list[str]:
     _window(a2, n_max)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/\Gamma^{\rm SCE}_n$")
-    paths.append(save_figure(fig, outdir, _png("fig5_sce")))
+    return save_figure(fig, outdir, _png("fig5_sce"))
 
-    # 6: anisotropy: along the axes against the diagonals, relative to the lattice SCE's own values
-    if "gamma_dyn_axis" in fits:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
-        for ax, kind, lab in ((axes[0], "dyn", GAMMA_DYN), (axes[1], "stat", GAMMA_STAT)):
-            for i, g in enumerate(gs):
-                c = colors[i % len(colors)]
-                for name, mk, fill in (("axis", "o", c), ("diag", "s", "none")):
-                    dim = f"n_{name}"
-                    x = fits[dim].values
-                    y = fits[f"gamma_{kind}_{name}"].values[i] / fits[f"gamma_sce_{name}"].values[i]
-                    e = fits[f"gamma_{kind}_{name}_err"].values[i] / fits[f"gamma_sce_{name}"].values[i]
-                    ax.errorbar(x, y, e, fmt=mk, ms=3, color=c, mfc=fill, lw=0.8,
-                                label=rf"$g = {g:g}$, {'axes' if name == 'axis' else 'diagonals'}")
-            ax.axhline(1, color="k", lw=0.8)
-            _window(ax, n_max)
-            _logx(ax)
-            ax.set_xlabel(NLABEL)
-            ax.set_ylabel(lab + r"$/\Gamma^{\rm SCE}$ (same direction)")
-        axes[0].legend(fontsize=6, ncol=2)
-        paths.append(save_figure(fig, outdir, _png("fig6_anisotropy")))
-    return paths
+
+def _fig6_anisotropy(ctx):
+    """Anisotropy: along the axes against the diagonals, relative to the lattice SCE's own values."""
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    if "gamma_dyn_axis" not in fits:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+    for ax, kind, lab in ((axes[0], "dyn", GAMMA_DYN), (axes[1], "stat", GAMMA_STAT)):
+        for i, g in enumerate(gs):
+            c = colors[i % len(colors)]
+            for name, mk, fill in (("axis", "o", c), ("diag", "s", "none")):
+                dim = f"n_{name}"
+                x = fits[dim].values
+                y = fits[f"gamma_{kind}_{name}"].values[i] / fits[f"gamma_sce_{name}"].values[i]
+                e = fits[f"gamma_{kind}_{name}_err"].values[i] / fits[f"gamma_sce_{name}"].values[i]
+                ax.errorbar(x, y, e, fmt=mk, ms=3, color=c, mfc=fill, lw=0.8,
+                            label=rf"$g = {g:g}$, {'axes' if name == 'axis' else 'diagonals'}")
+        ax.axhline(1, color="k", lw=0.8)
+        _window(ax, n_max)
+        _logx(ax)
+        ax.set_xlabel(NLABEL)
+        ax.set_ylabel(lab + r"$/\Gamma^{\rm SCE}$ (same direction)")
+    axes[0].legend(fontsize=6, ncol=2)
+    return save_figure(fig, outdir, _png("fig6_anisotropy"))
 
 
 def summary(fits, n_frac=0.5) -> str:
