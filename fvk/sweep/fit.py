@@ -198,8 +198,6 @@ def fit_sweep(merged, theory: dict):
     merged : xarray.Dataset from :func:`merge_runs`
     theory : {g: xarray.Dataset from ``fvk theory``} at the sweep's K and cutoff
     """
-    import xarray as xr
-
     estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values
     n = merged["n"].values
@@ -208,13 +206,7 @@ def fit_sweep(merged, theory: dict):
     gs = merged["g"].values
     K = int(merged.attrs["K"])
     n_max = float(merged.attrs["n_max"])
-    gsce = np.full(r.dyn.shape, np.nan)
-    for i, g in enumerate(gs):
-        th = theory.get(float(g))
-        if th is None:
-            raise ValueError(f"no theory file for g = {g}")
-        shell = th["gamma_shell"].reindex(n=n, method="nearest", tolerance=1e-9)
-        gsce[i] = shell.values
+    gsce = _sce_shells(theory, gs, n)
     n_upper = n_max * analysis.PAPER_WINDOW
     in_window = n <= n_upper * (1 + 1e-12)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -223,20 +215,38 @@ def fit_sweep(merged, theory: dict):
         ratio_syst = np.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
         dyn_sce = r.dyn / gsce
     ratio_err = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
-    forms = {key: [] for key in ("C", "C_all", "C_freeA")}
-    for i, g in enumerate(gs):
-        A = sce.A_series(float(g))
-        args = dict(n=n, gamma=r.dyn[i], err=r.dyn_err[i], n_max=n_max, reps=r.dyn_reps[i])
-        for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
-                        ("C_freeA", dict(A=None, n_upper=n_upper))):
-            fit = analysis.fit_paper_form(**args, **kw)
-            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, **kw).C
-                   for j in range(r.by_floor.shape[1])]
-            forms[key].append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
     qlin = _window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window)
     t68, t95 = analysis.t_quantile(nseed), analysis.t_quantile(nseed, 0.95)
     jack = (f"jackknife standard error over the {nseed} seeds (leave one seed out, same window and weights): "
             f"{nseed - 1} degrees of freedom, 68 % interval +- t68 x err, 95 % +- t95 x err (dataset attributes)")
+    ds = _rate_dataset(merged, r, gsce, (ratio, ratio_err, ratio_syst, dyn_sce), estimator, jack)
+    _add_qlin(ds, qlin, n_upper, jack)
+    _add_form_fits(ds, _form_fits(r, n, gs, n_max, n_upper), n_upper, jack)
+    if "S_plain" in merged:
+        _add_cv_fits(ds, merged, t, n)
+    if estimator != "S":
+        run = _rates(t, n, merged["S"].transpose("g", "seed", "n", "t").values)
+        for name, v, what in (("gamma_dyn_run", run.dyn, "gamma_dyn"), ("gamma_stat_run", run.stat, "gamma_stat"),
+                              ("gamma_dyn_run_err", run.dyn_err, "statistical error of gamma_dyn"),
+                              ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
+            ds[name] = (("g", "n"), v, {"units": "1", "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
+    if "S_mode" in merged:
+        _add_directional(ds, merged, theory, t)
+    ds.attrs.update(provenance())
+    ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
+                     "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
+                     "t68": t68, "t95": t95})
+    enc = encoding(ds)
+    return ds, enc
+
+
+def _rate_dataset(merged, r, gsce, ratios, estimator, jack):
+    """The headline variables per (g, n): Γ^dyn with its error, systematic and window, Γ^stat, the SCE Γ,
+    the ratios, A(g)."""
+    import xarray as xr
+
+    ratio, ratio_err, ratio_syst, dyn_sce = ratios
+    gs = merged["g"].values
     u = {"units": "1"}
     floors = np.array(analysis.WINDOW_FLOORS)
     ds = xr.Dataset(
@@ -273,33 +283,49 @@ def fit_sweep(merged, theory: dict):
         coords={"g": merged["g"], "n": merged["n"], "floor": ("floor", floors, {"units": "1", "long_name":
                                                                            "S/S(0) that ends the gamma_dyn window"})},
     )
-    for key, what in (("qlin_ratio", "error-weighted mean of ratio_stat_dyn over n <= n_max/4"),):
-        mean, err, syst, z, nout = qlin
-        ds[key] = (("g",), mean, {**u, "long_name": what, "window": f"n <= n_max/4 = {n_upper:.4g}",
-                                  "comment": "weights 1/ratio_stat_dyn_err^2; error the jackknife of the weighted "
-                                             "mean with the same weights"})
-        ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
-        ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})
-        ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})
-        ds[key + "_outliers"] = (("g",), nout, {**u, "long_name": "shells of the window with |ratio - 1| > 2 "
-                                                                  "(err^2 + syst^2)^(1/2)"})
-    _add_form_fits(ds, forms, n_upper, jack)
-    if "S_plain" in merged:
-        _add_cv_fits(ds, merged, t, n)
-    if estimator != "S":
-        run = _rates(t, n, merged["S"].transpose("g", "seed", "n", "t").values)
-        for name, v, what in (("gamma_dyn_run", run.dyn, "gamma_dyn"), ("gamma_stat_run", run.stat, "gamma_stat"),
-                              ("gamma_dyn_run_err", run.dyn_err, "statistical error of gamma_dyn"),
-                              ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
-            ds[name] = (("g", "n"), v, {**u, "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
-    if "S_mode" in merged:
-        _add_directional(ds, merged, theory, t)
-    ds.attrs.update(provenance())
-    ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
-                     "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
-                     "t68": t68, "t95": t95})
-    enc = encoding(ds)
-    return ds, enc
+    return ds
+
+
+def _sce_shells(theory, gs, n):
+    """The lattice SCE Γ per (g, shell) from the theory files, on the merged shells."""
+    gsce = np.full((len(gs), len(n)), np.nan)
+    for i, g in enumerate(gs):
+        th = theory.get(float(g))
+        if th is None:
+            raise ValueError(f"no theory file for g = {g}")
+        gsce[i] = th["gamma_shell"].reindex(n=n, method="nearest", tolerance=1e-9).values
+    return gsce
+
+
+def _form_fits(r, n, gs, n_max, n_upper):
+    """{C, C_all, C_freeA: [(FormFit, window systematic) per g]} from the rates ``r``."""
+    forms = {key: [] for key in ("C", "C_all", "C_freeA")}
+    for i, g in enumerate(gs):
+        A = sce.A_series(float(g))
+        args = dict(n=n, gamma=r.dyn[i], err=r.dyn_err[i], n_max=n_max, reps=r.dyn_reps[i])
+        for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
+                        ("C_freeA", dict(A=None, n_upper=n_upper))):
+            fit = analysis.fit_paper_form(**args, **kw)
+            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, **kw).C
+                   for j in range(r.by_floor.shape[1])]
+            forms[key].append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+    return forms
+
+
+def _add_qlin(ds, qlin, n_upper, jack):
+    """The quasi-linearity summary per g (:func:`_window_mean`'s five rows)."""
+    u = {"units": "1"}
+    key = "qlin_ratio"
+    mean, err, syst, z, nout = qlin
+    ds[key] = (("g",), mean, {**u, "long_name": "error-weighted mean of ratio_stat_dyn over n <= n_max/4",
+                              "window": f"n <= n_max/4 = {n_upper:.4g}",
+                              "comment": "weights 1/ratio_stat_dyn_err^2; error the jackknife of the weighted "
+                                         "mean with the same weights"})
+    ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
+    ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})
+    ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})
+    ds[key + "_outliers"] = (("g",), nout, {**u, "long_name": "shells of the window with |ratio - 1| > 2 "
+                                                              "(err^2 + syst^2)^(1/2)"})
 
 
 class _Rates(NamedTuple):
