@@ -440,32 +440,42 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
             "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
         },
     )
-    extra = extra or {}
     if extra:
-        cv = (", internal control-variate estimate S_internal (dynamic runs; S_poisson at t = 0)" if "S_internal" in extra
-              else ", Poisson estimate S_poisson")
-        ds["S"].attrs["long_name"] += cv
-        ds["S_mode"].attrs["long_name"] += cv
-        for v in RUN_VARIABLES:
-            if v.name not in extra:           # S_cross, S_internal: dynamic runs only
-                continue
-            full, shell = per_mode(extra[v.name])
-            if v.lags:
-                shell, full, dims = shell.T, np.moveaxis(full, 0, -1), ("t",)
-            else:
-                dims = ()
-            ds[v.name] = (("n",) + dims, shell, {"long_name": "shell average of the " + v.long_name, "units": "1"})
-            ds[v.name + "_mode"] = (("nx", "ny") + dims, full, {"long_name": "per-mode " + v.long_name, "units": "1"})
-        rate = per_mode(extra["shadow_rate"])[0]
-        ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
+        _add_estimator_fields(ds, extra, per_mode)
+    ds.attrs.update(_run_attrs(cfg, lat, meta))
+    return ds, encoding(ds)
+
+
+def _add_estimator_fields(ds, extra, per_mode):
+    """The fields of :data:`RUN_VARIABLES` that ``extra`` holds (shell average and per mode) and the shadow's
+    rate; S's long name says which estimate it is."""
+    cv = (", internal control-variate estimate S_internal (dynamic runs; S_poisson at t = 0)" if "S_internal" in extra
+          else ", Poisson estimate S_poisson")
+    ds["S"].attrs["long_name"] += cv
+    ds["S_mode"].attrs["long_name"] += cv
+    for v in RUN_VARIABLES:
+        if v.name not in extra:           # S_cross, S_internal: dynamic runs only
+            continue
+        full, shell = per_mode(extra[v.name])
+        if v.lags:
+            shell, full, dims = shell.T, np.moveaxis(full, 0, -1), ("t",)
+        else:
+            dims = ()
+        ds[v.name] = (("n",) + dims, shell, {"long_name": "shell average of the " + v.long_name, "units": "1"})
+        ds[v.name + "_mode"] = (("nx", "ny") + dims, full, {"long_name": "per-mode " + v.long_name, "units": "1"})
+    rate = per_mode(extra["shadow_rate"])[0]
+    ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
+
+
+def _run_attrs(cfg, lat, meta):
+    """A run file's attributes: provenance, the configuration (as JSON and every recorded option under its
+    own name, with the values the lattice resolved: n_max its radius, K*sqrt(2) for the square; grid_M the
+    grid used) and the run facts ``meta``."""
     attrs = provenance()
     attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
     attrs["config"] = json.dumps(cfg.as_dict(), sort_keys=True)
-    # every declared option under its own name, with the values the lattice resolved (n_max is the
-    # lattice's radius, K*sqrt(2) for the square; grid_M the grid used)
     for k, v in {**cfg.as_dict(), "n_max": float(lat.n_max), "grid_M": int(lat.M)}.items():
         attrs[k] = _attr(v)
     for k, v in meta.items():
         attrs[k] = _attr(v)
-    ds.attrs.update(attrs)
-    return ds, encoding(ds)
+    return attrs

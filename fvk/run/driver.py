@@ -185,9 +185,28 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
                          f"use at most {cfg.realisations} ranks or more --realisations")
     if checkpoint == "auto":
         checkpoint = default_checkpoint(out)
-    mine = split(cfg.realisations, size)[rank]
+    ens, wisdom = _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file)
+    prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
+                    every=progress_every_default() if progress_every is None else progress_every)
+    wall0 = time.monotonic()
+    _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log)
+    prog(ens.step, force=True)
+    reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
+    if rank != 0:
+        return None
+    t, S, counts, extra, wall = reduced
+    ds, enc = run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, size, wall, wisdom), extra=extra)
+    if out:
+        write_dataset(ds, out, enc)
+        if checkpoint and os.path.exists(checkpoint):
+            os.unlink(checkpoint)
+    return ds
 
-    # ---------------------------------------------------------------- resume
+
+def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
+    """The ensemble of this rank's realisations, fresh or resumed from ``checkpoint`` (every rank fails
+    together on a bad checkpoint), and the FFTW wisdom all ranks plan from."""
+    rank, size = comm.Get_rank(), comm.Get_size()
     payload = None
     status = None
     if rank == 0:                       # temporary files of a writer killed mid-write
@@ -210,7 +229,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     if status:
         raise ckpt.CheckpointError(status)
     wisdom = _shared_wisdom(cfg, comm, payload, backend, wisdom_file)
-    ens = Ensemble(cfg, mine, backend=backend)
+    ens = Ensemble(cfg, split(cfg.realisations, size)[rank], backend=backend)
     if size > 1 and comm.bcast(payload is not None, root=0):
         parts = None
         if rank == 0:
@@ -232,30 +251,35 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
             raise ckpt.CheckpointError(bad)
         if rank == 0:
             log(f"fvk: resumed from {checkpoint} at step {ens.step}/{cfg.n_steps}")
+    return ens, wisdom
 
-    # ---------------------------------------------------------------- loop
-    prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
-                    every=progress_every_default() if progress_every is None else progress_every)
-    wall0 = time.monotonic()
+
+def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom):
+    """Gather every rank's state and save it on rank 0; a full disk stops every rank (the previous
+    checkpoint is untouched)."""
+    rank, size = comm.Get_rank(), comm.Get_size()
+    states = comm.gather(ens.get_state(), root=0)
+    failed = None
+    if rank == 0:
+        merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
+        for s in states:
+            merged["realisations"].update(s["realisations"])
+        try:
+            ckpt.save(checkpoint, merged, cfg)
+        except NoSpace as e:
+            failed = e
+    if size > 1:                      # every rank stops together
+        failed = comm.bcast(failed, root=0)
+    if failed is not None:
+        raise failed
+
+
+def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log):
+    """Advance to the end in blocks; after each block every rank agrees (one Allreduce) on divergence,
+    a signal and a due checkpoint.  Raises Divergence/_Remote or Interrupted (checkpoint written)."""
+    rank, size = comm.Get_rank(), comm.Get_size()
     last_ckpt = time.monotonic()
     op = _max(comm)
-
-    def write_checkpoint():
-        states = comm.gather(ens.get_state(), root=0)
-        failed = None
-        if rank == 0:
-            merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
-            for s in states:
-                merged["realisations"].update(s["realisations"])
-            try:
-                ckpt.save(checkpoint, merged, cfg)
-            except NoSpace as e:          # the previous checkpoint is untouched
-                failed = e
-        if size > 1:                      # every rank stops together
-            failed = comm.bcast(failed, root=0)
-        if failed is not None:
-            raise failed
-
     with _Signals() as sig:
         while ens.step < cfg.n_steps:
             n = min(BLOCK - ens.step % BLOCK, cfg.n_steps - ens.step)
@@ -278,7 +302,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
                     raise div_msg
                 raise _Remote(next(m for m in msgs if m) if rank == 0 else "diverged on another rank")
             if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
-                write_checkpoint()
+                _write_checkpoint(cfg, ens, comm, checkpoint, wisdom)
                 last_ckpt = time.monotonic()
             if flags[1] and ens.step >= cfg.n_steps:   # the work is done: write the output, then stop
                 if rank == 0:
@@ -290,15 +314,17 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
                                   + (f"; checkpoint written to {checkpoint}" if checkpoint else
                                      "; no checkpoint (none requested)"))
             prog(ens.step)
-    prog(ens.step, force=True)
-    wall = time.monotonic() - wall0
 
-    # ---------------------------------------------------------------- reduce, write
+
+def _reduce(cfg, ens, comm, wall):
+    """Sum every rank's correlator (and Poisson) sums in realisation order (rank-independent) and form the
+    estimates: on rank 0 (t, S, counts, extra, slowest rank's wall time), None elsewhere.  ``S`` is the
+    run's best estimate (compact layout), ``extra`` the estimator fields of fvk.io.RUN_VARIABLES."""
     lags, sums, counts = ens.result()
     gathered = comm.gather(sums, root=0)
     walls = comm.gather(wall, root=0)
     pgathered = comm.gather(ens.poisson.result()[:2], root=0) if ens.poisson is not None else None
-    if rank != 0:
+    if comm.Get_rank() != 0:
         return None
     allsums = np.concatenate(gathered, axis=0)              # (R, Q, m) in realisation order
     total = allsums.sum(axis=0)                             # fixed order: rank-independent
@@ -315,30 +341,33 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
         S[:, K + 1:, 0] = S[:, K:0:-1, 0]
         return S
 
-    extra = {}
-    if ens.cv:
-        # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
-        S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:2 * m])
-        S_exact = ens.shadow_exact(t)
-        S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
-        # the Poisson estimate of S(0): (A + D)/n summed in realisation order (rank-independent)
-        A = np.concatenate([a for a, _ in pgathered], axis=0).sum(axis=0)
-        D = np.concatenate([d for _, d in pgathered], axis=0).sum(axis=0)
-        npois = cfg.realisations * ens.poisson.n
-        P_ctrl, P_est = compact((D / npois)[None])[0], compact(((A + D) / npois)[None])[0]
-        S[0] = P_est                                # t = 0: the Poisson estimate (the better of the two)
-        extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate,
-                 "S_poisson": P_est, "S_poisson_control": P_ctrl}
-        if S_sel.shape[1] == 3 * m:                 # dynamic: the internal (lag) control
-            X = compact(S_sel[:, 2 * m:])           # Re<ξ(t0) conj ζ(t0 + t)>
-            decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
-            extra["S_cross"] = X
-            extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay)
-            S = extra["S_internal"]                 # the run's best estimate (K = 20: README, "Control variates")
-    else:
-        S = compact(S_sel)
+    if not ens.cv:
+        return t, compact(S_sel), counts, {}, float(max(walls))
+    # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
+    S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:2 * m])
+    S_exact = ens.shadow_exact(t)
+    S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
+    # the Poisson estimate of S(0): (A + D)/n summed in realisation order (rank-independent)
+    A = np.concatenate([a for a, _ in pgathered], axis=0).sum(axis=0)
+    D = np.concatenate([d for _, d in pgathered], axis=0).sum(axis=0)
+    npois = cfg.realisations * ens.poisson.n
+    P_ctrl, P_est = compact((D / npois)[None])[0], compact(((A + D) / npois)[None])[0]
+    S[0] = P_est                                # t = 0: the Poisson estimate (the better of the two)
+    extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate,
+             "S_poisson": P_est, "S_poisson_control": P_ctrl}
+    if S_sel.shape[1] == 3 * m:                 # dynamic: the internal (lag) control
+        X = compact(S_sel[:, 2 * m:])           # Re<ξ(t0) conj ζ(t0 + t)>
+        decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
+        extra["S_cross"] = X
+        extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay)
+        S = extra["S_internal"]                 # the run's best estimate (K = 20: README, "Control variates")
+    return t, S, counts, extra, float(max(walls))
+
+
+def _run_meta(cfg, ens, size, wall, wisdom):
+    """The run facts a run file carries as attributes."""
     meta = {"steps": int(cfg.n_steps), "measured_steps": int(cfg.n_steps - cfg.burn_steps),
-            "ranks": int(size), "wall_time_s": float(max(walls)),
+            "ranks": int(size), "wall_time_s": wall,
             "sampling_interval": float(cfg.sample_every * cfg.dt), "fft_backend": ens.stepper.N.backend
             if ens.stepper.N is not None else "none"}
     if ens.cv:
@@ -347,12 +376,7 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     if wisdom:
         import hashlib
         meta["fftw_wisdom_sha256"] = hashlib.sha256(b"".join(wisdom)).hexdigest()
-    ds, enc = run_dataset(lat, t, S, counts, cfg, meta, extra=extra)
-    if out:
-        write_dataset(ds, out, enc)
-        if checkpoint and os.path.exists(checkpoint):
-            os.unlink(checkpoint)
-    return ds
+    return meta
 
 
 def read_wisdom(path):

@@ -83,6 +83,26 @@ def expand_run(ds):
     return ds
 
 
+def _one_sweep(paths, runs):
+    """Check that the runs are one sweep (every setting but g and seed alike, the same lattice and lags, the
+    (g, seed) grid filled); returns (the shared attributes, sorted g, sorted seeds)."""
+    ref = {k: v for k, v in runs[0].attrs.items() if k not in PER_RUN}
+    for p, ds in zip(paths, runs):
+        a = {k: v for k, v in ds.attrs.items() if k not in PER_RUN}
+        diff = [k for k in set(a) | set(ref) if k not in ("fvk_version", "Conventions", "title") and
+                str(a.get(k)) != str(ref.get(k))]
+        if diff:
+            raise ValueError(f"{p} differs from {paths[0]} in {', '.join(sorted(diff))}: not one sweep")
+        for k in ("n_modes", "n_samples"):        # kept once, over (n) and (t)
+            if not np.array_equal(ds[k].values, runs[0][k].values):
+                raise ValueError(f"{p} differs from {paths[0]} in {k}: not one sweep")
+    gs = sorted({float(ds.attrs["g"]) for ds in runs})
+    seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
+    if len(runs) != len(gs) * len(seeds):
+        raise ValueError(f"{len(runs)} runs do not fill the grid of {len(gs)} g x {len(seeds)} seeds")
+    return ref, gs, seeds
+
+
 def merge_runs(paths):
     """Merge per-run NetCDF files into one dataset with dims (g, seed, ...).
 
@@ -99,22 +119,8 @@ def merge_runs(paths):
     for p in paths:
         with open_input(p, "RUN.nc", "run") as ds:
             runs.append(expand_run(ds.load()))
-    ref = {k: v for k, v in runs[0].attrs.items() if k not in PER_RUN}
-    for p, ds in zip(paths, runs):
-        a = {k: v for k, v in ds.attrs.items() if k not in PER_RUN}
-        diff = [k for k in set(a) | set(ref) if k not in ("fvk_version", "Conventions", "title") and
-                str(a.get(k)) != str(ref.get(k))]
-        if diff:
-            raise ValueError(f"{p} differs from {paths[0]} in {', '.join(sorted(diff))}: not one sweep")
-    gs = sorted({float(ds.attrs["g"]) for ds in runs})
-    seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
-    if len(runs) != len(gs) * len(seeds):
-        raise ValueError(f"{len(runs)} runs do not fill the grid of {len(gs)} g x {len(seeds)} seeds")
+    ref, gs, seeds = _one_sweep(paths, runs)
     cv = [v for v in merged_fields() if v in runs[0]]
-    for p, ds in zip(paths, runs):        # the same lattice and lags in every run: kept once, over (n) and (t)
-        for k in ("n_modes", "n_samples"):
-            if not np.array_equal(ds[k].values, runs[0][k].values):
-                raise ValueError(f"{p} differs from {paths[0]} in {k}: not one sweep")
     pieces = []
     for ds in runs:
         d = ds[["S", "S_mode"] + cv]
