@@ -288,9 +288,14 @@ def read_yaml(path: str, option: str = "--config"):
     invalid YAML, nesting deeper than :data:`CONFIG_MAX_DEPTH`, numbers too long to read, and a key
     given twice in one mapping (YAML would keep the last silently).
     """
-    import stat as _stat
+    data = _parse_yaml(_yaml_text(path, option), path, option)
+    _check_depth(data, path, option)
+    return data
 
-    import yaml
+
+def _yaml_text(path, option):
+    """The text of a config file: a regular file, at most CONFIG_MAX_BYTES, UTF-8 (not UTF-16, not binary)."""
+    import stat as _stat
 
     try:
         st = os.stat(path)
@@ -315,10 +320,15 @@ def read_yaml(path: str, option: str = "--config"):
         kind = "a NetCDF/HDF5 file" if raw[:4] in NETCDF_SIGNATURES else "a binary file"
         raise ConfigError(option, f"{path} is {kind}, not a YAML config")
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise ConfigError(option, f"{path} is not UTF-8 text (byte 0x{raw[e.start]:02x} at offset {e.start}); "
                                   "save it as UTF-8") from None
+
+
+def _parse_yaml(text, path, option):
+    """Safe YAML with every mapping's keys checked for repeats; YAML, depth and number errors as one line."""
+    import yaml
 
     class Loader(yaml.SafeLoader):
         pass
@@ -338,7 +348,7 @@ def read_yaml(path: str, option: str = "--config"):
 
     Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
     try:
-        data = yaml.load(text, Loader=Loader)        # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=Loader)        # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
         raise ConfigError(option, f"{path} is not valid YAML: {str(e).splitlines()[0]}") from None
     except ConfigError:
@@ -349,18 +359,12 @@ def read_yaml(path: str, option: str = "--config"):
         why = str(e).split(";")[0].replace(" for integer string conversion", "")
         raise ConfigError(option, f"{path} holds a value that cannot be read ({why})") from None
 
-    def depth(v, d=0):
-        if d > CONFIG_MAX_DEPTH:
-            raise ConfigError(option, f"{path} is nested too deeply (at most {CONFIG_MAX_DEPTH} levels)")
-        if isinstance(v, dict):
-            for x in v.values():
-                depth(x, d + 1)
-        elif isinstance(v, list):
-            for x in v:
-                depth(x, d + 1)
 
-    depth(data)
-    return data
+def _check_depth(v, path, option, d=0):
+    if d > CONFIG_MAX_DEPTH:
+        raise ConfigError(option, f"{path} is nested too deeply (at most {CONFIG_MAX_DEPTH} levels)")
+    for x in (v.values() if isinstance(v, dict) else v if isinstance(v, list) else ()):
+        _check_depth(x, path, option, d + 1)
 
 
 def load_yaml_options(path: str, option: str = "--config") -> dict:
