@@ -283,3 +283,19 @@ def test_real_full_disk_keeps_the_checkpoint(tmp_path):
         assert out.exists() and not os.path.exists(ck)
     finally:
         subprocess.run(["umount", str(full)])
+
+
+def test_reader_gone_no_traceback(tmp_path):
+    """A real broken pipe (`fvk status -v | head`, the reader gone before fvk writes): exit 141 as a shell
+    pipeline reports it, and no traceback."""
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    r_fd, w_fd = os.pipe()
+    os.close(r_fd)                                   # nobody will read: the first write gets EPIPE
+    try:
+        p = subprocess.run(FVK + ["status", "--configfile", os.path.join(repo, "config", "tiny.yaml"),
+                                  "--results", str(tmp_path), "-v"], stdout=w_fd, stderr=subprocess.PIPE,
+                           text=True, timeout=60)
+    finally:
+        os.close(w_fd)
+    assert p.returncode == 141, p.stderr
+    assert "Traceback" not in p.stderr

@@ -99,3 +99,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"fvk {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:                 # `fvk status | head`: the reader left; no traceback
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())   # so that the interpreter's final flush is silent
+        except OSError:
+            pass
+        return 141
