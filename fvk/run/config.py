@@ -49,6 +49,14 @@ def option(default, help: str, *, units: str = "1", choices=None, long_name: str
                                                          "record_default": record_default})
 
 
+def _finite(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _integer(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
 def _integrators():
     from fvk.numerics.integrators import REGISTRY
 
@@ -160,18 +168,20 @@ class RunConfig:
     # ------------------------------------------------------------------ validation
     def validate(self) -> "RunConfig":
         """Check every field (called on construction); raise :class:`ConfigError` naming the flag."""
+        self._validate_lattice()
+        self._validate_times()
+        self._validate_run()
+        return self
+
+    def _need(self, cond, name, reason):
+        if not cond:
+            raise ConfigError(self.flag(name), reason)
+
+    def _validate_lattice(self):
+        """Choices of the string options, K, the lattice's own rules (fvk.numerics.lattice), the grid."""
         from fvk.numerics.lattice import GeometryError, check_geometry
 
-        def need(cond, name, reason):
-            if not cond:
-                raise ConfigError(self.flag(name), reason)
-
-        def finite(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-        def integer(v):
-            return isinstance(v, int) and not isinstance(v, bool)
-
+        need, finite, integer = self._need, _finite, _integer
         for name in self.declared():                      # string options: one of the declared choices
             choices = self.choices(name)
             if choices is not None:
@@ -191,6 +201,10 @@ class RunConfig:
         if self.grid_M is not None:
             need(self.grid_M <= 16 * self.K + 64, "grid_M", f"grid {self.grid_M} is far above the exact size 4K+1 = "
                  f"{4 * self.K + 1}: larger grids add cost and nothing else (at most 16K+64)")
+
+    def _validate_times(self):
+        """g, dt, t_total, t_burn and the step counts they make."""
+        need, finite = self._need, _finite
         need(finite(self.g) and self.g >= 0, "g", f"must be a finite number >= 0, got {self.g!r}")
         need(self.g <= 1e30, "g", f"{self.g!r} is beyond 1e30: the bending rate g|n|^4 would overflow")
         need(finite(self.dt) and self.dt > 0, "dt", f"must be a finite number > 0, got {self.dt!r}")
@@ -204,6 +218,10 @@ class RunConfig:
              f"burn-in {self.t_burn} must be shorter than --t-total {self.t_total}")
         need(self.n_steps - self.burn_steps >= 1, "t_total",
              f"leaves no measured step after burn-in at dt={self.dt} (t_total - t_burn < dt)")
+
+    def _validate_run(self):
+        """Realisations, seed, sampling, lags, the start and the control variate."""
+        need, finite, integer = self._need, _finite, _integer
         need(integer(self.realisations) and self.realisations >= 1, "realisations",
              f"must be an integer >= 1, got {self.realisations!r}")
         need(self.realisations <= 10**6, "realisations", f"{self.realisations} is above 1e6 per run")
@@ -224,7 +242,6 @@ class RunConfig:
              f"only applies to --init flat (got --init {self.init})")
         for name, v in (("init", self.init), ("control_variate", self.shadow)):
             need(v != "bare" or self.g > 0, name, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
-        return self
 
     @classmethod
     def from_options(cls, options: dict) -> "RunConfig":
