@@ -166,6 +166,19 @@ class Ensemble:
         self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],
                                np.broadcast_to(lat.ky, lat.shape)[self.sel]], axis=1)
         absn = np.sqrt(lat.k2.astype(float))
+        W = self._start_state(absn)
+        self._start_shadow(W)
+        self._absn_sel = absn[self.sel]
+        initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
+        self.guard_bound = GUARD_FACTOR * max(1.0, initial)
+        self.step = 0
+        self._start_estimators()
+
+    def _start_state(self, absn):
+        """ξ(0): flat (or rough with init_amplitude), or the stationary law of an OU rate (init sce|bare).
+        Returns the stationary draws W (standard complex normal, own stream (seed, (i, 2))) that --init sce|bare
+        and the shadow's start share, so that ξ(0) = ζ(0) when both use one rate (None if neither needs them)."""
+        cfg, lat, R = self.cfg, self.lat, self.R
         if cfg.init_amplitude > 0:
             for r, i in enumerate(self.indices):
                 rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(cfg.seed, spawn_key=(i, 1))))
@@ -173,15 +186,17 @@ class Ensemble:
                 self.xi[r] = (z[0] + 1j * z[1]) * math.sqrt(0.5) * cfg.init_amplitude / np.where(absn > 0, absn, 1)
             self.xi *= lat.mask
             lat.hermitian_column(self.xi)
-        # stationary draws W (standard complex normal, own stream (seed, (i, 2))) shared by
-        # --init sce|bare and the shadow's start, so ξ(0) = ζ(0) when both use one rate
         W = None
         if cfg.init != "flat" or cfg.shadow != "none":
             W = np.stack([stationary_normals(lat, cfg.seed, i) for i in self.indices]) if R else \
                 np.zeros((0,) + lat.shape, complex)
         if cfg.init != "flat":
             self.xi[...] = W * stationary_amplitude(lat, self.rate(cfg.init))
-        #: shadow OU process ζ (control variate), complex128 whatever the precision
+        return W
+
+    def _start_shadow(self, W):
+        """The shadow OU process ζ (control variate), complex128 whatever the precision, from W."""
+        cfg, lat = self.cfg, self.lat
         self.cv = cfg.shadow != "none"
         if self.cv:
             self.shadow_rate = self.rate(cfg.shadow)
@@ -191,9 +206,11 @@ class Ensemble:
             self._ztmp = np.empty_like(self.zeta)
         else:
             self.shadow_rate = self.zeta = self._zE = self._zsig = self._ztmp = None
-        self._absn_sel = absn[self.sel]
-        initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
-        self.guard_bound = GUARD_FACTOR * max(1.0, initial)
+
+    def _start_estimators(self):
+        """The correlator (multi-tau for dynamic runs, with the shadow's modes and the cross sums) or the static
+        accumulator, and the Poisson estimator of S(0) with a control variate."""
+        cfg, R = self.cfg, self.R
         measured = cfg.n_steps - cfg.burn_steps
         width = 2 * self.m if self.cv else self.m        # shadow modes follow the real ones
         if cfg.observables == "dynamic":
@@ -204,7 +221,6 @@ class Ensemble:
                                       cross=cross)
         else:
             self.estimator = StaticAccumulator(R, width)
-        self.step = 0
         self._sample_buf = np.empty((R, width), np.complex128)
         #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
         self.poisson = None
