@@ -1,0 +1,51 @@
+"""The table of README's "The paper's result" section, from the published fits.
+
+    python benchmarks/paper_table.py [--fits results/paper/gamma.nc]          (a second)
+
+Per g: the error-weighted mean of Γ^stat/Γ^dyn over n <= n_max/4 with its statistical (jackknife over
+seeds) and fit-window errors and z with both in quadrature, the per-shell range, Γ^dyn/Γ^SCE, C of the
+paper's form (A from its series) with errors and χ²/dof (its null median), the free-A fit, and Γ^dyn over
+the same direction's SCE along the axes and the diagonals (n <= n_max/2).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import xarray as xr
+
+
+def table(f) -> str:
+    n = f.n.values
+    n_max = float(f.attrs["n_max"])
+    w = n <= n_max / 4 * (1 + 1e-12)
+    rows = ["| g | Γ^stat/Γ^dyn, n ≤ n_max/4: weighted mean ± stat ± window (z with both) | per-shell range | "
+            "Γ^dyn/Γ^SCE mean (range) | C ± stat ± window, χ²/dof (null) | A free: A, C | "
+            "Γ^dyn ÷ SCE axes / diagonals (n ≤ n_max/2) |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for g in f.g.values:
+        d = f.sel(g=g)
+        v = lambda k: float(d[k])                  # noqa: E731
+        r, q = d.ratio_stat_dyn.values[w], d.ratio_dyn_sce.values[w]
+        ax = np.nanmean((d.gamma_dyn_axis / d.gamma_sce_axis).values[f.n_axis.values <= n_max / 2])
+        dg = np.nanmean((d.gamma_dyn_diag / d.gamma_sce_diag).values[f.n_diag.values <= n_max / 2])
+        zt = (v("qlin_ratio") - 1) / np.hypot(v("qlin_ratio_err"), v("qlin_ratio_syst"))
+        rows.append(f"| {g:g} | {v('qlin_ratio'):.4f} ± {v('qlin_ratio_err'):.4f} ± {v('qlin_ratio_syst'):.4f} "
+                    f"({zt:+.0f}) | {np.nanmin(r):.3f}–{np.nanmax(r):.3f} | {np.nanmean(q):.3f} "
+                    f"({np.nanmin(q):.3f}–{np.nanmax(q):.3f}) | {v('C'):.4f} ± {v('C_err'):.4f} ± {v('C_syst'):.4f}, "
+                    f"{v('C_chi2'):.0f} ({v('C_chi2_null'):.2f}) | {v('A_freeA'):.3f} ± {v('A_freeA_err'):.3f}, "
+                    f"{v('C_freeA'):.4f} | {ax:.3f} / {dg:.3f} |")
+    return "\n".join(rows)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--fits", default="results/paper/gamma.nc")
+    a = p.parse_args(argv)
+    with xr.open_dataset(a.fits) as f:
+        print(table(f))
+
+
+if __name__ == "__main__":
+    main()
