@@ -324,7 +324,6 @@ def encoding(ds, level: int = 4) -> dict:
 
 
 
-#: per-mode fields of a run with a control variate (compact arrays (Q, 2K+1, K+1) in ``extra``)
 class RunVariable(NamedTuple):
     """An estimator field a run writes beside S: the shell average ``name`` and the per-mode ``name_mode``."""
     name: str

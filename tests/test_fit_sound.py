@@ -149,5 +149,7 @@ def test_free_A_fit_recovers_A_and_C():
     f = analysis.fit_paper_form(n, mean, err, n_max, A=None, n_upper=n_max / 4, reps=reps)
     assert abs(f.A - 0.14) < 4 * f.A_err and abs(f.C - 0.8) < 4 * f.C_err, f
     assert f.dof == f.n_shells - 2
+    quick = analysis.fit_paper_form(n, mean, err, n_max, A=None, n_upper=n_max / 4, n_ref=0)
+    assert quick.C == f.C and quick.A == f.A and math.isnan(quick.p_value)      # C alone, no reference
     wrong = analysis.fit_paper_form(n, mean, err, n_max, A=0.34, n_upper=n_max / 4, reps=reps)
     assert abs(wrong.C - 0.8) > 10 * wrong.C_err

@@ -212,14 +212,15 @@ def cmd_publish(args):
                    for i in range(X.sizes["seed"])):
                 shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
         head = fits.attrs.get("estimator", "S")
+        estimates = ("S", "S_xfit") + merged_fields()
         # per seed only the estimate the fits use (float32 at 10 seeds x 4 g at K = 20: 3.8 MB); the other
         # per-seed shells are re-made from the run files by fvk merge
-        dropped = [v for v in ("S", "S_xfit") + merged_fields()
+        dropped = [v for v in estimates
                    if v != head and v in shells and "seed" in shells[v].dims and "t" in shells[v].dims]
         shells = shells.drop_vars(dropped)
         shells.attrs["dropped_by_publish"] = ", ".join(dropped)
         enc = encoding(shells, 6)
-        for v in ("S", "S_xfit") + merged_fields():         # float32: 6e-8 relative, far below the
+        for v in estimates:                            # float32: 6e-8 relative, far below the
             if v in shells:                            # statistical errors; keeps the file small
                 enc[v] = {**enc.get(v, {}), "dtype": "float32"}
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)

@@ -201,7 +201,8 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
     errors come from ``n_seeds`` seeds (default: the replicas' count): a Monte Carlo of the fit with every
     shell's n_seeds pseudo-values drawn Gaussian about the fitted curve with the shell's error and that error
     re-estimated from them (shells independent); with four seeds the median χ²/dof is ~2, not 1.  ``p_value``
-    is the fraction of ``n_ref`` such fits with a larger χ²; infinite seeds gives the χ² law.
+    is the fraction of ``n_ref`` such fits with a larger χ²; infinite seeds gives the χ² law; ``n_ref = 0``
+    skips the reference (p_value and chi2_null NaN) where only C is wanted.
     """
     n, y, e = (np.asarray(v, float) for v in (n, gamma, err))
     x = n / n_max
@@ -228,7 +229,7 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
         C_err = 1 / math.sqrt(float(np.sum(w * f**2))) if A is not None else math.nan
         A_err = 0.0 if A is not None else math.nan
     p_value = chi2_null = math.nan
-    if dof > 0:
+    if dof > 0 and n_ref > 0:
         ref = _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed) / dof
         p_value = float(np.mean(ref >= chi2 / dof))
         chi2_null = float(np.median(ref))

@@ -312,8 +312,8 @@ def _form_fits(r, n, gs, n_max, n_upper):
         for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
                         ("C_freeA", dict(A=None, n_upper=n_upper))):
             fit = analysis.fit_paper_form(**args, **kw)
-            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, **kw).C
-                   for j in range(r.by_floor.shape[1])]
+            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, n_ref=0, **kw).C
+                   for j in range(r.by_floor.shape[1])]           # C alone: no chi^2 reference
             forms[key].append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
     return forms
 
