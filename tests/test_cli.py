@@ -134,10 +134,10 @@ def test_every_declared_option_is_a_flag_and_a_yaml_key(tmp_path):
              "n_max": "4.5", "grid_M": "24", "sample_every": "2", "lags_per_level": "8", "init_amplitude": "0",
              "init": "sce", "control_variate": "bare", "fft_planning": "measure", "precision": "single"}
     for name, f in RunConfig.declared().items():   # an option added later: a choice other than its default
-        if name not in given:
+        if name not in given and f.default is not None:   # (an optional one stays unset; its flag is checked below)
             alt = [c for c in (RunConfig.choices(name) or ()) if c != f.default]
             given[name] = str(alt[0] if alt else f.default)
-    assert set(given) == set(RunConfig.declared())
+    assert set(given) <= set(RunConfig.declared())
     argv = ["simulate", "--out", "x.nc"] + [a for k, v in given.items() for a in (RunConfig.flag(k), v)]
     cfg = config_from_args(p.parse_args(argv))
     yaml_file = tmp_path / "c.yaml"
@@ -171,3 +171,23 @@ def test_theory_uses_the_same_checks(tmp_path):
                                                       "(the square's n_max is K*sqrt(2))")
     r = fvk("theory", "--g", "0.1", "--out", str(tmp_path / "t.nc"))
     assert r.returncode == 2 and "--K" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_max_lag_reaches_the_requested_lag(tmp_path):
+    """--max-lag sets the largest lag of S_n(t) (the multi-tau rounds it up to its next level, < 2x); without
+    it the largest lag is the tenth of the measured time and the run file records no max_lag."""
+    from fvk import ConfigError, RunConfig
+
+    base = ["simulate", "--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "2", "--t-burn", "0.2",
+            "--realisations", "1", "--no-checkpoint", "--quiet"]
+    for extra, lo in (([], 0.18), (["--max-lag", "0.5"], 0.5)):
+        out = tmp_path / f"r{len(extra)}.nc"
+        assert fvk(*base, *extra, "--out", str(out)).returncode == 0
+        with xr.open_dataset(out) as d:
+            t_max = float(d.t.max())
+            assert lo <= t_max < 2 * lo + 0.015, (extra, t_max)     # + one sample of the top level's step
+            assert ("max_lag" in d.attrs) == bool(extra)
+    with pytest.raises(ConfigError, match="--max-lag: 5 is longer than the measured time"):
+        RunConfig(dt=1e-3, t_total=2, t_burn=0.2, max_lag=5.0)
+    with pytest.raises(ConfigError, match="--max-lag: only applies to --observables dynamic"):
+        RunConfig(observables="static", max_lag=1.0)

@@ -94,6 +94,9 @@ class RunConfig:
     sample_every: int = option(1, "correlator sampling interval in steps (the run file's sampling_interval "
                                   "is sample_every*dt)")
     lags_per_level: int = option(16, "multi-tau lags per level (even, >= 4)")
+    max_lag: float | None = option(None, "largest lag of S_n(t) to reach, in time units (dynamic runs; default: "
+                                         "a tenth of the measured time t_total - t_burn); the multi-tau "
+                                         "correlator reaches at least this", record_default=False)
     init_amplitude: float = option(0.0, "with init flat: initial xi_n = amplitude*|n|^-1*Z (0: a flat sheet)")
     init: str = option("flat", "start: flat (see init_amplitude), or the stationary Gaussian S_n = |n|^2/(2 Gamma_n) "
                                "of the OU process at the lattice SCE rate (sce) or the bare rate g|n|^4 (bare)",
@@ -152,6 +155,13 @@ class RunConfig:
     @property
     def burn_steps(self) -> int:
         return int(round(self.t_burn / self.dt))
+
+    @property
+    def max_lag_samples(self) -> float:
+        """The largest lag the correlator must reach, in samples (``max_lag``, or a tenth of the measured time)."""
+        if self.max_lag is not None:
+            return self.max_lag / (self.dt * self.sample_every)
+        return (self.n_steps - self.burn_steps) / self.sample_every / 10.0
 
     def hash(self) -> str:
         """SHA-256 of the configuration (what a checkpoint must match)."""
@@ -236,6 +246,13 @@ class RunConfig:
              "lags_per_level", f"must be an even integer >= 4, got {self.lags_per_level!r}")
         need(self.lags_per_level <= 1024, "lags_per_level", f"{self.lags_per_level} is above 1024 (memory and "
              "time grow with it; 16 resolves every decay)")
+        if self.max_lag is not None:
+            measured_time = (self.n_steps - self.burn_steps) * self.dt
+            need(finite(self.max_lag) and self.max_lag > 0, "max_lag",
+                 f"must be a finite number > 0 (time units), got {self.max_lag!r}")
+            need(self.max_lag <= measured_time, "max_lag",
+                 f"{self.max_lag:g} is longer than the measured time t_total - t_burn = {measured_time:g}")
+            need(self.observables == "dynamic", "max_lag", "only applies to --observables dynamic")
         need(finite(self.init_amplitude) and self.init_amplitude >= 0, "init_amplitude",
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
         need(self.init == "flat" or self.init_amplitude == 0, "init_amplitude",

@@ -69,7 +69,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     width = 2 * compact * (3 if cfg.shadow != "none" else 1)        # float64 values per sample (+ cross sums)
     if cfg.observables == "dynamic":
         p = cfg.lags_per_level
-        L = levels_for((cfg.n_steps - cfg.burn_steps) / cfg.sample_every / 10.0, p)
+        L = levels_for(cfg.max_lag_samples, p)
         corr = 8 * width * (sum(p + max(1, 64 >> k) for k in range(L)) + L * p)
     else:
         corr = 16 * width
@@ -211,14 +211,12 @@ class Ensemble:
         """The correlator (multi-tau for dynamic runs, with the shadow's modes and the cross sums) or the static
         accumulator, and the Poisson estimator of S(0) with a control variate."""
         cfg, R = self.cfg, self.R
-        measured = cfg.n_steps - cfg.burn_steps
         width = 2 * self.m if self.cv else self.m        # shadow modes follow the real ones
         if cfg.observables == "dynamic":
-            max_lag = measured / cfg.sample_every / 10.0
             # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/model.md §13)
             cross = (slice(self.m, 2 * self.m), slice(0, self.m)) if self.cv else None
-            self.estimator = MultiTau(R, width, levels_for(max_lag, cfg.lags_per_level), cfg.lags_per_level,
-                                      cross=cross)
+            levels = levels_for(cfg.max_lag_samples, cfg.lags_per_level)
+            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross)
         else:
             self.estimator = StaticAccumulator(R, width)
         self._sample_buf = np.empty((R, width), np.complex128)

@@ -68,6 +68,12 @@ properties:
   lags_per_level:
     type: integer
     description: multi-tau lags per level (even, >= 4)
+  max_lag:
+    type:
+    - number
+    - 'null'
+    description: 'largest lag of S_n(t) to reach, in time units (dynamic runs; default: a tenth of the measured
+      time t_total - t_burn); the multi-tau correlator reaches at least this'
   init_amplitude:
     type: number
     description: 'with init flat: initial xi_n = amplitude*|n|^-1*Z (0: a flat sheet)'
