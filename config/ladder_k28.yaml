@@ -1,0 +1,26 @@
+# The K ladder of the paper's experiment (issue 20 item 4): config/paper.yaml (K = 20) on the 57 x 57
+# lattice K = 28, the same run options with dt = 0.5 x etd2's predicted stability limit at g = 0 (as
+# paper.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
+# g in {0, 1} and 3 seeds of T = 0.9: the compute one session allows (~30 CPU min per run on this machine;
+# K = 28 costs 7.3 x K = 20 per unit time).  Raise seeds to go on: the kept runs stay valid.
+# Figure and table: python benchmarks/k_ladder.py (README, "The K ladder").
+g: [0, 1]
+seeds: 3
+K: 28
+integrator: etd2
+dt: 5.98e-7
+t_total: 0.9
+t_burn: 0.1
+init: sce
+control_variate: sce
+fft_planning: measure
+realisations: 1
+ranks: 1
+scene: full
+observables: dynamic
+cutoff: square
+sample_every: 1
+checkpoint_every: 300
+max_lag: 0.27              # reach the |n| = 1 decay as at K = 20 (0.276) although the run is shorter
+results: results/ladder_run/k28
+keep_runs: results/ladder/k28/runs
