@@ -227,3 +227,30 @@ def test_xfit_of_one_g_does_not_depend_on_the_other_gs(tmp_path):
     both, _ = merge_runs(paths[0.1] + paths[1.0])
     alone, _ = merge_runs(paths[1.0])
     np.testing.assert_allclose(both.S_xfit.sel(g=1.0).values, alone.S_xfit.sel(g=1.0).values, rtol=1e-12)
+
+
+def test_directional_fits_see_each_direction():
+    """Per-mode data whose axis modes follow the paper's form with C = 0.9 and diagonal modes with C = 1.1
+    (every other mode C0): C_axis and C_diag recover each within 4 jackknife errors (10 seeds, 1 % scatter),
+    and tell the directions apart (a fit that mixed them would put both at one value)."""
+    rng = np.random.default_rng(12)
+    gs, seeds = [0.1], list(range(10))
+    m = _merged(gs, seeds, 0.01, 0.01, rng)
+    t = m.t.values
+    k = np.arange(-K, K + 1)
+    nx, ny = np.meshgrid(k, k, indexing="ij")
+    r = np.hypot(nx, ny)
+    Cm = np.where((nx == 0) | (ny == 0), 0.9, np.where(np.abs(nx) == np.abs(ny), 1.1, C0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gam = Cm * N_MAX**4 * analysis.paper_form(r / N_MAX, sce.A_series(0.1))
+    eps = rng.normal(0, 0.01, (len(seeds),) + r.shape)
+    S = (r**2 / (2 * gam))[None, ..., None] * np.exp(-(gam * (1 + eps))[..., None] * t)
+    S[:, K, K] = np.nan
+    m["S_mode"] = (("g", "seed", "nx", "ny", "t"), S[None])
+    m = m.assign_coords(nx=k, ny=k)
+    f, _ = fit_sweep(m, _theory(gs))
+    d = f.sel(g=0.1)
+    for key, C in (("C_axis", 0.9), ("C_diag", 1.1)):
+        assert abs(float(d[key]) - C) < 4 * float(d[key + "_err"]), (key, float(d[key]), float(d[key + "_err"]))
+    assert float(d.C_diag - d.C_axis) > 10 * float(np.hypot(d.C_axis_err, d.C_diag_err))
+    assert "statistical error" in f.gamma_dyn_axis_err.attrs["long_name"]

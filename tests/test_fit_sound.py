@@ -153,3 +153,27 @@ def test_free_A_fit_recovers_A_and_C():
     assert quick.C == f.C and quick.A == f.A and math.isnan(quick.p_value)      # C alone, no reference
     wrong = analysis.fit_paper_form(n, mean, err, n_max, A=0.34, n_upper=n_max / 4, reps=reps)
     assert abs(wrong.C - 0.8) > 10 * wrong.C_err
+
+
+def test_scale_fit_recovers_kappa_with_its_law():
+    """Γ = κ f (f an anisotropic, SCE-like shape) from 10 seeds of 2 % scatter: κ within 4 jackknife errors;
+    over 120 experiments the jackknife error matches the spread of κ (ratio within 1 ± 0.3: the spread's own
+    sampling error is 1/√240 = 6.5 %, the mean error's ~5 %) and P(p < 0.1) = 0.1 ± 4σ (σ = 0.027).  Fitting
+    the paper's shape instead (the anisotropy left out, 5 % between neighbours) gives p < 0.01."""
+    rng = np.random.default_rng(11)
+    n = np.linspace(1, 7, 24)
+    f = n**4 * (1 + 0.05 * np.where(np.arange(24) % 2 == 0, 1, -1))
+    ks, errs, ps = [], [], []
+    for _ in range(120):
+        samp = 0.77 * f[None] * (1 + 0.02 * rng.standard_normal((10, 24)))
+        mean = samp.mean(axis=0)
+        err = samp.std(axis=0, ddof=1) / math.sqrt(10)
+        fit = analysis.fit_scale(mean, err, f, reps=(10 * mean - samp) / 9, n_ref=400)
+        ks.append(fit.C)
+        errs.append(fit.C_err)
+        ps.append(fit.p_value)
+    assert abs(ks[0] - 0.77) < 4 * errs[0] and fit.dof == 23 and math.isnan(fit.A)
+    assert 0.7 < np.mean(errs) / np.std(ks, ddof=1) < 1.3
+    assert abs(np.mean(np.array(ps) < 0.1) - 0.1) < 4 * math.sqrt(0.09 / 120)
+    wrong = analysis.fit_scale(mean, err, n**4, reps=(10 * mean - samp) / 9)
+    assert wrong.p_value < 0.01

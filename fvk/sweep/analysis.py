@@ -237,9 +237,10 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
                    int(use.sum()))
 
 
-def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed):
+def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed, shape=None):
     """χ² sums of ``n_ref`` fits to data drawn from the model ``mu`` with errors ``err`` re-estimated from
-    ``n_seeds`` pseudo-values per shell (None: errors known, the χ² law)."""
+    ``n_seeds`` pseudo-values per shell (None: errors known, the χ² law).  The fit is the paper's form at
+    the given ``A`` (None: A fitted too), or with ``shape`` the one-parameter fit of a scale times it."""
     rng = np.random.default_rng(seed)
     m = len(mu)
     if n_seeds is None:
@@ -252,10 +253,49 @@ def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed):
         p = mu[None, :, None] + err[None, :, None] * math.sqrt(N) * rng.standard_normal((n_ref, m, N))
         y = p.mean(axis=-1)
         w = N / p.var(axis=-1, ddof=1)
+    if shape is not None:
+        return _scale_lsq(y, w, shape)[1]
     if A is not None:
         return _form_lsq(y, w, x, np.array([A]))[1][:, 0]
     lo = float(np.max(np.log(x)))
     return np.nanmin(_form_lsq(y, w, x, lo + np.geomspace(1e-4, 1e3, 200))[1], axis=-1)
+
+
+def _scale_lsq(y, w, f):
+    """Weighted least squares of y (..., shell) by κ f: (κ, χ² sum), both (...)."""
+    k = np.sum(w * y * f, axis=-1) / np.sum(w * f**2, axis=-1)
+    return k, np.sum(w * (y - k[..., None] * f) ** 2, axis=-1)
+
+
+def fit_scale(y, err, shape, reps=None, n_seeds=None, n_ref=2000, seed=0) -> FormFit:
+    """Weighted one-parameter fit y = κ · shape over the shells where all three are finite (``err`` > 0):
+    e.g. Γ^dyn against the lattice SCE Γ, whose shape carries the lattice's anisotropy.  ``C`` of the result
+    is κ (``A`` NaN); its error is the jackknife over the replicas ``reps`` (seed, shell), χ²/dof judged
+    against its law with errors from ``n_seeds`` seeds (default the replicas' count) as in
+    :func:`fit_paper_form`."""
+    y, e, f = (np.asarray(v, float) for v in (y, err, shape))
+    use = np.isfinite(y) & np.isfinite(e) & (e > 0) & np.isfinite(f)
+    nan = FormFit(*(math.nan,) * 5, 0, math.nan, math.nan, int(use.sum()))
+    if not use.any():
+        return nan
+    ys, es, fs = y[use], e[use], f[use]
+    w = 1 / es**2
+    k, chi2 = (float(v) for v in _scale_lsq(ys, w, fs))
+    dof = int(use.sum()) - 1
+    k_err = math.nan
+    if reps is not None:
+        R = np.asarray(reps, float)[:, use]
+        R = R[np.all(np.isfinite(R), axis=1)]
+        if len(R) > 1:
+            k_err = float(jackknife_error(_scale_lsq(R, w, fs)[0]))
+        n_seeds = R.shape[0] if n_seeds is None else n_seeds
+    p_value = chi2_null = math.nan
+    if dof > 0 and n_ref > 0:
+        ref = _chi2_reference(k * fs, es, None, None, n_seeds, n_ref, seed, shape=fs) / dof
+        p_value = float(np.mean(ref >= chi2 / dof))
+        chi2_null = float(np.median(ref))
+    return FormFit(k, k_err, math.nan, 0.0, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
+                   int(use.sum()))
 
 
 def cv_optimal(plain, shadow, exact):

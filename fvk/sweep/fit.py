@@ -228,6 +228,9 @@ def fit_sweep(merged, theory: dict):
     ds = _rate_dataset(merged, r, gsce, (ratio, ratio_err, ratio_syst, dyn_sce), estimator, jack)
     _add_qlin(ds, qlin, n_upper, jack)
     _add_form_fits(ds, _form_fits(r, n, gs, n_max, n_upper), n_upper, jack)
+    _put_fit(ds, "sce_scale", _sce_scale_fits(r, gsce, in_window), "kappa of Gamma_dyn = kappa Gamma_SCE (lattice)",
+             {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "one scale times the lattice SCE Gamma's "
+              "shell averages (its shape, the lattice anisotropy included); weights 1/gamma_dyn_err^2"}, jack)
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
     if estimator != "S":
@@ -237,7 +240,7 @@ def fit_sweep(merged, theory: dict):
                               ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
             ds[name] = (("g", "n"), v, {"units": "1", "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
     if "S_mode" in merged:
-        _add_directional(ds, merged, theory, t)
+        _add_directional(ds, merged, theory, t, n_upper, jack)
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
@@ -384,27 +387,47 @@ def _window_mean(ratio, reps, syst, err, use):
 def _add_form_fits(ds, forms, n_upper, jack):
     """The paper's form fitted three ways: A from the series over n <= n_max/4 (C), over all shells (C_all),
     A and C both fitted over n <= n_max/4 (C_freeA, A_freeA)."""
-    u = {"units": "1"}
     win = f"n <= n_max/4 = {n_upper:.4g} (the range of the paper's Fig. 2)"
     for key, window, how in (("C", win, "A(g) from the paper's series, only C fitted"),
                              ("C_all", "all shells with a finite gamma_dyn", "A(g) from the paper's series"),
                              ("C_freeA", win, "A and C both fitted")):
-        fits = [f for f, _ in forms[key]]
-        col = lambda name: np.array([getattr(f, name) for f in fits], float)     # noqa: E731
-        ds[key] = (("g",), col("C"), {**u, "long_name": "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A - ln(n/n_max))",
-                                      "window": window, "comment": how + "; weights 1/gamma_dyn_err^2"})
-        ds[key + "_err"] = (("g",), col("C_err"), {**u, "long_name": f"statistical error of {key}", "comment": jack})
-        ds[key + "_syst"] = (("g",), np.array([s for _, s in forms[key]], float),
-                             {**u, "long_name": f"fit-window systematic of {key} (gamma_dyn at the other floors)"})
-        ds[key + "_chi2"] = (("g",), col("chi2"), {**u, "long_name": f"chi^2 per degree of freedom of the {key} fit"})
-        ds[key + "_chi2_null"] = (("g",), col("chi2_null"),
-                                  {**u, "long_name": f"median chi^2/dof of the {key} fit if the form held, with errors "
-                                                     "from this many seeds (Monte Carlo; 1 for known errors)"})
-        ds[key + "_p"] = (("g",), col("p_value"), {**u, "long_name": f"p-value of {key}_chi2 against that law"})
+        _put_fit(ds, key, forms[key], "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A - ln(n/n_max))",
+                 {"window": window, "comment": how + "; weights 1/gamma_dyn_err^2"}, jack)
         if key == "C_freeA":
-            ds["A_freeA"] = (("g",), col("A"), {**u, "long_name": "A fitted with C_freeA", "window": window})
-            ds["A_freeA_err"] = (("g",), col("A_err"), {**u, "long_name": "statistical error of A_freeA",
-                                                        "comment": jack})
+            fits = [f for f, _ in forms[key]]
+            u = {"units": "1"}
+            ds["A_freeA"] = (("g",), np.array([f.A for f in fits], float),
+                             {**u, "long_name": "A fitted with C_freeA", "window": window})
+            ds["A_freeA_err"] = (("g",), np.array([f.A_err for f in fits], float),
+                                 {**u, "long_name": "statistical error of A_freeA", "comment": jack})
+
+
+def _put_fit(ds, key, fits, long_name, attrs, jack):
+    """The columns of a one-scale fit per g (``fits``: [(FormFit, window systematic)]): ``key`` (its C),
+    ``_err``, ``_syst``, ``_chi2``, ``_chi2_null``, ``_p``."""
+    u = {"units": "1"}
+    col = lambda name: np.array([getattr(f, name) for f, _ in fits], float)     # noqa: E731
+    ds[key] = (("g",), col("C"), {**u, "long_name": long_name, **attrs})
+    ds[key + "_err"] = (("g",), col("C_err"), {**u, "long_name": f"statistical error of {key}", "comment": jack})
+    ds[key + "_syst"] = (("g",), np.array([s for _, s in fits], float),
+                         {**u, "long_name": f"fit-window systematic of {key} (gamma_dyn at the other floors)"})
+    ds[key + "_chi2"] = (("g",), col("chi2"), {**u, "long_name": f"chi^2 per degree of freedom of the {key} fit"})
+    ds[key + "_chi2_null"] = (("g",), col("chi2_null"),
+                              {**u, "long_name": f"median chi^2/dof of the {key} fit if the form held, with errors "
+                                                 "from this many seeds (Monte Carlo; 1 for known errors)"})
+    ds[key + "_p"] = (("g",), col("p_value"), {**u, "long_name": f"p-value of {key}_chi2 against that law"})
+
+
+def _sce_scale_fits(r, gsce, use):
+    """[(FormFit, window systematic) per g] of Γ^dyn = κ Γ_SCE (the lattice SCE's shape, its anisotropy
+    included) over the shells ``use``."""
+    out = []
+    for i in range(r.dyn.shape[0]):
+        fit = analysis.fit_scale(r.dyn[i, use], r.dyn_err[i, use], gsce[i, use], reps=r.dyn_reps[i][:, use])
+        alt = [analysis.fit_scale(r.by_floor[i, j, use], r.dyn_err[i, use], gsce[i, use], n_ref=0).C
+               for j in range(r.by_floor.shape[1])]
+        out.append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+    return out
 
 
 def _add_cv_fits(ds, merged, t, n):
@@ -460,12 +483,14 @@ def _add_poisson_fits(ds, merged, n):
                                                                   "-Cov(A, D)/Var(D) over seeds (1: the run files' S(0))"})
 
 
-def _add_directional(ds, merged, theory, t):
+def _add_directional(ds, merged, theory, t, n_upper, jack):
     """Γ^dyn and Γ^stat along the lattice axes (±k, 0), (0, ±k) and the diagonals (±k, ±k), from the
-    per-mode data (modes of one direction averaged per seed), with the lattice SCE's own values."""
+    per-mode data (``S_mode``: each run's own estimate; modes of one direction averaged per seed), with the
+    lattice SCE's own values, and the paper's form fitted along each direction alone (C_axis, C_diag)."""
     import xarray as xr
 
     K = int(merged.attrs["K"])
+    n_max = float(merged.attrs["n_max"])
     Sm = merged["S_mode"].transpose("g", "seed", "nx", "ny", "t")
     k = np.arange(1, K + 1)
     axis = xr.concat([Sm.sel(nx=k, ny=0).drop_vars("ny").rename(nx="k"),
@@ -477,15 +502,24 @@ def _add_directional(ds, merged, theory, t):
     u = {"units": "1"}
     for name, S, radius in (("axis", axis, k.astype(float)), ("diag", diag, k * math.sqrt(2.0))):
         rr = _rates(t, radius, S.transpose("g", "seed", "k", "t").values)
-        dyn, dyn_err, stat, stat_err = rr.dyn, rr.dyn_err, rr.stat, rr.stat_err
         dim = f"n_{name}"
         where = "along the axes (k, 0), (0, k)" if name == "axis" else "along the diagonals (k, k)"
-        ds[f"gamma_dyn_{name}"] = (("g", dim), dyn, {**u, "long_name": f"gamma_dyn {where}"})
-        ds[f"gamma_dyn_{name}_err"] = (("g", dim), dyn_err, {**u, "long_name": "seed-to-seed standard error"})
-        ds[f"gamma_stat_{name}"] = (("g", dim), stat, {**u, "long_name": f"gamma_stat {where}"})
-        ds[f"gamma_stat_{name}_err"] = (("g", dim), stat_err, {**u, "long_name": "seed-to-seed standard error"})
+        for what, v, err in (("dyn", rr.dyn, rr.dyn_err), ("stat", rr.stat, rr.stat_err)):
+            ds[f"gamma_{what}_{name}"] = (("g", dim), v, {**u, "long_name": f"gamma_{what} {where}"})
+            ds[f"gamma_{what}_{name}_err"] = (("g", dim), err, {**u, "long_name": f"statistical error of "
+                                                                f"gamma_{what}_{name}", "comment": jack})
         key = "gamma_axis" if name == "axis" else "gamma_diagonal"
         sce_v = np.array([theory[float(g)][key].values[:K] if key in theory[float(g)] else np.full(K, np.nan)
                           for g in ds["g"].values])
         ds[f"gamma_sce_{name}"] = (("g", dim), sce_v, {**u, "long_name": f"lattice SCE Gamma {where}"})
         ds.coords[dim] = (dim, radius, {"long_name": f"|n| {where}", "units": "1"})
+        fits = []
+        for i, g in enumerate(ds["g"].values):
+            kw = dict(A=sce.A_series(float(g)), n_upper=n_upper)
+            fit = analysis.fit_paper_form(radius, rr.dyn[i], rr.dyn_err[i], n_max, reps=rr.dyn_reps[i], **kw)
+            alt = [analysis.fit_paper_form(radius, rr.by_floor[i, j], rr.dyn_err[i], n_max, n_ref=0, **kw).C
+                   for j in range(rr.by_floor.shape[1])]
+            fits.append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+        _put_fit(ds, f"C_{name}", fits, f"C of the paper's form fitted to gamma_dyn_{name} alone",
+                 {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "A(g) from the paper's series; weights "
+                  f"1/gamma_dyn_{name}_err^2"}, jack)
