@@ -163,6 +163,10 @@ def test_runconfig_validates_on_construction():
         RunConfig(n_max=3.0)
     with pytest.raises(ConfigError, match="did you mean 'grid_M'"):
         RunConfig.from_options({"M": 40})
+    with pytest.raises(ConfigError, match=r"would alias \(--product aliased allows it, for studies\)"):
+        RunConfig(K=4, grid_M=12)
+    with pytest.raises(ConfigError, match=r"cannot hold the lattice \(need M >= 2K\+2 = 10\)$"):
+        RunConfig(K=4, grid_M=8, product="aliased")         # no hint where aliasing would not help
 
 
 def test_theory_uses_the_same_checks(tmp_path):

@@ -55,10 +55,11 @@ def fast_grid_size(lower: int) -> int:
 
 
 class GeometryError(ValueError):
-    """A lattice that cannot be built: ``param`` is K, cutoff, n_max or M, ``reason`` says why."""
+    """A lattice that cannot be built: ``param`` is K, cutoff, n_max or M, ``reason`` says why; ``aliases``:
+    the grid is refused only because the product would alias (an aliased product may allow it)."""
 
-    def __init__(self, param: str, reason: str):
-        self.param, self.reason = param, reason
+    def __init__(self, param: str, reason: str, aliases: bool = False):
+        self.param, self.reason, self.aliases = param, reason, aliases
         super().__init__(f"{param}: {reason}")
 
 
@@ -79,7 +80,8 @@ def check_geometry(K, cutoff: str = "square", n_max=None, M=None, aliased: bool 
             raise GeometryError("n_max", f"must lie in [1, K*sqrt(2)] = [1, {K*math.sqrt(2):.4g}], got {n_max!r}")
     if M is not None:
         if M < min_exact_grid(K) and not aliased:
-            raise GeometryError("M", f"grid {M!r} is below 4K+1 = {min_exact_grid(K)}: the cubic term would alias")
+            raise GeometryError("M", f"grid {M!r} is below 4K+1 = {min_exact_grid(K)}: the cubic term would alias",
+                                aliases=True)
         if M < 2 * K + 2:
             raise GeometryError("M", f"grid {M} cannot hold the lattice (need M >= 2K+2 = {2*K+2})")
 

@@ -204,7 +204,7 @@ class RunConfig:
         try:                                              # the lattice's own rules (one place: Lattice)
             check_geometry(self.K, self.cutoff, self.n_max, self.grid_M, aliased=self.product == "aliased")
         except GeometryError as e:
-            hint = " (--product aliased allows it, for studies)" if "would alias" in e.reason else ""
+            hint = " (--product aliased allows it, for studies)" if e.aliases else ""
             need(False, {"M": "grid_M"}.get(e.param, e.param), e.reason + hint)
         need(self.product == "exact" or self.grid_M is not None, "product",
              "aliased needs an explicit --grid-M (the default grid is exact)")

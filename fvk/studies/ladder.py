@@ -84,58 +84,65 @@ def _order(diff1, diff2):
 
 def error_study(spec, progress=True):
     """The work–precision study of ``spec`` (see config/studies.yaml): an xarray Dataset."""
-    import xarray as xr
-
     g = float(spec["g"])
     integrators = list(spec["integrators"])
     Ks = [int(c["K"]) for c in spec["cases"]]
     levels = max(int(c["levels"]) for c in spec["cases"])
     n_sh_max = max(len(lattice_of(RunConfig(K=K)).shells()[0]) for K in Ks)
     shape = (len(Ks), len(integrators), levels)
-    data = {k: np.full(shape + (n_sh_max,), np.nan) for o in OBSERVABLES
-            for k in (o, f"{o}_err", f"{o}_bias", f"{o}_bias_err")}
-    dt = np.full(shape, np.nan)
-    cost = np.full(shape, np.nan)
-    order = {o: np.full(shape[:2], np.nan) for o in OBSERVABLES}
-    nval = np.full((len(Ks), n_sh_max), np.nan)
-    rep = np.zeros((len(Ks), 3), np.int64)
+    out = {"data": {k: np.full(shape + (n_sh_max,), np.nan) for o in OBSERVABLES
+                    for k in (o, f"{o}_err", f"{o}_bias", f"{o}_bias_err")},
+           "dt": np.full(shape, np.nan), "cost": np.full(shape, np.nan),
+           "order": {o: np.full(shape[:2], np.nan) for o in OBSERVABLES},
+           "n": np.full((len(Ks), n_sh_max), np.nan), "rep": np.zeros((len(Ks), 3), np.int64)}
     for a, case in enumerate(spec["cases"]):
         K, L = int(case["K"]), int(case["levels"])
-        lat = lattice_of(RunConfig(K=K))
-        rep[a] = list(representative_shells(lat).values())
+        out["rep"][a] = list(representative_shells(lattice_of(RunConfig(K=K))).values())
         for b, name in enumerate(integrators):
             res = ladder(K, g, name, float(case["dt0"]), L, float(case["t_total"]), float(case["t_burn"]),
                          int(case["realisations"]), seed=int(spec.get("seed", 0)), progress=progress)
-            S = len(res["n"])
-            nval[a, :S] = res["n"]
-            dt[a, b, :L] = res["dt"]
-            for j in range(L):
-                if not res["diverged"][j]:
-                    cfg = RunConfig(
-                        control_variate="none", K=K, g=g, dt=float(res["dt"][j]), realisations=int(case["realisations"]),
-                                    integrator=name)
-                    cost[a, b, j] = step_cost(cfg) / res["dt"][j]
-            top = rep[a, 2]
-            for o in OBSERVABLES:
-                r = res[o]
-                p = float(_order(r["diff"][1, top], r["diff"][2, top])) if L >= 3 else math.nan
-                order[o][a, b] = p
-                # Richardson: X(dt0) − X0 ≈ diff(2 dt0)/(2^p − 1); first order assumed when p is unresolved
-                pe = trusted_order(p)
-                corr = r["diff"][1] / (2.0**pe - 1.0)
-                corr_err = r["diff_err"][1] / (2.0**pe - 1.0)
-                data[o][a, b, :L, :S] = r["value"]
-                data[f"{o}_err"][a, b, :L, :S] = r["err"]
-                data[f"{o}_bias"][a, b, :L, :S] = r["diff"] + corr
-                data[f"{o}_bias_err"][a, b, :L, :S] = np.hypot(r["diff_err"], corr_err)
+            _store_ladder(out, a, b, res, K, g, name, L, int(case["realisations"]))
+    return _error_dataset(out, Ks, integrators, levels, n_sh_max, g)
+
+
+def _store_ladder(out, a, b, res, K, g, name, L, realisations):
+    """One ladder's values, errors, Richardson biases, costs and observed orders into ``out`` at (a, b)."""
+    S = len(res["n"])
+    out["n"][a, :S] = res["n"]
+    out["dt"][a, b, :L] = res["dt"]
+    for j in range(L):
+        if not res["diverged"][j]:
+            cfg = RunConfig(control_variate="none", K=K, g=g, dt=float(res["dt"][j]), realisations=realisations,
+                            integrator=name)
+            out["cost"][a, b, j] = step_cost(cfg) / res["dt"][j]
+    top = out["rep"][a, 2]
+    data = out["data"]
+    for o in OBSERVABLES:
+        r = res[o]
+        p = float(_order(r["diff"][1, top], r["diff"][2, top])) if L >= 3 else math.nan
+        out["order"][o][a, b] = p
+        # Richardson: X(dt0) − X0 ≈ diff(2 dt0)/(2^p − 1); first order assumed when p is unresolved
+        pe = trusted_order(p)
+        corr = r["diff"][1] / (2.0**pe - 1.0)
+        corr_err = r["diff_err"][1] / (2.0**pe - 1.0)
+        data[o][a, b, :L, :S] = r["value"]
+        data[f"{o}_err"][a, b, :L, :S] = r["err"]
+        data[f"{o}_bias"][a, b, :L, :S] = r["diff"] + corr
+        data[f"{o}_bias_err"][a, b, :L, :S] = np.hypot(r["diff_err"], corr_err)
+
+
+def _error_dataset(out, Ks, integrators, levels, n_sh_max, g):
+    import xarray as xr
+
     coords = {"K": Ks, "integrator": integrators, "level": np.arange(levels), "shell": np.arange(n_sh_max),
               "role": ["low", "mid", "top"]}
     ds = xr.Dataset(coords=coords)
-    ds["dt"] = (("K", "integrator", "level"), dt, {"long_name": "time step", "units": "1"})
-    ds["cost"] = (("K", "integrator", "level"), cost,
+    ds["dt"] = (("K", "integrator", "level"), out["dt"], {"long_name": "time step", "units": "1"})
+    ds["cost"] = (("K", "integrator", "level"), out["cost"],
                   {"long_name": "CPU seconds per unit simulated time per realisation", "units": "s"})
-    ds["n"] = (("K", "shell"), nval, {"long_name": "shell radius |n|"})
-    ds["representative"] = (("K", "role"), rep, {"long_name": "shell index of the lowest, middle, top shell"})
+    ds["n"] = (("K", "shell"), out["n"], {"long_name": "shell radius |n|"})
+    ds["representative"] = (("K", "role"), out["rep"], {"long_name": "shell index of the lowest, middle, top shell"})
+    data = out["data"]
     for o in OBSERVABLES:
         ds[o] = (("K", "integrator", "level", "shell"), data[o], {"long_name": f"{o}, realisation mean"})
         ds[f"{o}_err"] = (ds[o].dims, data[f"{o}_err"], {"long_name": f"statistical error of {o} (jackknife)"})
@@ -143,7 +150,8 @@ def error_study(spec, progress=True):
                            {"long_name": f"time-step bias of {o} against the Richardson-extrapolated dt -> 0 value"})
         ds[f"{o}_bias_err"] = (ds[o].dims, data[f"{o}_bias_err"],
                                {"long_name": f"error of {o}_bias (paired jackknife, coupled noise)"})
-        ds[f"{o}_order"] = (("K", "integrator"), order[o], {"long_name": f"observed order of the {o} bias (top shell)"})
+        ds[f"{o}_order"] = (("K", "integrator"), out["order"][o],
+                            {"long_name": f"observed order of the {o} bias (top shell)"})
     ds.attrs.update({"g": g, "method": "coupled Brownian paths across dt ladders dt0*2^j; see fvk/studies/ladder.py"})
     return ds
 

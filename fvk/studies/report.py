@@ -63,7 +63,12 @@ def recommend(err_ds, target=TARGET, observables=OBSERVABLES):
 
 def _work_precision(err_ds, outdir, plt, paper_dt) -> list[str]:
     """Work–precision figure, bias table, recommendations and the paper's choice priced."""
-    lines = []
+    _work_precision_figure(err_ds, outdir, plt)
+    return _bias_table(err_ds) + _recommendations(err_ds) + _paper_priced(err_ds, paper_dt)
+
+
+def _work_precision_figure(err_ds, outdir, plt):
+    """Max resolved relative bias of S(0) and Γ^dyn against cost, per K and integrator."""
     fig, axes = plt.subplots(len(err_ds.K), 2, figsize=(10, 4 * len(err_ds.K)), squeeze=False)
     for a, K in enumerate(err_ds.K.values):
         reps = err_ds.representative.sel(K=K).values
@@ -85,9 +90,12 @@ def _work_precision(err_ds, outdir, plt, paper_dt) -> list[str]:
     fig.tight_layout()
     save_figure(fig, outdir, "work_precision.png")
 
-    lines += ["## Time-step bias (coupled Brownian paths, Richardson reference)", "",
-              "| K | integrator | dt | CPU s / unit time | S(0) bias low/mid/top | Γdyn bias low/mid/top |",
-              "|---|---|---|---|---|---|"]
+
+def _bias_table(err_ds) -> list[str]:
+    """The time-step bias of every ladder entry at the representative shells, and the observed orders."""
+    lines = ["## Time-step bias (coupled Brownian paths, Richardson reference)", "",
+             "| K | integrator | dt | CPU s / unit time | S(0) bias low/mid/top | Γdyn bias low/mid/top |",
+             "|---|---|---|---|---|---|"]
     for K, name, dj in _entries(err_ds):
         reps = err_ds.representative.sel(K=K).values
         cells = []
@@ -98,11 +106,15 @@ def _work_precision(err_ds, outdir, plt, paper_dt) -> list[str]:
         cost = float(dj.cost)
         lines.append(f"| {K} | {name} | {float(dj.dt):.3g} | "
                      f"{'diverged' if not np.isfinite(cost) else f'{cost:.3g}'} | {cells[0]} | {cells[1]} |")
-    lines += ["", "Observed orders (top shell): " + "; ".join(
+    return lines + ["", "Observed orders (top shell): " + "; ".join(
         f"K={K} {name}: S(0) {float(err_ds.S0_order.sel(K=K, integrator=name)):.2f}, "
         f"Γdyn {float(err_ds.gamma_dyn_order.sel(K=K, integrator=name)):.2f}"
         for K in err_ds.K.values for name in err_ds.integrator.values), ""]
-    lines += [f"## Recommended for {100 * TARGET:g} % accuracy (every shell whose bias is resolved)", ""]
+
+
+def _recommendations(err_ds) -> list[str]:
+    """The cheapest ladder entry meeting TARGET, per K, for the static and for all observables."""
+    lines = [f"## Recommended for {100 * TARGET:g} % accuracy (every shell whose bias is resolved)", ""]
     recs = [("S(0), Γstat", r) for r in recommend(err_ds, observables=("S0", "gamma_stat"))]
     recs += [("S(0), Γstat, Γdyn", r) for r in recommend(err_ds)]
     for what, r in recs:
@@ -114,22 +126,26 @@ def _work_precision(err_ds, outdir, plt, paper_dt) -> list[str]:
                      f"unit time per realisation; worst resolved bias {100 * r['worst']:.2f} % "
                      f"(2σ bound {100 * r['bound']:.2f} %)" + (f"; |n| = {un} not resolved at this run length"
                                                               if un else ""))
-    if 20 in err_ds.K.values:
-        d = err_ds.sel(K=20)
-        name = "eem"
-        c0 = float(d.cost.sel(integrator=name).isel(level=0)) * float(d.dt.sel(integrator=name).isel(level=0))
-        cost_paper = c0 / paper_dt
-        reps = d.representative.values
-        b = np.abs(d.S0_bias.sel(integrator=name).isel(level=0).values[reps] /
-                   d.S0.sel(integrator=name).isel(level=0).values[reps])
-        p = float(d.S0_order.sel(integrator=name))
-        pe = trusted_order(p)
-        scale = (paper_dt / float(d.dt.sel(integrator=name).isel(level=0))) ** pe
-        lines += ["", f"The paper's dt = {paper_dt:g} at K = 20, priced with eem (the paper does not name its "
-                  f"scheme): {cost_paper:.3g} CPU s per unit time per "
-                  f"realisation; S(0) bias low/mid/top extrapolated with p = {pe:.2f}: "
-                  + " / ".join(f"{100 * x * scale:.3f} %" for x in b), ""]
     return lines
+
+
+def _paper_priced(err_ds, paper_dt) -> list[str]:
+    """The paper's dt at K = 20 priced with eem: its cost and its S(0) bias extrapolated (none without K = 20)."""
+    if 20 not in err_ds.K.values:
+        return []
+    d = err_ds.sel(K=20)
+    name = "eem"
+    c0 = float(d.cost.sel(integrator=name).isel(level=0)) * float(d.dt.sel(integrator=name).isel(level=0))
+    cost_paper = c0 / paper_dt
+    reps = d.representative.values
+    b = np.abs(d.S0_bias.sel(integrator=name).isel(level=0).values[reps] /
+               d.S0.sel(integrator=name).isel(level=0).values[reps])
+    pe = trusted_order(float(d.S0_order.sel(integrator=name)))
+    scale = (paper_dt / float(d.dt.sel(integrator=name).isel(level=0))) ** pe
+    return ["", f"The paper's dt = {paper_dt:g} at K = 20, priced with eem (the paper does not name its "
+            f"scheme): {cost_paper:.3g} CPU s per unit time per "
+            f"realisation; S(0) bias low/mid/top extrapolated with p = {pe:.2f}: "
+            + " / ".join(f"{100 * x * scale:.3f} %" for x in b), ""]
 
 
 def _linear_scene(lin_ds) -> list[str]:
