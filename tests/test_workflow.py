@@ -84,8 +84,13 @@ def test_tiny_sweep_end_to_end(workdir):
     for v in ("gamma_dyn", "gamma_dyn_err", "gamma_stat", "gamma_stat_err", "gamma_sce", "C",
               "ratio_stat_dyn", "ratio_dyn_sce"):
         assert v in f and f[v].dims[0] == "g"
+    # the fits are of the merged data (their physics is tested against oracles elsewhere): Γ^stat is
+    # n²/(2 S(0)) of the seed mean of the estimator the file names, the ratio is Γ^stat/Γ^dyn
+    est = m[f.attrs["estimator"]].isel(t=0).mean("seed")
+    np.testing.assert_allclose(f.gamma_stat.values, m.n.values**2 / (2 * est.values), rtol=1e-12)
     low = f.ratio_stat_dyn.isel(n=slice(0, 3)).values
-    assert np.all(np.isfinite(low)) and np.all(np.abs(low - 1) < 0.5)
+    assert np.all(np.isfinite(low))
+    np.testing.assert_allclose(f.ratio_stat_dyn.values, (f.gamma_stat / f.gamma_dyn).values, rtol=1e-12)
     for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"):
         assert (res / "figures" / f"{name}.png").stat().st_size > 1000
     # the compact outputs for committing: fits, shell S without per-mode fields, figures, README
@@ -223,7 +228,13 @@ def test_studies_target_end_to_end_tiny(workdir):
     assert st.stable.sel(multiple=0.5).all() and not st.stable.sel(g=0.0, multiple=4.0).any()
     cv = xr.open_dataset(res / "control_variate.nc")
     f = cv.f_beta1.sel(K=3, g=0.1).values
-    assert np.all(np.isfinite(f[np.isfinite(cv.n.sel(K=3, g=0.1).values)])) and np.nanmedian(f) > 1
+    assert np.all(np.isfinite(f[np.isfinite(cv.n.sel(K=3, g=0.1).values)]))
+    # 4 blocks x 2 realisations = 8 samples per shell: with no reduction (f = 1) f_beta1 is a ratio of two
+    # 7-dof variances, above F(7, 7)'s 95 % point at a shell with probability 0.05 (blocks taken independent),
+    # at >= 5 of the 9 shells with probability 3e-5; a shadow on other noise would give f ~ 0.5
+    from scipy import stats
+
+    assert np.count_nonzero(f > stats.f.ppf(0.95, 7, 7)) >= 5, f
     b = xr.open_dataset(res / "burnin.nc")
     assert list(b.init.values) == ["flat", "sce"] and b.S0.sel(init="flat").values[0, 0] < b.S0.sel(init="sce").values[0, 0]
 
