@@ -177,3 +177,21 @@ def test_scale_fit_recovers_kappa_with_its_law():
     assert abs(np.mean(np.array(ps) < 0.1) - 0.1) < 4 * math.sqrt(0.09 / 120)
     wrong = analysis.fit_scale(mean, err, n**4, reps=(10 * mean - samp) / 9)
     assert wrong.p_value < 0.01
+
+
+def test_replica_fit_is_the_seed_fit_of_the_mean():
+    """fit_decay_replicas on the seed mean and its leave-one-out means is fit_decay_seeds (the jackknife
+    variance of the means is the sample variance / N): equal to round-off; with replicas that do not scatter
+    like the seeds (log S shrunk to log of the mean by 10 x) and the seeds' weights, Γ stays and the error is
+    10 x smaller: the error is the replicas' own."""
+    rng = np.random.default_rng(13)
+    S = _seeds([2.0, 5.0, 9.0], 8, rng, s_rate=0.03, s_amp=0.02, s_lag=0.01)
+    mean = S.mean(axis=0)
+    loo = (8 * mean - S) / 7
+    a, b = analysis.fit_decay_seeds(T, S), analysis.fit_decay_replicas(T, mean, loo)
+    np.testing.assert_allclose(b.gamma, a.gamma, rtol=1e-10)
+    np.testing.assert_allclose(b.err, a.err, rtol=1e-10)
+    w = mean**2 / (S.var(axis=0, ddof=1) / 8)
+    c = analysis.fit_decay_replicas(T, mean, mean * (loo / mean) ** 0.1, weights=w)
+    np.testing.assert_allclose(c.gamma, a.gamma, rtol=1e-10)
+    np.testing.assert_allclose(c.err, a.err / 10, rtol=1e-8)

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["fit_decay", "fit_decay_seeds", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
+__all__ = ["fit_decay", "fit_decay_seeds", "fit_decay_replicas", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
            "gamma_stat", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "WINDOW_FLOOR",
            "WINDOW_FLOORS", "MIN_POINTS", "PAPER_WINDOW"]
 
@@ -91,13 +91,8 @@ def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFi
     of ``floors`` (e^-1, e^-3 around e^-2).  Shells with fewer than :data:`MIN_POINTS` lags in a window
     get NaN.
     """
-    t = np.asarray(t, float)
     S = np.asarray(S, float)
-    N, m, L = S.shape
-    floors = tuple(floors)
-    if central not in floors:
-        floors = floors + (central,)
-    ic = floors.index(central)
+    N = S.shape[0]
     mean = S.mean(axis=0)
     loo = (N * mean[None] - S) / (N - 1) if N > 1 else np.full_like(S, np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -106,9 +101,34 @@ def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFi
             w_all = np.where(np.isfinite(w_all) & (w_all > 0), w_all, 0.0)
         else:
             w_all = np.ones_like(mean)
+    return fit_decay_replicas(t, mean, loo, floors, central, weights=w_all)
+
+
+def fit_decay_replicas(t, est, reps, floors=WINDOW_FLOORS, central=WINDOW_FLOOR, weights=None) -> DecayFit:
+    """Γ^dyn per shell from an estimate ``est`` (shell, t) and its leave-one-seed-out replicas ``reps``
+    (seed, shell, t), as :func:`fit_decay_seeds` does with the seed mean: the window from ``est``, weights
+    1/var(log est(t)) with the variance the jackknife's of the replicas (or ``weights``), every replica
+    refitted with the same window and weights (its jackknife is the error)."""
+    t = np.asarray(t, float)
+    mean, loo = np.asarray(est, float), np.asarray(reps, float)
+    N = loo.shape[0]
+    m = mean.shape[0]
+    floors = tuple(floors)
+    if central not in floors:
+        floors = floors + (central,)
+    ic = floors.index(central)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if weights is not None:
+            w_all = weights
+        elif N > 1:
+            var = (N - 1) / N * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0)
+            w_all = mean**2 / var
+            w_all = np.where(np.isfinite(w_all) & (w_all > 0), w_all, 0.0)
+        else:
+            w_all = np.ones_like(mean)
         log_mean, log_loo = np.log(mean), np.log(loo)
     by_floor = np.full((len(floors), m), np.nan)
-    reps = np.full((N, m), np.nan)
+    reps_out = np.full((N, m), np.nan)
     t_end = np.full(m, np.nan)
     reached = np.full(m, np.nan)
     for k in range(m):
@@ -124,12 +144,12 @@ def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFi
             if j == ic:
                 t_end[k], reached[k] = t[end - 1], ratio[end - 1]
                 if N > 1:
-                    reps[:, k] = _wls_rate(t[:end], log_loo[:, k, :end], w)
+                    reps_out[:, k] = _wls_rate(t[:end], log_loo[:, k, :end], w)
     gamma = by_floor[ic]
     with np.errstate(invalid="ignore"):
         syst = np.nanmax(np.abs(by_floor - gamma[None]), axis=0) if len(floors) > 1 else np.zeros(m)
     syst = np.where(np.isfinite(gamma), syst, np.nan)
-    return DecayFit(gamma, jackknife_error(reps), reps, by_floor, syst, t_end, reached, N)
+    return DecayFit(gamma, jackknife_error(reps_out), reps_out, by_floor, syst, t_end, reached, N)
 
 
 def t_quantile(n_seeds, level=0.6826894921370859):

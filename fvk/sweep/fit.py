@@ -440,20 +440,20 @@ def _add_cv_fits(ds, merged, t, n):
     X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
     pr = _rates(t, n, P)
     dyn, dyn_err, stat, stat_err = pr.dyn, pr.dyn_err, pr.stat, pr.stat_err
-    ds["gamma_dyn_plain"] = (("g", "n"), dyn, {**u, "long_name": "gamma_dyn from the plain estimate S_plain"})
-    ds["gamma_dyn_plain_err"] = (("g", "n"), dyn_err, {**u, "long_name": "seed-to-seed standard error"})
-    ds["gamma_stat_plain"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat from the plain estimate S_plain"})
-    ds["gamma_stat_plain_err"] = (("g", "n"), stat_err, {**u, "long_name": "seed-to-seed standard error"})
+    for what, v, err in (("dyn", dyn, dyn_err), ("stat", stat, stat_err)):
+        ds[f"gamma_{what}_plain"] = (("g", "n"), v, {**u, "long_name": f"gamma_{what} from the plain estimate S_plain"})
+        ds[f"gamma_{what}_plain_err"] = (("g", "n"), err, {**u, "long_name": f"statistical error of gamma_{what}_plain",
+                                                           "comment": "jackknife over seeds"})
     est, reps, beta = analysis.cv_optimal(P, Z, X)
     N = P.shape[1]
     if N < 3:
         return
-    dyn = analysis.fit_decay(t, est)
+    dfits = [analysis.fit_decay_replicas(t, est[i], reps[:, i]) for i in range(est.shape[0])]   # weighted, as S
     stat = analysis.gamma_stat(n, est[..., 0])
-    dyn_r = np.array([analysis.fit_decay(t, r) for r in reps])
     stat_r = np.array([analysis.gamma_stat(n, r[..., 0]) for r in reps])
-    ds["gamma_dyn_optbeta"] = (("g", "n"), dyn, {**u, "long_name": "gamma_dyn with the optimal beta across seeds"})
-    ds["gamma_dyn_optbeta_err"] = (("g", "n"), analysis.jackknife_error(dyn_r),
+    ds["gamma_dyn_optbeta"] = (("g", "n"), np.array([f.gamma for f in dfits]),
+                               {**u, "long_name": "gamma_dyn with the optimal beta across seeds"})
+    ds["gamma_dyn_optbeta_err"] = (("g", "n"), np.array([f.err for f in dfits]),
                                    {**u, "long_name": "jackknife (leave one seed out) error of gamma_dyn_optbeta"})
     ds["gamma_stat_optbeta"] = (("g", "n"), stat, {**u, "long_name": "gamma_stat with the optimal beta across seeds"})
     ds["gamma_stat_optbeta_err"] = (("g", "n"), analysis.jackknife_error(stat_r),
