@@ -11,7 +11,7 @@ import time
 
 
 from fvk import RunConfig
-from fvk.numerics import fft
+from fvk.numerics.backend import as_backend
 from fvk.run.engine import Ensemble
 from fvk.studies.common import interleaved
 from fvk.run.driver import SerialComm, _shared_wisdom
@@ -30,11 +30,11 @@ def main():
         cfg = RunConfig(K=a.K, g=0.1, dt=1e-6, t_total=10.0, t_burn=0.0, realisations=a.R, fft_planning=eff,
                         control_variate=a.control_variate)
         t0 = time.monotonic()
-        _shared_wisdom(cfg, SerialComm(), None, None)
-        ens[eff] = Ensemble(cfg, range(a.R))
+        be = as_backend(None)
+        _shared_wisdom(cfg, SerialComm(), None, be)
+        ens[eff] = Ensemble(cfg, range(a.R), backend=be)
         print(f"{eff}: planning + set-up {time.monotonic() - t0:.2f} s")
         ens[eff].advance(a.steps)
-    fft.plan_freely()
     med = interleaved(ens, a.steps, a.repeat)
     print(f"K = {a.K}, R = {a.R}, control_variate = {a.control_variate}: per realisation-step (CPU, median)")
     for e in ens:

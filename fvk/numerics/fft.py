@@ -32,8 +32,6 @@ __all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name"]
 
 #: planning efforts by name
 EFFORTS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE"}
-#: plans made from imported wisdom only (set by use_wisdom)
-_WISDOM_ONLY = False
 
 
 def export_wisdom() -> tuple:
@@ -41,20 +39,13 @@ def export_wisdom() -> tuple:
     return tuple(pyfftw.export_wisdom()) if HAVE_FFTW else ()
 
 
-def use_wisdom(wisdom) -> None:
-    """Forget all wisdom, import ``wisdom`` and make later "measure" plans from it alone."""
-    global _WISDOM_ONLY
+def import_wisdom_only(wisdom) -> None:
+    """Forget all of FFTW's wisdom and import ``wisdom`` (plans asked for with ``wisdom_only`` then use it
+    alone: fvk.numerics.backend.NumpyBackend.use_wisdom)."""
     if not HAVE_FFTW:
         return
     pyfftw.forget_wisdom()
     pyfftw.import_wisdom(tuple(bytes(w) for w in wisdom))
-    _WISDOM_ONLY = True
-
-
-def plan_freely() -> None:
-    """Undo :func:`use_wisdom` (later "measure" plans may time candidates again)."""
-    global _WISDOM_ONLY
-    _WISDOM_ONLY = False
 
 
 def backend_name(backend: str | None = None) -> str:
@@ -83,16 +74,17 @@ class Plan:
 
     kind : 'r2c' (forward real), 'c2r' (backward to real, last axis length ``n``),
            'c2c_f' / 'c2c_b' (complex forward / backward).
-    ``src`` is preserved by every kind except 'c2r' over two axes (FFTW destroys it).
+    ``src`` is preserved by every kind except 'c2r' over two axes (FFTW destroys it).  ``wisdom_only``: an
+    FFTW "measure" plan from the imported wisdom alone (FFTW_WISDOM_ONLY).
     """
 
-    def __init__(self, src, dst, axes, kind, backend="numpy", n=None, effort="estimate"):
+    def __init__(self, src, dst, axes, kind, backend="numpy", n=None, effort="estimate", wisdom_only=False):
         self.src, self.dst, self.axes, self.kind, self.n = src, dst, tuple(axes), kind, n
         self.backend = backend
         if backend == "fftw":
             direction = "FFTW_FORWARD" if kind in ("r2c", "c2c_f") else "FFTW_BACKWARD"
             flags = [EFFORTS[effort]]
-            if effort == "measure" and _WISDOM_ONLY:
+            if effort == "measure" and wisdom_only:
                 flags.append("FFTW_WISDOM_ONLY")
             if kind == "c2r" and len(self.axes) > 1:
                 flags.append("FFTW_DESTROY_INPUT")

@@ -24,6 +24,7 @@ from typing import Callable
 
 import numpy as np
 
+from fvk.numerics.backend import as_backend
 from fvk.numerics.lattice import Lattice
 from fvk.numerics.nonlinear import make_cubic_term
 
@@ -119,7 +120,8 @@ class Stepper:
         False for the linear scene (N switched off, its FFTs skipped).
     gamma_lin : ndarray, shape (2K+1, K+1), optional
         Linear rate λ for ``scheme.linear == "sce"`` (compact layout).
-    backend : FFT backend for the cubic term.
+    backend : fvk.numerics.backend.ArrayBackend (or an FFT library's name for numpy): where the state,
+        coefficients and buffers live; the steps run in its ``xp``.
     effort : FFT planning, "estimate" or "measure" (fvk.numerics.fft).
     """
 
@@ -137,22 +139,25 @@ class Stepper:
             lam = bare
         z = lam * dt
         self.lam = lam
-        # coefficients computed in float64, stored in the state's precision
+        # coefficients computed in float64 on the host, stored in the state's precision on the backend
+        self.be = be = as_backend(backend)
+        self.xp = be.xp
         real = np.dtype(dtype)
         cplx = np.result_type(real, np.complex64)
         E, sigma = ou_coefficients(lattice, lam, dt)
-        self.E = E.astype(real)
-        self.h1 = (dt * phi1(z) * mask).astype(real)
-        self.h2 = (dt * phi2(z) * mask).astype(real)
-        self.sigma = sigma.astype(real)
-        self.shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
-        self.has_shift = bool(np.any(self.shift != 0))
-        self.N = make_cubic_term(lattice, R, backend=backend, dtype=real, effort=effort) if nonlinear else None
+        self.E = be.asarray(E.astype(real))
+        self.h1 = be.asarray((dt * phi1(z) * mask).astype(real))
+        self.h2 = be.asarray((dt * phi2(z) * mask).astype(real))
+        self.sigma = be.asarray(sigma.astype(real))
+        shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
+        self.has_shift = bool(np.any(shift != 0))
+        self.shift = be.asarray(shift)
+        self.N = make_cubic_term(lattice, R, backend=be, dtype=real, effort=effort) if nonlinear else None
         self.explicit = self.N is not None or self.has_shift
         shape = (R,) + lattice.shape
-        self.f0 = np.zeros(shape, cplx)
-        self.f1 = np.zeros(shape, cplx)
-        self.a = np.zeros(shape, cplx)
+        self.f0 = be.zeros(shape, cplx)
+        self.f1 = be.zeros(shape, cplx)
+        self.a = be.zeros(shape, cplx)
 
     def F(self, xi, out):
         """Explicit part F[ξ] = N[ξ] − shift ξ into ``out``."""
@@ -161,22 +166,23 @@ class Stepper:
             if self.has_shift:
                 out -= self.shift * xi
         else:
-            np.multiply(xi, -self.shift, out=out)
+            self.xp.multiply(xi, -self.shift, out=out)
         return out
 
 
 # ---------------------------------------------------------------------- schemes
 def _eem_step(st: Stepper, xi, normals):
     # ξ ← E ξ − h1 F[ξ] + σ Z
+    xp = st.xp
     if st.explicit:
         f = st.F(xi, st.f0)
-        np.multiply(f, st.h1, out=f)
-        np.multiply(xi, st.E, out=xi)
-        np.subtract(xi, f, out=xi)
+        xp.multiply(f, st.h1, out=f)
+        xp.multiply(xi, st.E, out=xi)
+        xp.subtract(xi, f, out=xi)
     else:
-        np.multiply(xi, st.E, out=xi)
-    np.multiply(normals, st.sigma, out=st.f1)
-    np.add(xi, st.f1, out=xi)
+        xp.multiply(xi, st.E, out=xi)
+    xp.multiply(normals, st.sigma, out=st.f1)
+    xp.add(xi, st.f1, out=xi)
     st.lat.hermitian_column(xi)
 
 
@@ -184,17 +190,18 @@ def _etd2_step(st: Stepper, xi, normals):
     # a = E ξ − h1 F[ξ] + σ Z;   ξ ← a − h2 (F[a] − F[ξ])
     if not st.explicit:
         return _eem_step(st, xi, normals)
+    xp = st.xp
     f0 = st.F(xi, st.f0)
     a = st.a
-    np.multiply(f0, st.h1, out=a)
-    np.multiply(xi, st.E, out=xi)
-    np.subtract(xi, a, out=a)
-    np.multiply(normals, st.sigma, out=xi)  # xi is free now; reuse it for σZ
-    np.add(a, xi, out=a)
+    xp.multiply(f0, st.h1, out=a)
+    xp.multiply(xi, st.E, out=xi)
+    xp.subtract(xi, a, out=a)
+    xp.multiply(normals, st.sigma, out=xi)  # xi is free now; reuse it for σZ
+    xp.add(a, xi, out=a)
     f1 = st.F(a, st.f1)
-    np.subtract(f1, f0, out=f1)
-    np.multiply(f1, st.h2, out=f1)
-    np.subtract(a, f1, out=xi)
+    xp.subtract(f1, f0, out=f1)
+    xp.multiply(f1, st.h2, out=f1)
+    xp.subtract(a, f1, out=xi)
     st.lat.hermitian_column(xi)
 
 

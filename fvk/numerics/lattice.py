@@ -164,10 +164,10 @@ class Lattice:
         return int(self.weight.sum())
 
     def hermitian_column(self, a: np.ndarray) -> None:
-        """Impose ξ_{(-nx,0)} = conj ξ_{(nx,0)} and ξ_0 = 0 in place (compact layout)."""
+        """Impose ξ_{(-nx,0)} = conj ξ_{(nx,0)} and ξ_0 = 0 in place (compact layout; any array library)."""
         K = self.K
         col = a[..., :, 0]
-        col[..., K + 1:] = np.conj(col[..., K:0:-1])
+        col[..., K + 1:] = col[..., K:0:-1].conj()
         col[..., 0] = 0.0
 
     # ------------------------------------------------------------------ conversions

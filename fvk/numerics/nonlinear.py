@@ -19,7 +19,7 @@ import functools
 
 import numpy as np
 
-from fvk.numerics.fft import Plan, backend_name, empty, zeros
+from fvk.numerics.backend import as_backend
 from fvk.numerics.lattice import Lattice
 
 __all__ = ["CubicTerm", "PerRealisation", "make_cubic_term", "nonlinear_term", "stretching_energy"]
@@ -33,9 +33,9 @@ class CubicTerm:
     lattice : Lattice
     R : int
         Number of realisations evaluated together.
-    backend : {"fftw", "numpy"}, optional
+    backend : fvk.numerics.backend.ArrayBackend, or the FFT library's name for numpy ("fftw", "numpy")
 
-    Call ``term(xi, out)`` with ``xi, out : complex ndarray, shape (R, 2K+1, K+1)``
+    Call ``term(xi, out)`` with ``xi, out : complex arrays of the backend, shape (R, 2K+1, K+1)``
     (compact layout, :mod:`fvk.numerics.lattice`).
     """
 
@@ -43,7 +43,9 @@ class CubicTerm:
                  effort: str = "estimate"):
         self.lat = lat = lattice
         self.R = R
-        self.backend = b = backend_name(backend)
+        self.be = be = as_backend(backend)
+        self.xp = be.xp
+        self.backend = be.fft_name
         K, M = lat.K, lat.M
         Mh = M // 2 + 1
         self.M, self.Mh = M, Mh
@@ -54,33 +56,35 @@ class CubicTerm:
         self.dtype = f8
         kx, ky = lat.kx.astype(f8), lat.ky.astype(f8)
 
+        def plan(src, dst, axes, kind, n=None):
+            return be.plan(src, dst, axes, kind, n=n, effort=effort)
+
         # ξ's second derivatives: multipliers (−kx², −ky², −kx ky), compact layout
-        self._dmult = np.stack(np.broadcast_arrays(-kx**2, -ky**2, -kx * ky)).astype(f8)
+        self._dmult = be.asarray(np.stack(np.broadcast_arrays(-kx**2, -ky**2, -kx * ky)).astype(f8))
         # stage 1 (column transforms along x on K+1 columns) keeps its input: the rows
         # off the lattice are zero once and stay zero
-        self._xs = zeros((3, R, M, K + 1), c16, b)
-        self._xmid = zeros((3, R, M, Mh), c16, b)          # columns > K stay zero
-        self._xreal = empty((3, R, M, M), f8, b)
-        self._p1 = Plan(self._xs.reshape(3 * R, M, K + 1), self._xmid.reshape(3 * R, M, Mh)[:, :, :K + 1],
-                        axes=(1,), kind="c2c_b", backend=b, effort=effort)
-        self._p2 = Plan(self._xmid.reshape(3 * R, M, Mh), self._xreal.reshape(3 * R, M, M),
-                        axes=(2,), kind="c2r", backend=b, n=M, effort=effort)
+        self._xs = be.zeros((3, R, M, K + 1), c16)
+        self._xmid = be.zeros((3, R, M, Mh), c16)          # columns > K stay zero
+        self._xreal = be.empty((3, R, M, M), f8)
+        self._p1 = plan(self._xs.reshape(3 * R, M, K + 1), self._xmid.reshape(3 * R, M, Mh)[:, :, :K + 1],
+                        axes=(1,), kind="c2c_b")
+        self._p2 = plan(self._xmid.reshape(3 * R, M, Mh), self._xreal.reshape(3 * R, M, M), axes=(2,), kind="c2r", n=M)
         # P and its forward transform
-        self._preal = empty((R, M, M), f8, b)
-        self._pspec = empty((R, M, Mh), c16, b)
-        self._p3 = Plan(self._preal, self._pspec, axes=(1, 2), kind="r2c", backend=b, effort=effort)
+        self._preal = be.empty((R, M, M), f8)
+        self._pspec = be.empty((R, M, Mh), c16)
+        self._p3 = plan(self._preal, self._pspec, axes=(1, 2), kind="r2c")
         # χ's derivatives (rewritten whole each call, so the c2r may destroy its input)
-        self._cspec = empty((3, R, M, Mh), c16, b)
-        self._creal = empty((3, R, M, M), f8, b)
-        self._p4 = Plan(self._cspec.reshape(3 * R, M, Mh), self._creal.reshape(3 * R, M, M),
-                        axes=(1, 2), kind="c2r", backend=b, n=M, effort=effort)
+        self._cspec = be.empty((3, R, M, Mh), c16)
+        self._creal = be.empty((3, R, M, M), f8)
+        self._p4 = plan(self._cspec.reshape(3 * R, M, Mh), self._creal.reshape(3 * R, M, M), axes=(1, 2), kind="c2r",
+                        n=M)
         # N: rows along y on the full grid, then columns along x on K+1 columns only
-        self._nreal = empty((R, M, M), f8, b)
-        self._nmid = empty((R, M, Mh), c16, b)
-        self._nout = empty((R, M, K + 1), c16, b)
-        self._p5 = Plan(self._nreal, self._nmid, axes=(2,), kind="r2c", backend=b, effort=effort)
-        self._p6 = Plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f", backend=b, effort=effort)
-        self._tmp = empty((R, M, M), f8, b)
+        self._nreal = be.empty((R, M, M), f8)
+        self._nmid = be.empty((R, M, Mh), c16)
+        self._nout = be.empty((R, M, K + 1), c16)
+        self._p5 = plan(self._nreal, self._nmid, axes=(2,), kind="r2c")
+        self._p6 = plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f")
+        self._tmp = be.empty((R, M, M), f8)
 
         # kernels on the grid of q, with the forward 1/M² folded in; the −2 of the
         # ξ_xy χ_xy term is folded into the third kernel
@@ -89,49 +93,52 @@ class CubicTerm:
         q4 = (qx**2 + qy**2) ** 2
         with np.errstate(divide="ignore"):
             inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
-        self._ckern = np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv, 2.0 * qx * qy * inv)).astype(f8)
+        self._ckern = be.asarray(np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv,
+                                                              2.0 * qx * qy * inv)).astype(f8))
         self._pscale = 1.0 / M**2
         # output scaling and lattice mask (disk cutoff), compact layout
-        self._nscale = (lat.mask / M**2).astype(f8)
+        self._nscale = be.asarray((lat.mask / M**2).astype(f8))
         self.n_fft = 8
 
     # -------------------------------------------------------------- pieces
     def _derivatives(self, xi):
         """ξ_xx, ξ_yy, ξ_xy on the grid -> self._xreal (3, R, M, M)."""
         K, M = self.lat.K, self.M
-        xs = self._xs
-        np.multiply(self._dmult[:, None, :K + 1], xi[None, :, :K + 1], out=xs[:, :, :K + 1])
-        np.multiply(self._dmult[:, None, K + 1:], xi[None, :, K + 1:], out=xs[:, :, M - K:])
+        xs, xp = self._xs, self.xp
+        xp.multiply(self._dmult[:, None, :K + 1], xi[None, :, :K + 1], out=xs[:, :, :K + 1])
+        xp.multiply(self._dmult[:, None, K + 1:], xi[None, :, K + 1:], out=xs[:, :, M - K:])
         self._p1()
         self._p2()
         return self._xreal
 
     def _p_real(self, xi):
+        xp = self.xp
         d = self._derivatives(xi)
-        np.multiply(d[0], d[1], out=self._preal)
-        np.multiply(d[2], d[2], out=self._tmp)
-        np.subtract(self._preal, self._tmp, out=self._preal)
+        xp.multiply(d[0], d[1], out=self._preal)
+        xp.multiply(d[2], d[2], out=self._tmp)
+        xp.subtract(self._preal, self._tmp, out=self._preal)
         return d
 
     def __call__(self, xi: np.ndarray, out: np.ndarray) -> np.ndarray:
         """N[ξ] for a batch: ``xi, out`` complex, shape (R, 2K+1, K+1)."""
         K, M = self.lat.K, self.M
+        xp = self.xp
         d = self._p_real(xi)
         self._p3()
-        np.multiply(self._ckern[:, None], self._pspec[None], out=self._cspec)
+        xp.multiply(self._ckern[:, None], self._pspec[None], out=self._cspec)
         self._p4()
         c = self._creal
         n, t = self._nreal, self._tmp
-        np.multiply(d[0], c[1], out=n)
-        np.multiply(d[1], c[0], out=t)
-        np.add(n, t, out=n)
-        np.multiply(d[2], c[2], out=t)
-        np.add(n, t, out=n)
+        xp.multiply(d[0], c[1], out=n)
+        xp.multiply(d[1], c[0], out=t)
+        xp.add(n, t, out=n)
+        xp.multiply(d[2], c[2], out=t)
+        xp.add(n, t, out=n)
         self._p5()
         self._p6()
         no = self._nout
-        np.multiply(no[:, :K + 1], self._nscale[:K + 1], out=out[:, :K + 1])
-        np.multiply(no[:, M - K:], self._nscale[K + 1:], out=out[:, K + 1:])
+        xp.multiply(no[:, :K + 1], self._nscale[:K + 1], out=out[:, :K + 1])
+        xp.multiply(no[:, M - K:], self._nscale[K + 1:], out=out[:, K + 1:])
         self.lat.hermitian_column(out)
         return out
 
@@ -140,7 +147,7 @@ class CubicTerm:
         self._p_real(xi)
         self._p3()
         M, Mh = self.M, self.Mh
-        P = self._pspec * self._pscale
+        P = self.be.to_host(self._pspec) * self._pscale
         qx = np.fft.fftfreq(M, 1.0 / M).round()[:, None]
         qy = np.arange(Mh)[None, :]
         q4 = ((qx**2 + qy**2) ** 2).astype(float)
@@ -162,7 +169,8 @@ class PerRealisation:
                  effort: str = "measure"):
         self.lat, self.R = lattice, R
         self.terms = [CubicTerm(lattice, 1, backend=backend, dtype=dtype, effort=effort) for _ in range(R)]
-        self.backend = self.terms[0].backend if self.terms else backend_name(backend)
+        self.be = self.terms[0].be if self.terms else as_backend(backend)
+        self.backend = self.be.fft_name
         self.n_fft = 8
 
     def __call__(self, xi, out):
@@ -177,7 +185,7 @@ class PerRealisation:
 def make_cubic_term(lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
                     effort: str = "estimate"):
     """The batched term for "estimate" planning, the per-realisation one for "measure"."""
-    if effort == "measure" and backend_name(backend) == "fftw":
+    if effort == "measure" and as_backend(backend).fft_name == "fftw":
         return PerRealisation(lattice, R, backend=backend, dtype=dtype, effort=effort)
     return CubicTerm(lattice, R, backend=backend, dtype=dtype)
 
@@ -192,7 +200,7 @@ def _compact_input(xi, cutoff, n_max, M, backend):
     if xi.ndim != 2 or xi.shape[0] != xi.shape[1] or xi.shape[0] % 2 != 1:
         raise ValueError(f"xi must have shape (2K+1, 2K+1), got {xi.shape}")
     K = (xi.shape[0] - 1) // 2
-    term = _cached_term(K, cutoff, n_max, M, backend_name(backend))
+    term = _cached_term(K, cutoff, n_max, M, as_backend(backend).fft_name)
     lat = term.lat
     scale = max(np.abs(xi).max(), 1e-300)
     if np.abs(xi - np.conj(xi[::-1, ::-1])).max() > 1e-12 * scale or abs(xi[K, K]) > 1e-12 * scale:

@@ -166,9 +166,11 @@ def default_checkpoint(out: str | None) -> str | None:
 
 def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | None = "auto",
         checkpoint_every: float = ckpt.CHECKPOINT_EVERY, restart: bool = False, progress: bool = True,
-        backend: str | None = None, log=None, progress_every: float | None = None,
+        backend=None, log=None, progress_every: float | None = None,
         wisdom_file: str | None = None):
     """Run ``cfg``; returns the dataset on rank 0 (None elsewhere), writing ``out`` if given.
+
+    ``backend``: the step's array backend (fvk.numerics.backend; None or an FFT library's name: numpy).
 
     ``wisdom_file`` (with ``fft_planning: measure``): FFTW wisdom to plan from, written by the first
     run that needs it, so that separate runs (any rank count) make the same plans.
@@ -228,8 +230,11 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
     status = comm.bcast(status, root=0)
     if status:
         raise ckpt.CheckpointError(status)
-    wisdom = _shared_wisdom(cfg, comm, payload, backend, wisdom_file)
-    ens = Ensemble(cfg, split(cfg.realisations, size)[rank], backend=backend)
+    from fvk.numerics.backend import as_backend
+
+    be = as_backend(backend)
+    wisdom = _shared_wisdom(cfg, comm, payload, be, wisdom_file)
+    ens = Ensemble(cfg, split(cfg.realisations, size)[rank], backend=be)
     if size > 1 and comm.bcast(payload is not None, root=0):
         parts = None
         if rank == 0:
@@ -396,15 +401,15 @@ def write_wisdom(path, wisdom):
     atomic_write(path, write)
 
 
-def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
+def _shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
     """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
     resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
-    saves them to ``wisdom_file``), imported on every rank; None otherwise.  Plans are then made
-    from this wisdom alone, so they are the same on every rank, in every batch and after every
-    resume."""
+    saves them to ``wisdom_file``), imported on every rank into the backend ``be``; None otherwise.  Its
+    plans are then made from this wisdom alone, so they are the same on every rank, in every batch and
+    after every resume."""
     from fvk.numerics import fft
 
-    if cfg.fft_planning != "measure" or fft.backend_name(backend) != "fftw":
+    if cfg.fft_planning != "measure" or be.fft_name != "fftw":
         return None
     w = None
     if comm.Get_rank() == 0:
@@ -416,15 +421,14 @@ def _shared_wisdom(cfg, comm, payload, backend, wisdom_file=None):
             from fvk.run.engine import lattice_of
             from fvk.numerics.nonlinear import CubicTerm
 
-            fft.plan_freely()
             fft.pyfftw.forget_wisdom()
             real = np.float32 if cfg.precision == "single" else np.float64
-            CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")
+            CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")   # a fresh backend: timed
             w = fft.export_wisdom()
             if wisdom_file:
                 write_wisdom(wisdom_file, w)
     w = comm.bcast(w, root=0)
-    fft.use_wisdom(w)
+    be.use_wisdom(w)
     return w
 
 

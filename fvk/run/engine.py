@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from fvk.run.config import RunConfig
+from fvk.numerics.backend import as_backend
 from fvk.numerics.correlator import MultiTau, Poisson, StaticAccumulator, levels_for
 from fvk.numerics.integrators import Stepper, get_scheme, ou_coefficients
 from fvk.numerics.lattice import Lattice
@@ -141,8 +142,9 @@ class Ensemble:
     step : int                                   steps taken
     """
 
-    def __init__(self, cfg: RunConfig, indices, backend: str | None = None, noise=None):
-        """``noise``: optional ``noise(lattice, indices, lam) -> source`` with a ``next()`` giving each step's
+    def __init__(self, cfg: RunConfig, indices, backend=None, noise=None):
+        """``backend``: the array backend of the step (fvk.numerics.backend; an FFT library's name means numpy
+        with it).  ``noise``: optional ``noise(lattice, indices, lam) -> source`` with a ``next()`` giving each step's
         standard normals (R, 2K+1, K+1), used instead of the realisations' own seeded streams (the
         studies couple a dt ladder through one Brownian path this way); λ is the exactly integrated rate."""
         self.cfg = cfg
@@ -155,13 +157,15 @@ class Ensemble:
             from fvk.theory import sce
             gamma_lin = sce.solve_compact(lat, cfg.g)
         real = np.float32 if cfg.precision == "single" else np.float64
+        self.be = be = as_backend(backend)
         self.stepper = Stepper(lat, R, cfg.g, cfg.dt, scheme, nonlinear=(cfg.scene == "full"),
-                               gamma_lin=gamma_lin, backend=backend, dtype=real, effort=cfg.fft_planning)
+                               gamma_lin=gamma_lin, backend=be, dtype=real, effort=cfg.fft_planning)
         self.noise = NoiseSource(lat, cfg.seed, self.indices) if noise is None else \
             noise(lat, self.indices, self.stepper.lam)
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
         self._sel_idx = np.flatnonzero(self.sel)
+        self._sel_idx_be = be.asarray(self._sel_idx)
         self.m = int(self.sel.sum())
         self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],
                                np.broadcast_to(lat.ky, lat.shape)[self.sel]], axis=1)
@@ -170,6 +174,7 @@ class Ensemble:
         self._start_shadow(W)
         self._absn_sel = absn[self.sel]
         initial = float(np.max(np.abs(self.xi[:, self.sel]) * self._absn_sel)) if R else 0.0
+        self.xi = be.asarray(self.xi)                     # the state lives on the backend from here on
         self.guard_bound = GUARD_FACTOR * max(1.0, initial)
         self.step = 0
         self._start_estimators()
@@ -201,9 +206,10 @@ class Ensemble:
         if self.cv:
             self.shadow_rate = self.rate(cfg.shadow)
             E, sig = ou_coefficients(lat, self.shadow_rate, cfg.dt)
-            self._zE, self._zsig = E, sig
-            self.zeta = W * stationary_amplitude(lat, self.shadow_rate)
-            self._ztmp = np.empty_like(self.zeta)
+            be = self.be
+            self._zE, self._zsig = be.asarray(E), be.asarray(sig)
+            self.zeta = be.asarray(W * stationary_amplitude(lat, self.shadow_rate))
+            self._ztmp = be.zeros(self.zeta.shape, self.zeta.dtype)
         else:
             self.shadow_rate = self.zeta = self._zE = self._zsig = self._ztmp = None
 
@@ -224,11 +230,11 @@ class Ensemble:
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
-            sig = self.stepper.sigma.astype(np.float64)[self.sel]
+            sig = self.be.to_host(self.stepper.sigma).astype(np.float64)[self.sel]
             self.poisson = Poisson(R, c, sig**2)
             #: [ξ_{k+1}, ξ_k, a, σZ] on the independent modes, complex128 (Poisson.push_stacked)
             self._pv = np.empty((4, R, self.m), np.complex128)
-            self._psig = self.stepper.sigma[self.sel]          # the state's precision, as the step uses it
+            self._psig = self.be.to_host(self.stepper.sigma)[self.sel]   # the state's precision, as the step uses it
 
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
@@ -253,12 +259,9 @@ class Ensemble:
         return k >= 0 and k % self.cfg.sample_every == 0
 
     def _take(self, a, out):
-        """The independent modes of compact ``a`` (R, 2K+1, K+1) into complex128 ``out`` (R, m) (np.take
-        into the buffer: half the time of boolean indexing)."""
-        if a.dtype == out.dtype:
-            np.take(a.reshape(self.R, -1), self._sel_idx, axis=1, out=out)
-        else:                           # single precision: cast on assignment
-            out[...] = a.reshape(self.R, -1)[:, self._sel_idx]
+        """The independent modes of compact ``a`` (R, 2K+1, K+1; on the backend) into the complex128 host
+        buffer ``out`` (R, m)."""
+        self.be.take_to_host(a.reshape(self.R, -1), self._sel_idx_be, out)
 
     def _poisson_push(self, normals):
         """After the step from the sampled state ``_pv[1]``: its Poisson-estimator term."""
@@ -283,23 +286,25 @@ class Ensemble:
 
     def advance(self, n: int) -> None:
         """Take ``n`` steps (sampling the estimator on its schedule)."""
-        scheme, st, xi, noise = self.scheme, self.stepper, self.xi, self.noise
+        scheme, st, xi, noise, be = self.scheme, self.stepper, self.xi, self.noise, self.be
         cv, zeta, zE, zsig, ztmp = self.cv, self.zeta, self._zE, self._zsig, self._ztmp
+        xp = be.xp
         if self.step == 0:
             self._maybe_sample()
-        with np.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
+        with be.errstate(over="ignore", invalid="ignore"):   # divergence is caught by check()
             for _ in range(n):
-                normals = noise.next()
+                host_normals = noise.next()                   # drawn on the host: the same on any backend
+                normals = be.asarray(host_normals)
                 track = self.poisson is not None and self._sampling(self.step)
                 if track:
                     self._take(xi, self._pv[1])
                 scheme.step(st, xi, normals)
                 if track:
-                    self._poisson_push(normals)
+                    self._poisson_push(host_normals)
                 if cv:                      # exact OU step on the same Z (same operations as eem's)
-                    np.multiply(zeta, zE, out=zeta)
-                    np.multiply(normals, zsig, out=ztmp)
-                    np.add(zeta, ztmp, out=zeta)
+                    xp.multiply(zeta, zE, out=zeta)
+                    xp.multiply(normals, zsig, out=ztmp)
+                    xp.add(zeta, ztmp, out=zeta)
                 self.step += 1
                 self._maybe_sample()
                 if self.step % GUARD_EVERY == 0:
@@ -307,7 +312,7 @@ class Ensemble:
 
     def check(self) -> None:
         """Raise :class:`Divergence` if the state is non-finite or exploding."""
-        a = np.abs(self.xi[:, self.sel]) * self._absn_sel
+        a = np.abs(self.be.to_host(self.xi)[:, self.sel]) * self._absn_sel
         bad = ~np.isfinite(a)
         if bad.any():
             # report the non-finite mode of largest |n| (the stiff ones go first)
@@ -344,12 +349,14 @@ class Ensemble:
             est = {**est, **self.poisson.get_state()}
             per = {**per, **self.poisson.PER_REALISATION}
         rng = self.noise.get_state()
+        xi = self.be.to_host(self.xi)
+        zeta = self.be.to_host(self.zeta) if self.cv else None
         recs = {}
         for r, i in enumerate(self.indices):
-            recs[i] = {"xi": self.xi[r].copy(), "rng": rng[r],
+            recs[i] = {"xi": xi[r].copy(), "rng": rng[r],
                        "est": {k: np.take(est[k], r, axis=ax).copy() for k, ax in per.items()}}
             if self.cv:
-                recs[i]["zeta"] = self.zeta[r].copy()
+                recs[i]["zeta"] = zeta[r].copy()
         shared = {k: np.asarray(v).copy() for k, v in est.items() if k not in per}
         shared["step"] = np.int64(self.step)
         return {"step": self.step, "shared": shared, "realisations": recs}
@@ -370,12 +377,13 @@ class Ensemble:
                 raise ValueError("checkpoint has no Poisson-estimator state")
             self.poisson.set_state(est)
         self.noise.set_state([recs[i]["rng"] for i in self.indices])
+        be = self.be
         for r, i in enumerate(self.indices):
-            self.xi[r] = recs[i]["xi"]
+            self.xi[r] = be.asarray(recs[i]["xi"])
             if self.cv:
                 if "zeta" not in recs[i]:
                     raise ValueError(f"checkpoint has no shadow state for realisation {i}")
-                self.zeta[r] = recs[i]["zeta"]
+                self.zeta[r] = be.asarray(recs[i]["zeta"])
         self.step = int(payload["step"])
 
     def result(self):
