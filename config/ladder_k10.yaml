@@ -22,4 +22,4 @@ sample_every: 1
 checkpoint_every: 300
 
 results: results/ladder_run/k10
-keep_runs: results/ladder/k10/runs
+keep_runs: results/ladder/k10/runs   # not committed: the sweep re-makes all 40 in ~10 min on 2 cores

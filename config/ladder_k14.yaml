@@ -22,4 +22,4 @@ sample_every: 1
 checkpoint_every: 300
 
 results: results/ladder_run/k14
-keep_runs: results/ladder/k14/runs
+keep_runs: results/ladder/k14/runs   # not committed: the sweep re-makes all 40 in ~50 min on 2 cores

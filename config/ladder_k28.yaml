@@ -23,4 +23,4 @@ sample_every: 1
 checkpoint_every: 300
 max_lag: 0.27              # reach the |n| = 1 decay as at K = 20 (0.276) although the run is shorter
 results: results/ladder_run/k28
-keep_runs: results/ladder/k28/runs
+keep_runs: results/ladder/k28/runs   # committed (fvk slim): the sweep goes on across sessions from them
