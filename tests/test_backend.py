@@ -1,0 +1,136 @@
+"""The array-backend seam (fvk.numerics.backend): the step takes every array and transform from its backend.
+
+A *guarded* backend — numpy underneath, but its arrays refuse to meet a plain host array in any ufunc,
+as device arrays refuse host ones — runs a whole control-variate ensemble (cubic term, etd2, shadow,
+Poisson estimator, sampling, divergence guard, checkpoint state): any host array left in the step raises.
+It must give bit for bit what numpy (with numpy's FFT, the guarded backend's transforms) gives.  Every other
+registered backend whose library is installed is compared with numpy to round-off.
+"""
+
+import importlib
+
+import numpy as np
+import pytest
+
+from fvk import RunConfig
+from fvk.numerics import backend as bk
+from fvk.numerics import fft
+from fvk.run.engine import Ensemble
+
+
+class Guarded(np.ndarray):
+    """An ndarray that refuses ufuncs with plain ndarrays among their arrays (scalars are fine)."""
+
+    def __array_ufunc__(self, ufunc, method, *inputs, out=None, **kw):
+        arrays = list(inputs) + list(out or ())
+        plain = [a for a in arrays if isinstance(a, np.ndarray) and not isinstance(a, Guarded) and a.ndim > 0]
+        if plain:
+            raise TypeError(f"host array {plain[0].shape} {plain[0].dtype} in {ufunc.__name__} on the backend")
+        args = [a.view(np.ndarray) if isinstance(a, Guarded) else a for a in inputs]
+        if out is not None:
+            kw["out"] = tuple(o.view(np.ndarray) for o in out)
+        res = getattr(ufunc, method)(*args, **kw)
+        if out is not None:
+            return out[0] if len(out) == 1 else out
+        return res.view(Guarded) if isinstance(res, np.ndarray) else res
+
+
+class GuardedPlan:
+    """numpy's FFT between guarded arrays, as a device library's plan would run."""
+
+    def __init__(self, src, dst, axes, kind, n):
+        self._plan = fft.Plan(src.view(np.ndarray), dst.view(np.ndarray), axes, kind, backend="numpy", n=n)
+
+    def __call__(self):
+        self._plan()
+
+
+class GuardedBackend(bk.ArrayBackend):
+    name = "guarded"
+    xp = np
+
+    @property
+    def fft_name(self):
+        return "numpy"
+
+    def empty(self, shape, dtype):
+        return np.empty(shape, dtype).view(Guarded)
+
+    def zeros(self, shape, dtype):
+        return np.zeros(shape, dtype).view(Guarded)
+
+    def asarray(self, a, dtype=None):
+        return np.array(a, dtype=dtype).view(Guarded)          # a copy: the backend owns its arrays
+
+    def to_host(self, a):
+        return np.asarray(a).view(np.ndarray)
+
+    def plan(self, src, dst, axes, kind, n=None, effort="estimate"):
+        return GuardedPlan(src, dst, axes, kind, n)
+
+
+def _run(backend, steps=256, **kw):          # a multiple of the noise chunk (checkpointable)
+    cfg = RunConfig(**{"K": 4, "g": 0.1, "dt": 5e-4, "t_total": 1.0, "t_burn": 0.05, "realisations": 2, "seed": 3,
+                       "integrator": "etd2", "init": "sce", **kw})
+    ens = Ensemble(cfg, range(cfg.realisations), backend=backend)
+    ens.advance(steps)
+    ens.check()
+    state = ens.get_state()
+    return ens, state
+
+
+@pytest.mark.parametrize("kw", [{}, {"precision": "single"}, {"integrator": "eem-sce", "observables": "static"}],
+                         ids=["cv-etd2", "single", "eem-sce-static"])
+def test_guarded_backend_is_numpy_bit_for_bit(kw):
+    ens_g, st_g = _run(GuardedBackend(), **kw)
+    ens_n, st_n = _run(bk.NumpyBackend("numpy"), **kw)
+    assert isinstance(ens_g.xi, Guarded) and type(ens_n.xi) is np.ndarray
+    assert np.array_equal(ens_g.xi.view(np.ndarray), ens_n.xi)
+    for i in st_n["realisations"]:
+        a, b = st_g["realisations"][i], st_n["realisations"][i]
+        assert type(a["xi"]) is np.ndarray and np.array_equal(a["xi"], b["xi"])
+        assert np.array_equal(a["zeta"], b["zeta"])
+        for k in b["est"]:
+            assert np.array_equal(a["est"][k], b["est"][k]), k
+    for x, y in zip(ens_g.result(), ens_n.result()):
+        assert np.array_equal(x, y)
+
+
+def test_the_guard_catches_a_host_array():
+    """Negative control: the guarded backend refuses the step when one coefficient is left on the host."""
+    be = GuardedBackend()
+    cfg = RunConfig(K=4, g=0.1, dt=5e-4, t_total=1.0, t_burn=0.05, realisations=2, integrator="etd2")
+    ens = Ensemble(cfg, range(2), backend=be)
+    ens.stepper.h1 = be.to_host(ens.stepper.h1)
+    with pytest.raises(TypeError, match="host array"):
+        ens.advance(1)
+
+
+def _installed(name):
+    mod = {"cupy": "cupy"}.get(name)
+    if mod is None:
+        return True
+    try:
+        importlib.import_module(mod)
+        return True
+    except ImportError:
+        return False
+
+
+@pytest.mark.parametrize("name", sorted(n for n in bk.BACKENDS if n != "numpy"))
+def test_every_installed_backend_agrees_with_numpy(name):      # pragma: no cover - only numpy is registered here
+    if not _installed(name):
+        pytest.skip(f"{name} is not installed")
+    _, a = _run(bk.BACKENDS[name](None))
+    _, b = _run(bk.NumpyBackend(None))
+    for i in b["realisations"]:
+        np.testing.assert_allclose(a["realisations"][i]["xi"], b["realisations"][i]["xi"], rtol=1e-9, atol=1e-12)
+
+
+def test_as_backend():
+    be = bk.NumpyBackend("numpy")
+    assert bk.as_backend(be) is be
+    assert bk.as_backend("numpy").fft_name == "numpy"
+    assert bk.as_backend(None).fft_name == ("fftw" if fft.HAVE_FFTW else "numpy")
+    with pytest.raises(ValueError, match="unknown FFT backend"):
+        bk.as_backend("cuda")
