@@ -24,22 +24,21 @@ import numpy as np
 import xarray as xr
 
 DEFAULT_FITS = ["results/ladder/k10/gamma.nc", "results/ladder/k14/gamma.nc", "results/paper/gamma.nc",
-                "results/ladder/k28/gamma.nc"]
+                "results/ladder/k28/gamma.nc", "results/ladder/disk_k10/gamma.nc", "results/ladder/disk_k14/gamma.nc"]
 #: the fixed shells of the C-free test (on every lattice of the ladder)
 FIXED_N = (1.0, 2.0, 3.0, 5.0)
-REF_K = 20
 
 
 def load(paths):
-    """{K: gamma dataset} of the files that exist (the others named on stderr)."""
+    """{(cutoff, K): gamma dataset} of the files that exist (the others named on stderr), square first."""
     out = {}
     for p in paths:
         if not os.path.exists(p):
             print(f"k_ladder: {p} not found, left out", file=sys.stderr)
             continue
         d = xr.load_dataset(p)
-        out[int(d.attrs["K"])] = d
-    return dict(sorted(out.items()))
+        out[(d.attrs.get("cutoff", "square"), int(d.attrs["K"]))] = d
+    return dict(sorted(out.items(), key=lambda kv: (kv[0][0] != "square", kv[0][1])))
 
 
 def _v(d, key):
@@ -47,18 +46,18 @@ def _v(d, key):
 
 
 def fit_table(fits) -> str:
-    rows = ["| g | K | n_max | seeds | C ± stat ± window, χ²/dof (null) | A free ± err (series), C | "
+    rows = ["| g | cutoff, K | n_max | seeds | C ± stat ± window, χ²/dof (null) | A free ± err (series), C | "
             "C axes / diagonals, χ²/dof | κ = Γ^dyn/Γ^SCE ± err, χ²/dof | Γ^stat/Γ^dyn (n ≤ n_max/4) |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     gs = sorted({float(g) for f in fits.values() for g in f.g.values})
     for g in gs:
-        for K, f in fits.items():
+        for (cut, K), f in fits.items():
             if g not in f.g.values:
                 continue
             d = f.sel(g=g)
             v = lambda k: _v(d, k)           # noqa: E731
             rows.append(
-                f"| {g:g} | {K} | {f.attrs['n_max']:.2f} | {f.attrs['seeds']} | {v('C'):.4f} ± {v('C_err'):.4f} ± "
+                f"| {g:g} | {cut} {K} | {f.attrs['n_max']:.2f} | {f.attrs['seeds']} | {v('C'):.4f} ± {v('C_err'):.4f} ± "
                 f"{v('C_syst'):.4f}, {v('C_chi2'):.0f} ({v('C_chi2_null'):.2f}) | {v('A_freeA'):.3f} ± "
                 f"{v('A_freeA_err'):.3f} ({v('A_paper'):.3f}), {v('C_freeA'):.4f} | {v('C_axis'):.4f} / "
                 f"{v('C_diag'):.4f}, {v('C_axis_chi2'):.1f} / {v('C_diag_chi2'):.1f} | {v('sce_scale'):.4f} ± "
@@ -73,49 +72,55 @@ def _at(d, var, n):
     return float(d[var].values[i[0]]) if len(i) else math.nan
 
 
+def _rel_err(d, n):
+    return math.hypot(_at(d, "gamma_dyn_err", n), _at(d, "gamma_dyn_syst", n)) / _at(d, "gamma_dyn", n)
+
+
 def fixed_n_table(fits) -> str:
-    """Γ^dyn(n; K)/Γ^dyn(n; K = 20) at fixed n: measured (± its error: both lattices' errors, stat and
-    window, in quadrature), the paper's form with the series A (C cancels), the lattice SCE."""
-    if REF_K not in fits:
-        return f"(no K = {REF_K} fits: no fixed-n table)"
-    ref = fits[REF_K]
-    nref = float(ref.attrs["n_max"])
-    rows = ["| g | n | " + " | ".join(f"K = {K}: measured / paper / SCE" for K in fits if K != REF_K) + " |",
-            "| --- | --- | " + " | ".join("---" for K in fits if K != REF_K) + " |"]
-    for g in ref.g.values:
-        A = float(ref.sel(g=g).A_paper)
-        for n in FIXED_N:
-            cells = []
-            for K, f in fits.items():
-                if K == REF_K:
-                    continue
-                if g not in f.g.values:
-                    cells.append("—")
-                    continue
-                d, r = f.sel(g=g), ref.sel(g=g)
-                y, y0 = _at(d, "gamma_dyn", n), _at(r, "gamma_dyn", n)
-                e = math.hypot(*(math.hypot(_at(x, "gamma_dyn_err", n), _at(x, "gamma_dyn_syst", n)) / _at(x, "gamma_dyn", n)
-                                 for x in (d, r)))
-                nm = float(f.attrs["n_max"])
-                paper = math.sqrt((A - math.log(n / nm)) / (A - math.log(n / nref)))
-                sce_r = _at(d, "gamma_sce", n) / _at(r, "gamma_sce", n)
-                cells.append(f"{y / y0:.4f} ± {y / y0 * e:.4f} / {paper:.4f} / {sce_r:.4f}")
-            rows.append(f"| {g:g} | {n:g} | " + " | ".join(cells) + " |")
-    return "\n".join(rows)
+    """Per cutoff, Γ^dyn(n; K)/Γ^dyn(n; K_ref) at fixed n against the largest K_ref of that cutoff whose
+    seeds are >= 10 (else the largest): measured (± both lattices' errors, stat and window, in quadrature),
+    the paper's form with the series A (C cancels), the lattice SCE."""
+    blocks = []
+    for cut in dict.fromkeys(c for c, _ in fits):
+        Ks = [K for c, K in fits if c == cut]
+        full = [K for K in Ks if fits[(cut, K)].attrs["seeds"] >= 10]
+        kref = max(full or Ks)
+        others = [K for K in Ks if K != kref]
+        if not others:
+            continue
+        ref = fits[(cut, kref)]
+        nref = float(ref.attrs["n_max"])
+        rows = [f"{cut}, against K = {kref}:", "",
+                "| g | n | " + " | ".join(f"K = {K}: measured / paper / SCE" for K in others) + " |",
+                "| --- | --- | " + " | ".join("---" for _ in others) + " |"]
+        for g in ref.g.values:
+            A = float(ref.sel(g=g).A_paper)
+            for n in FIXED_N:
+                cells = []
+                for K in others:
+                    f = fits[(cut, K)]
+                    if g not in f.g.values:
+                        cells.append("—")
+                        continue
+                    d, r = f.sel(g=g), ref.sel(g=g)
+                    q = _at(d, "gamma_dyn", n) / _at(r, "gamma_dyn", n)
+                    e = q * math.hypot(_rel_err(d, n), _rel_err(r, n))
+                    nm = float(f.attrs["n_max"])
+                    paper = math.sqrt((A - math.log(n / nm)) / (A - math.log(n / nref)))
+                    sce_r = _at(d, "gamma_sce", n) / _at(r, "gamma_sce", n)
+                    cells.append(f"{q:.4f} ± {e:.4f} / {paper:.4f} / {sce_r:.4f}")
+                rows.append(f"| {g:g} | {n:g} | " + " | ".join(cells) + " |")
+        blocks.append("\n".join(rows))
+    return "\n\n".join(blocks)
 
 
-def figures(fits, outdir):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    os.makedirs(outdir, exist_ok=True)
-    gs = sorted({float(g) for f in fits.values() for g in f.g.values})
-    colors = dict(zip(fits, plt.cm.viridis(np.linspace(0, 0.9, len(fits)))))
+def _gamma_figure(fits, cut, outdir, plt):
+    sub = {K: f for (c, K), f in fits.items() if c == cut}
+    gs = sorted({float(g) for f in sub.values() for g in f.g.values})
+    colors = dict(zip(sub, plt.cm.viridis(np.linspace(0, 0.9, len(sub)))))
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), sharex=True)
     for ax, g in zip(axes.flat, gs):
-        for K, f in fits.items():
+        for K, f in sub.items():
             if g not in f.g.values:
                 continue
             d = f.sel(g=g)
@@ -132,34 +137,55 @@ def figures(fits, outdir):
         ax.legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("|n|")
-    fig.suptitle("Γ^dyn/n⁴ on the K ladder (errors: jackknife over seeds ⊕ fit window)")
+    fig.suptitle(f"Γ^dyn/n⁴ on the K ladder, {cut} cutoff (errors: jackknife over seeds ⊕ fit window)")
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "k_ladder_gamma.png"), dpi=110)
+    fig.savefig(os.path.join(outdir, f"k_ladder_gamma_{cut}.png"), dpi=110)
     plt.close(fig)
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    marks = dict(zip(gs, "osD^v"))
-    for g in gs:
-        Ks = [K for K, f in fits.items() if g in f.g.values]
-        nm = np.array([float(fits[K].attrs["n_max"]) for K in Ks])
-        col = lambda key: np.array([_v(fits[K].sel(g=g), key) for K in Ks])          # noqa: E731
-        tot = lambda key: np.hypot(col(key + "_err"), np.nan_to_num(col(key + "_syst")))    # noqa: E731
-        axes[0].errorbar(nm, col("A_freeA"), col("A_freeA_err"), marker=marks[g], label=f"g = {g:g}")
-        axes[0].axhline(col("A_paper")[0], ls=":", lw=0.8, color=axes[0].lines[-1].get_color())
-        axes[1].errorbar(nm, col("C"), tot("C"), marker=marks[g], label=f"C, g = {g:g}")
-        axes[1].errorbar(nm, col("C_axis"), tot("C_axis"), marker=marks[g], ls="--", mfc="none", alpha=0.7)
-        axes[1].errorbar(nm, col("C_diag"), tot("C_diag"), marker=marks[g], ls=":", mfc="none", alpha=0.7)
-        axes[2].errorbar(nm, col("sce_scale"), tot("sce_scale"), marker=marks[g], label=f"g = {g:g}")
-    axes[0].set_title("A fitted with C (dotted: the paper's series)")
-    axes[1].set_title("C, A from the series (dashed: axes, dotted: diagonals)")
-    axes[2].set_title("κ: Γ^dyn = κ Γ^SCE (lattice)")
-    for ax in axes:
-        ax.set_xlabel("n_max = K√2")
-        ax.set_xscale("log")
-        ax.legend(fontsize=7)
+
+def _fits_figure(fits, outdir, plt):
+    gs = sorted({float(g) for f in fits.values() for g in f.g.values})
+    gcol = dict(zip(gs, plt.cm.tab10(np.arange(len(gs)))))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    panels = (("A_freeA", "A fitted with C (dotted: the paper's series)"),
+              ("C", "C, A from the series"),
+              ("C_axis", "C along the axes (filled) and the diagonals (crossed)"),
+              ("sce_scale", "κ: Γ^dyn = κ Γ^SCE (lattice)"))
+    for cut, mfc in (("square", None), ("disk", "none")):
+        for g in gs:
+            Ks = [K for (c, K), f in fits.items() if c == cut and g in f.g.values]
+            if not Ks:
+                continue
+            nm = np.array([float(fits[(cut, K)].attrs["n_max"]) for K in Ks])
+            col = lambda key: np.array([_v(fits[(cut, K)].sel(g=g), key) for K in Ks])     # noqa: E731
+            tot = lambda key: np.hypot(col(key + "_err"), np.nan_to_num(col(key + "_syst")))   # noqa: E731
+            kw = dict(color=gcol[g], mfc=mfc, ls="-" if cut == "square" else "--")
+            for ax, (key, title) in zip(axes.flat, panels):
+                err = col(key + "_err") if key == "A_freeA" else tot(key)
+                ax.errorbar(nm, col(key), err, marker="o", label=f"g = {g:g}, {cut}", **kw)
+                if key == "C_axis":
+                    ax.errorbar(nm, col("C_diag"), tot("C_diag"), marker="x", **kw)
+                if key == "A_freeA" and cut == "square":
+                    ax.axhline(col("A_paper")[0], ls=":", lw=0.8, color=gcol[g])
+                ax.set_title(title)
+    for ax in axes.flat:
+        ax.set_xlabel("n_max (square: K√2; disk: K)")
+        ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "k_ladder_fits.png"), dpi=110)
     plt.close(fig)
+
+
+def figures(fits, outdir):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(outdir, exist_ok=True)
+    for cut in dict.fromkeys(c for c, _ in fits):
+        _gamma_figure(fits, cut, outdir, plt)
+    _fits_figure(fits, outdir, plt)
 
 
 def main(argv=None):
