@@ -35,8 +35,8 @@ def trusted_order(p) -> float:
 
 
 def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="full", progress=True,
-           init_amplitude=0.0):
-    """Coupled runs at dt0 · 2^j, j = 0..levels-1.
+           init_amplitude=0.0, init="flat"):
+    """Coupled runs at dt0 · 2^j, j = 0..levels-1 (plain estimator, start ``init``).
 
     Returns dict with n (n_sh,), dt (J,), per-observable "value" (J, n_sh), "err" (J, n_sh) and
     "diff"/"diff_err" (J, n_sh) = value − value at dt0 with paired jackknife errors, "diverged" (J,).
@@ -47,7 +47,7 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
     for j, dt in enumerate(out["dt"]):
         cfg = RunConfig(
             control_variate="none", K=K, g=g, dt=float(dt), t_total=t_total, t_burn=t_burn, realisations=R, seed=seed,
-                        integrator=integrator, scene=scene, init_amplitude=init_amplitude)
+                        integrator=integrator, scene=scene, init_amplitude=init_amplitude, init=init)
         try:
             reps, n, wall = measured(cfg, noise=lambda lat, idx, lam, j=j: CoupledNoise(lat, seed, idx, lam, dt0, 2**j))
         except Divergence as e:
@@ -61,6 +61,7 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
             print(f"  {integrator} K={K} g={g} {scene} dt={dt:.3g}: {cfg.n_steps} steps x {R} in "
                   f"{wall:.1f} s", file=sys.stderr, flush=True)
     out["n"] = n
+    out["reps"] = reps_all                      # per level: {observable: [full, leave-one-out...]} or None
     base = reps_all[0]
     for name in OBSERVABLES:
         val = np.full((levels, len(n)), np.nan)

@@ -1,0 +1,105 @@
+"""Quasi-linearity as dt -> 0 (issue 20 item 3): the time-step bias of Gamma_stat/Gamma_dyn per shell at the
+production dt, from coupled runs on one Brownian path, and the production ratio extrapolated with it.
+
+    python docs/investigations/dt_extrapolation.py [--K 20] [--g 0 1] [--R 10] [--t-total 0.4] [--t-burn 0.1]
+        [--dt0 1.125e-6] [--levels 3] [--fits results/paper/gamma.nc] [--out FILE.nc]
+
+For each g: R independent realisations (each its own seeded stream) run at dt0 * 2^j, j = 0..levels-1, the
+coarse steps' noise built exactly from the fine ones (fvk.studies.ladder, plain estimator, etd2, start in the
+SCE law).  The production dt (config/paper.yaml, 2.25e-6) is level 1 of the default ladder.  Per shell the
+ratio r = Gamma_stat/Gamma_dyn at each level; its bias at the production dt against dt -> 0 is
+(r(dt) - r(dt0)) * 2^p/(2^p - 1) with the order p observed from the three levels where resolved (else
+etd2's 2), errors paired jackknife over the R realisations.  The production ratio (10 seeds, fvk's weighted
+fit, results/paper/gamma.nc) minus that bias is the dt -> 0 ratio; its error adds both in quadrature.
+The difference is nearly free of sampling noise, so short runs measure it; it is the bias of these runs' fit
+(unweighted, their own window), taken as that of the production fit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+import xarray as xr
+
+from fvk.studies.common import jackknife
+from fvk.studies.ladder import RICHARDSON_ORDERS, ladder
+
+PRODUCTION_DT = 2.25e-6
+
+
+def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True):
+    """(n, dt, ratio (J, n_sh), ratio_err, bias at level 1 against dt -> 0 (n_sh,), its error, p (n_sh,))."""
+    res = ladder(K, g, "etd2", dt0, levels, t_total, t_burn, R, progress=progress, init="sce")
+    reps = res["reps"]
+    if any(r is None for r in reps):
+        raise SystemExit(f"g = {g}: a level diverged ({res['diverged']})")
+    rr = [r["gamma_stat"] / r["gamma_dyn"] for r in reps]          # [full, leave-one-out...] per level
+    val = np.array([jackknife(x)[0] for x in rr])
+    err = np.array([jackknife(x)[1] for x in rr])
+    d1 = rr[1] - rr[0]                                                # r(2 dt0) - r(dt0), paired
+    p = np.full(val.shape[1], 2.0)
+    if levels >= 3:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = (val[2] - val[0]) / (val[1] - val[0]) - 1.0
+        lo, hi = RICHARDSON_ORDERS            # an unresolved order: etd2's own (weak order 2)
+        p = np.array([math.log2(x) if (x > 0 and lo <= math.log2(x) <= hi) else 2.0 for x in q])
+    f = 2.0**p / (2.0**p - 1.0)
+    b, be = jackknife(d1)
+    return res["n"], res["dt"], val, err, b * f, be * f, p
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--K", type=int, default=20)
+    ap.add_argument("--g", type=float, nargs="+", default=[0.0, 1.0])
+    ap.add_argument("--R", type=int, default=10)
+    ap.add_argument("--t-total", type=float, default=0.4)
+    ap.add_argument("--t-burn", type=float, default=0.1)
+    ap.add_argument("--dt0", type=float, default=PRODUCTION_DT / 2)
+    ap.add_argument("--levels", type=int, default=3)
+    ap.add_argument("--fits", default="results/paper/gamma.nc", help="production fits ('' : none)")
+    ap.add_argument("--out", default="")
+    a = ap.parse_args(argv)
+    prod = xr.load_dataset(a.fits) if a.fits and os.path.exists(a.fits) else None
+    out = []
+    for g in a.g:
+        n, dt, val, err, bias, bias_err, p = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R)
+        n_max = a.K * math.sqrt(2)
+        w = n <= n_max / 4 * (1 + 1e-12)
+        print(f"g = {g:g}, K = {a.K}, dt = {', '.join(f'{x:.3g}' for x in dt)}, {a.R} realisations x "
+              f"T = {a.t_total} (burn {a.t_burn}); shells n <= n_max/4:")
+        print("  n      ratio per dt                     bias at dt_1 (dt -> 0)   p")
+        for k in np.flatnonzero(w):
+            print(f"  {n[k]:5.2f}  " + "  ".join(f"{v:.4f}±{e:.4f}" for v, e in zip(val[:, k], err[:, k]))
+                  + f"  {bias[k]:+.5f} ± {bias_err[k]:.5f}  {p[k]:.2f}")
+        wt = 1 / bias_err[w] ** 2
+        mb = float(np.sum(wt * bias[w]) / wt.sum())
+        print(f"  window mean of the bias (weights 1/err^2): {mb:+.5f} ± {1 / math.sqrt(wt.sum()):.5f}"
+              " (errors of the shells taken independent)")
+        ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
+                         "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
+                        coords={"dt": dt, "n": n})
+        if prod is not None and g in prod.g.values and abs(float(prod.attrs["K"]) - a.K) < 0.5:
+            d = prod.sel(g=g)
+            r0 = d.ratio_stat_dyn.reindex(n=n, method="nearest", tolerance=1e-9).values
+            e0 = np.hypot(d.ratio_stat_dyn_err, d.ratio_stat_dyn_syst).reindex(n=n, method="nearest",
+                                                                                tolerance=1e-9).values
+            ext, ext_err = r0 - bias, np.hypot(e0, bias_err)
+            ds["ratio_dt0"], ds["ratio_dt0_err"] = ("n", ext), ("n", ext_err)
+            ww = 1 / ext_err[w] ** 2
+            m = float(np.sum(ww * ext[w]) / ww.sum())
+            me = 1 / math.sqrt(ww.sum())
+            print(f"  production ratio at dt -> 0, weighted mean over the window: {m:.4f} ± {me:.4f} "
+                  f"({(m - 1) / me:+.1f} sigma from 1; production at dt: {float(d.qlin_ratio):.4f})")
+        out.append(ds.expand_dims(g=[g]))
+    if a.out:
+        xr.concat(out, "g").to_netcdf(a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
