@@ -1,9 +1,9 @@
 # The K ladder on the disk cutoff (issue 20 item 4): config/ladder_k14.yaml with the modes |n| <= n_max = 14
 # only (no corners: the cutoff is isotropic, the lattice's own anisotropy stays), dt = 0.5 x etd2's predicted
-# stability limit at g = 0 on this disk.  6 seeds of T = 2.39 per g.  Table and figures:
-# python benchmarks/k_ladder.py --fits results/ladder/disk_k*/gamma.nc (README, "The K ladder").
+# stability limit at g = 0 on this disk.  4 seeds of T = 2.39 per g (the compute this session had).
+# Table and figures: python benchmarks/k_ladder.py (README, "The K ladder").
 g: [0, 0.01, 0.1, 1]
-seeds: 6
+seeds: 4
 K: 14
 cutoff: disk
 n_max: 14
@@ -21,4 +21,4 @@ observables: dynamic
 sample_every: 1
 checkpoint_every: 300
 results: results/ladder_run/disk_k14
-keep_runs: results/ladder/disk_k14/runs   # not committed: the sweep re-makes them in ~20 min on 2 cores
+keep_runs: results/ladder/disk_k14/runs   # not committed: the sweep re-makes them in ~15 min on 2 cores
