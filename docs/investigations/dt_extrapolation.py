@@ -2,7 +2,7 @@
 production dt, from coupled runs on one Brownian path, and the production ratio extrapolated with it.
 
     python docs/investigations/dt_extrapolation.py [--K 20] [--g 0 1] [--R 10] [--t-total 0.4] [--t-burn 0.1]
-        [--dt0 1.125e-6] [--levels 3] [--fits results/paper/gamma.nc] [--out FILE.nc]
+        [--dt0 1.125e-6] [--levels 2] [--seed 0] [--fits results/paper/gamma.nc] [--out FILE.nc]
 
 For each g: R independent realisations (each its own seeded stream) run at dt0 * 2^j, j = 0..levels-1, the
 coarse steps' noise built exactly from the fine ones (fvk.studies.ladder, plain estimator, etd2, start in the
@@ -31,12 +31,19 @@ from fvk.studies.ladder import RICHARDSON_ORDERS, ladder
 PRODUCTION_DT = 2.25e-6
 
 
-def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True):
-    """(n, dt, ratio (J, n_sh), ratio_err, bias at level 1 against dt -> 0 (n_sh,), its error, p (n_sh,))."""
-    res = ladder(K, g, "etd2", dt0, levels, t_total, t_burn, R, progress=progress, init="sce")
+def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
+    """(n, dt, ratio (J, n_sh), ratio_err, bias at level 1 against dt -> 0 (n_sh,), its error, p (n_sh,)).
+    Levels above 1 that diverge are dropped (the order is then etd2's 2); levels 0 and 1 must run."""
+    res = ladder(K, g, "etd2", dt0, levels, t_total, t_burn, R, progress=progress, init="sce", seed=seed)
     reps = res["reps"]
-    if any(r is None for r in reps):
-        raise SystemExit(f"g = {g}: a level diverged ({res['diverged']})")
+    if reps[0] is None or reps[1] is None:
+        raise SystemExit(f"g = {g}: dt0 or 2 dt0 diverged ({res['diverged']})")
+    keep = [j for j, r in enumerate(reps) if r is not None]
+    if len(keep) < levels:
+        print(f"g = {g}: levels {[j for j in range(levels) if j not in keep]} diverged: dropped, order taken as 2",
+              file=sys.stderr)
+    reps, levels = [reps[j] for j in keep], len(keep)
+    res["dt"] = res["dt"][keep]
     rr = [r["gamma_stat"] / r["gamma_dyn"] for r in reps]          # [full, leave-one-out...] per level
     val = np.array([jackknife(x)[0] for x in rr])
     err = np.array([jackknife(x)[1] for x in rr])
@@ -60,14 +67,16 @@ def main(argv=None):
     ap.add_argument("--t-total", type=float, default=0.4)
     ap.add_argument("--t-burn", type=float, default=0.1)
     ap.add_argument("--dt0", type=float, default=PRODUCTION_DT / 2)
-    ap.add_argument("--levels", type=int, default=3)
+    ap.add_argument("--levels", type=int, default=2, help="3 also observes the order (4 x the production dt "
+                    "is etd2's stability limit at g = 0 and diverged from the SCE start at K = 20)")
+    ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--fits", default="results/paper/gamma.nc", help="production fits ('' : none)")
     ap.add_argument("--out", default="")
     a = ap.parse_args(argv)
     prod = xr.load_dataset(a.fits) if a.fits and os.path.exists(a.fits) else None
     out = []
     for g in a.g:
-        n, dt, val, err, bias, bias_err, p = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R)
+        n, dt, val, err, bias, bias_err, p = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R, seed=a.seed)
         n_max = a.K * math.sqrt(2)
         w = n <= n_max / 4 * (1 + 1e-12)
         print(f"g = {g:g}, K = {a.K}, dt = {', '.join(f'{x:.3g}' for x in dt)}, {a.R} realisations x "
