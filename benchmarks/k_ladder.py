@@ -9,7 +9,7 @@ paper's form fitted over n <= n_max/4 with A from its series (C, errors: jackkni
 window, χ²/dof and its small-sample null median), with A free, along the axes and the diagonals alone,
 and Γ^dyn = κ Γ^SCE (the lattice SCE's shape); then the test of the ln(n/n_max) term that needs no C: at
 a fixed n, Γ^dyn(K)/Γ^dyn(K = 20) against the paper's sqrt((A − ln(n/n_max(K)))/(A − ln(n/n_max(20))))
-with the series A, and against the lattice SCE's own ratio.  Figures: Γ^dyn/n⁴ against n for every K,
+with the series A, and against the lattice SCE's own ratio; C from the two estimates.  Figures: Γ^dyn/n⁴ against n for every K,
 and the fitted A, C and κ against n_max.
 """
 
@@ -63,6 +63,24 @@ def fit_table(fits) -> str:
                 f"{v('C_diag'):.4f}, {v('C_axis_chi2'):.1f} / {v('C_diag_chi2'):.1f} | {v('sce_scale'):.4f} ± "
                 f"{v('sce_scale_err'):.4f}, {v('sce_scale_chi2'):.0f} | {v('qlin_ratio'):.4f} ± "
                 f"{math.hypot(v('qlin_ratio_err'), v('qlin_ratio_syst')):.4f} |")
+    return "\n".join(rows)
+
+
+def estimator_table(fits) -> str:
+    """C (series A, n <= n_max/4) from the headline estimate (S_xfit) and from each run's own S
+    (gamma_dyn_run; weighted-least-squares error, the replicas of S are not in gamma.nc)."""
+    from fvk.sweep.analysis import fit_paper_form
+
+    rows = ["| g | cutoff, K | C from S_xfit ± stat | C from each run's S ± WLS error |", "| --- | --- | --- | --- |"]
+    for (cut, K), f in fits.items():
+        if "gamma_dyn_run" not in f:
+            continue
+        nm = float(f.attrs["n_max"])
+        for g in f.g.values:
+            d = f.sel(g=g)
+            c = fit_paper_form(d.n.values, d.gamma_dyn_run.values, d.gamma_dyn_run_err.values, nm,
+                               A=float(d.A_paper), n_upper=nm / 4, n_ref=0)
+            rows.append(f"| {g:g} | {cut} {K} | {_v(d, 'C'):.4f} ± {_v(d, 'C_err'):.4f} | {c.C:.4f} ± {c.C_err:.4f} |")
     return "\n".join(rows)
 
 
@@ -199,6 +217,8 @@ def main(argv=None):
     print(fit_table(fits))
     print()
     print(fixed_n_table(fits))
+    print()
+    print(estimator_table(fits))
     if a.figures:
         figures(fits, a.figures)
 
