@@ -185,9 +185,10 @@ class PerRealisation:
 def make_cubic_term(lattice: Lattice, R: int, backend: str | None = None, dtype=np.float64,
                     effort: str = "estimate"):
     """The batched term for "estimate" planning, the per-realisation one for "measure"."""
-    if effort == "measure" and as_backend(backend).fft_name == "fftw":
-        return PerRealisation(lattice, R, backend=backend, dtype=dtype, effort=effort)
-    return CubicTerm(lattice, R, backend=backend, dtype=dtype)
+    be = as_backend(backend)
+    if effort == "measure" and be.fft_name == "fftw":
+        return PerRealisation(lattice, R, backend=be, dtype=dtype, effort=effort)
+    return CubicTerm(lattice, R, backend=be, dtype=dtype)
 
 
 @functools.lru_cache(maxsize=16)

@@ -230,11 +230,10 @@ class Ensemble:
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
-            sig = self.be.to_host(self.stepper.sigma).astype(np.float64)[self.sel]
-            self.poisson = Poisson(R, c, sig**2)
+            self._psig = self.be.to_host(self.stepper.sigma)[self.sel]   # the state's precision, as the step uses it
+            self.poisson = Poisson(R, c, self._psig.astype(np.float64) ** 2)
             #: [ξ_{k+1}, ξ_k, a, σZ] on the independent modes, complex128 (Poisson.push_stacked)
             self._pv = np.empty((4, R, self.m), np.complex128)
-            self._psig = self.be.to_host(self.stepper.sigma)[self.sel]   # the state's precision, as the step uses it
 
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""

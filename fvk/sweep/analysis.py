@@ -248,13 +248,19 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
         f = paper_form(xs, Af)
         C_err = 1 / math.sqrt(float(np.sum(w * f**2))) if A is not None else math.nan
         A_err = 0.0 if A is not None else math.nan
-    p_value = chi2_null = math.nan
-    if dof > 0 and n_ref > 0:
-        ref = _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed) / dof
-        p_value = float(np.mean(ref >= chi2 / dof))
-        chi2_null = float(np.median(ref))
+    p_value, chi2_null = _chi2_law(chi2, dof, n_ref,
+                                   lambda: _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed))
     return FormFit(C, C_err, Af, A_err, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
                    int(use.sum()))
+
+
+def _chi2_law(chi2, dof, n_ref, reference):
+    """(p-value, null median) of the χ² sum ``chi2`` against ``reference()`` (the χ² sums of ``n_ref`` fits to
+    model data, :func:`_chi2_reference`), both per degree of freedom; NaN without dof or reference."""
+    if dof <= 0 or n_ref <= 0:
+        return math.nan, math.nan
+    ref = reference() / dof
+    return float(np.mean(ref >= chi2 / dof)), float(np.median(ref))
 
 
 def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed, shape=None):
@@ -309,11 +315,8 @@ def fit_scale(y, err, shape, reps=None, n_seeds=None, n_ref=2000, seed=0) -> For
         if len(R) > 1:
             k_err = float(jackknife_error(_scale_lsq(R, w, fs)[0]))
         n_seeds = R.shape[0] if n_seeds is None else n_seeds
-    p_value = chi2_null = math.nan
-    if dof > 0 and n_ref > 0:
-        ref = _chi2_reference(k * fs, es, None, None, n_seeds, n_ref, seed, shape=fs) / dof
-        p_value = float(np.mean(ref >= chi2 / dof))
-        chi2_null = float(np.median(ref))
+    p_value, chi2_null = _chi2_law(chi2, dof, n_ref,
+                                   lambda: _chi2_reference(k * fs, es, None, None, n_seeds, n_ref, seed, shape=fs))
     return FormFit(k, k_err, math.nan, 0.0, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
                    int(use.sum()))
 

@@ -306,18 +306,23 @@ def _sce_shells(theory, gs, n):
     return gsce
 
 
+def _fit_with_syst(fit, gamma, err, by_floor, reps):
+    """(``fit(gamma, err, reps=reps)``, its window systematic: the largest move of C with Γ^dyn at the other
+    floors ``by_floor`` (floor, shell), those fits of C alone, without the χ² reference)."""
+    full = fit(gamma, err, reps=reps)
+    alt = [fit(b, err, n_ref=0).C for b in by_floor]
+    return full, np.nanmax(np.abs(np.array(alt) - full.C))
+
+
 def _form_fits(r, n, gs, n_max, n_upper):
     """{C, C_all, C_freeA: [(FormFit, window systematic) per g]} from the rates ``r``."""
     forms = {key: [] for key in ("C", "C_all", "C_freeA")}
     for i, g in enumerate(gs):
         A = sce.A_series(float(g))
-        args = dict(n=n, gamma=r.dyn[i], err=r.dyn_err[i], n_max=n_max, reps=r.dyn_reps[i])
         for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
                         ("C_freeA", dict(A=None, n_upper=n_upper))):
-            fit = analysis.fit_paper_form(**args, **kw)
-            alt = [analysis.fit_paper_form(n, r.by_floor[i, j], r.dyn_err[i], n_max, n_ref=0, **kw).C
-                   for j in range(r.by_floor.shape[1])]           # C alone: no chi^2 reference
-            forms[key].append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+            fit = lambda y, e, kw=kw, **o: analysis.fit_paper_form(n, y, e, n_max, **kw, **o)     # noqa: E731
+            forms[key].append(_fit_with_syst(fit, r.dyn[i], r.dyn_err[i], r.by_floor[i], r.dyn_reps[i]))
     return forms
 
 
@@ -421,13 +426,9 @@ def _put_fit(ds, key, fits, long_name, attrs, jack):
 def _sce_scale_fits(r, gsce, use):
     """[(FormFit, window systematic) per g] of Γ^dyn = κ Γ_SCE (the lattice SCE's shape, its anisotropy
     included) over the shells ``use``."""
-    out = []
-    for i in range(r.dyn.shape[0]):
-        fit = analysis.fit_scale(r.dyn[i, use], r.dyn_err[i, use], gsce[i, use], reps=r.dyn_reps[i][:, use])
-        alt = [analysis.fit_scale(r.by_floor[i, j, use], r.dyn_err[i, use], gsce[i, use], n_ref=0).C
-               for j in range(r.by_floor.shape[1])]
-        out.append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
-    return out
+    return [_fit_with_syst(lambda y, e, i=i, **o: analysis.fit_scale(y, e, gsce[i, use], **o),
+                           r.dyn[i, use], r.dyn_err[i, use], r.by_floor[i][:, use], r.dyn_reps[i][:, use])
+            for i in range(r.dyn.shape[0])]
 
 
 def _add_cv_fits(ds, merged, t, n):
@@ -513,13 +514,10 @@ def _add_directional(ds, merged, theory, t, n_upper, jack):
                           for g in ds["g"].values])
         ds[f"gamma_sce_{name}"] = (("g", dim), sce_v, {**u, "long_name": f"lattice SCE Gamma {where}"})
         ds.coords[dim] = (dim, radius, {"long_name": f"|n| {where}", "units": "1"})
-        fits = []
-        for i, g in enumerate(ds["g"].values):
-            kw = dict(A=sce.A_series(float(g)), n_upper=n_upper)
-            fit = analysis.fit_paper_form(radius, rr.dyn[i], rr.dyn_err[i], n_max, reps=rr.dyn_reps[i], **kw)
-            alt = [analysis.fit_paper_form(radius, rr.by_floor[i, j], rr.dyn_err[i], n_max, n_ref=0, **kw).C
-                   for j in range(rr.by_floor.shape[1])]
-            fits.append((fit, np.nanmax(np.abs(np.array(alt) - fit.C))))
+        fits = [_fit_with_syst(lambda y, e, A=sce.A_series(float(g)), **o:
+                               analysis.fit_paper_form(radius, y, e, n_max, A=A, n_upper=n_upper, **o),
+                               rr.dyn[i], rr.dyn_err[i], rr.by_floor[i], rr.dyn_reps[i])
+                for i, g in enumerate(ds["g"].values)]
         _put_fit(ds, f"C_{name}", fits, f"C of the paper's form fitted to gamma_dyn_{name} alone",
                  {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "A(g) from the paper's series; weights "
                   f"1/gamma_dyn_{name}_err^2"}, jack)
