@@ -223,6 +223,32 @@ def test_second_run_on_the_same_output_refused(tmp_path):
     assert out.exists() and not lock.exists()
 
 
+def test_runs_started_together_share_one_new_wisdom(tmp_path):
+    """Four real processes started at once on one --fft-wisdom file that does not exist yet (a sweep's first
+    jobs) plan from one wisdom: every run file records the same hash, the one the file holds.  Without the
+    lock each measured its own (four different hashes, and the sweep's merge refused the runs: seen at K = 14)."""
+    import hashlib
+
+    import xarray as xr
+
+    from fvk.run.driver import read_wisdom
+
+    w = tmp_path / "wisdom.npz"
+    args = ["--K", "12", "--g", "0.1", "--dt", "1e-5", "--t-total", "2e-4", "--t-burn", "0", "--realisations", "1",
+            "--fft-planning", "measure", "--fft-wisdom", str(w), "--no-checkpoint", "--quiet"]
+    procs = [subprocess.Popen(FVK + ["simulate", *args, "--seed", str(i), "--out", str(tmp_path / f"r{i}.nc")],
+                              stderr=subprocess.PIPE) for i in range(4)]
+    for p in procs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+    hashes = set()
+    for i in range(4):
+        with xr.open_dataset(tmp_path / f"r{i}.nc") as ds:
+            hashes.add(ds.attrs["fftw_wisdom_sha256"])
+    assert hashes == {hashlib.sha256(b"".join(read_wisdom(w))).hexdigest()}
+    assert sorted(os.listdir(tmp_path)) == ["r0.nc", "r1.nc", "r2.nc", "r3.nc", "wisdom.npz"]   # no lock file left
+
+
 # ---------------------------------------------------------------- a real full filesystem
 def _tmpfs(path, size):
     os.makedirs(path, exist_ok=True)

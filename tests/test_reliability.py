@@ -237,6 +237,31 @@ def test_merge_refuses_its_own_input_and_bad_inputs(sweep_files, tmp_path):
     assert not (tmp_path / "m.nc").exists()
 
 
+def test_merge_takes_runs_planned_from_other_wisdom(sweep_files, tmp_path):
+    """The FFTW wisdom a run planned from is a run fact (round-off of its FFTs), not a setting: runs with
+    different wisdom hashes (a sweep resumed from its committed kept runs on a fresh checkout measures new
+    wisdom) merge; a run whose setting differs (dt) is still refused, naming it."""
+    import shutil
+
+    import netCDF4
+
+    _, runs = sweep_files
+    copies = [str(tmp_path / f"c{i}.nc") for i in range(2)]
+    for src, dst, h in zip(runs, copies, ("a" * 64, "b" * 64)):
+        shutil.copy(src, dst)
+        with netCDF4.Dataset(dst, "a") as nc:
+            nc.fftw_wisdom_sha256 = h
+    m = tmp_path / "m.nc"
+    r = subprocess.run(FVK + ["merge", *copies, "--out", str(m)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(copies[1], "a") as nc:
+        nc.dt = float(nc.dt) * 2
+    r = subprocess.run(FVK + ["merge", *copies, "--out", str(tmp_path / "m2.nc")], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and not (tmp_path / "m2.nc").exists()
+    one_error_line(r, "dt", "not one sweep")
+
+
 def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
     d, runs = sweep_files
     m = tmp_path / "m.nc"

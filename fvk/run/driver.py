@@ -9,6 +9,7 @@ order, so the output is bit-for-bit the same for any number of ranks.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -401,32 +402,62 @@ def write_wisdom(path, wisdom):
     atomic_write(path, write)
 
 
+@contextlib.contextmanager
+def _folder_lock(folder):
+    """An exclusive advisory lock (flock) on ``folder`` itself, no lock file left behind; without one where
+    the filesystem has no flock (the wisdom is then as the first writer left it)."""
+    import fcntl
+
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)                                  # closing releases the lock
+
+
 def _shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
     """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
     resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
-    saves them to ``wisdom_file``), imported on every rank into the backend ``be``; None otherwise.  Its
+    saves them to ``wisdom_file``, holding a lock on its folder so that runs started together share one
+    wisdom), imported on every rank into the backend ``be``; None otherwise.  Its
     plans are then made from this wisdom alone, so they are the same on every rank, in every batch and
     after every resume."""
     from fvk.numerics import fft
 
     if cfg.fft_planning != "measure" or be.fft_name != "fftw":
         return None
+    def measure():
+        from fvk.run.engine import lattice_of
+        from fvk.numerics.nonlinear import CubicTerm
+
+        fft.pyfftw.forget_wisdom()
+        real = np.float32 if cfg.precision == "single" else np.float64
+        CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")   # a fresh backend: timed
+        return fft.export_wisdom()
+
     w = None
     if comm.Get_rank() == 0:
         if payload is not None and payload.get("fftw_wisdom"):
             w = tuple(payload["fftw_wisdom"])
-        elif wisdom_file and os.path.exists(wisdom_file):
-            w = read_wisdom(wisdom_file)
+        elif wisdom_file:
+            # runs started together (a sweep's first jobs) must not each measure and write their own wisdom:
+            # the first to hold the folder's lock writes it, the others wait and read it
+            with _folder_lock(os.path.dirname(os.path.abspath(wisdom_file))):
+                if os.path.exists(wisdom_file):
+                    w = read_wisdom(wisdom_file)
+                else:
+                    w = measure()
+                    write_wisdom(wisdom_file, w)
         else:
-            from fvk.run.engine import lattice_of
-            from fvk.numerics.nonlinear import CubicTerm
-
-            fft.pyfftw.forget_wisdom()
-            real = np.float32 if cfg.precision == "single" else np.float64
-            CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")   # a fresh backend: timed
-            w = fft.export_wisdom()
-            if wisdom_file:
-                write_wisdom(wisdom_file, w)
+            w = measure()
     w = comm.bcast(w, root=0)
     be.use_wisdom(w)
     return w
