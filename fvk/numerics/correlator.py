@@ -106,7 +106,11 @@ class MultiTau:
 
     def _flush(self, k, acc, count, accx=None):
         """Add the products of level k's current block to ``acc`` (p, R, w), ``count`` and, with
-        ``cross``, the cross products to ``accx`` (p, R, wx)."""
+        ``cross``, the cross products to ``accx`` (p, R, wx).
+
+        Every lag of a column chunk is one ``einsum`` over a strided view of the history (row s of lag j's
+        view is row p − j + s of the history): the same products, summed in the same order, as one call per
+        lag.  A lag with no valid products yet sums the history's initial zeros."""
         p, b = self.p, int(self.fill[k])
         if b == 0:
             return
@@ -114,25 +118,25 @@ class MultiTau:
         H = H3.reshape(p + self.B[k], -1)
         first = int(self.seen[k]) - b                # global index of the block's first sample
         j0 = 0 if k == 0 else p // 2
+        nl = p - j0                                  # lags j0..p-1
         D = H.shape[1]
         acc2 = acc.reshape(p, -1)
-        for j in range(j0, p):
-            valid = first + b - max(first, j)
-            if valid <= 0:
-                continue
-            for c in range(0, D, self.CHUNK):
-                cs = slice(c, min(c + self.CHUNK, D))
-                acc2[j, cs] += np.einsum("sd,sd->d", H[p:p + b, cs], H[p - j:p - j + b, cs])
-            if accx is not None:
-                later, earlier = self.cross
-                accx[j] += np.einsum("srd,srd->rd", H3[p:p + b, :, later], H3[p - j:p - j + b, :, earlier])
-            count[j] += valid
+        for c in range(0, D, self.CHUNK):
+            cs = slice(c, min(c + self.CHUNK, D))
+            acc2[j0:, cs] += np.einsum("sd,jsd->jd", H[p:p + b, cs], _lagged(H[:, cs], p - j0, nl, b))
+        if accx is not None:
+            later, earlier = self.cross
+            for r in range(self.R):
+                accx[j0:, r] += np.einsum("sd,jsd->jd", H3[p:p + b, r, later],
+                                          _lagged(H3[:, r, earlier], p - j0, nl, b))
+        j = np.arange(j0, p)
+        count[j0:] += np.maximum(first + b - np.maximum(first, j), 0)
 
     def _shift(self, k):
+        """The block's last p samples become the history (the block's rows are overwritten before use)."""
         b = int(self.fill[k])
         H = self.H[k]
         H[: self.p] = H[b:b + self.p].copy()
-        H[self.p:] = 0
         self.fill[k] = 0
 
     def result(self):
@@ -188,6 +192,13 @@ class MultiTau:
         self.n = int(st["n"])
 
 
+def _lagged(H, start, nl, b):
+    """Read-only view V (nl, b, d) of the 2-D history ``H`` with V[i, s] = H[start − i + s] (lag j0 + i)."""
+    s0, s1 = H.strides
+    return np.lib.stride_tricks.as_strided(H[start:], shape=(nl, b, H.shape[1]), strides=(-s0, s0, s1),
+                                           writeable=False)
+
+
 class StaticAccumulator:
     """Σ_samples |ξ_n|² per realisation (lag 0 only)."""
 
@@ -216,10 +227,6 @@ class StaticAccumulator:
         self.n = int(st["n"])
 
 
-#: weights of the products |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² in Poisson.push_stacked's term
-_WEIGHTS = np.array([1.0, -1.0, -2.0, 1.0])
-
-
 class Poisson:
     """Poisson-equation (internal) control variate of S_n(0) = E|ξ_n|².
 
@@ -234,46 +241,60 @@ class Poisson:
     Ornstein–Uhlenbeck part of the fluctuations of A/n: in the linear scene at Γ_n = the scheme's own
     rate it is |n|²/(2Γ_n) for every sample, with zero variance.  (A + β D)/n is unbiased for any β.
 
-    Sums are per realisation (R, m) in float64, like the correlators'.
+    The sums are kept apart, per realisation and per (re, im) component (R, 2m) in float64, and combined in
+    :meth:`result`: Σ|ξ_k|², Σ(|ξ_{k+1}|² − |ξ_k|²) (a difference per sample, so no cancellation between
+    large sums), Σ Re(conj(a_k) Z_k) and Σ|Z_k|², with a_k = B_k + σZ_k the step's array that carries its noise
+    (2 Re(conj(B)σZ) + |σZ|² = 2σ Re(conj(a) Z) − σ²|Z|²).  The engine hands over the squares of the sampled
+    modes it has already taken (:meth:`start`, :meth:`end`) and the step's a and Z (:meth:`step`): a few
+    vector operations per step.
     """
 
-    PER_REALISATION = {"poisson_A": 0, "poisson_D": 0}
+    PER_REALISATION = {"poisson_sq": 0, "poisson_dsq": 0, "poisson_aZ": 0, "poisson_ZZ": 0}
 
-    def __init__(self, R: int, c, sigma2):
+    def __init__(self, R: int, c, sigma):
         self.c = np.asarray(c, float)              # (m,)
-        self.sigma2 = np.asarray(sigma2, float)    # (m,)
-        m = self.c.shape[0]
-        self.A = np.zeros((R, m))
-        self.D = np.zeros((R, m))          # without the constant c σ² per sample (result() adds n c σ²)
+        self.sigma = np.asarray(sigma, float)      # (m,): σ in the state's precision, as the step uses it
+        self.R, self.m = R, self.c.shape[0]
+        w = 2 * self.m
+        self.sq, self.dsq, self.aZ, self.ZZ = (np.zeros((R, w)) for _ in range(4))
         self.n = 0
-        self._P = np.empty((4, R, m, 2))   # push_stacked's products and moduli
-        self._Q = np.empty((4, R, m))
+        self._sq0 = None
+        self._tmp = np.empty((R, w))
 
-    def push_stacked(self, V) -> None:
-        """One sampled step from one complex array V (4, R, m) = [ξ_{k+1}, ξ_k, a, σZ] (float64 precision),
-        a = B_k + σZ_k the array whose noise is this step's σZ (the engine fills V in place):
-        |ξ_{k+1}|², |ξ_k|², Re(conj(a) σZ), |σZ|² from two products, then the term |ξ_{k+1}|² − |ξ_k|² −
-        2Re(conj(a) σZ) + |σZ|² (+ σ², added in :meth:`result`: it is the same every sample) = the bracket
-        above with B = a − σZ."""
-        Vr = V.view(np.float64).reshape(V.shape + (2,))
-        np.multiply(Vr[:2], Vr[:2], out=self._P[:2])            # |ξ_{k+1}|², |ξ_k|² (re², im²)
-        np.multiply(Vr[2:], Vr[3], out=self._P[2:])             # conj(a) σZ, |σZ|² (re·re, im·im)
-        np.add(self._P[..., 0], self._P[..., 1], out=self._Q)
-        term = (_WEIGHTS @ self._Q.reshape(4, -1)).reshape(self.D.shape)
-        term *= self.c
-        self.D += term
-        self.A += self._Q[1]
+    def start(self, sq) -> None:
+        """A sampled step begins from the state whose (re², im²) per mode are ``sq`` (R, 2m)."""
+        self.sq += sq
+        self._sq0 = sq
+
+    def step(self, a, z) -> None:
+        """The step's array a carrying its noise and its standard normals z, on the modes (complex128 (R, m))."""
+        av, zv = a.view(np.float64), z.view(np.float64)
+        np.multiply(av, zv, out=self._tmp)
+        self.aZ += self._tmp
+        np.multiply(zv, zv, out=self._tmp)
+        self.ZZ += self._tmp
         self.n += 1
+
+    def end(self, sq) -> None:
+        """The step ended in the state whose squares are ``sq`` (not the array given to :meth:`start`)."""
+        np.subtract(sq, self._sq0, out=self._tmp)
+        self.dsq += self._tmp
+        self._sq0 = None
 
     def result(self):
         """(A sums (R, m), D sums (R, m), samples n)."""
-        return self.A, self.D + self.n * (self.c * self.sigma2), self.n
+        pair = lambda x: x.reshape(self.R, self.m, 2).sum(-1)
+        s = self.sigma
+        D = self.c * (pair(self.dsq) - 2 * s * pair(self.aZ) + s * s * pair(self.ZZ) + self.n * (s * s))
+        return pair(self.sq), D, self.n
 
     def get_state(self) -> dict:
-        return {"poisson_A": self.A, "poisson_D": self.D, "poisson_n": np.int64(self.n)}
+        return {"poisson_sq": self.sq, "poisson_dsq": self.dsq, "poisson_aZ": self.aZ, "poisson_ZZ": self.ZZ,
+                "poisson_n": np.int64(self.n)}
 
     def set_state(self, st: dict) -> None:
-        for key, a in (("poisson_A", self.A), ("poisson_D", self.D)):
+        for key, a in (("poisson_sq", self.sq), ("poisson_dsq", self.dsq), ("poisson_aZ", self.aZ),
+                       ("poisson_ZZ", self.ZZ)):
             v = np.asarray(st[key])
             if v.shape != a.shape:
                 raise ValueError(f"Poisson state {key}: shape {v.shape} != {a.shape}")

@@ -230,10 +230,28 @@ class Ensemble:
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
-            self._psig = self.be.to_host(self.stepper.sigma)[self.sel]   # the state's precision, as the step uses it
-            self.poisson = Poisson(R, c, self._psig.astype(np.float64) ** 2)
-            #: [ξ_{k+1}, ξ_k, a, σZ] on the independent modes, complex128 (Poisson.push_stacked)
-            self._pv = np.empty((4, R, self.m), np.complex128)
+            psig = self.be.to_host(self.stepper.sigma)[self.sel]      # the state's precision, as the step uses it
+            self.poisson = Poisson(R, c, psig.astype(np.float64))
+            #: the step's noise-carrying array a and its standard normals on the independent modes (complex128)
+            self._pa = np.empty((R, self.m), np.complex128)
+            self._pz = np.empty((R, self.m), np.complex128)
+            #: (re², im²) of the state's modes at step _sq_step, in one of two buffers (a step's start and end)
+            self._sq = [np.empty((R, 2 * self.m)) for _ in range(2)]
+            self._sq_i, self._sq_step = 0, -1
+
+    def _squares(self, sample=None):
+        """(re², im²) of the independent modes of the state now (R, 2m): from ``sample`` (its first m complex
+        columns, taken this step), kept for the step if asked again, else taken now."""
+        if sample is None and self._sq_step == self.step:
+            return self._sq[self._sq_i]
+        if sample is None:
+            self._take(self.xi, self._pa)
+            sample = self._pa
+        self._sq_i ^= 1
+        v = sample[:, :self.m].view(np.float64)
+        np.multiply(v, v, out=self._sq[self._sq_i])
+        self._sq_step = self.step
+        return self._sq[self._sq_i]
 
     def rate(self, kind: str) -> np.ndarray:
         """The OU rate named ``kind`` ("sce": lattice SCE Γ_n, "bare": g|n|^4), compact layout."""
@@ -262,18 +280,11 @@ class Ensemble:
         buffer ``out`` (R, m)."""
         self.be.take_to_host(a.reshape(self.R, -1), self._sel_idx_be, out)
 
-    def _poisson_push(self, normals):
-        """After the step from the sampled state ``_pv[1]``: its Poisson-estimator term."""
-        V = self._pv
-        self._take(self.xi, V[0])
-        self._take(self.scheme.predictor(self.stepper, self.xi), V[2])
-        # the step's own σZ on these modes: the same product in the same precision as the step's
-        np.take(normals.reshape(self.R, -1), self._sel_idx, axis=1, out=V[3])
-        if self._psig.dtype == np.float64:
-            np.multiply(V[3], self._psig, out=V[3])
-        else:
-            V[3] = (V[3] * self._psig).astype(self.xi.dtype)
-        self.poisson.push_stacked(V)
+    def _poisson_step(self, normals):
+        """After a sampled step: the step's noise-carrying array and standard normals to the Poisson estimator."""
+        self._take(self.scheme.predictor(self.stepper, self.xi), self._pa)
+        np.take(normals.reshape(self.R, -1), self._sel_idx, axis=1, out=self._pz)
+        self.poisson.step(self._pa, self._pz)
 
     def _maybe_sample(self):
         if self._sampling(self.step):
@@ -282,6 +293,8 @@ class Ensemble:
             if self.cv:
                 self._take(self.zeta, s[:, m:])
             self.estimator.push(s.view(np.float64))
+            if self.poisson is not None:
+                self._squares(s)
 
     def advance(self, n: int) -> None:
         """Take ``n`` steps (sampling the estimator on its schedule)."""
@@ -296,16 +309,18 @@ class Ensemble:
                 normals = be.asarray(host_normals)
                 track = self.poisson is not None and self._sampling(self.step)
                 if track:
-                    self._take(xi, self._pv[1])
+                    self.poisson.start(self._squares())
                 scheme.step(st, xi, normals)
                 if track:
-                    self._poisson_push(host_normals)
+                    self._poisson_step(host_normals)
                 if cv:                      # exact OU step on the same Z (same operations as eem's)
                     xp.multiply(zeta, zE, out=zeta)
                     xp.multiply(normals, zsig, out=ztmp)
                     xp.add(zeta, ztmp, out=zeta)
                 self.step += 1
                 self._maybe_sample()
+                if track:
+                    self.poisson.end(self._squares())
                 if self.step % GUARD_EVERY == 0:
                     self.check()
 
@@ -375,6 +390,7 @@ class Ensemble:
             if "poisson_n" not in est:
                 raise ValueError("checkpoint has no Poisson-estimator state")
             self.poisson.set_state(est)
+            self._sq_step = -1                       # the squares of the restored state are taken afresh
         self.noise.set_state([recs[i]["rng"] for i in self.indices])
         be = self.be
         for r, i in enumerate(self.indices):
