@@ -1,11 +1,12 @@
 """Overhead of the control variates per step: the shadow OU process with its correlator columns, and the
-internal controls on top (the Poisson terms of S(0) and the cross correlator of the lag control).
+internal controls on top (the Poisson terms of S(0) and the cross correlator of the lag control), and the
+internal controls alone (``--controls internal``: the shadow's modes kept for the cross sums, no S_shadow).
 
     python benchmarks/bench_cv.py [--K 20] [--R 1] [--steps 256] [--repeat 7] [--integrator etd2]
 
-Builds two ensembles of the same run (t_total = 10, so the multi-tau correlator has the levels of a
-production run), with --control-variate none and sce, and times them interleaved in this process
-(CPU time, median of the repeats).  Prints all three and the ratios.
+Builds ensembles of the same run (t_total = 10, so the multi-tau correlator has the levels of a
+production run), with --control-variate none and sce (and --controls internal), and times them interleaved in this process
+(CPU time, median of the repeats).  Prints each and the ratios.
 """
 
 import argparse
@@ -27,9 +28,10 @@ def main():
     ap.add_argument("--integrator", default="etd2")
     a = ap.parse_args()
     ens = {}
-    for name, cv in (("none", "none"), ("shadow", "sce"), ("shadow+internal", "sce")):
+    for name, cv, controls in (("none", "none", "all"), ("shadow", "sce", "all"), ("shadow+internal", "sce", "all"),
+                               ("internal", "sce", "internal")):
         cfg = RunConfig(K=a.K, g=0.1, dt=a.dt, t_total=10.0, t_burn=0.0, realisations=a.R, control_variate=cv,
-                        init="sce", integrator=a.integrator)
+                        init="sce", integrator=a.integrator, controls=controls)
         e = Ensemble(cfg, range(a.R))
         if name == "shadow":                          # the shadow alone: no Poisson terms, no cross sums
             e.poisson = None
@@ -44,6 +46,8 @@ def main():
     print(f"shadow overhead: {100 * (med['shadow'] / med['none'] - 1):.1f} % of a plain step; internal controls on "
           f"top: {100 * (med['shadow+internal'] / med['shadow'] - 1):.1f} % (all: ratio "
           f"{med['shadow+internal'] / med['none']:.3f})")
+    print(f"internal controls alone (--controls internal, no S_shadow): {100 * (med['internal'] / med['none'] - 1):.1f} "
+          f"% of a plain step (ratio {med['internal'] / med['none']:.3f})")
 
 
 if __name__ == "__main__":

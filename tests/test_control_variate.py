@@ -144,3 +144,55 @@ def test_bad_options_refused(opts, option):
     with pytest.raises(ConfigError) as e:
         RunConfig.from_options(opts)
     assert e.value.option == option
+
+
+@pytest.mark.parametrize("observables", ["dynamic", "static"])
+def test_controls_internal_is_the_same_run_without_s_shadow(observables):
+    """--controls internal leaves out the shadow's own auto-correlation (S_shadow), nothing else: every field
+    both runs have is the same to the bit (plain, cross and Poisson sums are the same products in the same
+    order; S is S_internal, or S_poisson for static runs), and S_shadow is the only field missing."""
+    kw = dict(K=4, g=0.1, dt=5e-4, t_total=0.4, t_burn=0.05, realisations=3, seed=3, integrator="etd2", init="sce",
+              control_variate="sce", observables=observables)
+    every, internal = _run(**kw), _run(**kw, controls="internal")
+    assert set(every.data_vars) - set(internal.data_vars) == {"S_shadow", "S_shadow_mode"}
+    assert set(internal.data_vars) <= set(every.data_vars)
+    for v in internal.data_vars:
+        assert np.array_equal(every[v].values, internal[v].values, equal_nan=True), v
+    assert internal.attrs["controls"] == "internal" and "controls" not in every.attrs   # default not recorded
+
+
+def test_controls_internal_needs_a_shadow():
+    for opts in ({"controls": "internal", "control_variate": "none"},
+                 {"controls": "internal", "scene": "linear"}):           # auto is none in the linear scene
+        with pytest.raises(ConfigError) as e:
+            RunConfig.from_options(opts)
+        assert e.value.option == "--controls" and "needs a shadow" in str(e.value)
+    RunConfig.from_options({"controls": "internal", "scene": "linear", "control_variate": "bare"})
+
+
+def test_sweep_of_internal_controls_fits_without_s_shadow(tmp_path):
+    """Three seeds with --controls internal merge and fit: the headline S_xfit fits and the Poisson pieces'
+    cross-fitted Γ^stat are there, the shadow's optimal-β fits (which need S_shadow) are not."""
+    import subprocess
+    import sys
+
+    import xarray as xr
+
+    fvk = [sys.executable, "-m", "fvk.cli"]
+    common = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.4", "--t-burn", "0.05", "--realisations", "1",
+              "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--controls", "internal", "--quiet",
+              "--no-checkpoint"]
+    runs = [str(tmp_path / f"r{s}.nc") for s in range(3)]
+    for s, out in enumerate(runs):
+        r = subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], capture_output=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    th = str(tmp_path / "th.nc")
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", str(tmp_path / "m.nc")],
+                 ["fit", "--merged", str(tmp_path / "m.nc"), "--theory", th, "--out", str(tmp_path / "f.nc")]):
+        r = subprocess.run(fvk + args, capture_output=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    m, f = xr.open_dataset(tmp_path / "m.nc"), xr.open_dataset(tmp_path / "f.nc")
+    assert "S_xfit" in m and "S_shadow" not in m
+    assert f.attrs["estimator"] == "S_xfit"
+    assert np.isfinite(f.gamma_stat.values).all() and np.isfinite(f.gamma_stat_poisson_optbeta.values).all()
+    assert "gamma_dyn_optbeta" not in f and "cv_beta_opt" not in f

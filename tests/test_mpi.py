@@ -21,7 +21,9 @@ LONG = ["--K", "6", "--g", "0.1", "--dt", "2e-4", "--t-total", "4", "--t-burn", 
 
 #: the same runs with the SCE control variate and a stationary start (shadow state in checkpoints)
 CV = ["--control-variate", "sce", "--init", "sce"]
-with_cv = pytest.mark.parametrize("extra", [[], CV], ids=["plain", "cv"])
+#: and with the internal controls alone (the correlator's auto-correlations of a subset of its columns)
+INTERNAL = CV + ["--controls", "internal"]
+with_cv = pytest.mark.parametrize("extra", [[], CV, INTERNAL], ids=["plain", "cv", "internal"])
 
 needs_mpi = pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not found (pip install mpich)")
 slow = pytest.mark.slow                # subprocess runs, kills and resumes: minutes in all
@@ -59,7 +61,8 @@ def test_rank_invariance_bit_for_bit(tmp_path, extra):
     serial = tmp_path / "serial.nc"
     assert subprocess.run(FVK + RUN + extra + ["--out", str(serial)], timeout=300).returncode == 0
     if extra:
-        assert "S_shadow" in xr.open_dataset(serial) and "S_poisson_control" in xr.open_dataset(serial)
+        assert ("S_shadow" in xr.open_dataset(serial)) == (extra == CV)
+        assert "S_poisson_control" in xr.open_dataset(serial) and "S_cross" in xr.open_dataset(serial)
     for o in outs:
         assert same(serial, o)
 

@@ -55,19 +55,23 @@ class MultiTau:
     #: columns per einsum call (fits the level-0 block in L2 cache)
     CHUNK = 2048
 
-    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None):
+    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None, auto=None):
         """``cross`` = (later, earlier): two equal-length ranges of the m complex values; the
         correlator then also sums Re(x_earlier(t0) conj x_later(t0 + t)) per lag, returned after
-        the m auto-correlations (the Poisson lag control, docs/model.md §13)."""
+        the auto-correlations (the Poisson lag control, docs/model.md §13).  ``auto``: the auto-correlations
+        of the first ``auto`` complex values only (default all m; the others are kept for ``cross``)."""
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
         self.R, self.m, self.L, self.p = R, m, int(levels), p
         self.w = w = 2 * m
+        self.auto = m if auto is None else int(auto)
+        if not 0 < self.auto <= m:
+            raise ValueError(f"auto must be in 1..{m}, got {auto!r}")
         self.B = [max(1, block >> k) for k in range(self.L)]
         # history: rows 0..p-1 the last p samples before the block, rows p.. the block
         self.H = [np.zeros((p + b, R, w)) for b in self.B]
         self.fill = np.zeros(self.L, np.int64)       # samples in the current block
-        self.acc = np.zeros((self.L, p, R, w))
+        self.acc = np.zeros((self.L, p, R, 2 * self.auto))
         self.count = np.zeros((self.L, p), np.int64)
         self.seen = np.zeros(self.L, np.int64)       # samples received per level
         self.n = 0                                   # samples pushed
@@ -105,7 +109,7 @@ class MultiTau:
         self.n += 1
 
     def _flush(self, k, acc, count, accx=None):
-        """Add the products of level k's current block to ``acc`` (p, R, w), ``count`` and, with
+        """Add the products of level k's current block to ``acc`` (p, R, 2·auto), ``count`` and, with
         ``cross``, the cross products to ``accx`` (p, R, wx).
 
         Every lag of a column chunk is one ``einsum`` over a strided view of the history (row s of lag j's
@@ -119,11 +123,11 @@ class MultiTau:
         first = int(self.seen[k]) - b                # global index of the block's first sample
         j0 = 0 if k == 0 else p // 2
         nl = p - j0                                  # lags j0..p-1
-        D = H.shape[1]
-        acc2 = acc.reshape(p, -1)
-        for c in range(0, D, self.CHUNK):
-            cs = slice(c, min(c + self.CHUNK, D))
-            acc2[j0:, cs] += np.einsum("sd,jsd->jd", H[p:p + b, cs], _lagged(H[:, cs], p - j0, nl, b))
+        if self.auto == self.m:                      # every column: the realisations' columns as one
+            self._auto(H, acc.reshape(p, -1), j0, nl, b)
+        else:                                        # the first 2·auto columns of each realisation
+            for r in range(self.R):
+                self._auto(H3[:, r, :2 * self.auto], acc[:, r], j0, nl, b)
         if accx is not None:
             later, earlier = self.cross
             for r in range(self.R):
@@ -131,6 +135,13 @@ class MultiTau:
                                           _lagged(H3[:, r, earlier], p - j0, nl, b))
         j = np.arange(j0, p)
         count[j0:] += np.maximum(first + b - np.maximum(first, j), 0)
+
+    def _auto(self, H, acc, j0, nl, b):
+        """acc[j0:] += the lag products of the 2-D history ``H`` (p + B, d) over its block of b rows."""
+        p, D = self.p, H.shape[1]
+        for c in range(0, D, self.CHUNK):
+            cs = slice(c, min(c + self.CHUNK, D))
+            acc[j0:, cs] += np.einsum("sd,jsd->jd", H[p:p + b, cs], _lagged(H[:, cs], p - j0, nl, b))
 
     def _shift(self, k):
         """The block's last p samples become the history (the block's rows are overwritten before use)."""
@@ -241,25 +252,29 @@ class Poisson:
     Ornstein–Uhlenbeck part of the fluctuations of A/n: in the linear scene at Γ_n = the scheme's own
     rate it is |n|²/(2Γ_n) for every sample, with zero variance.  (A + β D)/n is unbiased for any β.
 
-    The sums are kept apart, per realisation and per (re, im) component (R, 2m) in float64, and combined in
+    The sums are kept apart, per realisation and per (re, im) component in float64, and combined in
     :meth:`result`: Σ|ξ_k|², Σ(|ξ_{k+1}|² − |ξ_k|²) (a difference per sample, so no cancellation between
-    large sums), Σ Re(conj(a_k) Z_k) and Σ|Z_k|², with a_k = B_k + σZ_k the step's array that carries its noise
-    (2 Re(conj(B)σZ) + |σZ|² = 2σ Re(conj(a) Z) − σ²|Z|²).  The engine hands over the squares of the sampled
-    modes it has already taken (:meth:`start`, :meth:`end`) and the step's a and Z (:meth:`step`): a few
-    vector operations per step.
+    large sums) on the m modes (R, 2m), and Σ Re(conj(a_k) Z_k), Σ|Z_k|² on the whole compact layout of
+    ``size`` values (R, 2·size; the m modes at the flat indices ``idx`` are taken in :meth:`result`), with
+    a_k = B_k + σZ_k the step's array that carries its noise (2 Re(conj(B)σZ) + |σZ|² = 2σ Re(conj(a) Z) − σ²|Z|²).
+    The engine hands over the squares of the sampled modes it has already taken (:meth:`start`, :meth:`end`)
+    and the step's a and Z as they are (:meth:`step`): a few vector operations per step.
     """
 
     PER_REALISATION = {"poisson_sq": 0, "poisson_dsq": 0, "poisson_aZ": 0, "poisson_ZZ": 0}
 
-    def __init__(self, R: int, c, sigma):
+    def __init__(self, R: int, c, sigma, idx, size: int):
         self.c = np.asarray(c, float)              # (m,)
         self.sigma = np.asarray(sigma, float)      # (m,): σ in the state's precision, as the step uses it
+        self.idx = np.asarray(idx)                 # (m,) flat indices of the modes in the compact layout
         self.R, self.m = R, self.c.shape[0]
         w = 2 * self.m
-        self.sq, self.dsq, self.aZ, self.ZZ = (np.zeros((R, w)) for _ in range(4))
+        self.sq, self.dsq = np.zeros((R, w)), np.zeros((R, w))
+        self.aZ, self.ZZ = np.zeros((R, 2 * size)), np.zeros((R, 2 * size))
         self.n = 0
         self._sq0 = None
         self._tmp = np.empty((R, w))
+        self._tmpc = np.empty((R, 2 * size))
 
     def start(self, sq) -> None:
         """A sampled step begins from the state whose (re², im²) per mode are ``sq`` (R, 2m)."""
@@ -267,12 +282,13 @@ class Poisson:
         self._sq0 = sq
 
     def step(self, a, z) -> None:
-        """The step's array a carrying its noise and its standard normals z, on the modes (complex128 (R, m))."""
-        av, zv = a.view(np.float64), z.view(np.float64)
-        np.multiply(av, zv, out=self._tmp)
-        self.aZ += self._tmp
-        np.multiply(zv, zv, out=self._tmp)
-        self.ZZ += self._tmp
+        """The step's array a carrying its noise and its standard normals z, compact (R, size) complex (host)."""
+        R = self.R
+        av, zv = a.reshape(R, -1).view(a.real.dtype), z.reshape(R, -1).view(np.float64)
+        np.multiply(av, zv, out=self._tmpc)
+        self.aZ += self._tmpc
+        np.multiply(zv, zv, out=self._tmpc)
+        self.ZZ += self._tmpc
         self.n += 1
 
     def end(self, sq) -> None:
@@ -283,9 +299,10 @@ class Poisson:
 
     def result(self):
         """(A sums (R, m), D sums (R, m), samples n)."""
-        pair = lambda x: x.reshape(self.R, self.m, 2).sum(-1)
+        pair = lambda x: x.reshape(self.R, -1, 2).sum(-1)
+        modes = lambda x: pair(x)[:, self.idx]
         s = self.sigma
-        D = self.c * (pair(self.dsq) - 2 * s * pair(self.aZ) + s * s * pair(self.ZZ) + self.n * (s * s))
+        D = self.c * (pair(self.dsq) - 2 * s * modes(self.aZ) + s * s * modes(self.ZZ) + self.n * (s * s))
         return pair(self.sq), D, self.n
 
     def get_state(self) -> dict:

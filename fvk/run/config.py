@@ -105,6 +105,10 @@ class RunConfig:
                                           "file's S is then S_plain - (S_shadow - S_shadow_exact); auto: sce in "
                                           "the full scene, none in the linear one",
                                   choices=("auto", "none", "sce", "bare"))
+    controls: str = option("all", "with a shadow (control_variate sce|bare): all (the shadow's own S_shadow, the "
+                                  "external control, beside the internal controls S_cross and S_poisson), or internal "
+                                  "(S_cross and S_poisson alone, what the fits' S_xfit uses: no S_shadow, a third less "
+                                  "correlator work)", choices=("all", "internal"), record_default=False)
     fft_planning: str = option("estimate", "FFTW plans: estimate, or measure (plans from wisdom shared by every "
                                            "rank and kept in the checkpoint; ~10 % faster at one realisation "
                                            "per rank)", choices=("estimate", "measure"))
@@ -257,6 +261,8 @@ class RunConfig:
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
         need(self.init == "flat" or self.init_amplitude == 0, "init_amplitude",
              f"only applies to --init flat (got --init {self.init})")
+        need(self.controls == "all" or self.shadow != "none", "controls",
+             f"{self.controls} needs a shadow (--control-variate sce or bare; this run has none)")
         for name, v in (("init", self.init), ("control_variate", self.shadow)):
             need(v != "bare" or self.g > 0, name, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
 

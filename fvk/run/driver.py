@@ -349,20 +349,25 @@ def _reduce(cfg, ens, comm, wall):
 
     if not ens.cv:
         return t, compact(S_sel), counts, {}, float(max(walls))
-    # control variate with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
-    S_plain, S_shadow = compact(S_sel[:, :m]), compact(S_sel[:, m:2 * m])
+    cols = ens.columns
+    S_plain = compact(S_sel[:, cols["plain"]])
     S_exact = ens.shadow_exact(t)
-    S = (S_plain - S_shadow) + S_exact          # difference of the correlated estimates first
+    extra = {"S_plain": S_plain, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate}
+    if "shadow" in cols:
+        # the external control with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
+        extra["S_shadow"] = S_shadow = compact(S_sel[:, cols["shadow"]])
+        S = (S_plain - S_shadow) + S_exact      # difference of the correlated estimates first
+    else:
+        S = S_plain.copy()
     # the Poisson estimate of S(0): (A + D)/n summed in realisation order (rank-independent)
     A = np.concatenate([a for a, _ in pgathered], axis=0).sum(axis=0)
     D = np.concatenate([d for _, d in pgathered], axis=0).sum(axis=0)
     npois = cfg.realisations * ens.poisson.n
     P_ctrl, P_est = compact((D / npois)[None])[0], compact(((A + D) / npois)[None])[0]
     S[0] = P_est                                # t = 0: the Poisson estimate (the better of the two)
-    extra = {"S_plain": S_plain, "S_shadow": S_shadow, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate,
-             "S_poisson": P_est, "S_poisson_control": P_ctrl}
-    if S_sel.shape[1] == 3 * m:                 # dynamic: the internal (lag) control
-        X = compact(S_sel[:, 2 * m:])           # Re<ξ(t0) conj ζ(t0 + t)>
+    extra.update({"S_poisson": P_est, "S_poisson_control": P_ctrl})
+    if "cross" in cols:                         # dynamic: the internal (lag) control
+        X = compact(S_sel[:, cols["cross"]])    # Re<ξ(t0) conj ζ(t0 + t)>
         decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
         extra["S_cross"] = X
         extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay)

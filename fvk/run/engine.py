@@ -216,25 +216,33 @@ class Ensemble:
     def _start_estimators(self):
         """The correlator (multi-tau for dynamic runs, with the shadow's modes and the cross sums) or the static
         accumulator, and the Poisson estimator of S(0) with a control variate."""
-        cfg, R = self.cfg, self.R
-        width = 2 * self.m if self.cv else self.m        # shadow modes follow the real ones
+        cfg, R, m, cv = self.cfg, self.R, self.m, self.cv
+        #: the shadow's own estimate S_shadow (the external control): controls "all"
+        external = cv and cfg.controls == "all"
         if cfg.observables == "dynamic":
+            width = 2 * m if cv else m               # the shadow's modes follow the real ones
             # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/model.md §13)
-            cross = (slice(self.m, 2 * self.m), slice(0, self.m)) if self.cv else None
+            cross = (slice(m, 2 * m), slice(0, m)) if cv else None
+            autos = 2 * m if external else m
             levels = levels_for(cfg.max_lag_samples, cfg.lags_per_level)
-            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross)
+            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=autos)
         else:
+            width = autos = 2 * m if external else m
             self.estimator = StaticAccumulator(R, width)
+        #: the estimator's result columns (of the m independent modes each): plain, shadow, cross
+        self.columns = {"plain": slice(0, m)}
+        if external:
+            self.columns["shadow"] = slice(m, 2 * m)
+        if cv and cfg.observables == "dynamic":
+            self.columns["cross"] = slice(autos, autos + m)
         self._sample_buf = np.empty((R, width), np.complex128)
         #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
             psig = self.be.to_host(self.stepper.sigma)[self.sel]      # the state's precision, as the step uses it
-            self.poisson = Poisson(R, c, psig.astype(np.float64))
-            #: the step's noise-carrying array a and its standard normals on the independent modes (complex128)
-            self._pa = np.empty((R, self.m), np.complex128)
-            self._pz = np.empty((R, self.m), np.complex128)
+            self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, int(np.prod(self.lat.shape)))
+            self._pa = np.empty((R, self.m), np.complex128)      # the state's modes, when not sampled
             #: (re², im²) of the state's modes at step _sq_step, in one of two buffers (a step's start and end)
             self._sq = [np.empty((R, 2 * self.m)) for _ in range(2)]
             self._sq_i, self._sq_step = 0, -1
@@ -282,15 +290,13 @@ class Ensemble:
 
     def _poisson_step(self, normals):
         """After a sampled step: the step's noise-carrying array and standard normals to the Poisson estimator."""
-        self._take(self.scheme.predictor(self.stepper, self.xi), self._pa)
-        np.take(normals.reshape(self.R, -1), self._sel_idx, axis=1, out=self._pz)
-        self.poisson.step(self._pa, self._pz)
+        self.poisson.step(self.be.to_host(self.scheme.predictor(self.stepper, self.xi)), normals)
 
     def _maybe_sample(self):
         if self._sampling(self.step):
             s, m = self._sample_buf, self.m
             self._take(self.xi, s[:, :m])
-            if self.cv:
+            if s.shape[1] > m:                       # the shadow's modes
                 self._take(self.zeta, s[:, m:])
             self.estimator.push(s.view(np.float64))
             if self.poisson is not None:

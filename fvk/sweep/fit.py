@@ -435,23 +435,33 @@ def _sce_scale_fits(r, gsce, use):
 
 
 def _add_cv_fits(ds, merged, t, n):
-    """With a control variate: the plain estimator's fits, and the optimal-β estimate across seeds
-    with jackknife errors (leave one seed out, β re-estimated each time)."""
+    """With a control variate: the plain estimator's fits and, from 3 seeds, the estimates with β fitted across
+    seeds, jackknife errors (leave one seed out, β re-estimated each time): the shadow's (controls "all") and
+    the Poisson pieces'."""
     u = {"units": "1"}
     order = ("g", "seed", "n", "t")
     P = merged["S_plain"].transpose(*order).values
-    Z = merged["S_shadow"].transpose(*order).values
-    X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
     pr = _rates(t, n, P)
     dyn, dyn_err, stat, stat_err = pr.dyn, pr.dyn_err, pr.stat, pr.stat_err
     for what, v, err in (("dyn", dyn, dyn_err), ("stat", stat, stat_err)):
         ds[f"gamma_{what}_plain"] = (("g", "n"), v, {**u, "long_name": f"gamma_{what} from the plain estimate S_plain"})
         ds[f"gamma_{what}_plain_err"] = (("g", "n"), err, {**u, "long_name": f"statistical error of gamma_{what}_plain",
                                                            "comment": "jackknife over seeds"})
-    est, reps, beta = analysis.cv_optimal(P, Z, X)
-    N = P.shape[1]
-    if N < 3:
+    if P.shape[1] < 3:
         return
+    if "S_shadow" in merged:                     # runs with controls "internal" have no S_shadow
+        _add_optbeta_fits(ds, merged, t, n, P)
+    if "S_poisson_control" in merged:
+        _add_poisson_fits(ds, merged, n)
+
+
+def _add_optbeta_fits(ds, merged, t, n, P):
+    """The shadow's estimate with β fitted across seeds (β re-estimated without the left-out seed)."""
+    u = {"units": "1"}
+    order = ("g", "seed", "n", "t")
+    Z = merged["S_shadow"].transpose(*order).values
+    X = merged["S_shadow_exact"].transpose(*order).values[:, 0]          # the same for every seed
+    est, reps, beta = analysis.cv_optimal(P, Z, X)
     dfits = [analysis.fit_decay_replicas(t, est[i], reps[:, i]) for i in range(est.shape[0])]   # weighted, as S
     stat = analysis.gamma_stat(n, est[..., 0])
     stat_r = np.array([analysis.gamma_stat(n, r[..., 0]) for r in reps])
@@ -464,8 +474,6 @@ def _add_cv_fits(ds, merged, t, n):
                                     {**u, "long_name": "jackknife (leave one seed out) error of gamma_stat_optbeta"})
     ds["cv_beta_opt"] = (("g", "n"), beta[..., 0],
                          {**u, "long_name": "optimal beta of S(0): Cov(S_plain, S_shadow)/Var(S_shadow) over seeds"})
-    if "S_poisson_control" in merged:
-        _add_poisson_fits(ds, merged, n)
 
 
 def _add_poisson_fits(ds, merged, n):

@@ -94,6 +94,14 @@ properties:
     - none
     - sce
     - bare
+  controls:
+    type: string
+    description: 'with a shadow (control_variate sce|bare): all (the shadow''s own S_shadow, the external control,
+      beside the internal controls S_cross and S_poisson), or internal (S_cross and S_poisson alone, what the fits''
+      S_xfit uses: no S_shadow, a third less correlator work)'
+    enum:
+    - all
+    - internal
   fft_planning:
     type: string
     description: 'FFTW plans: estimate, or measure (plans from wisdom shared by every rank and kept in the checkpoint;
