@@ -12,7 +12,9 @@ ratio r = Gamma_stat/Gamma_dyn at each level; its bias at the production dt agai
 etd2's 2), errors paired jackknife over the R realisations.  The production ratio (10 seeds, fvk's weighted
 fit, results/paper/gamma.nc) minus that bias is the dt -> 0 ratio; its error adds both in quadrature.
 The difference is nearly free of sampling noise, so short runs measure it; it is the bias of these runs' fit
-(unweighted, their own window), taken as that of the production fit.
+(unweighted, their own window), taken as that of the production fit.  The same pair gives the relative
+time-step biases of S(0) and Gamma_dyn themselves (``S0_bias``, ``gamma_dyn_bias``): the error budget's input
+(benchmarks/project_paper.py --dt-bias).
 """
 
 from __future__ import annotations
@@ -47,7 +49,6 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
     rr = [r["gamma_stat"] / r["gamma_dyn"] for r in reps]          # [full, leave-one-out...] per level
     val = np.array([jackknife(x)[0] for x in rr])
     err = np.array([jackknife(x)[1] for x in rr])
-    d1 = rr[1] - rr[0]                                                # r(2 dt0) - r(dt0), paired
     p = np.full(val.shape[1], 2.0)
     if levels >= 3:
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -55,8 +56,14 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
         lo, hi = RICHARDSON_ORDERS            # an unresolved order: etd2's own (weak order 2)
         p = np.array([math.log2(x) if (x > 0 and lo <= math.log2(x) <= hi) else 2.0 for x in q])
     f = 2.0**p / (2.0**p - 1.0)
-    b, be = jackknife(d1)
-    return res["n"], res["dt"], val, err, b * f, be * f, p
+    b, be = jackknife(rr[1] - rr[0])                                  # r(2 dt0) - r(dt0), paired
+    # the relative biases of S(0) and Γ^dyn themselves at the production dt (the error budget's inputs)
+    rel = {}
+    for name in ("S0", "gamma_dyn"):
+        x0, x1 = reps[0][name], reps[1][name]
+        rb, rbe = jackknife((x1 - x0) / x0)
+        rel[name] = (rb * f, rbe * f)
+    return res["n"], res["dt"], val, err, b * f, be * f, p, rel
 
 
 def main(argv=None):
@@ -76,7 +83,8 @@ def main(argv=None):
     prod = xr.load_dataset(a.fits) if a.fits and os.path.exists(a.fits) else None
     out = []
     for g in a.g:
-        n, dt, val, err, bias, bias_err, p = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R, seed=a.seed)
+        n, dt, val, err, bias, bias_err, p, rel = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R,
+                                                              seed=a.seed)
         n_max = a.K * math.sqrt(2)
         w = n <= n_max / 4 * (1 + 1e-12)
         print(f"g = {g:g}, K = {a.K}, dt = {', '.join(f'{x:.3g}' for x in dt)}, {a.R} realisations x "
@@ -92,6 +100,13 @@ def main(argv=None):
         ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
                          "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
                         coords={"dt": dt, "n": n})
+        for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn")):
+            ds[f"{name}_bias"] = ("n", rel[name][0], {"long_name": f"relative time-step bias of {what} at dt_1 "
+                                                      "against dt -> 0 (X(dt_1)/X(dt_0) - 1 times 2^p/(2^p - 1))"})
+            ds[f"{name}_bias_err"] = ("n", rel[name][1], {"long_name": f"paired jackknife error of {name}_bias"})
+        print("  relative time-step bias at dt_1 (dt -> 0), S(0) | Gamma_dyn, window mean (weights 1/err^2): "
+              + " | ".join(f"{np.sum(rel[q][0][w] / rel[q][1][w] ** 2) / np.sum(rel[q][1][w] ** -2.0):+.5f} ± "
+                           f"{np.sum(rel[q][1][w] ** -2.0) ** -0.5:.5f}" for q in ("S0", "gamma_dyn")))
         if prod is not None and g in prod.g.values and abs(float(prod.attrs["K"]) - a.K) < 0.5:
             d = prod.sel(g=g)
             r0 = d.ratio_stat_dyn.reindex(n=n, method="nearest", tolerance=1e-9).values
