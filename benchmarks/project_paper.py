@@ -2,7 +2,7 @@
 for Γ^stat and Γ^dyn, with variance constants measured on the paper's lattice itself.
 
     python benchmarks/project_paper.py [--config config/paper.yaml] [--measured results/cv_production]
-                                       [--studies results/studies] [--cores 2] [--derive]
+                                       [--studies results/studies] [--dt-bias FILE] [--cores 2] [--derive]
 
 Reference ("paper"): 10 seeds x 1e7 steps of eem at dt = 1e-6 per g, one realisation each, plain
 estimator, flat start — the integrator, the estimator and the burn-in are not stated in paper.tex: eem,
@@ -17,10 +17,13 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   (the shell average of k nearly independent modes), times the runs' measured time;
 * the start's deficit b0 = |S_SCE/S − 1| of the SCE-stationary start (1 for a flat sheet) from the same
   runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias);
-* the time-step bias of S(0) per integrator and dt from the work-precision study
-  (``--studies``/error_vs_runtime.nc, g = 0.1, K = 20 ladder; committed compactly under results/studies/):
-  central values, and the line "with +2σ bias" with the configuration's bias raised by twice its error.
-  The study measures no Γ^dyn bias: Γ^dyn's budget is its statistical error alone (said in the output).
+* the configuration's time-step bias of S(0) and of Γ^dyn per g from a coupled etd2 dt pair at K = 20
+  (``--dt-bias``, results/studies/dt_pair_k20.nc, made by docs/investigations/dt_extrapolation.py: the
+  bias at the production dt against dt -> 0, scaled by (dt/dt_1)^2 for other dt); for a g or an integrator
+  the pair lacks, the S(0) bias per integrator and dt from the work-precision study (``--studies``/
+  error_vs_runtime.nc, g = 0.1, a short K = 20 ladder) and no Γ^dyn bias (said in the output).  The paper's
+  own bias (eem, dt = 1e-6) always comes from the study.  Central values, and the line "with +2σ bias" with
+  the configuration's bias raised by twice its error.
 
 The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
 ``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
@@ -102,12 +105,32 @@ def bias_table(err, integrator, dt, n20, conservative):
     return np.interp(n20, nn[:S], b)
 
 
+def pair_bias(pair, g, q, integrator, dt, n20, conservative):
+    """Relative time-step bias of ``q`` ("S0" or "gamma_dyn") at ``dt`` per shell n20 from the coupled etd2 dt
+    pair at K = 20 (docs/investigations/dt_extrapolation.py: the bias at its dt_1 against dt -> 0, scaled by
+    (dt/dt_1)^2, etd2's weak order), with +2σ if ``conservative``; None where the pair has no such g or the
+    integrator is not etd2."""
+    if pair is None or integrator != "etd2":
+        return None
+    i = np.flatnonzero(np.isclose(pair.g.values, g, rtol=0, atol=1e-12))
+    if not len(i):
+        return None
+    d = pair.isel(g=int(i[0]))
+    b, e = np.abs(d[f"{q}_bias"].values), np.abs(d[f"{q}_bias_err"].values)
+    if conservative:
+        b = b + 2 * e
+    return np.interp(n20, d.n.values, b * (dt / float(d.dt.values.max())) ** 2)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default=os.path.join(ROOT, "config", "paper.yaml"))
     ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"),
                     help="folder of benchmarks/cv_production.py --save files, one per g (g0.1.nc, ...)")
     ap.add_argument("--studies", default=STUDIES, help="folder with error_vs_runtime.nc (time-step bias)")
+    ap.add_argument("--dt-bias", default=os.path.join(STUDIES, "dt_pair_k20.nc"),
+                    help="coupled etd2 dt pair at K = 20 (docs/investigations/dt_extrapolation.py --out): the "
+                         "configuration's time-step bias of S(0) and Γdyn per g it holds ('' : the study's ladder)")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
     ap.add_argument("--derive", action="store_true", help="the shortest run that meets the paper's error")
@@ -128,20 +151,25 @@ def main():
     except (OSError, ValueError):
         print(f"note: {a.studies}/error_vs_runtime.nc not found: time-step bias left out "
               "(python -m fvk.studies error --out ...)")
+    pair = None
+    if a.dt_bias and os.path.exists(a.dt_bias):
+        pair = xr.open_dataset(a.dt_bias)
     lat = Lattice(K)
     n_max = float(lat.n_max)
     seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
     runs = len(p["g"]) * seeds
     c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
-         "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double")}
+         "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double"),
+         "controls": p.get("controls", "all")}
     cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"], control_variate="sce",
-                               precision=c["precision"]), a.steps, 5)
+                               precision=c["precision"], controls=c["controls"]), a.steps, 5)
     cost_paper = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator="eem", control_variate="none"),
                            a.steps, 5)
     print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process): "
-          f"{c['integrator']} with the control variates {cost * 1e6:.1f}; eem plain (the paper's) {cost_paper * 1e6:.1f}")
+          f"{c['integrator']} with the control variates (controls {c['controls']}) {cost * 1e6:.1f}; eem plain (the paper's) {cost_paper * 1e6:.1f}")
     worst = {"S0": 0.0, "gamma_dyn": 0.0}
     worst2 = {"S0": 0.0, "gamma_dyn": 0.0}
+    biased = {}
     need = {}
     for f in files:
         mc = measured_constants(os.path.join(a.measured, f), n_max)
@@ -154,10 +182,24 @@ def main():
             cb2 = bias_table(err, c["integrator"], c["dt"], n, conservative=True)
         else:
             ref_b = cb = cb2 = zero
+        # the configuration's time-step bias: from the coupled dt pair where it has this g (S(0) and Γdyn), else
+        # the study's ladder (S(0) only)
+        pb = {(q, cons): pair_bias(pair, g, q, c["integrator"], c["dt"], n, cons)
+              for q in ("S0", "gamma_dyn") for cons in (False, True)}
+        src = "the coupled dt pair (--dt-bias)" if pb[("S0", False)] is not None else \
+            ("the study's ladder" if err is not None else "none")
         print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "
-              f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config")
-        for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn (statistical only)")):
+              f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config; the "
+              f"config's time-step bias from {src}")
+        if pb[("S0", False)] is not None:
+            cb, cb2 = pb[("S0", False)], pb[("S0", True)]
+        for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if pb[("gamma_dyn", False)] is not None
+                                                              else "Γdyn (statistical only)")):
             is_s = q == "S0"
+            qb, qb2 = (cb, cb2) if is_s else (pb[(q, False)], pb[(q, True)])
+            biased[q] = biased.get(q, False) or is_s or qb is not None
+            if qb is None:
+                qb = qb2 = zero
             best = None
             for tb in (0.0, 0.25, 0.5, 1.0, 2.0):
                 e3 = budget.errors(mc[(q, "plain")], 1.0, mc["gamma"], ref_b if is_s else zero,
@@ -165,9 +207,9 @@ def main():
                 best = e3 if best is None else tuple(np.where(e3[2] < best[2], x, y) for x, y in zip(e3, best))
             st_p, bi_p, tot_p = best
             b0 = (mc["b0"] if c["init"] != "flat" else np.ones(len(n))) if is_s else zero
-            st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], cb if is_s else zero, b0, seeds, 1,
+            st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1,
                                               c["t_meas"], c["t_burn"])
-            tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], cb2 if is_s else zero, b0, seeds, 1,
+            tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1,
                                    c["t_meas"], c["t_burn"])[2]
             worst[q] = max(worst[q], float(np.max(tot_c / tot_p)))
             worst2[q] = max(worst2[q], float(np.max(tot_c2 / tot_p)))
@@ -185,8 +227,10 @@ def main():
                 cands = []
                 for f in DT_FACTORS:
                     dt = c["dt"] * f
-                    b = bias_table(err, c["integrator"], dt, n, conservative=True) if (is_s and err is not None) \
-                        else zero
+                    b = pair_bias(pair, g, q, c["integrator"], dt, n, True)
+                    if b is None:
+                        b = bias_table(err, c["integrator"], dt, n, conservative=True) if (is_s and err is not None) \
+                            else zero
                     cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
                                   "step_cost": cost})
                 _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
@@ -198,7 +242,7 @@ def main():
                                   if e["t_burn"] == BURNS[0]) + " (first burn-in shown)")
     for q, label in (("S0", "Γstat"), ("gamma_dyn", "Γdyn")):
         print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
-              f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if q == "S0" else ""))
+              f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if biased.get(q) else ""))
     if a.derive:
         (dt, tb), T = min(need.items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
         hours = runs * (T + tb) / dt * cost / a.cores / 3600

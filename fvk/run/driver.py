@@ -337,7 +337,6 @@ def _reduce(cfg, ens, comm, wall):
     S_sel = total / (cfg.realisations * counts[:, None])
     lat = ens.lat
     t = lags * cfg.dt
-    m = ens.m
 
     def compact(sel_values):
         S = np.zeros((len(lags),) + lat.shape)
