@@ -3,6 +3,7 @@ production dt, from coupled runs on one Brownian path, and the production ratio 
 
     python docs/investigations/dt_extrapolation.py [--K 20] [--g 0 1] [--R 10] [--t-total 0.4] [--t-burn 0.1]
         [--dt0 1.125e-6] [--levels 2] [--seed 0] [--fits results/paper/gamma.nc] [--out FILE.nc]
+    python docs/investigations/dt_extrapolation.py --combine RUN.nc [RUN.nc ...] [--out FILE.nc]
 
 For each g: R independent realisations (each its own seeded stream) run at dt0 * 2^j, j = 0..levels-1, the
 coarse steps' noise built exactly from the fine ones (fvk.studies.ladder, plain estimator, etd2, start in the
@@ -66,6 +67,72 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
     return res["n"], res["dt"], val, err, b * f, be * f, p, rel
 
 
+#: the per-shell biases a run writes, (value, error) names: the ratio's (absolute) and S(0)'s, Γ^dyn's (relative)
+BIASES = (("bias", "bias_err"), ("S0_bias", "S0_bias_err"), ("gamma_dyn_bias", "gamma_dyn_bias_err"))
+
+
+def _wmean(x, e):
+    """Weighted mean (weights 1/e^2) and its error, the shells taken independent."""
+    wt = 1 / e**2
+    return float(np.sum(wt * x) / wt.sum()), 1 / math.sqrt(wt.sum())
+
+
+def summarise(ds, K, prod):
+    """Print one g's shells n <= n_max/4 of a run's (or combined runs') dataset ``ds`` and add the production
+    ratio extrapolated to dt -> 0 (``ratio_dt0``) where the production fits ``prod`` have this g."""
+    g = float(ds.g)
+    n = ds.n.values
+    w = n <= K * math.sqrt(2) / 4 * (1 + 1e-12)
+    bias, bias_err = ds.bias.values, ds.bias_err.values
+    per_dt = "ratio" in ds
+    print("  n     " + ("ratio per dt                     " if per_dt else "") + "bias at dt_1 (dt -> 0)")
+    for k in np.flatnonzero(w):
+        row = "  ".join(f"{v:.4f}±{e:.4f}" for v, e in zip(ds.ratio.values[:, k], ds.ratio_err.values[:, k])) \
+            if per_dt else ""
+        print(f"  {n[k]:5.2f}  {row}  {bias[k]:+.5f} ± {bias_err[k]:.5f}")
+    mb, mbe = _wmean(bias[w], bias_err[w])
+    print(f"  window mean of the bias (weights 1/err^2): {mb:+.5f} ± {mbe:.5f} (errors of the shells taken independent); "
+          f"shells with |bias| > 2 err: {int(np.sum(np.abs(bias[w]) > 2 * bias_err[w]))} of {int(w.sum())}")
+    if "S0_bias" in ds:
+        print("  relative time-step bias at dt_1 (dt -> 0), S(0) | Gamma_dyn, window mean (weights 1/err^2): " + " | ".join(
+            "{:+.5f} ± {:.5f}".format(*_wmean(ds[q].values[w], ds[q + "_err"].values[w])) for q in ("S0_bias", "gamma_dyn_bias")))
+    if prod is not None and g in prod.g.values and abs(float(prod.attrs["K"]) - K) < 0.5:
+        d = prod.sel(g=g)
+        r0 = d.ratio_stat_dyn.reindex(n=n, method="nearest", tolerance=1e-9).values
+        e0 = np.hypot(d.ratio_stat_dyn_err, d.ratio_stat_dyn_syst).reindex(n=n, method="nearest",
+                                                                            tolerance=1e-9).values
+        ext, ext_err = r0 - bias, np.hypot(e0, bias_err)
+        ds["ratio_dt0"], ds["ratio_dt0_err"] = ("n", ext), ("n", ext_err)
+        m, me = _wmean(ext[w], ext_err[w])
+        print(f"  production ratio at dt -> 0, weighted mean over the window: {m:.4f} ± {me:.4f} "
+              f"({(m - 1) / me:+.1f} sigma from 1; production at dt: {float(d.qlin_ratio):.4f} ± "
+              f"{math.hypot(float(d.qlin_ratio_err), float(d.qlin_ratio_syst)):.4f}, window mean ± stat ± window "
+              "in quadrature)")
+    return ds
+
+
+def combine(paths):
+    """Independent runs (other seeds) combined per g and shell: each bias the mean over the runs weighted by their
+    realisations (attribute ``realisations``), its error from theirs.  Returns [dataset per g]."""
+    runs = [xr.load_dataset(p) for p in paths]
+    out = []
+    for g in sorted({float(x) for r in runs for x in r.g.values}):
+        have = [r.sel(g=g) for r in runs if g in r.g.values]
+        R = np.array([float(r.attrs["realisations"]) for r in have])
+        n = have[0].n.values
+        if any(not np.array_equal(r.n.values, n) for r in have):
+            raise SystemExit(f"g = {g:g}: the runs have other shells (another K?)")
+        ds = xr.Dataset(coords={"n": n, "g": g})
+        for v, e in BIASES:
+            if all(v in r for r in have):
+                ds[v] = ("n", sum(Ri * r[v].values for Ri, r in zip(R, have)) / R.sum())
+                ds[e] = ("n", np.sqrt(sum((Ri * r[e].values) ** 2 for Ri, r in zip(R, have))) / R.sum())
+        ds.attrs.update(realisations=int(R.sum()), runs=", ".join(p for p, r in zip(paths, runs) if g in r.g.values),
+                        per_run=", ".join(str(int(x)) for x in R))
+        out.append(ds)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--K", type=int, default=20)
@@ -78,50 +145,40 @@ def main(argv=None):
                     "is etd2's stability limit at g = 0 and diverged from the SCE start at K = 20)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--fits", default="results/paper/gamma.nc", help="production fits ('' : none)")
+    ap.add_argument("--combine", nargs="+", metavar="RUN.nc", help="combine these outputs (independent runs) "
+                    "instead of running: per g and shell, the biases weighted by realisations, and the production "
+                    "ratio at dt -> 0 from them")
     ap.add_argument("--out", default="")
     a = ap.parse_args(argv)
     prod = xr.load_dataset(a.fits) if a.fits and os.path.exists(a.fits) else None
+    if a.combine:
+        out = []
+        for ds in combine(a.combine):
+            print(f"g = {float(ds.g):g}: {ds.attrs['realisations']} realisations ({ds.attrs['per_run']}) of "
+                  f"{ds.attrs['runs']}; shells n <= n_max/4:")
+            out.append(summarise(ds, a.K, prod))
+        if a.out:
+            xr.concat([d.expand_dims("g") for d in out], "g").to_netcdf(a.out)
+        return 0
     out = []
     for g in a.g:
         n, dt, val, err, bias, bias_err, p, rel = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R,
                                                               seed=a.seed)
-        n_max = a.K * math.sqrt(2)
-        w = n <= n_max / 4 * (1 + 1e-12)
         print(f"g = {g:g}, K = {a.K}, dt = {', '.join(f'{x:.3g}' for x in dt)}, {a.R} realisations x "
-              f"T = {a.t_total} (burn {a.t_burn}); shells n <= n_max/4:")
-        print("  n      ratio per dt                     bias at dt_1 (dt -> 0)   p")
-        for k in np.flatnonzero(w):
-            print(f"  {n[k]:5.2f}  " + "  ".join(f"{v:.4f}±{e:.4f}" for v, e in zip(val[:, k], err[:, k]))
-                  + f"  {bias[k]:+.5f} ± {bias_err[k]:.5f}  {p[k]:.2f}")
-        wt = 1 / bias_err[w] ** 2
-        mb = float(np.sum(wt * bias[w]) / wt.sum())
-        print(f"  window mean of the bias (weights 1/err^2): {mb:+.5f} ± {1 / math.sqrt(wt.sum()):.5f}"
-              " (errors of the shells taken independent)")
+              f"T = {a.t_total} (burn {a.t_burn}), order p = {np.median(p):.2f} (median); shells n <= n_max/4:")
         ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
                          "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
-                        coords={"dt": dt, "n": n})
+                        coords={"dt": dt, "n": n, "g": g})
         for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn")):
             ds[f"{name}_bias"] = ("n", rel[name][0], {"long_name": f"relative time-step bias of {what} at dt_1 "
                                                       "against dt -> 0 (X(dt_1)/X(dt_0) - 1 times 2^p/(2^p - 1))"})
             ds[f"{name}_bias_err"] = ("n", rel[name][1], {"long_name": f"paired jackknife error of {name}_bias"})
-        print("  relative time-step bias at dt_1 (dt -> 0), S(0) | Gamma_dyn, window mean (weights 1/err^2): "
-              + " | ".join(f"{np.sum(rel[q][0][w] / rel[q][1][w] ** 2) / np.sum(rel[q][1][w] ** -2.0):+.5f} ± "
-                           f"{np.sum(rel[q][1][w] ** -2.0) ** -0.5:.5f}" for q in ("S0", "gamma_dyn")))
-        if prod is not None and g in prod.g.values and abs(float(prod.attrs["K"]) - a.K) < 0.5:
-            d = prod.sel(g=g)
-            r0 = d.ratio_stat_dyn.reindex(n=n, method="nearest", tolerance=1e-9).values
-            e0 = np.hypot(d.ratio_stat_dyn_err, d.ratio_stat_dyn_syst).reindex(n=n, method="nearest",
-                                                                                tolerance=1e-9).values
-            ext, ext_err = r0 - bias, np.hypot(e0, bias_err)
-            ds["ratio_dt0"], ds["ratio_dt0_err"] = ("n", ext), ("n", ext_err)
-            ww = 1 / ext_err[w] ** 2
-            m = float(np.sum(ww * ext[w]) / ww.sum())
-            me = 1 / math.sqrt(ww.sum())
-            print(f"  production ratio at dt -> 0, weighted mean over the window: {m:.4f} ± {me:.4f} "
-                  f"({(m - 1) / me:+.1f} sigma from 1; production at dt: {float(d.qlin_ratio):.4f})")
-        out.append(ds.expand_dims(g=[g]))
+        out.append(summarise(ds, a.K, prod).expand_dims("g"))
     if a.out:
-        xr.concat(out, "g").to_netcdf(a.out)
+        res = xr.concat(out, "g")
+        res.attrs.update(K=a.K, realisations=a.R, seed=a.seed, t_total=a.t_total, t_burn=a.t_burn, integrator="etd2",
+                         init="sce", estimator="plain")
+        res.to_netcdf(a.out)
     return 0
 
 
