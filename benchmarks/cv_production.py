@@ -7,7 +7,9 @@ Per mode and seed: S(0) from the plain, shadow (S_plain − S_shadow + exact) an
 Γ^dyn (fvk.sweep.analysis.fit_decay on the per-mode S(t)) from the plain, shadow and internal ones.  For
 each shell the seed-to-seed variance is taken per mode (modes of one shell but different lattice
 directions have different means on the square lattice) and averaged over the shell's independent modes;
-the table gives plain / estimator ratios of these averages, per shell, for n <= n_max/4.  With N seeds and
+the table gives plain / estimator ratios of these averages, per shell, for n <= n_max/4.  "cross-fitted +
+shadow": the shadow's estimate as a second control on top of the cross-fitted one (β per shell from the other
+seeds, :func:`with_shadow`) — does S_shadow add anything to what the fits use?  With N seeds and
 k independent modes in a shell a ratio carries ~k (N − 1) degrees of freedom: say which when quoting it.
 """
 
@@ -57,17 +59,37 @@ def measure(runs):
     return ds
 
 
+def with_shadow(ds, q, radius):
+    """``q``_xfit with the shadow's estimate as a second control: shadow − xfit has mean zero (both are unbiased
+    for the same quantity), so xfit − β (shadow − xfit) is unbiased for a β set without the seed's own data:
+    per shell, β = Cov/Var pooled over the shell's modes and the *other* seeds.  (seed, mode)."""
+    X, C = ds[f"{q}_xfit"].values, ds[f"{q}_shadow"].values - ds[f"{q}_xfit"].values
+    out = np.full_like(X, np.nan)
+    N = X.shape[0]
+    for n in np.unique(np.round(radius, 9)):
+        m = np.abs(radius - n) < 1e-6
+        for s in range(N):
+            o = np.delete(np.arange(N), s)
+            x, c = X[o][:, m], C[o][:, m]
+            x, c = x - x.mean(0), c - c.mean(0)
+            out[s, m] = X[s, m] - np.sum(x * c) / np.sum(c * c) * C[s, m]
+    return out
+
+
 def table(ds, window=analysis.PAPER_WINDOW):
     radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
     n_max = float(ds.attrs["n_max"])
     shells = np.unique(np.round(radius, 9))
+    both = {q: with_shadow(ds, q, radius) for q in ("S0", "gamma_dyn")}
     rows = []
     for n in shells[shells <= window * n_max + 1e-9]:
         m = np.abs(radius - n) < 1e-6
-        var = lambda k: float(np.nanmean(np.nanvar(ds[k].values[:, m], axis=0, ddof=1)))
+        v = lambda a: float(np.nanmean(np.nanvar(a[:, m], axis=0, ddof=1)))
+        var = lambda k: v(ds[k].values)
         s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
-        rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), d("plain", "shadow"),
-                     d("plain", "internal"), d("plain", "xfit"), d("shadow", "internal"), d("shadow", "xfit")))
+        rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), var("S0_plain") / v(both["S0"]),
+                     d("plain", "shadow"), d("plain", "internal"), d("plain", "xfit"),
+                     var("gamma_dyn_plain") / v(both["gamma_dyn"]), d("shadow", "internal"), d("shadow", "xfit")))
     return rows
 
 
@@ -77,9 +99,10 @@ def render(rows, ds):
             f"{N} seeds x {a['realisations']} realisation(s); per-mode seed-to-seed variances averaged "
             f"over each shell's independent modes (k of them: ~k x {N - 1} degrees of freedom)\n\n")
     lines = ["| n | k | S(0) plain/shadow | S(0) plain/Poisson | S(0) plain/Poisson cross-fitted rate | "
-             "Γdyn plain/shadow | Γdyn plain/internal | Γdyn plain/internal cross-fitted | Γdyn shadow/internal | "
+             "S(0) plain/(cross-fitted + shadow) | Γdyn plain/shadow | Γdyn plain/internal | "
+             "Γdyn plain/internal cross-fitted | Γdyn plain/(cross-fitted + shadow) | Γdyn shadow/internal | "
              "Γdyn shadow/internal cross-fitted |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for n, k, *r in rows:
         lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{v:.1f}" for v in r) + " |")
     arr = np.array([r[2:] for r in rows])
