@@ -67,13 +67,16 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     f, c = (4, 8) if cfg.precision == "single" else (8, 16)
     fft = c * (3 * M * (K + 1) + 2 * 3 * M * Mh + 2 * M * Mh + M * (K + 1)) + f * (3 * M * M * 2 + 3 * M * M)
     compact = (2 * K + 1) * (K + 1)
-    width = 2 * compact * (3 if cfg.shadow != "none" else 1)        # float64 values per sample (+ cross sums)
+    cv = cfg.shadow != "none"
+    autos = 2 if cv and cfg.controls == "all" else 1                 # the shadow's auto-correlations too
     if cfg.observables == "dynamic":
         p = cfg.lags_per_level
         L = levels_for(cfg.max_lag_samples, p)
-        corr = 8 * width * (sum(p + max(1, 64 >> k) for k in range(L)) + L * p)
+        history = 2 * compact * (2 if cv else 1)                     # float64 values per sample
+        sums = 2 * compact * (autos + (1 if cv else 0))              # per lag (+ the cross sums)
+        corr = 8 * (history * sum(p + max(1, 64 >> k) for k in range(L)) + sums * L * p)
     else:
-        corr = 16 * width
+        corr = 16 * 2 * compact * autos
     per = fft + 6 * c * compact + 64 * 16 * compact + corr
     need = float(R * per + ranks * 150e6)                 # + interpreter and libraries per rank
     have = None
