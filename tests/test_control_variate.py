@@ -196,3 +196,47 @@ def test_sweep_of_internal_controls_fits_without_s_shadow(tmp_path):
     assert f.attrs["estimator"] == "S_xfit"
     assert np.isfinite(f.gamma_stat.values).all() and np.isfinite(f.gamma_stat_poisson_optbeta.values).all()
     assert "gamma_dyn_optbeta" not in f and "cv_beta_opt" not in f
+
+
+def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
+    """S_xfit couples its seeds (each seed's coefficients come from the others), so its jackknife replica for a
+    left-out seed s must be the mean of the other seeds' S_xfit cross-fitted *without* s: recomputed here from
+    the run files themselves (xfit_modes on the two remaining runs, shell-averaged), against fvk merge's
+    S_xfit_loo; it differs from the plain leave-one-out mean of S_xfit, and fvk fit's error of Γ^stat is the
+    jackknife of Γ^stat of these replicas."""
+    import subprocess
+    import sys
+
+    import xarray as xr
+
+    from fvk.numerics.lattice import Lattice
+    from fvk.sweep import analysis
+    from fvk.sweep.fit import xfit_modes
+
+    fvk = [sys.executable, "-m", "fvk.cli"]
+    common = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations", "1",
+              "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--quiet", "--no-checkpoint"]
+    runs = [str(tmp_path / f"r{s}.nc") for s in range(3)]
+    for s, out in enumerate(runs):
+        assert subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], timeout=120).returncode == 0
+    th, m_, f_ = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc"))
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
+                 ["fit", "--merged", m_, "--theory", th, "--out", f_]):
+        assert subprocess.run(fvk + args, timeout=120).returncode == 0
+    m, f = xr.open_dataset(m_), xr.open_dataset(f_)
+    ds = [xr.load_dataset(p) for p in runs]
+    lat = Lattice(3)
+    on = np.isfinite(ds[0].S_plain_mode.values[..., 0])
+    loo = m.S_xfit_loo.sel(g=0.1).transpose("seed", "n", "t").values
+    for k in range(3):
+        _, est = xfit_modes([d for i, d in enumerate(ds) if i != k], on)
+        full = np.full((2, ds[0].sizes["t"]) + on.shape, np.nan)
+        full[:, :, on] = np.moveaxis(est, -1, 1)
+        want = np.moveaxis(lat.shell_average_centred(full), 1, -1).mean(axis=0)
+        np.testing.assert_allclose(loo[k], want, rtol=1e-12)
+    S = m.S_xfit.sel(g=0.1).transpose("seed", "n", "t").values
+    plain = (S.sum(axis=0)[None] - S) / 2
+    assert np.max(np.abs(loo[:, :, 0] / plain[:, :, 0] - 1)) > 1e-6          # the re-fit moves the replicas
+    n = m.n.values
+    err = analysis.jackknife_error(analysis.gamma_stat(n, loo[:, :, 0]))
+    np.testing.assert_allclose(f.gamma_stat_err.sel(g=0.1).values, err, rtol=1e-10)

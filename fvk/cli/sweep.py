@@ -212,7 +212,7 @@ def cmd_publish(args):
                    for i in range(X.sizes["seed"])):
                 shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
         head = fits.attrs.get("estimator", "S")
-        estimates = ("S", "S_xfit") + merged_fields()
+        estimates = ("S", "S_xfit", "S_xfit_loo") + merged_fields()
         # per seed only the estimate the fits use (float32 at 10 seeds x 4 g at K = 20: 3.8 MB); the other
         # per-seed shells are re-made from the run files by fvk merge
         dropped = [v for v in estimates

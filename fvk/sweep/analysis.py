@@ -78,7 +78,7 @@ class DecayFit(NamedTuple):
     n_seeds: int
 
 
-def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFit:
+def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR, loo=None) -> DecayFit:
     """Γ^dyn per shell of one g from its per-seed S (seed, shell, t), fitted to the seed mean.
 
     Window: the lags from t = 0 up to the last one before S̄(t)/S̄(0) first falls below the floor; where
@@ -89,12 +89,14 @@ def fit_decay_seeds(t, S, floors=WINDOW_FLOORS, central=WINDOW_FLOOR) -> DecayFi
     window and weights), which carries the covariance between lags, with N − 1 degrees of freedom
     (intervals from Student's t).  The systematic is the largest move of Γ when the floor is any other
     of ``floors`` (e^-1, e^-3 around e^-2).  Shells with fewer than :data:`MIN_POINTS` lags in a window
-    get NaN.
+    get NaN.  ``loo`` (seed, shell, t): the jackknife's replicas where they are not the other seeds' means
+    (an estimator whose seeds share coefficients: fvk merge's S_xfit_loo).
     """
     S = np.asarray(S, float)
     N = S.shape[0]
     mean = S.mean(axis=0)
-    loo = (N * mean[None] - S) / (N - 1) if N > 1 else np.full_like(S, np.nan)
+    if loo is None:
+        loo = (N * mean[None] - S) / (N - 1) if N > 1 else np.full_like(S, np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
         if N > 1:
             w_all = mean**2 / (S.var(axis=0, ddof=1) / N)

@@ -141,6 +141,13 @@ def merge_runs(paths):
                                                    "measured rate (fvk.sweep.analysis.poisson_xfit at t = 0, "
                                                    "internal_xfit at t > 0), per mode, then shell-averaged",
                         "comment": "unbiased: each seed's coefficients come from the other seeds alone"})
+        if len(seeds) >= 3:
+            m["S_xfit_loo"] = (("g", "seed", "n", "t"), _xfit_shells(runs, gs, seeds, leave_out=True),
+                               {"units": "1", "long_name": "jackknife replica of the seed mean of S_xfit: the seed "
+                                                           "left out, the others' S_xfit cross-fitted again without it",
+                                "comment": "seed = the seed left out; fvk fit's errors of the S_xfit rates are the "
+                                           "jackknife of these (each seed's coefficients come from the others, so "
+                                           "a plain leave-one-out mean would keep the left-out seed in them)"})
     for v in ["S", "S_mode"] + cv:          # the run files' own names and attributes
         m[v].attrs = dict(runs[0][v].attrs)
     m["wall_time_s"].attrs = {"long_name": "wall time of the stepping loop", "units": "s"}
@@ -174,8 +181,9 @@ def xfit_modes(runs, modes):
     return S0, analysis.internal_xfit(P, C, Pois, r0.t.values, r0.shadow_rate.values[modes], k2, S0=S0)
 
 
-def _xfit_shells(runs, gs, seeds):
-    """S_xfit (g, seed, n, t): :func:`xfit_modes` on every lattice mode, then the run files' shell average."""
+def _xfit_shells(runs, gs, seeds, leave_out=False):
+    """S_xfit (g, seed, n, t): :func:`xfit_modes` on every lattice mode, then the run files' shell average.
+    ``leave_out``: instead, per seed s the mean over the other seeds of their S_xfit cross-fitted without s."""
     from fvk.numerics.lattice import Lattice
 
     r0 = runs[0]
@@ -184,11 +192,18 @@ def _xfit_shells(runs, gs, seeds):
     on = np.isfinite(r0.S_plain_mode.values[..., 0])
     by = {(float(r.attrs["g"]), int(r.attrs["seed"])): r for r in runs}
     out = []
-    for g in gs:
-        _, est = xfit_modes([by[(g, s)] for s in seeds], on)                 # (seed, mode, t)
-        full = np.full((len(seeds), r0.sizes["t"]) + on.shape, np.nan)
+    def shells(group):
+        _, est = xfit_modes(group, on)                                       # (seed, mode, t)
+        full = np.full((len(group), r0.sizes["t"]) + on.shape, np.nan)
         full[:, :, on] = np.moveaxis(est, -1, 1)
-        out.append(np.moveaxis(lat.shell_average_centred(full), 1, -1))      # (seed, n, t)
+        return np.moveaxis(lat.shell_average_centred(full), 1, -1)           # (seed, n, t)
+
+    for g in gs:
+        group = [by[(g, s)] for s in seeds]
+        if leave_out:
+            out.append(np.array([shells(group[:k] + group[k + 1:]).mean(axis=0) for k in range(len(group))]))
+        else:
+            out.append(shells(group))
     return np.array(out)
 
 
@@ -210,7 +225,9 @@ def fit_sweep(merged, theory: dict):
     estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values
     n = merged["n"].values
-    r = _rates(t, n, merged[estimator].transpose("g", "seed", "n", "t").values)
+    order = ("g", "seed", "n", "t")
+    loo = merged["S_xfit_loo"].transpose(*order).values if estimator == "S_xfit" and "S_xfit_loo" in merged else None
+    r = _rates(t, n, merged[estimator].transpose(*order).values, loo)
     nseed = r.n_seeds
     gs = merged["g"].values
     K = int(merged.attrs["K"])
@@ -359,13 +376,17 @@ class _Rates(NamedTuple):
     n_seeds: int
 
 
-def _rates(t, radius, S) -> _Rates:
+def _rates(t, radius, S, loo=None) -> _Rates:
     """Γ^dyn (:func:`analysis.fit_decay_seeds`) and Γ^stat of the seed mean of per-seed S (g, seed, shell, t),
-    with their leave-one-seed-out replicas and jackknife errors."""
-    fits = [analysis.fit_decay_seeds(t, s) for s in S]
+    with their leave-one-seed-out replicas (the means of the other seeds, or ``loo`` (g, seed, shell, t)) and
+    jackknife errors."""
+    fits = [analysis.fit_decay_seeds(t, s, loo=None if loo is None else loo[i]) for i, s in enumerate(S)]
     N = S.shape[1]
     mean0 = S[..., 0].mean(axis=1)
-    loo0 = (N * mean0[:, None] - S[..., 0]) / (N - 1) if N > 1 else np.full(S.shape[:-1], np.nan)
+    if loo is not None:
+        loo0 = loo[..., 0]
+    else:
+        loo0 = (N * mean0[:, None] - S[..., 0]) / (N - 1) if N > 1 else np.full(S.shape[:-1], np.nan)
     stat_reps = analysis.gamma_stat(radius, loo0)
     stack = lambda name: np.array([getattr(f, name) for f in fits])          # noqa: E731
     return _Rates(stack("gamma"), stack("err"), stack("reps"), stack("syst"), stack("by_floor"), stack("t_end"),
