@@ -23,7 +23,7 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   the pair lacks, the S(0) bias per integrator and dt from the work-precision study (``--studies``/
   error_vs_runtime.nc, g = 0.1, a short K = 20 ladder) and no Γ^dyn bias (said in the output).  The paper's
   own bias (eem, dt = 1e-6) always comes from the study.  Central values, and the line "with +2σ bias" with
-  the configuration's bias raised by twice its error.
+  the configuration's bias raised by twice its error.  The paper's Γ^dyn bias: the study's ladder too.
 
 The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
 ``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
@@ -94,15 +94,16 @@ def measured_constants(path, n_max):
     return {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in out.items()}
 
 
-def bias_table(err, integrator, dt, n20, conservative):
+def bias_table(err, integrator, dt, n20, conservative, q="S0"):
+    """Relative time-step bias of ``q`` (S0 or gamma_dyn) per shell n20 from the study's K = 20 ladder."""
     d = err.sel(K=20, integrator=integrator)
     nn = d.n.values if "K" not in d.n.dims else err.n.sel(K=20).values
     S = int(np.sum(np.isfinite(nn)))
-    val = np.abs(d.S0.values[:, :S])
-    rel = d.S0_bias.values[:, :S] / val
-    rel_err = d.S0_bias_err.values[:, :S] / val
-    b = budget.bias_at(dt, d.dt.values, rel, rel_err, float(d.S0_order), conservative)
-    return np.interp(n20, nn[:S], b)
+    val = np.abs(d[q].values[:, :S])
+    rel = d[f"{q}_bias"].values[:, :S] / val
+    rel_err = d[f"{q}_bias_err"].values[:, :S] / val
+    b = budget.bias_at(dt, d.dt.values, rel, rel_err, float(d[f"{q}_order"]), conservative)
+    return np.nan_to_num(np.interp(n20, nn[:S], b))
 
 
 def pair_bias(pair, g, q, integrator, dt, n20, conservative):
@@ -178,10 +179,11 @@ def main():
         zero = np.zeros(len(n))
         if err is not None:
             ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n, conservative=False)
+            ref_bd = bias_table(err, PAPER["integrator"], PAPER["dt"], n, conservative=False, q="gamma_dyn")
             cb = bias_table(err, c["integrator"], c["dt"], n, conservative=False)
             cb2 = bias_table(err, c["integrator"], c["dt"], n, conservative=True)
         else:
-            ref_b = cb = cb2 = zero
+            ref_b = ref_bd = cb = cb2 = zero
         # the configuration's time-step bias: from the coupled dt pair where it has this g (S(0) and Γdyn), else
         # the study's ladder (S(0) only)
         pb = {(q, cons): pair_bias(pair, g, q, c["integrator"], c["dt"], n, cons)
@@ -202,7 +204,7 @@ def main():
                 qb = qb2 = zero
             best = None
             for tb in (0.0, 0.25, 0.5, 1.0, 2.0):
-                e3 = budget.errors(mc[(q, "plain")], 1.0, mc["gamma"], ref_b if is_s else zero,
+                e3 = budget.errors(mc[(q, "plain")], 1.0, mc["gamma"], ref_b if is_s else ref_bd,
                                    np.ones(len(n)) if is_s else zero, PAPER["seeds"], 1, PAPER["t_meas"] - tb, tb)
                 best = e3 if best is None else tuple(np.where(e3[2] < best[2], x, y) for x, y in zip(e3, best))
             st_p, bi_p, tot_p = best

@@ -1,12 +1,14 @@
 # The paper's experiment (Steinbock & Katzav): the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs
 # per g, as in the paper.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator.  Budget
 # (python benchmarks/project_paper.py --derive, from committed K = 20 measurements; README, "The paper's
-# experiment"): with the internal control variates this setting's worst error over the shells n <= n_max/4,
-# against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.86 for Gamma_stat (2.01 with the time-step bias
-# raised by 2 sigma) and 0.56 for Gamma_dyn: 3.7 h on 2 cores against 16.3 h.  The setting meeting the +2
-# sigma bias too is etd2 at dt = 1.13e-6, T = 1.21, t_burn 0.5 (3.7 h); it is kept as is so that the kept
-# runs (results/paper/runs) stay one sweep.  It differs from the paper in integrator, dt, run length, start
-# and estimator.
+# experiment"): with the internal control variates and the time-step bias measured by a coupled dt pair
+# (results/studies/dt_pair_k20.nc: at this dt S(0) is 1.3-1.5 % low and Gamma_dyn as much high), this
+# setting's worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6 with
+# its own bias, is 1.22 for Gamma_stat (1.45 with the bias raised by 2 sigma) and 1.68 for Gamma_dyn (5.88):
+# 3.4 h on 2 cores against 15.8 h.  The setting meeting the paper at every shell with the +2 sigma bias is
+# etd2 at dt = 5.63e-7, T = 0.76, t_burn 0.5 (4.4 h); this one is kept as is so that the kept runs
+# (results/paper/runs) stay one sweep.  It differs from the paper in integrator, dt, run length, start and
+# estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 20

@@ -108,7 +108,47 @@ def summarise(ds, K, prod):
               f"({(m - 1) / me:+.1f} sigma from 1; production at dt: {float(d.qlin_ratio):.4f} ± "
               f"{math.hypot(float(d.qlin_ratio_err), float(d.qlin_ratio_syst)):.4f}, window mean ± stat ± window "
               "in quadrature)")
+        if "gamma_dyn_bias" in ds:
+            _rates_at_dt0(ds, d, n, w, K)
     return ds
+
+
+def _rates_at_dt0(ds, d, n, w, K):
+    """The production Γ^dyn, Γ^stat corrected for the pair's relative time-step biases (X(dt → 0) = X(dt)/(1 + b);
+    the correction's error in quadrature), and the paper's form (C, series A) and κ = Γ^dyn/Γ^SCE refitted over
+    the window from them, beside the same fits of the uncorrected rates (weights 1/err², WLS errors)."""
+    from fvk.sweep import analysis
+    from fvk.theory import sce
+
+    at = lambda v: d[v].reindex(n=n, method="nearest", tolerance=1e-9).values      # noqa: E731
+    g = float(ds.g)
+    n_max = K * math.sqrt(2)
+    out = {}
+    for q, b, be in (("dyn", ds.gamma_dyn_bias.values, ds.gamma_dyn_bias_err.values),
+                     ("stat", -ds.S0_bias.values / (1 + ds.S0_bias.values), ds.S0_bias_err.values)):
+        # Γ^stat = n²/(2 S(0)): its relative bias is 1/(1 + b_S) − 1
+        y, e = at(f"gamma_{q}"), at(f"gamma_{q}_err")
+        y0 = y / (1 + b)
+        out[q] = (y, e, y0, np.hypot(e / (1 + b), y0 * be / (1 + b)), b, be)
+        mb, mbe = _wmean(b[w], be[w])
+        print(f"  Gamma_{q}: relative time-step bias at dt_1, window mean {mb:+.4f} ± {mbe:.4f}")
+    y, e, y0, _, b, be = out["dyn"]
+    A, nup = sce.A_series(g), n_max / 4
+    sce_g = at("gamma_sce")
+    # the same weights (the production errors, as fvk fit's C) at dt and at dt -> 0; the bias's own error by
+    # redrawing it (shells independent, 400 draws)
+    C = lambda v: analysis.fit_paper_form(n, v, e, n_max, A=A, n_upper=nup, n_ref=0).C          # noqa: E731
+    kap = lambda v: analysis.fit_scale(v[w], e[w], sce_g[w], n_ref=0).C                          # noqa: E731
+    rng = np.random.default_rng(0)
+    draws = [y / (1 + b + be * rng.standard_normal(b.shape)) for _ in range(400)]
+    C1, C0, Ce = C(y), C(y0), float(np.std([C(v) for v in draws]))
+    k1, k0, ke = kap(y), kap(y0), float(np.std([kap(v) for v in draws]))
+    print(f"  C (series A, n <= n_max/4, weights 1/gamma_dyn_err^2) at dt: {C1:.4f}; at dt -> 0: {C0:.4f} ± {Ce:.4f} "
+          f"(the bias's error)   kappa = Gamma_dyn/Gamma_SCE at dt: {k1:.4f}; at dt -> 0: {k0:.4f} ± {ke:.4f}")
+    for q in ("dyn", "stat"):
+        ds[f"gamma_{q}_dt0"], ds[f"gamma_{q}_dt0_err"] = ("n", out[q][2]), ("n", out[q][3])
+    ds.attrs.update({"C_dt0": C0, "C_dt0_err": Ce, "C_at_dt": C1, "kappa_dt0": k0, "kappa_dt0_err": ke,
+                     "kappa_at_dt": k1})
 
 
 def combine(paths):
