@@ -105,9 +105,13 @@ def summarise(ds, K, prod):
         ds["ratio_dt0"], ds["ratio_dt0_err"] = ("n", ext), ("n", ext_err)
         m, me = _wmean(ext[w], ext_err[w])
         print(f"  production ratio at dt -> 0, weighted mean over the window: {m:.4f} ± {me:.4f} "
-              f"({(m - 1) / me:+.1f} sigma from 1; production at dt: {float(d.qlin_ratio):.4f} ± "
-              f"{math.hypot(float(d.qlin_ratio_err), float(d.qlin_ratio_syst)):.4f}, window mean ± stat ± window "
-              "in quadrature)")
+              f"({(m - 1) / me:+.1f} sigma from 1; the shells' window systematics taken independent, which "
+              "understates the error)")
+        q0, qe = float(d.qlin_ratio), math.hypot(float(d.qlin_ratio_err), float(d.qlin_ratio_syst))
+        m2, e2 = q0 - mb, math.hypot(qe, mbe)
+        print(f"  production window mean less the bias's: {q0:.4f} ± {qe:.4f} - ({mb:+.4f} ± {mbe:.4f}) = {m2:.4f} ± "
+              f"{e2:.4f} ({(m2 - 1) / e2:+.1f} sigma from 1; the production mean's error is stat ± window in "
+              "quadrature: README's number)")
         if "gamma_dyn_bias" in ds:
             _rates_at_dt0(ds, d, n, w, K)
     return ds
