@@ -16,7 +16,6 @@ from fvk.run.config import RunConfig
 
 __all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes", "merged_fields"]
 
-#: run attributes that may differ between the runs of a sweep
 #: run attributes that may differ between the runs of one sweep (the FFTW wisdom's hash too: it changes the
 #: FFTs' round-off, not the run; a sweep resumed on another checkout plans from new wisdom)
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim",
