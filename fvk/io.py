@@ -18,6 +18,7 @@ Attributes are attached where a variable is built; encodings are passed at write
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import errno
 import functools
@@ -32,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["run_dataset", "theory_dataset", "write_dataset", "write_text", "provenance", "check_target",
-           "check_distinct", "OutputLock", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
+           "check_distinct", "OutputLock", "folder_lock", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -218,6 +219,29 @@ class OutputLock:
             pass
         os.close(self.fd)
         self.fd = None
+
+
+@contextlib.contextmanager
+def folder_lock(folder):
+    """Wait for an exclusive advisory lock (flock) on ``folder`` itself and hold it for the block, no lock file
+    left behind (unlike :class:`OutputLock`, which refuses a second process at once); without a lock where the
+    filesystem has none.  For a file that the first of several processes makes and the others read (the FFTW
+    wisdom of a sweep)."""
+    import fcntl
+
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)                                  # closing releases the lock
 
 
 def _umask() -> int:

@@ -98,9 +98,7 @@ def summarise(ds, K, prod):
             "{:+.5f} ± {:.5f}".format(*_wmean(ds[q].values[w], ds[q + "_err"].values[w])) for q in ("S0_bias", "gamma_dyn_bias")))
     if prod is not None and g in prod.g.values and abs(float(prod.attrs["K"]) - K) < 0.5:
         d = prod.sel(g=g)
-        r0 = d.ratio_stat_dyn.reindex(n=n, method="nearest", tolerance=1e-9).values
-        e0 = np.hypot(d.ratio_stat_dyn_err, d.ratio_stat_dyn_syst).reindex(n=n, method="nearest",
-                                                                            tolerance=1e-9).values
+        r0, e0 = _at(d, n, "ratio_stat_dyn"), np.hypot(_at(d, n, "ratio_stat_dyn_err"), _at(d, n, "ratio_stat_dyn_syst"))
         ext, ext_err = r0 - bias, np.hypot(e0, bias_err)
         ds["ratio_dt0"], ds["ratio_dt0_err"] = ("n", ext), ("n", ext_err)
         m, me = _wmean(ext[w], ext_err[w])
@@ -117,6 +115,11 @@ def summarise(ds, K, prod):
     return ds
 
 
+def _at(d, n, var):
+    """The production fits' ``var`` on the shells ``n``."""
+    return d[var].reindex(n=n, method="nearest", tolerance=1e-9).values
+
+
 def _rates_at_dt0(ds, d, n, w, K):
     """The production Γ^dyn, Γ^stat corrected for the pair's relative time-step biases (X(dt → 0) = X(dt)/(1 + b);
     the correction's error in quadrature), and the paper's form (C, series A) and κ = Γ^dyn/Γ^SCE refitted over
@@ -124,7 +127,7 @@ def _rates_at_dt0(ds, d, n, w, K):
     from fvk.sweep import analysis
     from fvk.theory import sce
 
-    at = lambda v: d[v].reindex(n=n, method="nearest", tolerance=1e-9).values      # noqa: E731
+    at = lambda v: _at(d, n, v)          # noqa: E731
     g = float(ds.g)
     n_max = K * math.sqrt(2)
     out = {}
@@ -134,8 +137,6 @@ def _rates_at_dt0(ds, d, n, w, K):
         y, e = at(f"gamma_{q}"), at(f"gamma_{q}_err")
         y0 = y / (1 + b)
         out[q] = (y, e, y0, np.hypot(e / (1 + b), y0 * be / (1 + b)), b, be)
-        mb, mbe = _wmean(b[w], be[w])
-        print(f"  Gamma_{q}: relative time-step bias at dt_1, window mean {mb:+.4f} ± {mbe:.4f}")
     y, e, y0, _, b, be = out["dyn"]
     A, nup = sce.A_series(g), n_max / 4
     sce_g = at("gamma_sce")

@@ -9,7 +9,6 @@ order, so the output is bit-for-bit the same for any number of ranks.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import signal
@@ -406,27 +405,6 @@ def write_wisdom(path, wisdom):
     atomic_write(path, write)
 
 
-@contextlib.contextmanager
-def _folder_lock(folder):
-    """An exclusive advisory lock (flock) on ``folder`` itself, no lock file left behind; without one where
-    the filesystem has no flock (the wisdom is then as the first writer left it)."""
-    import fcntl
-
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        yield
-        return
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
-        except OSError:
-            pass
-        yield
-    finally:
-        os.close(fd)                                  # closing releases the lock
-
-
 def _shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
     """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
     resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
@@ -454,7 +432,9 @@ def _shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
         elif wisdom_file:
             # runs started together (a sweep's first jobs) must not each measure and write their own wisdom:
             # the first to hold the folder's lock writes it, the others wait and read it
-            with _folder_lock(os.path.dirname(os.path.abspath(wisdom_file))):
+            from fvk.io import folder_lock
+
+            with folder_lock(os.path.dirname(os.path.abspath(wisdom_file))):
                 if os.path.exists(wisdom_file):
                     w = read_wisdom(wisdom_file)
                 else:

@@ -245,7 +245,7 @@ class Ensemble:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
             psig = self.be.to_host(self.stepper.sigma)[self.sel]      # the state's precision, as the step uses it
             self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, int(np.prod(self.lat.shape)))
-            self._pa = np.empty((R, self.m), np.complex128)      # the state's modes, when not sampled
+            self._xi_modes = np.empty((R, self.m), np.complex128)   # the state's modes, when not sampled
             #: (re², im²) of the state's modes at step _sq_step, in one of two buffers (a step's start and end)
             self._sq = [np.empty((R, 2 * self.m)) for _ in range(2)]
             self._sq_i, self._sq_step = 0, -1
@@ -256,8 +256,8 @@ class Ensemble:
         if sample is None and self._sq_step == self.step:
             return self._sq[self._sq_i]
         if sample is None:
-            self._take(self.xi, self._pa)
-            sample = self._pa
+            self._take(self.xi, self._xi_modes)
+            sample = self._xi_modes
         self._sq_i ^= 1
         v = sample[:, :self.m].view(np.float64)
         np.multiply(v, v, out=self._sq[self._sq_i])
