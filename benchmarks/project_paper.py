@@ -58,6 +58,9 @@ PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_mea
 BURNS = (0.1, 0.25, 0.5, 1.0)
 #: time steps tried by --derive, as fractions of the configuration's
 DT_FACTORS = (1.0, 0.5, 0.25)
+#: sizes tried by --derive for a coupled pair that corrects the production's rates, as multiples of the pair
+#: file's realisation-time per g
+PAIR_SCALES = (0.5, 1.0, 2.0, 4.0)
 
 
 def evaluated_all(best, evaluated):
@@ -106,21 +109,67 @@ def bias_table(err, integrator, dt, n20, conservative, q="S0"):
     return np.nan_to_num(np.interp(n20, nn[:S], b))
 
 
-def pair_bias(pair, g, q, integrator, dt, n20, conservative):
+def _pair_g(pair, g):
+    """The pair file's dataset for ``g``, or None."""
+    if pair is None:
+        return None
+    i = np.flatnonzero(np.isclose(pair.g.values, g, rtol=0, atol=1e-12))
+    return pair.isel(g=int(i[0])) if len(i) else None
+
+
+def pair_name(d, q):
+    """The pair's variable for ``q``: Γ^dyn fitted on the common window (``gamma_dyn_cw``) where the file has it."""
+    return "gamma_dyn_cw" if q == "gamma_dyn" and "gamma_dyn_cw_bias" in d else q
+
+
+def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None):
     """Relative time-step bias of ``q`` ("S0" or "gamma_dyn") at ``dt`` per shell n20 from the coupled etd2 dt
     pair at K = 20 (docs/investigations/dt_extrapolation.py: the bias at its dt_1 against dt -> 0, scaled by
     (dt/dt_1)^2, etd2's weak order), with +2σ if ``conservative``; None where the pair has no such g or the
-    integrator is not etd2."""
-    if pair is None or integrator != "etd2":
+    integrator is not etd2.  ``residual`` = S: what is left after the production's rates are corrected by a
+    pair of S times the file's realisation-time: the correction's error (2σ if ``conservative``) and the
+    order's (the bias at the order 2 ± 2σ of the observed one, where the file observed it)."""
+    d = _pair_g(pair, g) if integrator == "etd2" else None
+    if d is None:
         return None
-    i = np.flatnonzero(np.isclose(pair.g.values, g, rtol=0, atol=1e-12))
-    if not len(i):
-        return None
-    d = pair.isel(g=int(i[0]))
-    b, e = np.abs(d[f"{q}_bias"].values), np.abs(d[f"{q}_bias_err"].values)
+    name = pair_name(d, q)
+    b, e = np.abs(d[f"{name}_bias"].values), np.abs(d[f"{name}_bias_err"].values)
+    scale = (dt / float(np.nanmax(d.dt.values))) ** 2
+    if residual is not None:
+        e = e / math.sqrt(residual)
+        f2, po = 4 / 3, _order(pair, name)
+        worst = max(abs((2**p / (2**p - 1)) / f2 - 1) for p in (po[0] - 2 * po[1], po[0] + 2 * po[1])) \
+            if po is not None else 0.0
+        b = (2 * e if conservative else e) + worst * b
+        return np.interp(n20, d.n.values, b * scale)
     if conservative:
         b = b + 2 * e
-    return np.interp(n20, d.n.values, b * (dt / float(d.dt.values.max())) ** 2)
+    return np.interp(n20, d.n.values, b * scale)
+
+
+def _order(pair, name):
+    """(order, error) of ``name``'s bias observed by a three-level ladder in the pair file (any g), or None."""
+    v = f"order_{name}"
+    if pair is None or v not in pair:
+        return None
+    p, e = pair[v].values, pair[f"{v}_err"].values
+    ok = np.isfinite(p) & np.isfinite(e)
+    if not ok.any():
+        return None
+    wt = 1 / e[ok] ** 2
+    return float(np.sum(wt * p[ok]) / wt.sum()), float(1 / math.sqrt(wt.sum()))
+
+
+def pair_steps(pair, g, dt):
+    """Realisation-steps of the file's pair at ``g`` (every realisation's burn-in and measured time, at dt and
+    dt/2) were it run at ``dt``: the correction's cost at scale 1."""
+    d = _pair_g(pair, g)
+    if "pair_time" in d:
+        T, tb, R = float(d.pair_time), float(d.pair_t_burn), float(d.pair_realisations)
+    else:
+        R, tb = float(pair.attrs["realisations"]), float(pair.attrs["t_burn"])
+        T = R * (float(pair.attrs["t_total"]) - tb)
+    return (T + R * tb) * 3 / dt
 
 
 def main():
@@ -166,12 +215,14 @@ def main():
                                precision=c["precision"], controls=c["controls"]), a.steps, 5)
     cost_paper = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator="eem", control_variate="none"),
                            a.steps, 5)
+    cost_plain = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"],
+                                     control_variate="none", precision=c["precision"]), a.steps, 5) if a.derive else cost
     print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process): "
           f"{c['integrator']} with the control variates (controls {c['controls']}) {cost * 1e6:.1f}; eem plain (the paper's) {cost_paper * 1e6:.1f}")
     worst = {"S0": 0.0, "gamma_dyn": 0.0}
     worst2 = {"S0": 0.0, "gamma_dyn": 0.0}
     biased = {}
-    need = {}
+    need, need_c, pair_g = {}, {}, {}
     for f in files:
         mc = measured_constants(os.path.join(a.measured, f), n_max)
         g = float(xr.open_dataset(os.path.join(a.measured, f)).attrs["g"])
@@ -239,6 +290,16 @@ def main():
                 for e in evaluated:
                     key = (e["dt"], e["t_burn"])
                     need[key] = max(need.get(key, 0.0), e["t_meas"])
+                if c["integrator"] == "etd2" and _pair_g(pair, g) is not None:
+                    # the production's rates corrected by a coupled pair (dt, dt/2) of S x the file's size
+                    for S_ in PAIR_SCALES:
+                        b = pair_bias(pair, g, q, c["integrator"], c["dt"], n, True, residual=S_)
+                        _, ev = budget.cheapest(tot_p, [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
+                                                         "bias": b, "step_cost": cost}], 1.0, mc["gamma"], b0, seeds,
+                                                1, BURNS, runs, a.cores)
+                        for e in ev:
+                            need_c[(S_, e["t_burn"])] = max(need_c.get((S_, e["t_burn"]), 0.0), e["t_meas"])
+                    pair_g[g] = pair_steps(pair, g, c["dt"])
                 print(f"  shortest measured time per run meeting the paper's {label} at every shell: "
                       + ", ".join(f"{e['t_meas']:.3g} (dt {e['dt']:.3g}, t_burn {e['t_burn']:g})" for e in evaluated
                                   if e["t_burn"] == BURNS[0]) + " (first burn-in shown)")
@@ -250,6 +311,23 @@ def main():
         hours = runs * (T + tb) / dt * cost / a.cores / 3600
         print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, +2σ bias): dt = {dt:.3g}, "
               f"t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
+    if a.derive and need_c:
+        # the pair's cost: per g of the config, that g's pair (the mean of the measured ones where it has none)
+        per_g = [pair_g.get(float(x), float(np.mean(list(pair_g.values())))) for x in p["g"]]
+        hours_c = {k: (runs * (T + k[1]) / c["dt"] * cost + k[0] * sum(per_g) * cost_plain) / a.cores / 3600
+                   for k, T in need_c.items()}
+        (S_, tb), h = min(hours_c.items(), key=lambda kv: kv[1])
+        T = need_c[(S_, tb)]
+        ph = S_ * sum(per_g) * cost_plain / a.cores / 3600
+        if not math.isfinite(h):
+            print(f"derived with the rates corrected by a coupled pair: no pair size of {PAIR_SCALES} x the file's "
+                  "meets the paper at every shell")
+        else:
+            print(f"derived with the rates corrected by a coupled pair ({c['integrator']} at dt = {c['dt']:.3g} and "
+                  f"dt/2, {S_:g} x the pair file's realisation-time per g; residual: the correction's 2σ and its "
+                  "order's): "
+                  f"dt = {c['dt']:.3g}, t_burn = {tb:g}, t_total = {T + tb:.3g}: {h:.2f} h on {a.cores} cores "
+                  f"(the pairs {ph:.2f} h of it)")
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * cost_paper / a.cores / 3600
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
     steps = (c["t_meas"] + c["t_burn"]) / c["dt"]

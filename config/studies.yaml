@@ -23,6 +23,11 @@ error:
       - {K: 20, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.02, block: 0.02, blocks: 16, realisations: 2}
   # relaxation of S(0) from a flat and from an SCE-stationary start (how much burn-in is needed)
   burnin: {K: 10, g: 0.1, dt_fraction: 0.5, t_total: 2.0, block: 0.05, realisations: 16, inits: [flat, sce]}
+# the time-step bias of config/paper.yaml's rates (fvk study dtpair --config config/studies.yaml --out
+# results/studies/dt_pair.nc; fvk fit --dt-bias corrects the sweep with it): etd2 at the sweep's dt and dt/2 on one
+# Brownian path, 10 realisations of T = 0.15 from the SCE start per g (~9 CPU min per g here)
+dt_pair: {K: 20, g: [0, 0.01, 0.1, 1], dt: 2.25e-6, integrator: etd2, init: sce, levels: 2, t_total: 0.15,
+          t_burn: 0.05, realisations: 10, seed: 2}
 stability:
   g: [0, 1, 100, 10000]
   K: [4, 10, 20, 40]

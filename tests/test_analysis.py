@@ -254,3 +254,50 @@ def test_directional_fits_see_each_direction():
         assert abs(float(d[key]) - C) < 4 * float(d[key + "_err"]), (key, float(d[key]), float(d[key + "_err"]))
     assert float(d.C_diag - d.C_axis) > 10 * float(np.hypot(d.C_axis_err, d.C_diag_err))
     assert "statistical error" in f.gamma_dyn_axis_err.attrs["long_name"]
+
+
+def _pair(gs, n, bS, bD, err=0.0):
+    """A dt-pair dataset (the fields fit_sweep reads) with uniform relative biases bS of S(0), bD of Γ^dyn."""
+    shape = (len(gs), len(n))
+    return xr.Dataset({"S0_bias": (("g", "n"), np.full(shape, bS)), "S0_bias_err": (("g", "n"), np.full(shape, err)),
+                       "gamma_dyn_bias": (("g", "n"), np.full(shape, bD)),
+                       "gamma_dyn_bias_err": (("g", "n"), np.full(shape, err))},
+                      coords={"g": gs, "n": n}, attrs={"K": K, "dt": 1e-4, "integrator": "etd2", "order": 2.0})
+
+
+def test_dt_correction_is_the_exact_rescaling():
+    """Uniform biases b_S = -1.5 %, b_D = +1.4 % with no error: Γ^dyn at dt -> 0 is Γ^dyn/(1 + b_D) and Γ^stat
+    Γ^stat (1 + b_S) shell by shell, the ratio and its window mean move by (1 + b_S)(1 + b_D), C and κ by
+    1/(1 + b_D) (both scale with Γ^dyn), every error by its factor; with an error on the biases the errors grow
+    (quadrature) and the values stay.  A pair for another dt, K or g is refused in one line."""
+    from fvk.sweep.fit import check_dt_bias
+
+    rng = np.random.default_rng(11)
+    gs = [0.0, 0.1]
+    m = _merged(gs, list(range(8)), 0.02, 0.03, rng)
+    m.attrs.update(dt=1e-4, integrator="etd2")
+    n = m.n.values
+    bS, bD = -0.015, 0.014
+    f0, _ = fit_sweep(m, _theory(gs))
+    f, _ = fit_sweep(m, _theory(gs), dt_bias=_pair(gs, n, bS, bD))
+    np.testing.assert_allclose(f.gamma_dyn_dt0, f0.gamma_dyn / (1 + bD), rtol=1e-12)
+    np.testing.assert_allclose(f.gamma_dyn_dt0_err, f0.gamma_dyn_err / (1 + bD), rtol=1e-12)
+    np.testing.assert_allclose(f.gamma_stat_dt0, f0.gamma_stat * (1 + bS), rtol=1e-12)
+    np.testing.assert_allclose(f.gamma_stat_dt0_err, f0.gamma_stat_err * (1 + bS), rtol=1e-12)
+    np.testing.assert_allclose(f.ratio_stat_dyn_dt0, f0.ratio_stat_dyn * (1 + bS) * (1 + bD), rtol=1e-12)
+    np.testing.assert_allclose(f.qlin_ratio_dt0, f0.qlin_ratio * (1 + bS) * (1 + bD), rtol=1e-12)
+    np.testing.assert_allclose(f.C_dt0, f0.C / (1 + bD), rtol=1e-9)
+    np.testing.assert_allclose(f.sce_scale_dt0, f0.sce_scale / (1 + bD), rtol=1e-9)
+    np.testing.assert_allclose(f.C_dt0_err, f0.C_err / (1 + bD), rtol=1e-9)
+    fe, _ = fit_sweep(m, _theory(gs), dt_bias=_pair(gs, n, bS, bD, err=0.01))
+    np.testing.assert_allclose(fe.gamma_dyn_dt0, f.gamma_dyn_dt0, rtol=1e-12)
+    expect = np.hypot(f.gamma_dyn_dt0_err, f.gamma_dyn_dt0 * 0.01 / (1 + bD))
+    np.testing.assert_allclose(fe.gamma_dyn_dt0_err, expect, rtol=1e-12)
+    assert np.all(fe.C_dt0_err > f.C_dt0_err) and np.all(fe.qlin_ratio_dt0_err > f.qlin_ratio_dt0_err)
+    for change, what in (({"dt": 2e-4}, "dt"), ({"K": K + 1}, "K")):
+        bad = _pair(gs, n, bS, bD)
+        bad.attrs.update(change)
+        with pytest.raises(ValueError, match="the pair is for"):
+            check_dt_bias(m, bad)
+    with pytest.raises(ValueError, match="no g = 0.1"):
+        check_dt_bias(m, _pair([0.0], n, bS, bD))

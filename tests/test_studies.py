@@ -1,5 +1,8 @@
 """Studies: the coupled noise of the dt ladders is exact, and the stability cases end cleanly."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 
 from fvk import RunConfig
@@ -45,6 +48,36 @@ def test_coupled_ladder_bias_is_small_and_sharp():
     assert np.all(np.isfinite(r["diff"][1])) and np.all(r["diff_err"][1] < 0.3 * np.hypot(r["err"][0], r["err"][1]))
 
 
+def test_common_window_rates_see_no_window_edge():
+    """One S(t) (two exponentials, so a straight-line fit depends on its points) sampled on the decimating
+    correlator's lags at dt and at 2 dt: fitted each on its own lags and window (fit_decay) the two levels
+    differ — a time-step "bias" made by the fit alone —, on the common times and window they agree to the bit;
+    the common times are lags of every level and the window ends where S/S(0) first falls below e^-2."""
+    from fvk.numerics.correlator import MultiTau
+    from fvk.studies.ladder import common_window_rates
+    from fvk.sweep.analysis import WINDOW_FLOOR, fit_decay
+
+    lag = MultiTau(1, 1, 14).lags()
+    lag = np.unique(lag[lag >= 0])
+    S = lambda t: 0.7 * np.exp(-t) + 0.3 * np.exp(-5 * t)          # noqa: E731
+    amp = np.array([0.8, 1.0, 1.3])                               # three realisations, one shell
+    reps = []
+    for dt in (1e-3, 2e-3):
+        t = lag * dt
+        reps.append({"t": t, "S_t": amp[:, None, None] * S(t)[None, :, None]})
+    own = [fit_decay(r["t"], r["S_t"].mean(axis=0).T)[0] for r in reps]
+    assert abs(own[1] / own[0] - 1) > 1e-3
+    cw, tc, S_c = common_window_rates(reps)
+    assert cw[0].shape == (4, 1) and np.array_equal(cw[0], cw[1])
+    for r in reps:
+        assert np.all(np.isclose(tc[:, None], r["t"][None, :], rtol=1e-9, atol=0).any(axis=1))
+    assert np.array_equal(S_c[0], S_c[1])
+    ratio = S(tc) / S(0)
+    end = int(np.flatnonzero(ratio < WINDOW_FLOOR)[0])
+    expect = -np.polyfit(tc[:end], np.log(S(tc[:end])), 1)[0]
+    assert np.allclose(cw[0], expect, rtol=1e-10)
+
+
 def test_stability_case_outcomes():
     cfg = RunConfig(K=4, g=0.1, dt=1.0, t_total=2.0, t_burn=0.0, realisations=1)
     dtp = predicted_dt_max(cfg)
@@ -78,3 +111,49 @@ def test_study_config_checked_against_its_schema(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "error/cases/0" in lines[0] and "levles" in lines[0], r.stderr
     assert not out.exists()
+
+
+def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
+    """fvk study dtpair at a sweep's K, dt and integrator, then fvk fit --dt-bias: the fits gain the rates at
+    dt -> 0, equal to the sweep's divided by 1 + the pair's bias (Γ^dyn) and times 1 + the S(0) bias (Γ^stat);
+    the pair's bias is Richardson's from its own level differences (order 2, levels one apart: 4/3); a pair for
+    another dt is refused in one line, no output written."""
+    import subprocess
+    import sys
+
+    import xarray as xr
+
+    fvk = [sys.executable, "-m", "fvk.cli"]
+    common = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations", "1",
+              "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--quiet", "--no-checkpoint"]
+    runs = [str(tmp_path / f"r{s}.nc") for s in range(3)]
+    for s, out in enumerate(runs):
+        assert subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], timeout=120).returncode == 0
+    cfg = tmp_path / "s.yaml"
+    for dt, name in (("1.0e-3", "p.nc"), ("5.0e-4", "other.nc")):
+        cfg.write_text(Path("config/studies_tiny.yaml").read_text().replace(
+            "dt_pair: {K: 3, g: [0, 0.1], dt: 2.0e-4, levels: 3", f"dt_pair: {{K: 3, g: [0.1], dt: {dt}, levels: 2"))
+        r = subprocess.run(fvk + ["study", "dtpair", "--config", str(cfg), "--out", str(tmp_path / name), "--quiet"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    th, m_, f_, f0 = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc", "f0.nc"))
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
+                 ["fit", "--merged", m_, "--theory", th, "--out", f0],
+                 ["fit", "--merged", m_, "--theory", th, "--dt-bias", str(tmp_path / "p.nc"), "--out", f_]):
+        r = subprocess.run(fvk + args, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    p, f, plain = xr.open_dataset(tmp_path / "p.nc"), xr.open_dataset(f_), xr.open_dataset(f0)
+    np.testing.assert_allclose(p.S0_bias.values, p.S0_diff.values[:, 1] * 4 / 3, rtol=1e-12)
+    np.testing.assert_allclose(p.gamma_dyn_bias_err.values, p.gamma_dyn_diff_err.values[:, 1] * 4 / 3, rtol=1e-12)
+    b = p.sel(g=0.1)
+    d, d0 = f.sel(g=0.1), plain.sel(g=0.1)
+    np.testing.assert_allclose(d.gamma_dyn_dt0, d0.gamma_dyn / (1 + b.gamma_dyn_bias.values), rtol=1e-12)
+    np.testing.assert_allclose(d.gamma_stat_dt0, d0.gamma_stat * (1 + b.S0_bias.values), rtol=1e-12)
+    f1 = 1 + b.gamma_dyn_bias.values
+    np.testing.assert_allclose(d.gamma_dyn_dt0_err, np.hypot(d0.gamma_dyn_err / f1, d.gamma_dyn_dt0 *
+                                                             b.gamma_dyn_bias_err.values / f1), rtol=1e-12)
+    bad = str(tmp_path / "bad.nc")
+    r = subprocess.run(fvk + ["fit", "--merged", m_, "--theory", th, "--dt-bias", str(tmp_path / "other.nc"),
+                              "--out", bad], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "the pair is for K = 3, etd2 at dt = 0.0005" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not os.path.exists(bad)

@@ -29,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from fvk.studies.common import jackknife
+from fvk.studies.dtpair import level_differences, richardson_factor, window_order
 from fvk.studies.ladder import RICHARDSON_ORDERS, ladder
 
 PRODUCTION_DT = 2.25e-6
@@ -47,6 +48,7 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
               file=sys.stderr)
     reps, levels = [reps[j] for j in keep], len(keep)
     res["dt"] = res["dt"][keep]
+    tc, S_c = res["common_t"], res["common_S"]
     rr = [r["gamma_stat"] / r["gamma_dyn"] for r in reps]          # [full, leave-one-out...] per level
     val = np.array([jackknife(x)[0] for x in rr])
     err = np.array([jackknife(x)[1] for x in rr])
@@ -56,19 +58,26 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
             q = (val[2] - val[0]) / (val[1] - val[0]) - 1.0
         lo, hi = RICHARDSON_ORDERS            # an unresolved order: etd2's own (weak order 2)
         p = np.array([math.log2(x) if (x > 0 and lo <= math.log2(x) <= hi) else 2.0 for x in q])
-    f = 2.0**p / (2.0**p - 1.0)
-    b, be = jackknife(rr[1] - rr[0])                                  # r(2 dt0) - r(dt0), paired
-    # the relative biases of S(0) and Γ^dyn themselves at the production dt (the error budget's inputs)
+    # the production dt's level L (level 1 where the ladder lacks it): X(dt_L) - X(0) = D_L 2^{Lp}/(2^{Lp} - 1)
+    L = int(np.argmin(np.abs(res["dt"] / PRODUCTION_DT - 1))) if np.any(np.isclose(res["dt"], PRODUCTION_DT)) else 1
+    f = 2.0**(L * p) / (2.0**(L * p) - 1.0)
+    b, be = jackknife(rr[L] - rr[0])                                  # r(dt_L) - r(dt0), paired
+    # the relative biases of S(0) and Γ^dyn themselves at the production dt (the error budget's inputs), and every
+    # level's relative difference from dt0 (paired), from which combined runs observe the order
+    # (those with etd2's nominal weak order 2: a per-shell order from three levels is mostly noise; combine()
+    # observes it on the window means)
     rel = {}
-    for name in ("S0", "gamma_dyn"):
-        x0, x1 = reps[0][name], reps[1][name]
-        rb, rbe = jackknife((x1 - x0) / x0)
-        rel[name] = (rb * f, rbe * f)
+    f2 = richardson_factor(L, 2.0)
+    for name in RATES:
+        D, De = level_differences(reps, name)
+        rel[name] = (D[L] * f2, De[L] * f2, D, De)
+    rel["S_t"] = (tc, S_c)
     return res["n"], res["dt"], val, err, b * f, be * f, p, rel
 
 
 #: the per-shell biases a run writes, (value, error) names: the ratio's (absolute) and S(0)'s, Γ^dyn's (relative)
-BIASES = (("bias", "bias_err"), ("S0_bias", "S0_bias_err"), ("gamma_dyn_bias", "gamma_dyn_bias_err"))
+BIASES = (("bias", "bias_err"), ("S0_bias", "S0_bias_err"), ("gamma_dyn_bias", "gamma_dyn_bias_err"),
+          ("gamma_dyn_cw_bias", "gamma_dyn_cw_bias_err"))
 
 
 def _wmean(x, e):
@@ -172,10 +181,55 @@ def combine(paths):
             if all(v in r for r in have):
                 ds[v] = ("n", sum(Ri * r[v].values for Ri, r in zip(R, have)) / R.sum())
                 ds[e] = ("n", np.sqrt(sum((Ri * r[e].values) ** 2 for Ri, r in zip(R, have))) / R.sum())
+        _from_levels(ds, have, R)
+        # the realisation-time measured (each realisation's t_total - t_burn, summed): the budget's pair size
+        ds["pair_time"] = ((), float(sum(Ri * (float(r.attrs["t_total"]) - float(r.attrs["t_burn"]))
+                                         for Ri, r in zip(R, have))), {"long_name": "realisations x measured time"})
+        ds["pair_t_burn"] = ((), float(max(float(r.attrs["t_burn"]) for r in have)))
+        ds["pair_realisations"] = ((), float(R.sum()))
         ds.attrs.update(realisations=int(R.sum()), runs=", ".join(p for p, r in zip(paths, runs) if g in r.g.values),
                         per_run=", ".join(str(int(x)) for x in R))
         out.append(ds)
     return out
+
+
+#: the rates whose per-level differences a run writes (``NAME_diff``: X(dt)/X(dt0) - 1, paired)
+RATES = ("S0", "gamma_dyn", "gamma_dyn_cw")
+
+
+def _from_levels(ds, have, R):
+    """Where every run wrote the per-level differences of a rate on one ladder of dt: the differences combined
+    (weighted by realisations), the bias at the production dt from them with etd2's nominal order 2, and, with
+    three levels or more, the order observed on the window means over n <= n_max/4 (weights 1/err^2 of the
+    coarsest level): X(4 dt0) - X(dt0) = (2^p + 1) (X(2 dt0) - X(dt0)); its error propagates the two means'
+    errors as independent (they are positively correlated, so this overstates it)."""
+    dts = [r.dt.values for r in have if "dt" in r.dims]
+    if len(dts) < len(have) or any(len(d) != len(dts[0]) or not np.allclose(d, dts[0], rtol=1e-9) for d in dts):
+        return
+    dt = dts[0]
+    L = int(np.argmin(np.abs(dt / PRODUCTION_DT - 1)))
+    if not math.isclose(dt[L], PRODUCTION_DT, rel_tol=1e-9) or L == 0:
+        return
+    K = float(have[0].attrs.get("K", 20)) if "K" in have[0].attrs else 20.0
+    w = ds.n.values <= K * math.sqrt(2) / 4 * (1 + 1e-12)
+    ds.coords["dt"] = dt
+    for name in RATES:
+        if not all(f"{name}_diff" in r for r in have):
+            continue
+        D = sum(Ri * r[f"{name}_diff"].values for Ri, r in zip(R, have)) / R.sum()
+        De = np.sqrt(sum((Ri * r[f"{name}_diff_err"].values) ** 2 for Ri, r in zip(R, have))) / R.sum()
+        f2 = richardson_factor(L, 2.0)
+        ds[f"{name}_diff"], ds[f"{name}_diff_err"] = (("dt", "n"), D), (("dt", "n"), De)
+        ds[f"{name}_bias"], ds[f"{name}_bias_err"] = ("n", D[L] * f2), ("n", De[L] * f2)
+        if len(dt) >= 3:
+            po, pe, (m1, e1), (m2, e2) = window_order(D, De, w)
+            ds[f"order_{name}"] = ((), po, {"long_name": f"order of {name}'s time-step bias on the window means"})
+            ds[f"order_{name}_err"] = ((), pe)
+            ds[f"window_diff_{name}"] = (("dt",), np.array([0.0, m1, m2] + [math.nan] * (len(dt) - 3)),
+                                         {"long_name": f"window mean of {name}_diff (weights of the coarsest level)"})
+            ds[f"window_diff_{name}_err"] = (("dt",), np.array([0.0, e1, e2] + [math.nan] * (len(dt) - 3)))
+            print(f"  {name}: window means of X(dt)/X(dt0) - 1 at 2 dt0 and 4 dt0: {m1:+.5f} ± {e1:.5f}, "
+                  f"{m2:+.5f} ± {e2:.5f}: order {float(ds[f'order_{name}']):.2f} ± {float(ds[f'order_{name}_err']):.2f}")
 
 
 def main(argv=None):
@@ -214,10 +268,16 @@ def main(argv=None):
         ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
                          "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
                         coords={"dt": dt, "n": n, "g": g})
-        for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn")):
+        for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn"), ("gamma_dyn_cw", "Gamma_dyn (common window)")):
             ds[f"{name}_bias"] = ("n", rel[name][0], {"long_name": f"relative time-step bias of {what} at dt_1 "
                                                       "against dt -> 0 (X(dt_1)/X(dt_0) - 1 times 2^p/(2^p - 1))"})
             ds[f"{name}_bias_err"] = ("n", rel[name][1], {"long_name": f"paired jackknife error of {name}_bias"})
+            ds[f"{name}_diff"] = (("dt", "n"), rel[name][2], {"long_name": f"{what}(dt)/{what}(dt0) - 1 (paired)"})
+            ds[f"{name}_diff_err"] = (("dt", "n"), rel[name][3], {"long_name": f"paired jackknife error of {name}_diff"})
+        tc, S_c = rel["S_t"]
+        ds = ds.assign_coords(t=tc)
+        ds["S_t"] = (("dt", "realisation", "t", "n"), S_c, {"long_name": "each realisation's S(t) at the lag times "
+                                                            "every level has"})
         out.append(summarise(ds, a.K, prod).expand_dims("g"))
     if a.out:
         res = xr.concat(out, "g")

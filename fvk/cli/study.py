@@ -21,6 +21,8 @@ def cmd_study(args) -> int:
     except (PathError, ValueError) as e:
         return _fail("study", str(e))
     fn, section = study_function(args.kind)
+    if section not in spec:
+        return _fail("study", f"--config {args.config}: no section {section!r} (the {args.kind} study's)")
     t0 = time.monotonic()
     try:
         ds = fn(spec[section], progress=not args.quiet)

@@ -73,10 +73,13 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 
 def cmd_fit(args):
     from fvk.io import open_input, write_dataset
-    from fvk.sweep.fit import fit_sweep
+    from fvk.sweep.fit import check_dt_bias, fit_sweep
 
     def body():
-        _outputs({"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}, {"--out": args.out})
+        ins = {"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}
+        if args.dt_bias:
+            ins["--dt-bias"] = args.dt_bias
+        _outputs(ins, {"--out": args.out})
         theory, paths = {}, {}
         for p in args.theory:
             with open_input(p, "--theory", "theory") as th:
@@ -87,7 +90,12 @@ def cmd_fit(args):
         with open_input(args.merged, "--merged", "sweep: merged") as m:
             merged = m.load()
         check_theory_matches(merged, theory, paths)
-        ds, enc = fit_sweep(merged, theory)
+        pair = None
+        if args.dt_bias:
+            with open_input(args.dt_bias, "--dt-bias", "study: dt pair") as f:
+                pair = f.load()
+            check_dt_bias(merged, pair)
+        ds, enc = fit_sweep(merged, theory, dt_bias=pair)
         write_dataset(ds, args.out, enc)
         return 0
     return _guard("fit", body)
@@ -274,6 +282,8 @@ def add_commands(sub):
     p.add_argument("--merged", required=True)
     p.add_argument("--theory", nargs="+", required=True, metavar="THEORY.nc")
     p.add_argument("--out", required=True)
+    p.add_argument("--dt-bias", metavar="PAIR.nc", help="also the rates, ratio, C and kappa at dt -> 0, corrected with "
+                   "this coupled dt pair (fvk study dtpair at the sweep's K, dt and integrator)")
     p.set_defaults(func=cmd_fit)
     p = sub.add_parser("plot", help="the paper's figures from merged and fitted data")
     p.add_argument("--merged", required=True)

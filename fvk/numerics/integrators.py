@@ -84,6 +84,9 @@ class Scheme:
                         #: limit for g <= 1, K = 4..40; long runs: keep dt <= 0.7 x
     linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
     doc: str
+    #: weak order of the time-step bias of stationary averages, for Richardson extrapolation
+    #: (fvk.studies.dtpair); etd2's 2 observed at K = 20 (docs/investigations/dt_extrapolation.md)
+    order: float = 1.0
     #: after ``step``: the array whose noise part is exactly this step's σZ, so that
     #: ``predictor(st, xi) − σZ`` is a function of the state before the step alone (the
     #: noise-free part B_k that the Poisson estimator needs, fvk.numerics.correlator.Poisson)
@@ -214,7 +217,7 @@ register(Scheme(
     name="etd2", step=_etd2_step, evals=2, stability=0.6, linear="bare",
     doc="Exponential stochastic Heun: ETD2RK corrector (Cox & Matthews 2002) on an EEM "
         "predictor; weak order 2 for additive noise as g→0 (Kloeden & Platen 1992, §15.1).",
-    predictor=lambda st, xi: st.a if st.explicit else xi))
+    predictor=lambda st, xi: st.a if st.explicit else xi, order=2.0))
 
 register(Scheme(
     name="eem-sce", step=_eem_step, evals=1, stability=0.6, linear="sce",

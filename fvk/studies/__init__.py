@@ -5,6 +5,7 @@ ladder      coupled dt ladders: the work–precision study, the linear scene aga
 statistics  statistical error against simulated time; single against double precision
 stability   the stability map
 cv          the control variate's variance reduction; burn-in from flat and stationary starts
+dtpair      the time-step bias of a sweep's rates from a coupled ladder at its dt (fvk fit --dt-bias)
 budget      the paper's error budget and the cheapest configuration meeting it
 report      figures and summary.md from the study files
 
@@ -27,6 +28,7 @@ STUDIES = {
     "stability": ("stability", "stability_dataset", "stability"),
     "cv": ("cv", "cv_study", "error"),
     "burnin": ("cv", "burnin_study", "error"),
+    "dtpair": ("dtpair", "dt_pair_study", "dt_pair"),
 }
 
 #: the JSON schema of a studies config

@@ -57,8 +57,8 @@ def representative_shells(lat):
 
 
 def observables(ens):
-    """Per-realisation shell S(0) (R, n_sh) and, for the realisation mean and its jackknife
-    replicas, Γ^dyn and Γ^stat: dict of arrays (R+1, n_sh), row 0 the full mean."""
+    """For the realisation mean and its jackknife replicas, S(0), Γ^dyn and Γ^stat per shell: dict of arrays
+    (R+1, n_sh), row 0 the full mean; and ``S_t`` (R, lag, n_sh), each realisation's S(t), at lag times ``t``."""
     lags, sums, counts = ens.result()
     sums = sums[..., :ens.m]                                 # the plain estimate (a shadow follows it)
     S_r = sums / counts[None, :, None]                       # (R, Q, m)
@@ -70,7 +70,8 @@ def observables(ens):
     t = lags * ens.cfg.dt
     S0 = np.array([x[0] for x in reps])
     gd = np.array([fit_decay(t, x.T) for x in reps])
-    return {"S0": S0, "gamma_dyn": gd, "gamma_stat": n**2 / (2 * S0)}, n
+    # beside the observables: the per-realisation S (R, lag, n_sh) and the lag times, for refits of Γ^dyn
+    return {"S0": S0, "gamma_dyn": gd, "gamma_stat": n**2 / (2 * S0), "S_t": S_r, "t": t}, n
 
 
 def jackknife(reps):

@@ -19,9 +19,10 @@ import numpy as np
 
 from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, lattice_of
+from fvk.sweep.analysis import MIN_POINTS, WINDOW_FLOOR, _window_end
 from fvk.studies.common import OBSERVABLES, CoupledNoise, jackknife, measured, representative_shells, step_cost
 
-__all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS", "trusted_order"]
+__all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS", "trusted_order", "common_window_rates"]
 
 #: an observed order outside this range is not trusted for the Richardson reference (first order is used)
 RICHARDSON_ORDERS = (0.5, 3.0)
@@ -61,6 +62,11 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
             print(f"  {integrator} K={K} g={g} {scene} dt={dt:.3g}: {cfg.n_steps} steps x {R} in "
                   f"{wall:.1f} s", file=sys.stderr, flush=True)
     out["n"] = n
+    ran = [r for r in reps_all if r is not None]
+    if ran:                                     # Γ^dyn of every level on one window: "gamma_dyn_cw"
+        cw, out["common_t"], out["common_S"] = common_window_rates(ran)
+        for r, x in zip(ran, cw):
+            r["gamma_dyn_cw"] = x
     out["reps"] = reps_all                      # per level: {observable: [full, leave-one-out...]} or None
     base = reps_all[0]
     for name in OBSERVABLES:
@@ -74,6 +80,32 @@ def ladder(K, g, integrator, dt0, levels, t_total, t_burn, R, seed=0, scene="ful
                 diff[j], derr[j] = jackknife(reps[name] - base[name])
         out[name] = {"value": val, "err": err, "diff": diff, "diff_err": derr}
     return out
+
+
+def common_window_rates(reps):
+    """Γ^dyn of every level and jackknife replica fitted on one set of lag *times* and one window, so that the
+    levels' difference carries no jump of a window edge: the times every level has (the decimating correlator's
+    lags are closed under doubling, so the coarsest level's times are the finer ones' too), the window from the
+    finest level's mean (lags before S/S(0) first falls below the central floor), an unweighted straight line to
+    log S as fvk.sweep.analysis.fit_decay.  Returns ([(R+1, n_sh) per level], common times, S (level, R, time, n_sh))."""
+    tc = reps[-1]["t"]
+    for r in reps:
+        tc = tc[np.isclose(tc[:, None], r["t"][None, :], rtol=1e-9, atol=0).any(axis=1)]
+    S_c = np.array([r["S_t"][:, [int(np.flatnonzero(np.isclose(r["t"], x, rtol=1e-9, atol=0))[0]) for x in tc]]
+                    for r in reps])                                    # (level, R, time, n_sh)
+    m0 = S_c[0].mean(axis=0)
+    ends = [_window_end(m0[:, k] / m0[0, k], WINDOW_FLOOR) if m0[0, k] > 0 else 0 for k in range(m0.shape[1])]
+    out = []
+    for S_r in S_c:
+        R = S_r.shape[0]
+        mean = S_r.mean(axis=0)
+        rows = np.array([mean] + ([(mean * R - S_r[i]) / (R - 1) for i in range(R)] if R > 1 else []))
+        g = np.full((len(rows), m0.shape[1]), np.nan)                  # rows: full, leave-one-out...
+        for k, e in enumerate(ends):
+            if e >= MIN_POINTS:
+                g[:, k] = -np.polyfit(tc[:e], np.log(rows[:, :e, k]).T, 1)[0]
+        out.append(g)
+    return out, tc, S_c
 
 
 def _order(diff1, diff2):

@@ -91,6 +91,24 @@ properties:
           block: {type: number, exclusiveMinimum: 0}
           realisations: {type: integer, minimum: 2}
           inits: {type: array, items: {type: string, enum: [flat, sce, bare]}, minItems: 1}
+  dt_pair:
+    description: >
+      The time-step bias of a sweep's rates (fvk study dtpair; fvk fit --dt-bias corrects the sweep with it):
+      a coupled ladder at dt/2^(levels-1), ..., dt/2, dt per g.
+    type: object
+    additionalProperties: false
+    required: [K, g, dt, t_total, t_burn, realisations]
+    properties:
+      K: {type: integer, minimum: 1, description: the sweep's lattice half-width}
+      g: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+      dt: {type: number, exclusiveMinimum: 0, description: the sweep's time step (the ladder's coarsest)}
+      integrator: {type: string, description: "the sweep's integrator (default etd2)"}
+      init: {enum: [flat, sce, bare], description: "the start (default sce)"}
+      levels: {type: integer, minimum: 2, description: "rungs (default 2; 3 also observes the order)"}
+      t_total: {type: number, exclusiveMinimum: 0, description: simulated time per realisation, burn-in included}
+      t_burn: {type: number, minimum: 0, description: burn-in}
+      realisations: {type: integer, minimum: 2, description: realisations (jackknife needs two)}
+      seed: {type: integer, minimum: 0}
   stability:
     type: object
     additionalProperties: false

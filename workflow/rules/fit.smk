@@ -5,16 +5,18 @@ rule fit:
     input:
         merged=PATHS["merged"],
         theory=expand(PATHS["theory"], g=G),
+        dt_bias=[config["dt_bias"]] if config.get("dt_bias") else [],
     output:
         PATHS["fits"],
     log:
         PATHS["log_fit"],
     params:
         fvk=FVK,
+        dt_bias=lambda wc, input: f"--dt-bias {input.dt_bias}" if input.dt_bias else "",
     resources:
         mem_mb=2000,
         runtime=10,
     conda:
         ENV
     shell:
-        "{params.fvk} fit --merged {input.merged} --theory {input.theory} --out {output} > {log} 2>&1"
+        "{params.fvk} fit --merged {input.merged} --theory {input.theory} {params.dt_bias} --out {output} > {log} 2>&1"

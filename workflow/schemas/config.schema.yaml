@@ -166,6 +166,12 @@ properties:
     - 'null'
     description: folder where each run is kept as a slim run file (fvk slim) that the merge reads; commit it to
       carry a sweep over sessions
+  dt_bias:
+    type:
+    - string
+    - 'null'
+    description: 'a coupled dt pair for the sweep''s K, dt and integrator (fvk study dtpair): the fits also give
+      the rates, ratio, C and kappa at dt -> 0 (fvk fit --dt-bias)'
   studies_config:
     type: string
     description: parameters of the studies target (default config/studies.yaml)
