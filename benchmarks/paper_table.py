@@ -5,7 +5,8 @@
 Per g: the error-weighted mean of Γ^stat/Γ^dyn over n <= n_max/4 with its statistical (jackknife over
 seeds) and fit-window errors and z with both in quadrature, the per-shell range, Γ^dyn/Γ^SCE, C of the
 paper's form (A from its series) with errors and χ²/dof (its null median), the free-A fit, and Γ^dyn over
-the same direction's SCE along the axes and the diagonals (n <= n_max/2).
+the same direction's SCE along the axes and the diagonals (n <= n_max/2).  Where the fits were corrected to
+dt -> 0 (``fvk fit --dt-bias``), a second table of the same at dt -> 0.
 """
 
 from __future__ import annotations
@@ -36,6 +37,20 @@ def table(f) -> str:
                     f"({np.nanmin(q):.3f}–{np.nanmax(q):.3f}) | {v('C'):.4f} ± {v('C_err'):.4f} ± {v('C_syst'):.4f}, "
                     f"{v('C_chi2'):.0f} ({v('C_chi2_null'):.2f}) | {v('A_freeA'):.3f} ± {v('A_freeA_err'):.3f}, "
                     f"{v('C_freeA'):.4f} | {ax:.3f} / {dg:.3f} |")
+    if "C_dt0" in f:
+        rows += ["", "At dt → 0 (`fvk fit --dt-bias`; errors: the seeds' jackknife and the dt pair's in quadrature):", "",
+                 "| g | Γ^stat/Γ^dyn, n ≤ n_max/4: weighted mean ± err ± window (z with both) | C ± err | "
+                 "κ = Γ^dyn/Γ^SCE ± err | rates' correction, window mean: Γ^stat / Γ^dyn |",
+                 "| --- | --- | --- | --- | --- |"]
+        for g in f.g.values:
+            d = f.sel(g=g)
+            v = lambda k: float(d[k])              # noqa: E731
+            zt = (v("qlin_ratio_dt0") - 1) / np.hypot(v("qlin_ratio_dt0_err"), v("qlin_ratio_dt0_syst"))
+            cs = np.nanmean((d.gamma_stat_dt0 / d.gamma_stat).values[w]) - 1
+            cd = np.nanmean((d.gamma_dyn_dt0 / d.gamma_dyn).values[w]) - 1
+            rows.append(f"| {g:g} | {v('qlin_ratio_dt0'):.4f} ± {v('qlin_ratio_dt0_err'):.4f} ± "
+                        f"{v('qlin_ratio_dt0_syst'):.4f} ({zt:+.0f}) | {v('C_dt0'):.4f} ± {v('C_dt0_err'):.4f} | "
+                        f"{v('sce_scale_dt0'):.4f} ± {v('sce_scale_dt0_err'):.4f} | {100 * cs:+.2f} % / {100 * cd:+.2f} % |")
     return "\n".join(rows)
 
 

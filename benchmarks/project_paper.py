@@ -2,7 +2,8 @@
 for Γ^stat and Γ^dyn, with variance constants measured on the paper's lattice itself.
 
     python benchmarks/project_paper.py [--config config/paper.yaml] [--measured results/cv_production]
-                                       [--studies results/studies] [--dt-bias FILE] [--cores 2] [--derive]
+                                       [--studies results/studies] [--dt-bias FILE] [--dt-order FILE]
+                                       [--paper-bias FILE] [--cores 2] [--derive]
 
 Reference ("paper"): 10 seeds x 1e7 steps of eem at dt = 1e-6 per g, one realisation each, plain
 estimator, flat start — the integrator, the estimator and the burn-in are not stated in paper.tex: eem,
@@ -18,17 +19,23 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
 * the start's deficit b0 = |S_SCE/S − 1| of the SCE-stationary start (1 for a flat sheet) from the same
   runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias);
 * the configuration's time-step bias of S(0) and of Γ^dyn per g from a coupled etd2 dt pair at K = 20
-  (``--dt-bias``, results/studies/dt_pair_k20.nc, made by docs/investigations/dt_extrapolation.py: the
-  bias at the production dt against dt -> 0, scaled by (dt/dt_1)^2 for other dt); for a g or an integrator
-  the pair lacks, the S(0) bias per integrator and dt from the work-precision study (``--studies``/
-  error_vs_runtime.nc, g = 0.1, a short K = 20 ladder) and no Γ^dyn bias (said in the output).  The paper's
-  own bias (eem, dt = 1e-6) always comes from the study.  Central values, and the line "with +2σ bias" with
-  the configuration's bias raised by twice its error.  The paper's Γ^dyn bias: the study's ladder too.
+  (``--dt-bias``, results/studies/dt_pair.nc, made by ``fvk study dtpair --config config/studies.yaml``: the
+  bias at the production dt against dt -> 0, Γ^dyn on the levels' common window), scaled to other dt by
+  (dt/dt_1)^p with etd2's order observed by three-level ladders (``--dt-order``, results/studies/
+  dt_order_k20.nc; else 2); for a g or an integrator the pair lacks, the S(0) bias per integrator and dt
+  from the work-precision study (``--studies``/error_vs_runtime.nc, g = 0.1, a short K = 20 ladder) and no
+  Γ^dyn bias (said in the output).  Central values, and the line "with +2σ bias" with the configuration's
+  bias raised by twice its error;
+* the paper's own bias (eem, dt = 1e-6) of S(0) and Γ^dyn from a coupled eem pair at that dt (``--paper-bias``,
+  results/studies/dt_pair_eem.nc, ``fvk study dtpair``) where it has the g, else the study's ladder; central
+  values.
 
 The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
 ``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
 time per run for which the error is no larger than the paper's at every shell, for Γ^stat and Γ^dyn, with the
-conservative bias, and the cheapest of them.  The last line is
+conservative bias, and the cheapest of them; and the cheapest with the rates corrected to dt -> 0 by a coupled
+pair (``fvk fit --dt-bias``) of 0.5-4 x the pair file's size per g, its cost included: the residual bias is
+the correction's 2σ error and the change of Richardson's factor with the observed order ± 2σ.  The last line is
 ``projected wall time on N cores: X h`` for ``--config``.
 """
 
@@ -122,22 +129,23 @@ def pair_name(d, q):
     return "gamma_dyn_cw" if q == "gamma_dyn" and "gamma_dyn_cw_bias" in d else q
 
 
-def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None):
+def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None, orders=None):
     """Relative time-step bias of ``q`` ("S0" or "gamma_dyn") at ``dt`` per shell n20 from the coupled etd2 dt
-    pair at K = 20 (docs/investigations/dt_extrapolation.py: the bias at its dt_1 against dt -> 0, scaled by
-    (dt/dt_1)^2, etd2's weak order), with +2σ if ``conservative``; None where the pair has no such g or the
-    integrator is not etd2.  ``residual`` = S: what is left after the production's rates are corrected by a
+    pair at K = 20 (fvk study dtpair: the bias at its dt_1 against dt -> 0, scaled by (dt/dt_1)^p, p the order
+    ``orders`` observed for etd2, else the pair's), with +2σ if ``conservative``; None where the pair has no such
+    g or is for another integrator.  ``residual`` = S: what is left after the production's rates are corrected by a
     pair of S times the file's realisation-time: the correction's error (2σ if ``conservative``) and the
-    order's (the bias at the order 2 ± 2σ of the observed one, where the file observed it)."""
-    d = _pair_g(pair, g) if integrator == "etd2" else None
+    order's (the bias at the order 2 ± 2σ of the one ``orders`` observed, a three-level ladder)."""
+    d = _pair_g(pair, g) if integrator == pair.attrs.get("integrator", "etd2") else None
     if d is None:
         return None
     name = pair_name(d, q)
     b, e = np.abs(d[f"{name}_bias"].values), np.abs(d[f"{name}_bias_err"].values)
-    scale = (dt / float(np.nanmax(d.dt.values))) ** 2
+    po = _order(orders, q) if integrator == "etd2" else None
+    scale = (dt / float(np.nanmax(d.dt.values))) ** (po[0] if po is not None else float(pair.attrs.get("order", 2)))
     if residual is not None:
         e = e / math.sqrt(residual)
-        f2, po = 4 / 3, _order(pair, name)
+        f2 = 4 / 3
         worst = max(abs((2**p / (2**p - 1)) / f2 - 1) for p in (po[0] - 2 * po[1], po[0] + 2 * po[1])) \
             if po is not None else 0.0
         b = (2 * e if conservative else e) + worst * b
@@ -147,12 +155,13 @@ def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None):
     return np.interp(n20, d.n.values, b * scale)
 
 
-def _order(pair, name):
-    """(order, error) of ``name``'s bias observed by a three-level ladder in the pair file (any g), or None."""
-    v = f"order_{name}"
-    if pair is None or v not in pair:
+def _order(orders, q):
+    """(order, error) of ``q``'s bias observed by three-level ladders (docs/investigations/dt_extrapolation.py
+    --combine of --levels 3 runs: ``order_S0``, ``order_gamma_dyn_cw``), weighted over their g; or None."""
+    v = "order_S0" if q == "S0" else "order_gamma_dyn_cw"
+    if orders is None or v not in orders:
         return None
-    p, e = pair[v].values, pair[f"{v}_err"].values
+    p, e = np.atleast_1d(orders[v].values), np.atleast_1d(orders[f"{v}_err"].values)
     ok = np.isfinite(p) & np.isfinite(e)
     if not ok.any():
         return None
@@ -178,7 +187,13 @@ def main():
     ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"),
                     help="folder of benchmarks/cv_production.py --save files, one per g (g0.1.nc, ...)")
     ap.add_argument("--studies", default=STUDIES, help="folder with error_vs_runtime.nc (time-step bias)")
-    ap.add_argument("--dt-bias", default=os.path.join(STUDIES, "dt_pair_k20.nc"),
+    ap.add_argument("--dt-order", default=os.path.join(STUDIES, "dt_order_k20.nc"),
+                    help="three-level coupled etd2 ladders at K = 20 (dt_extrapolation.py --combine): the order that "
+                         "scales the pair's bias to other dt, and its error in a correction ('' : order 2)")
+    ap.add_argument("--paper-bias", default=os.path.join(STUDIES, "dt_pair_eem.nc"),
+                    help="coupled eem pair at the paper's dt = 1e-6, K = 20 (fvk study dtpair): the paper's own bias of "
+                         "S(0) and Γdyn per g it holds, central values (else the study's ladder; '' : the ladder)")
+    ap.add_argument("--dt-bias", default=os.path.join(STUDIES, "dt_pair.nc"),
                     help="coupled etd2 dt pair at K = 20 (docs/investigations/dt_extrapolation.py --out): the "
                          "configuration's time-step bias of S(0) and Γdyn per g it holds ('' : the study's ladder)")
     ap.add_argument("--cores", type=int, default=2)
@@ -204,6 +219,14 @@ def main():
     pair = None
     if a.dt_bias and os.path.exists(a.dt_bias):
         pair = xr.open_dataset(a.dt_bias)
+    orders = xr.open_dataset(a.dt_order) if a.dt_order and os.path.exists(a.dt_order) else None
+    paper_pair = xr.open_dataset(a.paper_bias) if a.paper_bias and os.path.exists(a.paper_bias) else None
+    print("the paper's time-step bias (eem at dt = 1e-6): " + (f"a coupled eem pair, {a.paper_bias}, where it has the g"
+                                                              if paper_pair is not None else "the study's ladder"))
+    for q in ("S0", "gamma_dyn"):
+        po = _order(orders, q)
+        print(f"order of the time-step bias of {q}: " + (f"{po[0]:.2f} ± {po[1]:.2f} (observed, --dt-order)" if po
+                                                          else "2 (etd2's weak order, not observed)"))
     lat = Lattice(K)
     n_max = float(lat.n_max)
     seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
@@ -228,6 +251,7 @@ def main():
         g = float(xr.open_dataset(os.path.join(a.measured, f)).attrs["g"])
         n = mc["n"]
         zero = np.zeros(len(n))
+        ref_pair = {q: pair_bias(paper_pair, g, q, PAPER["integrator"], PAPER["dt"], n, False) for q in ("S0", "gamma_dyn")}
         if err is not None:
             ref_b = bias_table(err, PAPER["integrator"], PAPER["dt"], n, conservative=False)
             ref_bd = bias_table(err, PAPER["integrator"], PAPER["dt"], n, conservative=False, q="gamma_dyn")
@@ -235,15 +259,18 @@ def main():
             cb2 = bias_table(err, c["integrator"], c["dt"], n, conservative=True)
         else:
             ref_b = ref_bd = cb = cb2 = zero
+        if ref_pair["S0"] is not None:               # the paper's own bias from a coupled eem pair at its dt
+            ref_b, ref_bd = ref_pair["S0"], ref_pair["gamma_dyn"]
         # the configuration's time-step bias: from the coupled dt pair where it has this g (S(0) and Γdyn), else
         # the study's ladder (S(0) only)
-        pb = {(q, cons): pair_bias(pair, g, q, c["integrator"], c["dt"], n, cons)
+        pb = {(q, cons): pair_bias(pair, g, q, c["integrator"], c["dt"], n, cons, orders=orders)
               for q in ("S0", "gamma_dyn") for cons in (False, True)}
         src = "the coupled dt pair (--dt-bias)" if pb[("S0", False)] is not None else \
             ("the study's ladder" if err is not None else "none")
         print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "
               f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config; the "
-              f"config's time-step bias from {src}")
+              f"config's time-step bias from {src}, the paper's from "
+              f"{'the coupled eem pair (--paper-bias)' if ref_pair['S0'] is not None else 'the study ladder'}")
         if pb[("S0", False)] is not None:
             cb, cb2 = pb[("S0", False)], pb[("S0", True)]
         for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if pb[("gamma_dyn", False)] is not None
@@ -280,7 +307,7 @@ def main():
                 cands = []
                 for f in DT_FACTORS:
                     dt = c["dt"] * f
-                    b = pair_bias(pair, g, q, c["integrator"], dt, n, True)
+                    b = pair_bias(pair, g, q, c["integrator"], dt, n, True, orders=orders)
                     if b is None:
                         b = bias_table(err, c["integrator"], dt, n, conservative=True) if (is_s and err is not None) \
                             else zero
@@ -293,7 +320,7 @@ def main():
                 if c["integrator"] == "etd2" and _pair_g(pair, g) is not None:
                     # the production's rates corrected by a coupled pair (dt, dt/2) of S x the file's size
                     for S_ in PAIR_SCALES:
-                        b = pair_bias(pair, g, q, c["integrator"], c["dt"], n, True, residual=S_)
+                        b = pair_bias(pair, g, q, c["integrator"], c["dt"], n, True, residual=S_, orders=orders)
                         _, ev = budget.cheapest(tot_p, [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
                                                          "bias": b, "step_cost": cost}], 1.0, mc["gamma"], b0, seeds,
                                                 1, BURNS, runs, a.cores)

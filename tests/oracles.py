@@ -84,3 +84,20 @@ def ou_zscores(ds, g, dt, realisations, it):
     c = np.exp(-lam * float(ds.t[it]))
     sig = S0 * np.sqrt((1 + c**2) / 2 * (1 + rho) / (1 - rho) / (int(ds.n_samples[it]) * realisations))
     return (ds.S_mode.values[:, :, it][one] - S0 * c) / sig
+
+
+#: a K = 3, g = 0.1 etd2 run from the SCE start with the control variates, a fraction of a second
+SMALL_CV_RUN = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations",
+                "1", "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--quiet", "--no-checkpoint"]
+
+
+def simulate_seeds(fvk, folder, seeds=3, options=SMALL_CV_RUN):
+    """``fvk simulate`` of ``options`` for seeds 0..seeds-1 into folder/r{seed}.nc (each must succeed): the paths."""
+    import subprocess
+
+    runs = [str(folder / f"r{s}.nc") for s in range(seeds)]
+    for s, out in enumerate(runs):
+        r = subprocess.run(fvk + ["simulate", *options, "--seed", str(s), "--out", out], capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    return runs

@@ -213,12 +213,10 @@ def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
     from fvk.sweep import analysis
     from fvk.sweep.fit import xfit_modes
 
+    from oracles import simulate_seeds
+
     fvk = [sys.executable, "-m", "fvk.cli"]
-    common = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations", "1",
-              "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--quiet", "--no-checkpoint"]
-    runs = [str(tmp_path / f"r{s}.nc") for s in range(3)]
-    for s, out in enumerate(runs):
-        assert subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], timeout=120).returncode == 0
+    runs = simulate_seeds(fvk, tmp_path)
     th, m_, f_ = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc"))
     for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
                  ["fit", "--merged", m_, "--theory", th, "--out", f_]):

@@ -123,12 +123,10 @@ def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
 
     import xarray as xr
 
+    from oracles import simulate_seeds
+
     fvk = [sys.executable, "-m", "fvk.cli"]
-    common = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.3", "--t-burn", "0.05", "--realisations", "1",
-              "--integrator", "etd2", "--init", "sce", "--control-variate", "sce", "--quiet", "--no-checkpoint"]
-    runs = [str(tmp_path / f"r{s}.nc") for s in range(3)]
-    for s, out in enumerate(runs):
-        assert subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], timeout=120).returncode == 0
+    runs = simulate_seeds(fvk, tmp_path)
     cfg = tmp_path / "s.yaml"
     for dt, name in (("1.0e-3", "p.nc"), ("5.0e-4", "other.nc")):
         cfg.write_text(Path("config/studies_tiny.yaml").read_text().replace(

@@ -85,7 +85,7 @@ class Scheme:
     linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
     doc: str
     #: weak order of the time-step bias of stationary averages, for Richardson extrapolation
-    #: (fvk.studies.dtpair); etd2's 2 observed at K = 20 (docs/investigations/dt_extrapolation.md)
+    #: (fvk.studies.dtpair); etd2's 2 observed at K = 20, g = 0 and 0.1 (docs/investigations/dt_extrapolation.md)
     order: float = 1.0
     #: after ``step``: the array whose noise part is exactly this step's σZ, so that
     #: ``predictor(st, xi) − σZ`` is a function of the state before the step alone (the

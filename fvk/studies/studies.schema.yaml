@@ -4,7 +4,7 @@ description: >
   target; config/studies.yaml, config/studies_tiny.yaml). Times are in the model's units.
 type: object
 additionalProperties: false
-required: [error, stability]
+required: []
 $defs:
   ladder:
     type: object
