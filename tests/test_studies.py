@@ -128,12 +128,18 @@ def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
     fvk = [sys.executable, "-m", "fvk.cli"]
     runs = simulate_seeds(fvk, tmp_path)
     cfg = tmp_path / "s.yaml"
-    for dt, name in (("1.0e-3", "p.nc"), ("5.0e-4", "other.nc")):
-        cfg.write_text(Path("config/studies_tiny.yaml").read_text().replace(
-            "dt_pair: {K: 3, g: [0, 0.1], dt: 2.0e-4, levels: 3", f"dt_pair: {{K: 3, g: [0.1], dt: {dt}, levels: 2"))
-        r = subprocess.run(fvk + ["study", "dtpair", "--config", str(cfg), "--out", str(tmp_path / name), "--quiet"],
+    cfg.write_text(Path("config/studies_tiny.yaml").read_text().replace(
+        "dt_pair: {K: 3, g: [0, 0.1], dt: 2.0e-4, levels: 3", "dt_pair: {K: 3, g: [0.1], dt: 1.0e-3, levels: 2"))
+    # the second: the tiny config's section with the sweep's facts from the command line, dt another one
+    for args, name in ((["--config", str(cfg)], "p.nc"),
+                       (["--K", "3", "--g", "0.1", "--dt", "5e-4", "--levels", "2", "--realisations", "3", "--t-total",
+                         "0.2"], "other.nc")):
+        r = subprocess.run(fvk + ["study", "dtpair", *args, "--out", str(tmp_path / name), "--quiet"],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
+    r = subprocess.run(fvk + ["study", "dtpair", "--config", str(cfg), "--realisations", "1", "--out",
+                              str(tmp_path / "no.nc")], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "dt_pair/realisations" in r.stderr and not (tmp_path / "no.nc").exists()
     th, m_, f_, f0 = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc", "f0.nc"))
     for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
                  ["fit", "--merged", m_, "--theory", th, "--out", f0],

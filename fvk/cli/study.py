@@ -8,19 +8,29 @@ import time
 from fvk.cli import _fail
 
 REPORT_INPUTS = ("error", "linear", "statistics", "stability", "precision")
+#: options of ``fvk study dtpair`` that override its config section: (key, type, help)
+DT_PAIR_OPTIONS = (("g", float, "bending parameters"), ("K", int, "the sweep's lattice half-width"),
+                   ("dt", float, "the sweep's time step"), ("integrator", str, "the sweep's integrator"),
+                   ("realisations", int, "realisations per g"), ("seed", int, "seed of the realisations' streams"),
+                   ("t_total", float, "simulated time per realisation, burn-in included"),
+                   ("t_burn", float, "burn-in"), ("levels", int, "rungs dt/2^j"))
 
 
 def cmd_study(args) -> int:
     from fvk.io import NoSpace, PathError, check_target, provenance, write_dataset
     from fvk.run.config import ConfigError
-    from fvk.studies import load_config, study_function
+    from fvk.studies import load_config, study_function, validate
 
+    fn, section = study_function(args.kind)
     try:
         check_target(args.out, "--out")
         spec = load_config(args.config)
+        over = {k: v for k, v in ((o[0], getattr(args, o[0], None)) for o in DT_PAIR_OPTIONS) if v is not None}
+        if over:                              # the dtpair study's options from the command line
+            spec[section] = {**spec.get(section, {}), **over}
+            validate(spec, f"--config {args.config} with the command line's options")
     except (PathError, ValueError) as e:
         return _fail("study", str(e))
-    fn, section = study_function(args.kind)
     if section not in spec:
         return _fail("study", f"--config {args.config}: no section {section!r} (the {args.kind} study's)")
     t0 = time.monotonic()
@@ -67,6 +77,10 @@ def add_commands(sub):
         q.add_argument("--config", default="config/studies.yaml", metavar="STUDIES.yaml", help="study parameters")
         q.add_argument("--out", required=True, metavar="STUDY.nc")
         q.add_argument("--quiet", action="store_true", help="no progress lines")
+        if kind == "dtpair":                  # the sweep's facts, so one config serves every sweep and g
+            q.add_argument("--g", type=float, nargs="+", help="bending parameters (dt_pair.g)")
+            for name, typ, what in DT_PAIR_OPTIONS[1:]:
+                q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=typ, help=f"{what} (dt_pair.{name})")
         q.set_defaults(func=cmd_study)
     q = kinds.add_parser("report", help="figures and summary.md from the study files")
     for k in REPORT_INPUTS:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["STUDIES", "SCHEMA", "load_config", "study_function"]
+__all__ = ["STUDIES", "SCHEMA", "load_config", "validate", "study_function"]
 
 #: kind -> (module, function, config section)
 STUDIES = {
@@ -45,20 +45,25 @@ def study_function(kind: str):
 def load_config(path: str) -> dict:
     """A studies config, checked against :data:`SCHEMA`; ValueError (one line) when it is not readable or
     does not conform."""
-    import jsonschema
-    import yaml
-
     from fvk.run.config import ConfigError, read_yaml
 
     try:
         spec = read_yaml(path, "--config")
     except ConfigError as e:
         raise ValueError(str(e)) from None
+    return validate(spec, f"--config: {path}")
+
+
+def validate(spec: dict, what: str) -> dict:
+    """``spec`` checked against :data:`SCHEMA`; ValueError (one line, prefixed ``what``) when it does not conform."""
+    import jsonschema
+    import yaml
+
     with open(SCHEMA) as fh:
         schema = yaml.safe_load(fh)
     try:
         jsonschema.validate(spec, schema)
     except jsonschema.ValidationError as e:
         where = "/".join(str(p) for p in e.absolute_path) or "top level"
-        raise ValueError(f"--config: {path}: {where}: {e.message}") from None
+        raise ValueError(f"{what}: {where}: {e.message}") from None
     return spec
