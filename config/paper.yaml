@@ -1,14 +1,15 @@
 # The paper's experiment (Steinbock & Katzav): the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs
 # per g, as in the paper.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator.  Budget
 # (python benchmarks/project_paper.py --derive, from committed K = 20 measurements; README, "The paper's
-# experiment"): with the internal control variates and the time-step bias measured by a coupled dt pair
-# (results/studies/dt_pair_k20.nc: at this dt S(0) is 1.3-1.5 % low and Gamma_dyn as much high), this
-# setting's worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6 with
-# its own bias, is 1.22 for Gamma_stat (1.45 with the bias raised by 2 sigma) and 1.68 for Gamma_dyn (5.88):
-# 3.4 h on 2 cores against 15.8 h.  The setting meeting the paper at every shell with the +2 sigma bias is
-# etd2 at dt = 5.63e-7, T = 0.76, t_burn 0.5 (4.4 h); this one is kept as is so that the kept runs
-# (results/paper/runs) stay one sweep.  It differs from the paper in integrator, dt, run length, start and
-# estimator.
+# experiment"): with the internal control variates, this setting's time-step bias measured by a coupled etd2
+# pair (results/studies/dt_pair.nc: S(0) 1.3-1.5 % low and Gamma_dyn as much high at g <= 0.1) and the paper's
+# own by a coupled eem pair at dt = 1e-6 (results/studies/dt_pair_eem.nc: 2.4-2.9 % and 2.6-3.2 %), this
+# setting's worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6, is
+# 0.69 for Gamma_stat (0.73 with its bias raised by 2 sigma) and 0.60 for Gamma_dyn (0.76): it meets the
+# paper's error at every shell, in 3.4 h on 2 cores against 15.8 h.  The cheapest setting that does (the same
+# dt, T = 0.80 with t_burn 0.5) would take 1.2 h; this one is kept so that the kept runs (results/paper/runs)
+# stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0 (fvk fit --dt-bias).
+# It differs from the paper in integrator, dt, run length, start and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 20
@@ -27,5 +28,6 @@ cutoff: square
 sample_every: 1
 checkpoint_every: 300
 results: results/paper_run     # publish: fvk publish --results results/paper_run --out results/paper
+dt_bias: results/studies/dt_pair.nc   # fvk study dtpair --config config/studies.yaml (its dt_pair section)
 keep_runs: results/paper/runs  # every finished run kept as a slim run file (fvk slim, ~1.25 MB), committed: the
                                # sweep goes on across sessions from what is committed (the merge reads these)
