@@ -17,6 +17,18 @@ import numpy as np
 import xarray as xr
 
 
+def _per_g(f):
+    """(g, its fits, a float getter) for each g of the fits ``f``."""
+    for g in f.g.values:
+        d = f.sel(g=g)
+        yield g, d, (lambda k, d=d: float(d[k]))
+
+
+def _z(v, key):
+    """(key − 1) over its error and window systematic in quadrature."""
+    return (v(key) - 1) / np.hypot(v(f"{key}_err"), v(f"{key}_syst"))
+
+
 def table(f) -> str:
     n = f.n.values
     n_max = float(f.attrs["n_max"])
@@ -25,13 +37,11 @@ def table(f) -> str:
             "Γ^dyn/Γ^SCE mean (range) | C ± stat ± window, χ²/dof (null) | A free: A, C | "
             "Γ^dyn ÷ SCE axes / diagonals (n ≤ n_max/2) |",
             "| --- | --- | --- | --- | --- | --- | --- |"]
-    for g in f.g.values:
-        d = f.sel(g=g)
-        v = lambda k: float(d[k])                  # noqa: E731
+    for g, d, v in _per_g(f):
         r, q = d.ratio_stat_dyn.values[w], d.ratio_dyn_sce.values[w]
         ax = np.nanmean((d.gamma_dyn_axis / d.gamma_sce_axis).values[f.n_axis.values <= n_max / 2])
         dg = np.nanmean((d.gamma_dyn_diag / d.gamma_sce_diag).values[f.n_diag.values <= n_max / 2])
-        zt = (v("qlin_ratio") - 1) / np.hypot(v("qlin_ratio_err"), v("qlin_ratio_syst"))
+        zt = _z(v, "qlin_ratio")
         rows.append(f"| {g:g} | {v('qlin_ratio'):.4f} ± {v('qlin_ratio_err'):.4f} ± {v('qlin_ratio_syst'):.4f} "
                     f"({zt:+.0f}) | {np.nanmin(r):.3f}–{np.nanmax(r):.3f} | {np.nanmean(q):.3f} "
                     f"({np.nanmin(q):.3f}–{np.nanmax(q):.3f}) | {v('C'):.4f} ± {v('C_err'):.4f} ± {v('C_syst'):.4f}, "
@@ -42,10 +52,8 @@ def table(f) -> str:
                  "| g | Γ^stat/Γ^dyn, n ≤ n_max/4: weighted mean ± err ± window (z with both) | C ± err | "
                  "κ = Γ^dyn/Γ^SCE ± err | rates' correction, window mean: Γ^stat / Γ^dyn |",
                  "| --- | --- | --- | --- | --- |"]
-        for g in f.g.values:
-            d = f.sel(g=g)
-            v = lambda k: float(d[k])              # noqa: E731
-            zt = (v("qlin_ratio_dt0") - 1) / np.hypot(v("qlin_ratio_dt0_err"), v("qlin_ratio_dt0_syst"))
+        for g, d, v in _per_g(f):
+            zt = _z(v, "qlin_ratio_dt0")
             cs = np.nanmean((d.gamma_stat_dt0 / d.gamma_stat).values[w]) - 1
             cd = np.nanmean((d.gamma_dyn_dt0 / d.gamma_dyn).values[w]) - 1
             rows.append(f"| {g:g} | {v('qlin_ratio_dt0'):.4f} ± {v('qlin_ratio_dt0_err'):.4f} ± "
