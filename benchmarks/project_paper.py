@@ -51,6 +51,7 @@ from fvk import RunConfig
 from fvk.studies import budget
 from fvk.numerics.lattice import Lattice
 from fvk.studies.common import step_cost
+from fvk.studies.dtpair import richardson_factor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")
@@ -145,8 +146,8 @@ def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None, orde
     scale = (dt / float(np.nanmax(d.dt.values))) ** (po[0] if po is not None else float(pair.attrs.get("order", 2)))
     if residual is not None:
         e = e / math.sqrt(residual)
-        f2 = 4 / 3
-        worst = max(abs((2**p / (2**p - 1)) / f2 - 1) for p in (po[0] - 2 * po[1], po[0] + 2 * po[1])) \
+        f2 = richardson_factor(1, 2.0)               # the pair's (levels one apart, order 2)
+        worst = max(abs(richardson_factor(1, p) / f2 - 1) for p in (po[0] - 2 * po[1], po[0] + 2 * po[1])) \
             if po is not None else 0.0
         b = (2 * e if conservative else e) + worst * b
         return np.interp(n20, d.n.values, b * scale)
@@ -319,13 +320,13 @@ def main():
                     need[key] = max(need.get(key, 0.0), e["t_meas"])
                 if c["integrator"] == "etd2" and _pair_g(pair, g) is not None:
                     # the production's rates corrected by a coupled pair (dt, dt/2) of S x the file's size
-                    for S_ in PAIR_SCALES:
-                        b = pair_bias(pair, g, q, c["integrator"], c["dt"], n, True, residual=S_, orders=orders)
-                        _, ev = budget.cheapest(tot_p, [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
-                                                         "bias": b, "step_cost": cost}], 1.0, mc["gamma"], b0, seeds,
-                                                1, BURNS, runs, a.cores)
-                        for e in ev:
-                            need_c[(S_, e["t_burn"])] = max(need_c.get((S_, e["t_burn"]), 0.0), e["t_meas"])
+                    cands = [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")], "step_cost": cost,
+                              "scale": S_, "bias": pair_bias(pair, g, q, c["integrator"], c["dt"], n, True,
+                                                             residual=S_, orders=orders)} for S_ in PAIR_SCALES]
+                    _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
+                    for e in evaluated:
+                        key = (e["scale"], e["t_burn"])
+                        need_c[key] = max(need_c.get(key, 0.0), e["t_meas"])
                     pair_g[g] = pair_steps(pair, g, c["dt"])
                 print(f"  shortest measured time per run meeting the paper's {label} at every shell: "
                       + ", ".join(f"{e['t_meas']:.3g} (dt {e['dt']:.3g}, t_burn {e['t_burn']:g})" for e in evaluated
@@ -333,19 +334,20 @@ def main():
     for q, label in (("S0", "Γstat"), ("gamma_dyn", "Γdyn")):
         print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
               f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if biased.get(q) else ""))
+    hours_of = lambda t_total, dt: runs * t_total / dt * cost / a.cores / 3600      # noqa: E731  (the sweep's)
     if a.derive:
         (dt, tb), T = min(need.items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
-        hours = runs * (T + tb) / dt * cost / a.cores / 3600
+        hours = hours_of(T + tb, dt)
         print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, +2σ bias): dt = {dt:.3g}, "
               f"t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
     if a.derive and need_c:
         # the pair's cost: per g of the config, that g's pair (the mean of the measured ones where it has none)
         per_g = [pair_g.get(float(x), float(np.mean(list(pair_g.values())))) for x in p["g"]]
-        hours_c = {k: (runs * (T + k[1]) / c["dt"] * cost + k[0] * sum(per_g) * cost_plain) / a.cores / 3600
-                   for k, T in need_c.items()}
+        pair_hours = lambda S_: S_ * sum(per_g) * cost_plain / a.cores / 3600          # noqa: E731
+        hours_c = {k: hours_of(T + k[1], c["dt"]) + pair_hours(k[0]) for k, T in need_c.items()}
         (S_, tb), h = min(hours_c.items(), key=lambda kv: kv[1])
         T = need_c[(S_, tb)]
-        ph = S_ * sum(per_g) * cost_plain / a.cores / 3600
+        ph = pair_hours(S_)
         if not math.isfinite(h):
             print(f"derived with the rates corrected by a coupled pair: no pair size of {PAIR_SCALES} x the file's "
                   "meets the paper at every shell")
@@ -357,8 +359,7 @@ def main():
                   f"(the pairs {ph:.2f} h of it)")
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * cost_paper / a.cores / 3600
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
-    steps = (c["t_meas"] + c["t_burn"]) / c["dt"]
-    print(f"projected wall time on {a.cores} cores: {runs * steps * cost / a.cores / 3600:.2f} h")
+    print(f"projected wall time on {a.cores} cores: {hours_of(c['t_meas'] + c['t_burn'], c['dt']):.2f} h")
 
 
 if __name__ == "__main__":

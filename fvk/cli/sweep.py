@@ -73,7 +73,7 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 
 def cmd_fit(args):
     from fvk.io import open_input, write_dataset
-    from fvk.sweep.fit import check_dt_bias, fit_sweep
+    from fvk.sweep.fit import fit_sweep
 
     def body():
         ins = {"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}
@@ -94,7 +94,6 @@ def cmd_fit(args):
         if args.dt_bias:
             with open_input(args.dt_bias, "--dt-bias", "study: dt pair") as f:
                 pair = f.load()
-            check_dt_bias(merged, pair)
         ds, enc = fit_sweep(merged, theory, dt_bias=pair)
         write_dataset(ds, args.out, enc)
         return 0

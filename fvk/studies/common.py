@@ -13,7 +13,7 @@ from fvk.numerics.noise import NoiseSource
 from fvk.run.engine import Ensemble
 from fvk.sweep.analysis import fit_decay, jackknife_error
 
-__all__ = ["CoupledNoise", "OBSERVABLES", "representative_shells", "observables", "jackknife", "measured",
+__all__ = ["CoupledNoise", "OBSERVABLES", "representative_shells", "observables", "replicas", "jackknife", "measured",
            "interleaved", "step_cost"]
 
 #: the observables every study reports per shell
@@ -64,14 +64,19 @@ def observables(ens):
     S_r = sums / counts[None, :, None]                       # (R, Q, m)
     W, n = ens.lat.shell_matrix(ens.sel)
     S_r = np.einsum("sm,rqm->rqs", W, S_r)                   # (R, Q, n_sh)
-    R = S_r.shape[0]
-    mean = S_r.mean(axis=0)
-    reps = [mean] + [(mean * R - S_r[r]) / (R - 1) for r in range(R)] if R > 1 else [mean]
+    reps = replicas(S_r)
     t = lags * ens.cfg.dt
     S0 = np.array([x[0] for x in reps])
     gd = np.array([fit_decay(t, x.T) for x in reps])
     # beside the observables: the per-realisation S (R, lag, n_sh) and the lag times, for refits of Γ^dyn
     return {"S0": S0, "gamma_dyn": gd, "gamma_stat": n**2 / (2 * S0), "S_t": S_r, "t": t}, n
+
+
+def replicas(x):
+    """[the mean over axis 0 of per-realisation ``x``, then each leave-one-out mean] (only the mean for one)."""
+    R = x.shape[0]
+    mean = x.mean(axis=0)
+    return [mean] + ([(mean * R - x[r]) / (R - 1) for r in range(R)] if R > 1 else [])
 
 
 def jackknife(reps):

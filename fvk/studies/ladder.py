@@ -20,7 +20,7 @@ import numpy as np
 from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, lattice_of
 from fvk.sweep.analysis import MIN_POINTS, WINDOW_FLOOR, _window_end
-from fvk.studies.common import OBSERVABLES, CoupledNoise, jackknife, measured, representative_shells, step_cost
+from fvk.studies.common import OBSERVABLES, CoupledNoise, jackknife, measured, replicas, representative_shells, step_cost
 
 __all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS", "trusted_order", "common_window_rates"]
 
@@ -97,10 +97,8 @@ def common_window_rates(reps):
     ends = [_window_end(m0[:, k] / m0[0, k], WINDOW_FLOOR) if m0[0, k] > 0 else 0 for k in range(m0.shape[1])]
     out = []
     for S_r in S_c:
-        R = S_r.shape[0]
-        mean = S_r.mean(axis=0)
-        rows = np.array([mean] + ([(mean * R - S_r[i]) / (R - 1) for i in range(R)] if R > 1 else []))
-        g = np.full((len(rows), m0.shape[1]), np.nan)                  # rows: full, leave-one-out...
+        rows = np.array(replicas(S_r))                                 # full, leave-one-out...
+        g = np.full((len(rows), m0.shape[1]), np.nan)
         for k, e in enumerate(ends):
             if e >= MIN_POINTS:
                 g[:, k] = -np.polyfit(tc[:e], np.log(rows[:, :e, k]).T, 1)[0]

@@ -223,6 +223,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     dt_bias : xarray.Dataset from ``fvk study dtpair`` for the sweep's K, dt and integrator, or None: the rates,
         the ratio, C and κ also corrected to dt → 0 (:func:`_add_dt_correction`)
     """
+    pair_g = check_dt_bias(merged, dt_bias) if dt_bias is not None else None     # before any work
     estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values
     n = merged["n"].values
@@ -253,7 +254,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
              {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "one scale times the lattice SCE Gamma's "
               "shell averages (its shape, the lattice anisotropy included); weights 1/gamma_dyn_err^2"}, jack)
     if dt_bias is not None:
-        _add_dt_correction(ds, merged, r, dt_bias, gsce, n, in_window, n_max, n_upper, jack)
+        _add_dt_correction(ds, merged, r, dt_bias, pair_g, gsce, n, in_window, n_max, n_upper)
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
     if estimator != "S":
@@ -331,7 +332,7 @@ def _sce_shells(theory, gs, n):
 
 def check_dt_bias(merged, pair, path="--dt-bias"):
     """The pair must be for the sweep's lattice (K, square cutoff), dt and integrator and hold every g of it;
-    ValueError (one line) otherwise."""
+    ValueError (one line) otherwise.  Returns the index in the pair of each of the sweep's g."""
     a, m = pair.attrs, merged.attrs
     want = {"K": int(m["K"]), "integrator": str(m["integrator"])}
     got = {"K": int(a.get("K", -1)), "integrator": str(a.get("integrator"))}
@@ -340,7 +341,8 @@ def check_dt_bias(merged, pair, path="--dt-bias"):
                          f"sweep has K = {want['K']}, {want['integrator']} at dt = {float(m['dt']):.6g}")
     if str(m.get("cutoff", "square")) != "square":
         raise ValueError(f"{path}: the pair's lattice is square, the sweep's cutoff is {m.get('cutoff')}")
-    missing = [float(g) for g in merged["g"].values if not np.any(np.isclose(pair["g"].values, g, rtol=0, atol=1e-12))]
+    at = [np.flatnonzero(np.isclose(pair["g"].values, g, rtol=0, atol=1e-12)) for g in merged["g"].values]
+    missing = [float(g) for g, i in zip(merged["g"].values, at) if not len(i)]
     if missing:
         raise ValueError(f"{path}: the pair has no g = {', '.join(f'{g:g}' for g in missing)}")
     for v in ("S0_bias", "S0_bias_err", "gamma_dyn_bias", "gamma_dyn_bias_err"):
@@ -348,20 +350,20 @@ def check_dt_bias(merged, pair, path="--dt-bias"):
             raise ValueError(f"{path}: not an fvk dt pair (no {v}; fvk study dtpair writes one)")
     if not np.allclose(pair["n"].values, merged["n"].values, rtol=1e-9, atol=0):
         raise ValueError(f"{path}: the pair's shells are not the sweep's")
+    return [int(i[0]) for i in at]
 
 
 #: redraws of the pair's biases that carry their error into C and κ
 _DT_DRAWS = 200
 
 
-def _add_dt_correction(ds, merged, r, pair, gsce, n, in_window, n_max, n_upper, jack):
+def _add_dt_correction(ds, merged, r, pair, idx, gsce, n, in_window, n_max, n_upper):
     """The rates at dt → 0: Γ^dyn/(1 + b_D), Γ^stat (1 + b_S) with the pair's relative biases b (fvk study
     dtpair; Γ^stat = n²/(2 S(0)) and S(0) is biased by b_S), every seed replica alike, so the seeds' jackknife
     error is kept; the pair's own error is added in quadrature per shell (to the ratio as if b_S and b_D were
-    independent) and carried into C and κ by redrawing the biases (shells independent)."""
-    check_dt_bias(merged, pair)
+    independent) and carried into C and κ by redrawing the biases (shells independent).  ``idx``: each g's
+    index in the pair (:func:`check_dt_bias`)."""
     gs = merged["g"].values
-    idx = [int(np.flatnonzero(np.isclose(pair["g"].values, g, rtol=0, atol=1e-12))[0]) for g in gs]
     get = lambda v: pair[v].values[idx]                                  # noqa: E731  (g, n)
     bS, eS, bD, eD = get("S0_bias"), get("S0_bias_err"), get("gamma_dyn_bias"), get("gamma_dyn_bias_err")
     fS, fD = 1 + bS, 1 / (1 + bD)
@@ -374,7 +376,8 @@ def _add_dt_correction(ds, merged, r, pair, gsce, n, in_window, n_max, n_upper, 
         ratio = r0.stat / r0.dyn
         ratio_reps = r0.stat_reps / r0.dyn_reps
         ratio_seed = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
-        ratio_e = np.hypot(ratio_seed, ratio * np.hypot(eS / fS, eD / (1 + bD)))
+        rel_pair = np.hypot(eS / fS, eD / (1 + bD))                      # the pair's relative error of the ratio
+        ratio_e = np.hypot(ratio_seed, ratio * rel_pair)
         syst = np.nanmax(np.abs(r0.stat[:, None] / r0.by_floor - ratio[:, None]), axis=1)
     u = {"units": "1"}
     how = (f"corrected to dt -> 0 with the coupled dt pair ({pair.attrs.get('realisations', '?')} realisations, "
@@ -390,8 +393,7 @@ def _add_dt_correction(ds, merged, r, pair, gsce, n, in_window, n_max, n_upper, 
     for i in range(len(gs)):
         ok = in_window & np.isfinite(ratio[i]) & (ratio_e[i] > 0)
         w = 1 / ratio_e[i, ok] ** 2
-        pair_q[i] = math.sqrt(np.sum((w * ratio[i, ok] * np.hypot(eS[i, ok] / fS[i, ok], eD[i, ok] / (1 + bD[i, ok])))
-                                     ** 2)) / w.sum()
+        pair_q[i] = math.sqrt(np.sum((w * ratio[i, ok] * rel_pair[i, ok]) ** 2)) / w.sum()
     ds["qlin_ratio_dt0"] = (("g",), q[0], {**u, "long_name": "qlin_ratio at dt -> 0", "comment": how})
     ds["qlin_ratio_dt0_err"] = (("g",), np.hypot(q[1], pair_q), {**u, "long_name": "error of qlin_ratio_dt0"})
     ds["qlin_ratio_dt0_syst"] = (("g",), q[2], {**u, "long_name": "fit-window systematic of qlin_ratio_dt0"})
