@@ -161,3 +161,81 @@ def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
                               "--out", bad], capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "the pair is for K = 3, etd2 at dt = 0.0005" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not os.path.exists(bad)
+
+
+def _start_bias_exact(ens, g, dt, block, t_burn, t_meas, estimator, rate_factor=1.0):
+    """The exact start bias (relative, per shell) of ``estimator`` over the window of the linear scene's exact OU
+    chain from a flat sheet: E|ξ_k|² = S (1 − E^{2k}), E = e^{−λ dt}, λ = g n⁴ (× ``rate_factor``: a wrong rate
+    for the negative control); the Poisson control adds c (E|ξ_end|² − E|ξ_start|²)/N (its martingale has mean 0)."""
+    W, _ = ens.lat.shell_matrix(ens.sel)
+    k2 = ens.lat.k2[ens.sel].astype(float)
+    lam = g * k2**2 * rate_factor
+    S = k2 / (2 * g * k2**2)
+    L = int(round(block / dt))
+    i0, N = int(round(t_burn / block)) * L, max(1, int(round(t_meas / block))) * L
+    E2 = np.exp(-2 * lam * dt)
+    m = lambda k: -S * E2**k                                           # noqa: E731  E|ξ_k|² − S
+    plain = -S * E2**i0 * (1 - E2**N) / (1 - E2) / N
+    c = 1 / -np.expm1(-2 * ens.shadow_rate[ens.sel] * dt)
+    S_sh = W @ S
+    beta = {"plain": 0.0, "poisson": 1.0, "xfit": S_sh / (W @ ens.shadow_exact([0.0])[0][ens.sel])}[estimator]
+    return (W @ plain + beta * (W @ (c * (m(i0 + N) - m(i0)) / N))) / S_sh, S_sh
+
+
+def test_start_bias_by_coupled_starts_is_the_exact_ou_deficit():
+    """fvk study startbias in the linear scene (exact OU chain, flat start, 16 pairs): the start bias of the plain
+    mean, of the Poisson estimator (β = 1) and of the cross-fitted one (β = S/S_SCE) over two windows equals the
+    exact one within 4 jackknife σ (15 dof) at every shell; the Poisson estimator's at twice the true rate is
+    rejected (> 4σ: the test has power); the cross-fitted estimator's bias is zero path by path to O(Γ dt) (its
+    control is the chain's own Poisson solution up to O(Γ dt)): at most 1 % of the plain one's where Γ dt <= 1e-3."""
+    from fvk.studies.startbias import as_dataset, coupled_starts, window_bias
+
+    K, g, dt, block = 3, 2.0, 1e-4, 0.05
+    r = coupled_starts(K, g, dt, "etd2", 0.6, block, 8, 2, 3.0, seed=3, init="flat", scene="linear", progress=False)
+    ds = as_dataset(r, g)
+    ens = Ensemble(RunConfig(K=K, g=g, dt=dt, t_total=0.6, t_burn=0.0, realisations=1, scene="linear",
+                             control_variate="sce", observables="static"), [0])
+    wrong = 0.0
+    for tb, T in ((0.0, 0.3), (0.1, 0.4)):
+        for est in ("plain", "poisson", "xfit"):
+            x, S = _start_bias_exact(ens, g, dt, block, tb, T, est)
+            b, e = window_bias(ds, tb, T, est, S=S)
+            assert np.all(np.abs(b - x) < 4 * e), (tb, T, est, (b - x) / e)
+            if est == "poisson":
+                xw, _ = _start_bias_exact(ens, g, dt, block, tb, T, est, rate_factor=2.0)
+                wrong = max(wrong, float(np.max(np.abs(b - xw) / e)))
+            if est == "xfit":
+                plain, _ = _start_bias_exact(ens, g, dt, block, tb, T, "plain")
+                slow = ds.n.values <= 1.5                         # Γ dt <= 1e-3
+                assert np.all(np.abs(b[slow]) <= 1e-2 * np.abs(plain[slow])), (b, plain)
+    assert wrong > 4, wrong
+
+
+def test_start_bias_study_from_the_command_line(tmp_path):
+    """fvk study startbias: the tiny config's section with flags over it; a window past the study's end is refused;
+    a flag value the schema refuses fails in one line with nothing written."""
+    import subprocess
+    import sys
+
+    import xarray as xr
+
+    from fvk.studies.startbias import window_bias
+
+    fvk = [sys.executable, "-m", "fvk.cli", "study", "startbias", "--config", "config/studies_tiny.yaml", "--quiet"]
+    out = tmp_path / "sb.nc"
+    r = subprocess.run(fvk + ["--t-max", "0.06", "--rounds", "1", "--out", str(out)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    d = xr.open_dataset(out)
+    assert d.sizes["block"] == 3 and d.sizes["pair"] == 2 and float(d.attrs["t_max"]) == 0.06
+    b, e = window_bias(d.isel(g=0), 0.02, 0.04, "xfit")
+    assert b.shape == d.n.shape and np.all(np.isfinite(b)) and np.all(e > 0)
+    try:
+        window_bias(d.isel(g=0), 0.04, 0.04, "xfit")
+        raise AssertionError("a window past the study's end was accepted")
+    except ValueError as err:
+        assert "runs past" in str(err)
+    bad = tmp_path / "no.nc"
+    r = subprocess.run(fvk + ["--realisations", "1", "--out", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "start_bias/realisations" in r.stderr and not bad.exists()
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -14,6 +14,13 @@ DT_PAIR_OPTIONS = (("g", float, "bending parameters"), ("K", int, "the sweep's l
                    ("realisations", int, "realisations per g"), ("seed", int, "seed of the realisations' streams"),
                    ("t_total", float, "simulated time per realisation, burn-in included"),
                    ("t_burn", float, "burn-in"), ("levels", int, "rungs dt/2^j"))
+#: options of ``fvk study startbias`` that override its config section
+START_BIAS_OPTIONS = DT_PAIR_OPTIONS[:4] + (
+    ("realisations", int, "pairs per round"), ("rounds", int, "rounds"), ("seed", int, "seed of the pairs' streams"),
+    ("t_max", float, "simulated time per pair"), ("block", float, "block length"),
+    ("t_eq", float, "relaxation of the stationary states"))
+#: the studies whose config section the command line can override (the sweep's facts: one config serves all)
+KIND_OPTIONS = {"dtpair": DT_PAIR_OPTIONS, "startbias": START_BIAS_OPTIONS}
 
 
 def cmd_study(args) -> int:
@@ -25,8 +32,9 @@ def cmd_study(args) -> int:
     try:
         check_target(args.out, "--out")
         spec = load_config(args.config)
-        over = {k: v for k, v in ((o[0], getattr(args, o[0], None)) for o in DT_PAIR_OPTIONS) if v is not None}
-        if over:                              # the dtpair study's options from the command line
+        over = {k: v for k, v in ((o[0], getattr(args, o[0], None)) for o in KIND_OPTIONS.get(args.kind, ()))
+                if v is not None}
+        if over:                              # the study's options from the command line
             spec[section] = {**spec.get(section, {}), **over}
             validate(spec, f"--config {args.config} with the command line's options")
     except (PathError, ValueError) as e:
@@ -77,10 +85,11 @@ def add_commands(sub):
         q.add_argument("--config", default="config/studies.yaml", metavar="STUDIES.yaml", help="study parameters")
         q.add_argument("--out", required=True, metavar="STUDY.nc")
         q.add_argument("--quiet", action="store_true", help="no progress lines")
-        if kind == "dtpair":                  # the sweep's facts, so one config serves every sweep and g
-            q.add_argument("--g", type=float, nargs="+", help="bending parameters (dt_pair.g)")
-            for name, typ, what in DT_PAIR_OPTIONS[1:]:
-                q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=typ, help=f"{what} (dt_pair.{name})")
+        if kind in KIND_OPTIONS:              # the sweep's facts, so one config serves every sweep and g
+            section = STUDIES[kind][2]
+            q.add_argument("--g", type=float, nargs="+", help=f"bending parameters ({section}.g)")
+            for name, typ, what in KIND_OPTIONS[kind][1:]:
+                q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=typ, help=f"{what} ({section}.{name})")
         q.set_defaults(func=cmd_study)
     q = kinds.add_parser("report", help="figures and summary.md from the study files")
     for k in REPORT_INPUTS:

@@ -6,6 +6,7 @@ statistics  statistical error against simulated time; single against double prec
 stability   the stability map
 cv          the control variate's variance reduction; burn-in from flat and stationary starts
 dtpair      the time-step bias of a sweep's rates from a coupled ladder at its dt (fvk fit --dt-bias)
+startbias   the start's bias of a sweep's S(0) estimators, by coupled starts (the budget's burn-in)
 budget      the paper's error budget and the cheapest configuration meeting it
 report      figures and summary.md from the study files
 
@@ -29,6 +30,7 @@ STUDIES = {
     "cv": ("cv", "cv_study", "error"),
     "burnin": ("cv", "burnin_study", "error"),
     "dtpair": ("dtpair", "dt_pair_study", "dt_pair"),
+    "startbias": ("startbias", "start_bias_study", "start_bias"),
 }
 
 #: the JSON schema of a studies config

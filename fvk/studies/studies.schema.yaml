@@ -109,6 +109,25 @@ properties:
       t_burn: {type: number, minimum: 0, description: burn-in}
       realisations: {type: integer, minimum: 2, description: realisations (jackknife needs two)}
       seed: {type: integer, minimum: 0}
+  start_bias:
+    description: >
+      The start's bias of a sweep's S(0) estimators (fvk study startbias; benchmarks/project_paper.py --start-bias
+      uses it): per g, rounds of R pairs, one from the sweep's start and one stationary, on one noise.
+    type: object
+    additionalProperties: false
+    required: [K, g, dt, t_max, block, t_eq, realisations]
+    properties:
+      K: {type: integer, minimum: 1, description: the sweep's lattice half-width}
+      g: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+      dt: {type: number, exclusiveMinimum: 0, description: the sweep's time step}
+      integrator: {type: string, description: "the sweep's integrator (default etd2)"}
+      init: {enum: [flat, sce, bare], description: "the sweep's start (default sce)"}
+      t_max: {type: number, exclusiveMinimum: 0, description: simulated time per pair after the start}
+      block: {type: number, exclusiveMinimum: 0, description: "block length: windows are whole blocks"}
+      t_eq: {type: number, exclusiveMinimum: 0, description: relaxation of the stationary states before the first round}
+      realisations: {type: integer, minimum: 2, description: pairs per round (jackknife needs two)}
+      rounds: {type: integer, minimum: 1, description: "rounds (default 1); each round's stationary runs go on from the last's"}
+      seed: {type: integer, minimum: 0}
   stability:
     type: object
     additionalProperties: false

@@ -1,0 +1,175 @@
+"""The start's bias of a sweep's S(0) estimators, measured by coupled starts on the sweep's own lattice.
+
+A run from the sweep's start (``init: sce``, the Gaussian law at the lattice SCE S) is not stationary: the
+slow shells start 25–30 % low at K = 20 and relax over ~1/(2Γ_1).  What a sweep's estimate of S(0) over the
+window [t_burn, t_burn + T] keeps of it is its *start bias*, E[estimate] − S.  For the plain mean the
+budget models it as a single exponential; the Poisson control (fvk.numerics.correlator.Poisson) adds the
+telescoping term c_n (|ξ_end|² − |ξ_start|²)/N, which with fvk merge's coefficient β = S/S_SCE
+(:func:`fvk.sweep.analysis.poisson_xfit`) cancels that exponential exactly; what is left depends on how far
+the relaxation is from one exponential, and is measured here.
+
+Two ensembles run on the same noise (each realisation's own seeded stream): A from the sweep's start, B
+from a stationary state (the end of a trajectory that relaxed ``t_eq`` from the same start with other
+noise; each round's B goes on from the previous round's end).  est_A − est_B has mean bias_A − bias_B =
+bias_A (B is stationary), and small variance: the two trajectories feel the same noise, so only the start's
+difference, which the dynamics forgets, separates them, and with the Poisson control their difference is
+zero in the linear scene at the control's rate, path by path.  Per pair, block of ``block`` simulated time
+and shell the study keeps the block means of |ξ|² (P) and of the Poisson control (D) of A and B, so the
+bias of any window and coefficient follows without rerunning (:func:`window_bias`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from fvk.run.config import ConfigError, RunConfig
+from fvk.run.engine import Divergence, Ensemble
+from fvk.studies.common import replicas, jackknife
+
+__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "ESTIMATORS"]
+
+#: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
+ESTIMATORS = ("plain", "poisson", "xfit")
+
+
+def _block_means(ens, prev):
+    """(P, D) block means per realisation and independent mode since the cumulative sums ``prev``, and the
+    new cumulative sums."""
+    A, D, n = ens.poisson.result()
+    cur = (A.copy(), D.copy(), n)
+    if prev is None:
+        return None, cur
+    dn = n - prev[2]
+    return ((A - prev[0]) / dn, (D - prev[1]) / dn), cur
+
+
+def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, init="sce", scene="full",
+                   progress=True):
+    """Rounds of R coupled pairs (start ``init`` against stationary, one noise) at K, g, dt: a dict of
+    per-(pair, block, shell) arrays P_A, P_B, D_A, D_B, the shells n, the block start times t, the shells'
+    SCE S (the shadow's exact S(0)) and wall seconds.  ``scene`` "linear": the exact OU chain (the tests' oracle)."""
+    per_block = int(round(block / dt))
+    blocks = int(round(t_max / block))
+    if per_block < 1 or blocks < 1:
+        raise ConfigError("start_bias", f"block {block:g} and t_max {t_max:g} need at least one step of dt {dt:g}")
+    base = dict(K=K, g=g, dt=dt, integrator=integrator, realisations=R, t_burn=0.0, observables="static",
+                scene=scene)
+    # the stationary states: R trajectories relaxed for t_eq from the start, on noise no pair uses
+    eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, control_variate="none").validate()
+    t0 = time.monotonic()
+    ens = Ensemble(eq, range(R))
+    ens.advance(eq.n_steps)
+    ens.check()
+    state = ens.be.to_host(ens.xi).copy()
+    if progress:
+        print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
+              f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
+    out = {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
+    W = n = S_sce = None
+    steps_total, done, t_run = 2 * rounds * blocks * per_block, 0, time.monotonic()
+    for j in range(rounds):
+        cfg = RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init, control_variate="sce",
+                        controls="internal").validate()
+        A, B = Ensemble(cfg, range(R)), Ensemble(cfg, range(R))
+        B.xi[...] = B.be.asarray(state)
+        if W is None:
+            W, n = A.lat.shell_matrix(A.sel)
+            exact = A.shadow_exact([0.0])[0][A.sel]
+            S_sce = W @ exact
+        prev = {"A": None, "B": None}
+        for e, key in ((A, "A"), (B, "B")):
+            e.advance(0)
+            _, prev[key] = _block_means(e, None)
+        rows = {k: [] for k in out}
+        for b in range(blocks):
+            for e, key in ((A, "A"), (B, "B")):
+                e.advance(per_block)
+                e.check()
+                (P, D), prev[key] = _block_means(e, prev[key])
+                rows[f"P_{key}"].append(P @ W.T)
+                rows[f"D_{key}"].append(D @ W.T)
+                done += per_block
+            if progress and ((b + 1) % 10 == 0 or b + 1 == blocks):
+                el = time.monotonic() - t_run
+                rate = done / el
+                print(f"  start bias K={K} g={g:g}: round {j + 1}/{rounds}, block {b + 1}/{blocks} "
+                      f"(t = {(b + 1) * per_block * dt:.3g} of {blocks * per_block * dt:.3g}), "
+                      f"{rate * R:.0f} realisation-steps/s, ETA {(steps_total - done) / rate:.0f} s",
+                      file=sys.stderr, flush=True)
+        for k in out:                               # (block, R, n) -> pairs of this round
+            out[k].append(np.moveaxis(np.array(rows[k]), 1, 0))
+        state = B.be.to_host(B.xi).copy()
+    res = {k: np.concatenate(v, axis=0) for k, v in out.items()}
+    res.update(n=n, t=np.arange(blocks) * per_block * dt, S_sce=S_sce, block=per_block * dt,
+               wall_s=time.monotonic() - t0)
+    return res
+
+
+def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
+    """Relative start bias per shell of ``estimator`` over the window [t_burn, t_burn + t_meas] (rounded to the
+    study's blocks) and its jackknife error over the pairs: (bias, err), arrays over ds.n.
+
+    ``estimator``: "plain" (the mean of |ξ|²), "poisson" (β = 1: the run files' S_poisson) or "xfit" (β =
+    S/S_SCE: fvk merge's S_xfit).  ``S``: the stationary S per shell (default: the B runs' Poisson mean)."""
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {ESTIMATORS}, not {estimator!r}")
+    blk = float(ds.attrs["block"])
+    i0 = int(round(t_burn / blk))
+    i1 = i0 + max(1, int(round(t_meas / blk)))
+    if i1 > ds.sizes["block"]:
+        raise ValueError(f"window [{t_burn:g}, {t_burn + t_meas:g}] runs past the study's {ds.sizes['block'] * blk:g}")
+    w = slice(i0, i1)
+    PA, PB, DA, DB = (ds[k].values[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
+    if S is None:
+        S = (ds["P_B"].values + ds["D_B"].values).mean(axis=(0, 1))
+    S = np.asarray(S, float)
+    beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
+    d = (PA - PB + beta * (DA - DB)) / S
+    return jackknife(np.array(replicas(d)))
+
+
+def as_dataset(r, g):
+    """:func:`coupled_starts`' result for one g as an xarray Dataset over (pair, block, n)."""
+    import xarray as xr
+
+    ds = xr.Dataset(coords={"g": float(g), "pair": np.arange(r["P_A"].shape[0]), "block": np.arange(len(r["t"])),
+                            "n": r["n"]})
+    ds = ds.assign_coords(t=("block", r["t"], {"long_name": "block start time after the start"}))
+    for k, what in (("P", "block mean of |xi_n|^2"), ("D", "block mean of the Poisson control (c_n at the SCE rate)")):
+        for s, who in (("A", "from the start"), ("B", "from a stationary state, on the same noise")):
+            ds[f"{k}_{s}"] = (("pair", "block", "n"), r[f"{k}_{s}"], {"long_name": f"{what}, {who}, shell mean"})
+    ds["S_sce"] = (("n",), r["S_sce"], {"long_name": "the SCE S(0) = n^2/(2 Gamma_SCE), shell mean"})
+    ds["wall_s"] = ((), r["wall_s"], {"units": "s"})
+    ds.attrs["block"] = r["block"]
+    return ds
+
+
+def start_bias_study(spec, progress=True):
+    """The start_bias section of a studies config (K, g list, dt, integrator, t_max, block, realisations,
+    rounds, t_eq, seed, init): an xarray Dataset over (g, pair, block, n)."""
+    import xarray as xr
+
+    K, dt, integrator = int(spec["K"]), float(spec["dt"]), spec.get("integrator", "etd2")
+    R, rounds = int(spec["realisations"]), int(spec.get("rounds", 1))
+    out = []
+    for g in spec["g"]:
+        g = float(g)
+        try:
+            r = coupled_starts(K, g, dt, integrator, float(spec["t_max"]), float(spec["block"]), R, rounds,
+                               float(spec["t_eq"]), seed=int(spec.get("seed", 0)), init=spec.get("init", "sce"),
+                               progress=progress)
+        except Divergence as e:
+            raise ConfigError("start_bias", f"g = {g:g}: {e}") from None
+        ds = as_dataset(r, g)
+        out.append(ds.expand_dims("g"))
+    res = xr.concat(out, "g")
+    res.attrs.update({"title": "fvk study: the start's bias by coupled starts", "K": K, "dt": dt,
+                      "integrator": integrator, "realisations": R, "rounds": rounds, "t_max": float(spec["t_max"]),
+                      "t_eq": float(spec["t_eq"]), "seed": int(spec.get("seed", 0)), "init": spec.get("init", "sce"),
+                      "block": float(out[0].attrs["block"]),
+                      "method": "A from the start, B stationary, one noise (fvk/studies/startbias.py)"})
+    return res
