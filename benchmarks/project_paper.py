@@ -17,7 +17,15 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   variance of each mode, averaged over the shell's independent modes and divided by their number k
   (the shell average of k nearly independent modes), times the runs' measured time;
 * the start's deficit b0 = |S_SCE/S − 1| of the SCE-stationary start (1 for a flat sheet) from the same
-  runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias);
+  runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias): the plain estimator's
+  burn-in model; for the configuration's S(0) (S_xfit) the start bias measured by coupled starts at K = 20
+  where ``--start-bias`` (results/studies/start_bias.nc, ``fvk study startbias``) has the g (central in the
+  central line, +2σ in the "+2σ" line and in --derive: fvk.studies.startbias.budget_start_bias), else that model;
+* Γ^dyn's start bias for the configuration (not the paper's: never in the candidate's favour), modelled from the
+  same deficit (fvk.studies.budget.lag_start_bias: the lags' pairs start earlier on average than the zero lag's);
+* Γ^dyn's statistical error over T_meas − the largest lag (the correlator's pairs cover no more; v measured
+  the same way; the production's largest lag is 0.28 for max_lag's default T/10 = 0.229): the derived setting
+  keeps the production's ``max_lag`` (printed with it);
 * the configuration's time-step bias of S(0) and of Γ^dyn per g from a coupled etd2 dt pair at K = 20
   (``--dt-bias``, results/studies/dt_pair.nc, made by ``fvk study dtpair --config config/studies.yaml``: the
   bias at the production dt against dt -> 0, Γ^dyn on the levels' common window), scaled to other dt by
@@ -52,6 +60,7 @@ from fvk.studies import budget
 from fvk.numerics.lattice import Lattice
 from fvk.studies.common import step_cost
 from fvk.studies.dtpair import richardson_factor
+from fvk.studies.startbias import budget_start_bias
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")
@@ -60,10 +69,10 @@ PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_mea
          "control_variate": "none", "init": "flat"}
 
 
-#: burn-ins tried by --derive (after the SCE-stationary start; the burn-in bias model is the plain
-#: estimator's, b0 e^{-2Γ t_burn}/(2Γ T): the Poisson controls remove the linear part of the start's deficit
-#: too, so this over-states the configuration's burn-in bias)
-BURNS = (0.1, 0.25, 0.5, 1.0)
+#: burn-ins tried by --derive (after the SCE-stationary start; the start bias is the coupled starts' measurement
+#: where --start-bias has the g, else the plain estimator's model b0 e^{-2Γ t_burn}/(2Γ T), which over-states
+#: the Poisson controls' remainder)
+BURNS = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
 #: time steps tried by --derive, as fractions of the configuration's
 DT_FACTORS = (1.0, 0.5, 0.25)
 #: sizes tried by --derive for a coupled pair that corrects the production's rates, as multiples of the pair
@@ -75,15 +84,26 @@ def evaluated_all(best, evaluated):
     return [e for e in evaluated if e["feasible"]] or [{"t_burn": b, "t_meas": math.inf} for b in BURNS]
 
 
+def largest_lag(dt, t_total, t_burn, max_lag=None):
+    """The correlator's largest lag (time units) of a dynamic run: (p − 1) 2^(L−1) samples (fvk.numerics.correlator)."""
+    from fvk.numerics.correlator import levels_for
+
+    cfg = RunConfig(K=K, g=0.1, dt=dt, t_total=t_total, t_burn=t_burn, max_lag=max_lag)
+    return (cfg.lags_per_level - 1) * 2 ** (levels_for(cfg.max_lag_samples, cfg.lags_per_level) - 1) * dt * cfg.sample_every
+
+
 def measured_constants(path, n_max):
     """Per shell n <= n_max/4 of one g's compact production file: {quantity: (mean, v per estimator)}
-    with v = T_meas x (mean over the shell's modes of the seed-to-seed variance) / k; plus b0, rates."""
+    with v = T_meas x (mean over the shell's modes of the seed-to-seed variance) / k (Γ^dyn: T_meas − the largest
+    lag); plus b0, rates, the largest lag ``lag``."""
     d = xr.open_dataset(path)
     T = float(d.attrs["t_total"]) - float(d.attrs["t_burn"])
+    max_lag = float(d.attrs["max_lag"]) if "max_lag" in d.attrs else T / 10
+    lag = largest_lag(float(d.attrs["dt"]), float(d.attrs["t_total"]), float(d.attrs["t_burn"]), max_lag)
     radius = np.sqrt(d.nx.values.astype(float) ** 2 + d.ny.values.astype(float) ** 2)
     shells = np.unique(np.round(radius, 9))
     shells = shells[shells <= n_max / 4 * (1 + 1e-12)]
-    out = {"n": shells, "k": [], "seeds": d.sizes["seed"], "T": T}
+    out = {"n": shells, "k": [], "seeds": d.sizes["seed"], "T": T, "lag": lag, "max_lag": max_lag}
     for q in ("S0", "gamma_dyn"):
         for est in ("plain", "xfit"):
             out[(q, est)] = []
@@ -98,7 +118,8 @@ def measured_constants(path, n_max):
             out[(q, "mean")].append(mean)
             for est in ("plain", "xfit"):
                 var = float(np.nanmean(np.nanvar(d[f"{q}_{est}"].values[:, m], axis=0, ddof=1)))
-                out[(q, est)].append(T * var / k / mean**2)          # relative: (v / mean²)
+                T_q = T - lag if q == "gamma_dyn" else T
+                out[(q, est)].append(T_q * var / k / mean**2)        # relative: (v / mean²)
         S = float(np.nanmean(d["S0_xfit"].values[:, m]))
         out["b0"].append(abs(float(np.nanmean(d["S0_sce"].values[:, m])) / S - 1))
         out["gamma"].append(n**2 / (2 * S))
@@ -197,6 +218,9 @@ def main():
     ap.add_argument("--dt-bias", default=os.path.join(STUDIES, "dt_pair.nc"),
                     help="coupled etd2 dt pair at K = 20 (docs/investigations/dt_extrapolation.py --out): the "
                          "configuration's time-step bias of S(0) and Γdyn per g it holds ('' : the study's ladder)")
+    ap.add_argument("--start-bias", default=os.path.join(STUDIES, "start_bias.nc"),
+                    help="coupled starts at K = 20 (fvk study startbias): the start bias of the configuration's S(0) "
+                         "(S_xfit) per g it holds ('' : the plain estimator's burn-in model)")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
     ap.add_argument("--derive", action="store_true", help="the shortest run that meets the paper's error")
@@ -222,6 +246,7 @@ def main():
         pair = xr.open_dataset(a.dt_bias)
     orders = xr.open_dataset(a.dt_order) if a.dt_order and os.path.exists(a.dt_order) else None
     paper_pair = xr.open_dataset(a.paper_bias) if a.paper_bias and os.path.exists(a.paper_bias) else None
+    starts = xr.open_dataset(a.start_bias) if a.start_bias and os.path.exists(a.start_bias) else None
     print("the paper's time-step bias (eem at dt = 1e-6): " + (f"a coupled eem pair, {a.paper_bias}, where it has the g"
                                                               if paper_pair is not None else "the study's ladder"))
     for q in ("S0", "gamma_dyn"):
@@ -234,7 +259,8 @@ def main():
     runs = len(p["g"]) * seeds
     c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
          "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double"),
-         "controls": p.get("controls", "all")}
+         "controls": p.get("controls", "all"), "max_lag": p.get("max_lag")}
+    c["lag"] = largest_lag(c["dt"], float(p["t_total"]), c["t_burn"], c["max_lag"])
     cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"], control_variate="sce",
                                precision=c["precision"], controls=c["controls"]), a.steps, 5)
     cost_paper = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator="eem", control_variate="none"),
@@ -268,10 +294,15 @@ def main():
               for q in ("S0", "gamma_dyn") for cons in (False, True)}
         src = "the coupled dt pair (--dt-bias)" if pb[("S0", False)] is not None else \
             ("the study's ladder" if err is not None else "none")
+        sd = _pair_g(starts, g)
+        sb = {cons: budget_start_bias(sd, n, mc["b0"], mc["gamma"], S=mc[("S0", "mean")], conservative=cons)
+              for cons in (False, True)} if sd is not None and c["init"] == "sce" else {False: None, True: None}
         print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "
               f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config; the "
               f"config's time-step bias from {src}, the paper's from "
-              f"{'the coupled eem pair (--paper-bias)' if ref_pair['S0'] is not None else 'the study ladder'}")
+              f"{'the coupled eem pair (--paper-bias)' if ref_pair['S0'] is not None else 'the study ladder'}; the "
+              f"config's start bias of S(0) from "
+              f"{'coupled starts (--start-bias)' if sb[False] is not None else 'the plain burn-in model'}")
         if pb[("S0", False)] is not None:
             cb, cb2 = pb[("S0", False)], pb[("S0", True)]
         for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if pb[("gamma_dyn", False)] is not None
@@ -288,10 +319,14 @@ def main():
                 best = e3 if best is None else tuple(np.where(e3[2] < best[2], x, y) for x, y in zip(e3, best))
             st_p, bi_p, tot_p = best
             b0 = (mc["b0"] if c["init"] != "flat" else np.ones(len(n))) if is_s else zero
+            lag = 0.0 if is_s else c["lag"]
+            # S(0): the coupled starts' measurement (or the plain model); Γdyn: the lags' start bias, modelled
+            b0_s = mc["b0"] if c["init"] != "flat" else np.ones(len(n))
+            lag_sb = lambda t_lag: (lambda tb, T: budget.lag_start_bias(b0_s, mc["gamma"], tb, T, t_lag))  # noqa: E731
             st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1,
-                                              c["t_meas"], c["t_burn"])
+                                              c["t_meas"], c["t_burn"], sb[False] if is_s else lag_sb(lag), lag)
             tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1,
-                                   c["t_meas"], c["t_burn"])[2]
+                                   c["t_meas"], c["t_burn"], sb[True] if is_s else lag_sb(lag), lag)[2]
             worst[q] = max(worst[q], float(np.max(tot_c / tot_p)))
             worst2[q] = max(worst2[q], float(np.max(tot_c2 / tot_p)))
             print(f"  {label}: variance gain of the estimator (plain/xfit, median over shells) "
@@ -314,7 +349,8 @@ def main():
                             else zero
                     cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
                                   "step_cost": cost})
-                _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
+                _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
+                                               sb[True] if is_s else lag_sb(mc["lag"]), 0.0 if is_s else mc["lag"])
                 for e in evaluated:
                     key = (e["dt"], e["t_burn"])
                     need[key] = max(need.get(key, 0.0), e["t_meas"])
@@ -323,7 +359,8 @@ def main():
                     cands = [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")], "step_cost": cost,
                               "scale": S_, "bias": pair_bias(pair, g, q, c["integrator"], c["dt"], n, True,
                                                              residual=S_, orders=orders)} for S_ in PAIR_SCALES]
-                    _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores)
+                    _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
+                                               sb[True] if is_s else lag_sb(mc["lag"]), 0.0 if is_s else mc["lag"])
                     for e in evaluated:
                         key = (e["scale"], e["t_burn"])
                         need_c[key] = max(need_c.get(key, 0.0), e["t_meas"])
@@ -339,7 +376,7 @@ def main():
         (dt, tb), T = min(need.items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
         hours = hours_of(T + tb, dt)
         print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, +2σ bias): dt = {dt:.3g}, "
-              f"t_burn = {tb:g}, t_total = {T + tb:.3g}: {hours:.2f} h on {a.cores} cores")
+              f"t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = {mc['max_lag']:.3g}: {hours:.2f} h on {a.cores} cores")
     if a.derive and need_c:
         # the pair's cost: per g of the config, that g's pair (the mean of the measured ones where it has none)
         per_g = [pair_g.get(float(x), float(np.mean(list(pair_g.values())))) for x in p["g"]]
@@ -355,7 +392,8 @@ def main():
             print(f"derived with the rates corrected by a coupled pair ({c['integrator']} at dt = {c['dt']:.3g} and "
                   f"dt/2, {S_:g} x the pair file's realisation-time per g; residual: the correction's 2σ and its "
                   "order's): "
-                  f"dt = {c['dt']:.3g}, t_burn = {tb:g}, t_total = {T + tb:.3g}: {h:.2f} h on {a.cores} cores "
+                  f"dt = {c['dt']:.3g}, t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = {mc['max_lag']:.3g}: {h:.2f} h "
+                  f"on {a.cores} cores "
                   f"(the pairs {ph:.2f} h of it)")
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * cost_paper / a.cores / 3600
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")

@@ -239,3 +239,35 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     r = subprocess.run(fvk + ["--realisations", "1", "--out", str(bad)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "start_bias/realisations" in r.stderr and not bad.exists()
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_lag_start_bias_is_the_pairs_earlier_start():
+    """The budget's model of Γ^dyn's start bias (fvk.studies.budget.lag_start_bias), checked where it is exact: the
+    linear scene's OU chain from a flat sheet against the same chain from its stationary law (init bare) on the same
+    noise, 64 realisations.  The flat start's S(τ)/S(0), over the stationary start's, is (1 − d̄(t_b, T − τ))/(1 − d̄(t_b,
+    T)) with d̄ the mean of the deficit e^{−2λt} over the lag's pairs' start times: within 4 jackknife σ at every lag
+    and shell where the effect is above 1e-3; the ratio without the lags' own start ranges (1) is rejected."""
+    from fvk.studies.budget import mean_deficit
+    from fvk.studies.common import observables, replicas
+
+    K, g, dt, tb, T = 3, 2.0, 1e-4, 0.05, 0.5
+    out = {}
+    for init in ("flat", "bare"):
+        cfg = RunConfig(K=K, g=g, dt=dt, t_total=tb + T, t_burn=tb, realisations=64, scene="linear", init=init,
+                        seed=4, max_lag=0.2).validate()
+        ens = Ensemble(cfg, range(cfg.realisations))
+        ens.advance(cfg.n_steps)
+        obs, n = observables(ens)
+        out[init] = obs["S_t"]                                          # (R, lag, n_sh)
+    t = obs["t"]
+    lam = g * n**2 * n**2
+    with np.errstate(invalid="ignore", divide="ignore"):             # lags no pair reached: 0/0, not compared
+        reps = [a[1:] / a[:1] / (b[1:] / b[:1])
+                for a, b in zip(replicas(out["flat"]), replicas(out["bare"]))]      # (lag, n_sh) each
+    ratio, err = reps[0], np.sqrt((len(reps) - 2) / (len(reps) - 1) * np.sum((np.array(reps[1:]) - np.mean(reps[1:], 0)) ** 2, 0))
+    tau = t[1:, None]
+    pred = (1 - mean_deficit(1.0, lam[None], tb, T - tau)) / (1 - mean_deficit(1.0, lam[None], tb, T))
+    on = np.abs(pred - 1) > 1e-3
+    assert on.sum() > 20
+    assert np.all(np.abs(ratio - pred)[on] < 4 * err[on]), np.max((np.abs(ratio - pred) / err)[on])
+    assert np.max((np.abs(ratio - 1) / err)[on]) > 4

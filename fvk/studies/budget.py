@@ -13,7 +13,16 @@ configuration with N seeds × R realisations × T_meas measured time is combined
   |bias| for the reference (so the comparison never favours the candidate);
 * a burn-in remainder: the start's deficit decays as e^{−2Γ t}, so after t_burn the time-averaged
   bias over T_meas is b_0 e^{−2Γ_n t_burn}/(2Γ_n T_meas) with b_0 the relative deficit at t = 0
-  (measured in the burn-in study; 1 for a flat start).  It is added to the bias.
+  (measured in the burn-in study; 1 for a flat start) — the plain estimator's model — or, given as
+  ``start_bias(t_burn, T_meas)``, the estimator's own start bias measured by coupled starts
+  (fvk/studies/startbias.py).  It is added to the bias;
+* ``t_lag``: a lag estimator's pairs (ξ(t0), ξ(t0 + τ)) cover only T_meas − τ, so Γ^dyn's statistical error
+  is taken as v/(N R (T_meas − t_lag)) with t_lag its largest lag (v measured the same way);
+* Γ^dyn's start bias (:func:`lag_start_bias`): the lag τ's pairs start in [t_burn, t_burn + T_meas − τ], earlier
+  on average than the zero lag's, so from a start below the stationary S the estimate of S(τ)/S(0) is low by
+  the difference of the mean deficits of the two ranges (in the linear-response picture ⟨ξ(t0) ξ̄(t0 + τ)⟩ =
+  Var ξ(t0) e^{−Γτ}, with the plain estimator's deficit b_0 e^{−2Γt}; the controls' S(0) adds back the
+  zero lag's deficit, not this one) and the fitted rate high by that over the window's end lag.
 
 :func:`cheapest` searches (integrator, dt, T_meas) for the configuration whose err_n is no larger
 than the reference's at every shell n <= n_max/4, at the least CPU time.
@@ -27,7 +36,7 @@ import numpy as np
 
 from fvk.studies.ladder import trusted_order
 
-__all__ = ["stat_error", "bias_at", "burnin_bias", "errors", "cheapest"]
+__all__ = ["stat_error", "bias_at", "burnin_bias", "mean_deficit", "lag_start_bias", "errors", "cheapest"]
 
 
 def stat_error(v, S0, seeds, realisations, t_meas):
@@ -52,24 +61,41 @@ def bias_at(dt, dts, bias, bias_err, order, conservative):
 
 def burnin_bias(b0, gamma, t_burn, t_meas):
     """Time-averaged remainder of a start deficit b0 relaxing at 2Γ, after t_burn, over t_meas."""
+    return mean_deficit(b0, gamma, t_burn, t_meas)
+
+
+def mean_deficit(b0, gamma, start, length):
+    """Mean of the relative deficit b0 e^{−2Γt} over [start, start + length]."""
     gamma = np.asarray(gamma, float)
-    return np.abs(b0) * np.exp(-2 * gamma * t_burn) * (1 - np.exp(-2 * gamma * t_meas)) / (2 * gamma * t_meas)
+    x = 2 * gamma * np.maximum(length, 1e-300)
+    return np.abs(b0) * np.exp(-2 * gamma * start) * -np.expm1(-x) / x
 
 
-def errors(v, S0, gamma, bias, b0, seeds, realisations, t_meas, t_burn):
-    """(stat, bias incl. burn-in, total) relative errors per shell."""
-    st = stat_error(v, S0, seeds, realisations, t_meas)
-    bi = np.asarray(bias, float) + burnin_bias(b0, gamma, t_burn, t_meas)
+def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0)):
+    """Relative start bias of Γ^dyn per shell (module doc): the extra decay of S(τ)/S(0) at the fit window's end
+    τ_w = min(t_lag, −ln(floor)/Γ), d̄(t_burn, T − τ_w) − d̄(t_burn, T), over τ_w Γ."""
+    gamma = np.asarray(gamma, float)
+    tw = np.minimum(t_lag, -math.log(floor) / gamma)
+    extra = mean_deficit(b0, gamma, t_burn, t_meas - tw) - mean_deficit(b0, gamma, t_burn, t_meas)
+    return extra / (tw * gamma)
+
+
+def errors(v, S0, gamma, bias, b0, seeds, realisations, t_meas, t_burn, start_bias=None, t_lag=0.0):
+    """(stat, bias incl. burn-in, total) relative errors per shell (``start_bias``, ``t_lag``: module doc)."""
+    st = stat_error(v, S0, seeds, realisations, t_meas - t_lag)
+    sb = start_bias(t_burn, t_meas) if start_bias is not None else burnin_bias(b0, gamma, t_burn, t_meas)
+    bi = np.asarray(bias, float) + sb
     return st, bi, np.hypot(st, bi)
 
 
-def cheapest(target, candidates, S0, gamma, b0, seeds, realisations, t_burns, runs, cores=2):
+def cheapest(target, candidates, S0, gamma, b0, seeds, realisations, t_burns, runs, cores=2, start_bias=None,
+             t_lag=0.0):
     """The cheapest candidate meeting ``target`` (relative error per shell) at every shell.
 
     ``candidates``: iterable of dicts with integrator, dt, v (per shell), bias (per shell),
     step_cost (CPU s per realisation-step).  For each and each t_burn, the smallest T_meas with
     stat² + bias² <= target² everywhere is solved in closed form for the statistical part and then
-    checked with the burn-in remainder (T_meas doubled until it holds).  Returns (best dict or None,
+    checked with the burn-in remainder (T_meas raised by 25 % until it holds, then bisected to 0.1 %).  Returns (best dict or None,
     list of all evaluated dicts)."""
     out = []
     target = np.asarray(target, float)
@@ -79,14 +105,20 @@ def cheapest(target, candidates, S0, gamma, b0, seeds, realisations, t_burns, ru
             if np.any(room <= 0):
                 out.append({**c, "t_burn": tb, "t_meas": math.inf, "hours": math.inf, "feasible": False})
                 continue
-            T = float(np.max(np.asarray(c["v"], float) / (seeds * realisations * S0**2 * room)))
+            T = float(np.max(np.asarray(c["v"], float) / (seeds * realisations * S0**2 * room))) + t_lag
+            meets = lambda T: np.all(errors(c["v"], S0, gamma, c["bias"], b0, seeds, realisations, T, tb,  # noqa: E731
+                                            start_bias, t_lag)[2] <= target * (1 + 1e-12))
+            lo = None
             for _ in range(60):
-                _, _, tot = errors(c["v"], S0, gamma, c["bias"], b0, seeds, realisations, T, tb)
-                if np.all(tot <= target * (1 + 1e-12)):
+                if meets(T):
                     break
-                T *= 1.25
+                lo, T = T, T * 1.25
             else:
                 T = math.inf
+            if lo is not None and math.isfinite(T):          # to 0.1 % between the last miss and the first hit
+                while T / lo > 1.001:
+                    mid = math.sqrt(lo * T)
+                    lo, T = (lo, mid) if meets(mid) else (mid, T)
             steps = (T + tb) / c["dt"]
             hours = runs * steps * realisations * c["step_cost"] / cores / 3600
             out.append({**c, "t_burn": tb, "t_meas": T, "hours": hours, "feasible": math.isfinite(T)})

@@ -20,7 +20,6 @@ bias of any window and coefficient follows without rerunning (:func:`window_bias
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -30,7 +29,7 @@ from fvk.run.config import ConfigError, RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
-__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "ESTIMATORS"]
+__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "budget_start_bias", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")
@@ -130,6 +129,37 @@ def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
     beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
     d = (PA - PB + beta * (DA - DB)) / S
     return jackknife(np.array(replicas(d)))
+
+
+def budget_start_bias(ds, n, b0, gamma, estimator="xfit", S=None, conservative=True):
+    """The start bias per shell ``n`` of ``estimator`` as the error budget takes it: a function (t_burn, t_meas) ->
+    |bias| (+ 2σ if ``conservative``), relative, from the study ``ds`` (one g) on the shells ``n`` it has.
+
+    A window past the study's end t_max is the measured one up to t_max, weighted by its share of the window,
+    plus the plain estimator's modelled remainder after t_max (``b0`` e^{−2Γ t} of :func:`fvk.studies.budget.
+    burnin_bias`, which the Poisson controls would mostly cancel): an over-estimate.  A window starting at or after
+    t_max is modelled alone."""
+    from fvk.studies.budget import burnin_bias
+
+    blk = float(ds.attrs["block"])
+    t_max = ds.sizes["block"] * blk
+    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in np.asarray(n, float)])
+    if np.any(np.abs(ds.n.values[on] - n) > 1e-6):
+        raise ValueError("the start-bias study lacks some of the budget's shells")
+    S = None if S is None else np.interp(ds.n.values, n, S)
+
+    def bias(t_burn, t_meas):
+        if t_burn > t_max - blk:
+            return burnin_bias(b0, gamma, t_burn, t_meas)
+        inside = min(t_meas, t_max - t_burn)
+        b, e = window_bias(ds, t_burn, inside, estimator, S)
+        out = (np.abs(b) + (2 * e if conservative else 0.0))[on] * inside / t_meas
+        if t_meas > inside:
+            rest = t_meas - inside
+            out = out + burnin_bias(b0, gamma, t_max, rest) * rest / t_meas
+        return out
+
+    return bias
 
 
 def as_dataset(r, g):

@@ -1,0 +1,111 @@
+"""Two sweeps of one lattice and dt against each other, shell by shell: is the short one what the budget said?
+
+    python benchmarks/compare_sweeps.py --short results/paper_1h/gamma.nc --long results/paper/gamma.nc
+                                        [--config config/paper.yaml] [--measured results/cv_production]
+
+For each g both fits have and each of Γ^stat and Γ^dyn over the shells n <= n_max/4:
+
+* z = (short − long)/sqrt(err_short² + err_long²) per shell (the seeds' jackknife errors; the two sweeps must
+  use disjoint seeds, so their noise is independent): with one integrator and dt their time-step biases
+  cancel, so what z can show is the start's bias of the shorter run (and the window), beside the statistics;
+  χ² = Σ z² against the shells' count (the shells are nearly independent), and the counts of |z| > 2 and > 3
+  against Student's t with the fewer seeds' N − 1 degrees of freedom (z of two jackknife errors has fewer
+  tails than that);
+* the short sweep's relative error per shell against the budget's prediction for its setting
+  (benchmarks/project_paper.py: sqrt(v/(N T)) for S(0), sqrt(v/(N (T − largest lag))) for Γ^dyn, v from
+  ``--measured``, where it has the g): the median and range of measured/predicted over the shells.  Ten
+  seeds give each jackknife error to about ± 24 % (1/sqrt(2 · 9)).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import xarray as xr
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import project_paper  # noqa: E402
+
+from fvk.numerics.lattice import Lattice  # noqa: E402
+from fvk.run.config import ConfigError, read_yaml  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RATES = (("gamma_stat", "S0", "Γstat"), ("gamma_dyn", "gamma_dyn", "Γdyn"))
+
+
+def compare(short, long, window):
+    """Per g both have: {rate: (z per shell in the window, relative error of short, of long)}."""
+    out = {}
+    for g in short.g.values:
+        if not np.any(np.isclose(long.g.values, g)):
+            continue
+        s, lg = short.sel(g=g), long.sel(g=float(long.g.values[np.isclose(long.g.values, g)][0]))
+        w = window(s.n.values)
+        res = {}
+        for v, _, _ in RATES:
+            a, b = s[v].values[w], lg[v].values[w]
+            ea, eb = s[f"{v}_err"].values[w], lg[f"{v}_err"].values[w]
+            res[v] = ((a - b) / np.hypot(ea, eb), ea / np.abs(a), eb / np.abs(b))
+        out[float(g)] = (s.n.values[w], res)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--short", required=True, help="the fits (gamma.nc) of the shorter sweep")
+    ap.add_argument("--long", default=os.path.join(ROOT, "results", "paper", "gamma.nc"))
+    ap.add_argument("--config", help="the shorter sweep's config: its budget's statistical errors beside the measured")
+    ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"))
+    a = ap.parse_args(argv)
+    short, long = xr.open_dataset(a.short), xr.open_dataset(a.long)
+    K = int(short.attrs["K"])
+    if int(long.attrs["K"]) != K:
+        sys.exit(f"compare_sweeps: K = {K} and {int(long.attrs['K'])}")
+    n_max = float(Lattice(K).n_max)
+    window = lambda n: n <= n_max / 4 * (1 + 1e-12)                 # noqa: E731
+    p = None
+    if a.config:
+        try:
+            p = read_yaml(a.config)
+        except ConfigError as e:
+            sys.exit(f"compare_sweeps: {e}")
+    res = compare(short, long, window)
+    print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
+          f"shells n <= n_max/4")
+    allz = []
+    for g, (n, r) in res.items():
+        pred = {}
+        f = os.path.join(a.measured, f"g{g:g}.nc")
+        if p is not None and os.path.exists(f):
+            mc = project_paper.measured_constants(f, n_max)
+            T = float(p["t_total"]) - float(p["t_burn"])
+            lag = project_paper.largest_lag(float(p["dt"]), float(p["t_total"]), float(p["t_burn"]), p.get("max_lag"))
+            N = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
+            for v, q, _ in RATES:
+                pred[v] = np.interp(n, mc["n"], np.sqrt(mc[(q, "xfit")] / (N * (T - (lag if q == "gamma_dyn" else 0)))))
+        for v, _, label in RATES:
+            z, es, el = r[v]
+            ok = np.isfinite(z)
+            allz.extend(z[ok])
+            line = (f"g = {g:g} {label}: z max |z| {np.max(np.abs(z[ok])):.2f} (shell {n[ok][np.argmax(np.abs(z[ok]))]:.3g}), "
+                    f"chi2 {np.sum(z[ok] ** 2):.1f} / {ok.sum()}, mean z {np.mean(z[ok]):+.2f}; relative error short "
+                    f"median {100 * np.median(es):.3f} % (max {100 * np.max(es):.3f}), long {100 * np.median(el):.3f} %")
+            if v in pred:
+                q = es / pred[v]
+                line += f"; measured/budget {np.median(q):.2f} ({np.min(q):.2f}-{np.max(q):.2f})"
+            print(line)
+    from scipy.stats import t as student
+
+    allz = np.asarray(allz)
+    dof = min(int(short.attrs["seeds"]), int(long.attrs["seeds"])) - 1      # the fewer seeds' jackknife
+    print(f"all: chi2 {np.sum(allz ** 2):.1f} / {len(allz)}, |z| > 2: {int(np.sum(np.abs(allz) > 2))}, "
+          f"|z| > 3: {int(np.sum(np.abs(allz) > 3))} (expected for independent shells, Student's t with {dof} dof at "
+          f"most: {2 * student.sf(2, dof) * len(allz):.1f} and {2 * student.sf(3, dof) * len(allz):.1f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
