@@ -269,5 +269,7 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
     pred = (1 - mean_deficit(1.0, lam[None], tb, T - tau)) / (1 - mean_deficit(1.0, lam[None], tb, T))
     on = np.abs(pred - 1) > 1e-3
     assert on.sum() > 20
-    assert np.all(np.abs(ratio - pred)[on] < 4 * err[on]), np.max((np.abs(ratio - pred) / err)[on])
-    assert np.max((np.abs(ratio - 1) / err)[on]) > 4
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z_model, z_null = np.abs(ratio - pred) / err, np.abs(ratio - 1) / err
+    assert np.all(z_model[on] < 4), np.max(z_model[on])
+    assert np.max(z_null[on]) > 4
