@@ -33,7 +33,7 @@ dt_pair: {K: 20, g: [0, 0.01, 0.1, 1], dt: 2.25e-6, integrator: etd2, init: sce,
 # one noise, 0.8 time units each, blocks of 0.01 (~60 CPU min per g here; run per g with --g G and join them with
 # benchmarks/join_pairs.py into results/studies/start_bias.nc)
 start_bias: {K: 20, g: [0, 0.1], dt: 2.25e-6, integrator: etd2, init: sce, t_max: 0.8, block: 0.01, t_eq: 1.2,
-             realisations: 4, rounds: 2, seed: 11}
+             realisations: 4, rounds: 2, seed: 11, shells: 0.25}   # the budget's shells n <= n_max/4
 stability:
   g: [0, 1, 100, 10000]
   K: [4, 10, 20, 40]

@@ -18,7 +18,7 @@ DT_PAIR_OPTIONS = (("g", float, "bending parameters"), ("K", int, "the sweep's l
 START_BIAS_OPTIONS = DT_PAIR_OPTIONS[:4] + (
     ("realisations", int, "pairs per round"), ("rounds", int, "rounds"), ("seed", int, "seed of the pairs' streams"),
     ("t_max", float, "simulated time per pair"), ("block", float, "block length"),
-    ("t_eq", float, "relaxation of the stationary states"))
+    ("t_eq", float, "relaxation of the stationary states"), ("shells", float, "shells n <= shells x n_max kept"))
 #: the studies whose config section the command line can override (the sweep's facts: one config serves all)
 KIND_OPTIONS = {"dtpair": DT_PAIR_OPTIONS, "startbias": START_BIAS_OPTIONS}
 

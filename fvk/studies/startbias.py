@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from fvk.numerics.lattice import Lattice
 from fvk.run.config import ConfigError, RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
@@ -180,7 +181,8 @@ def as_dataset(r, g):
 
 def start_bias_study(spec, progress=True):
     """The start_bias section of a studies config (K, g list, dt, integrator, t_max, block, realisations,
-    rounds, t_eq, seed, init): an xarray Dataset over (g, pair, block, n)."""
+    rounds, t_eq, seed, init, shells: the shells n <= shells x n_max kept): an xarray Dataset over (g, pair,
+    block, n)."""
     import xarray as xr
 
     K, dt, integrator = int(spec["K"]), float(spec["dt"]), spec.get("integrator", "etd2")
@@ -195,11 +197,12 @@ def start_bias_study(spec, progress=True):
         except Divergence as e:
             raise ConfigError("start_bias", f"g = {g:g}: {e}") from None
         ds = as_dataset(r, g)
-        out.append(ds.expand_dims("g"))
+        keep = ds.n.values <= float(spec.get("shells", 1.0)) * Lattice(K).n_max * (1 + 1e-12)
+        out.append(ds.isel(n=keep).expand_dims("g"))
     res = xr.concat(out, "g")
     res.attrs.update({"title": "fvk study: the start's bias by coupled starts", "K": K, "dt": dt,
                       "integrator": integrator, "realisations": R, "rounds": rounds, "t_max": float(spec["t_max"]),
                       "t_eq": float(spec["t_eq"]), "seed": int(spec.get("seed", 0)), "init": spec.get("init", "sce"),
-                      "block": float(out[0].attrs["block"]),
+                      "block": float(out[0].attrs["block"]), "shells": float(spec.get("shells", 1.0)),
                       "method": "A from the start, B stationary, one noise (fvk/studies/startbias.py)"})
     return res

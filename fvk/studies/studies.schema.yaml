@@ -127,6 +127,7 @@ properties:
       t_eq: {type: number, exclusiveMinimum: 0, description: relaxation of the stationary states before the first round}
       realisations: {type: integer, minimum: 2, description: pairs per round (jackknife needs two)}
       rounds: {type: integer, minimum: 1, description: "rounds (default 1); each round's stationary runs go on from the last's"}
+      shells: {type: number, exclusiveMinimum: 0, maximum: 1, description: "the shells n <= shells x n_max kept (default 1)"}
       seed: {type: integer, minimum: 0}
   stability:
     type: object

@@ -4,7 +4,7 @@ STUDIES = f"{RESULTS}/studies"
 STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
 STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
                "precision": "precision", "stability": "stability", "cv": "control_variate", "burnin": "burnin",
-               "dtpair": "dt_pair"}
+               "dtpair": "dt_pair", "startbias": "start_bias"}
 REPORTED = ("error", "linear", "statistics", "stability", "precision")
 from snakemake.exceptions import WorkflowError  # noqa: E402
 
