@@ -34,6 +34,8 @@ from fvk.run.config import ConfigError, read_yaml  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RATES = (("gamma_stat", "S0", "Γstat"), ("gamma_dyn", "gamma_dyn", "Γdyn"))
+#: the slow shells whose shift is printed
+SLOW = 4
 
 
 def compare(short, long, window):
@@ -53,12 +55,36 @@ def compare(short, long, window):
     return out
 
 
+def predicted_shift(p, pl, mc, starts, g):
+    """Per rate (gamma_stat, gamma_dyn): the budget's start-bias difference short − long per shell of ``mc`` and its
+    error: Γ^stat −(b_S(short) − b_S(long)) from the coupled starts where ``starts`` has g (else None), Γ^dyn the
+    lags' modelled start bias (error 0)."""
+    from fvk.studies.budget import lag_start_bias
+    from fvk.studies.startbias import extended_start_bias
+
+    d = project_paper._pair_g(starts, g)
+    if d is None:
+        return None
+    out = {"gamma_stat": [], "gamma_dyn": []}
+    for q in (p, pl):
+        tb, T = float(q["t_burn"]), float(q["t_total"]) - float(q["t_burn"])
+        b, e, model = extended_start_bias(d, mc["n"], mc["b0"], mc["gamma"], tb, T, S=mc[("S0", "mean")])
+        lag = project_paper.largest_lag(float(q["dt"]), float(q["t_total"]), tb, q.get("max_lag"))
+        out["gamma_stat"].append((-(b + model), e))
+        out["gamma_dyn"].append((lag_start_bias(mc["b0"], mc["gamma"], tb, T, lag), np.zeros(len(b))))
+    return {k: (v[0][0] - v[1][0], np.hypot(v[0][1], v[1][1])) for k, v in out.items()}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--short", required=True, help="the fits (gamma.nc) of the shorter sweep")
     ap.add_argument("--long", default=os.path.join(ROOT, "results", "paper", "gamma.nc"))
     ap.add_argument("--config", help="the shorter sweep's config: its budget's statistical errors beside the measured")
     ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"))
+    ap.add_argument("--long-config", default=os.path.join(ROOT, "config", "paper.yaml"),
+                    help="the longer sweep's config (with --config: the start biases the budget predicts for both)")
+    ap.add_argument("--start-bias", default=os.path.join(ROOT, "results", "studies", "start_bias.nc"),
+                    help="fvk study startbias: the measured start bias of S(0)")
     a = ap.parse_args(argv)
     short, long = xr.open_dataset(a.short), xr.open_dataset(a.long)
     K = int(short.attrs["K"])
@@ -66,18 +92,19 @@ def main(argv=None):
         sys.exit(f"compare_sweeps: K = {K} and {int(long.attrs['K'])}")
     n_max = float(Lattice(K).n_max)
     window = lambda n: n <= n_max / 4 * (1 + 1e-12)                 # noqa: E731
-    p = None
+    p = pl = None
     if a.config:
         try:
-            p = read_yaml(a.config)
+            p, pl = read_yaml(a.config), read_yaml(a.long_config)
         except ConfigError as e:
             sys.exit(f"compare_sweeps: {e}")
+    starts = xr.open_dataset(a.start_bias) if a.start_bias and os.path.exists(a.start_bias) else None
     res = compare(short, long, window)
     print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
           f"shells n <= n_max/4")
     allz = []
     for g, (n, r) in res.items():
-        pred = {}
+        pred, shift = {}, None
         f = os.path.join(a.measured, f"g{g:g}.nc")
         if p is not None and os.path.exists(f):
             mc = project_paper.measured_constants(f, n_max)
@@ -86,6 +113,7 @@ def main(argv=None):
             N = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
             for v, q, _ in RATES:
                 pred[v] = np.interp(n, mc["n"], np.sqrt(mc[(q, "xfit")] / (N * (T - (lag if q == "gamma_dyn" else 0)))))
+            shift = predicted_shift(p, pl, mc, starts, g)
         for v, _, label in RATES:
             z, es, el = r[v]
             ok = np.isfinite(z)
@@ -97,6 +125,14 @@ def main(argv=None):
                 q = es / pred[v]
                 line += f"; measured/budget {np.median(q):.2f} ({np.min(q):.2f}-{np.max(q):.2f})"
             print(line)
+            if v in pred and shift is not None:
+                rel = short.sel(g=g)[v].values / long.sel(g=g)[v].values - 1
+                rel = rel[window(short.n.values)]
+                err = np.hypot(es, el)
+                b, be = shift[v]
+                print("    short/long - 1 in %, measured ± err | the budget's start-bias prediction ± err: " + ", ".join(
+                    f"n = {n[i]:.3g}: {100 * rel[i]:+.2f} ± {100 * err[i]:.2f} | {100 * b[i]:+.2f} ± {100 * be[i]:.2f}"
+                    for i in range(SLOW)))
     from scipy.stats import t as student
 
     allz = np.asarray(allz)

@@ -20,7 +20,8 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias): the plain estimator's
   burn-in model; for the configuration's S(0) (S_xfit) the start bias measured by coupled starts at K = 20
   where ``--start-bias`` (results/studies/start_bias.nc, ``fvk study startbias``) has the g (central in the
-  central line, +2σ in the "+2σ" line and in --derive: fvk.studies.startbias.budget_start_bias), else that model;
+  central line, +2σ in the "+2σ" line and in --derive: fvk.studies.startbias.budget_start_bias; the pairs' spread
+  added to the statistical error as the start's variance), else that model;
 * Γ^dyn's start bias for the configuration (not the paper's: never in the candidate's favour), modelled from the
   same deficit (fvk.studies.budget.lag_start_bias: the lags' pairs start earlier on average than the zero lag's);
 * Γ^dyn's statistical error over T_meas − the largest lag (the correlator's pairs cover no more; v measured
@@ -322,7 +323,7 @@ def main():
             lag = 0.0 if is_s else c["lag"]
             # S(0): the coupled starts' measurement (or the plain model); Γdyn: the lags' start bias, modelled
             b0_s = mc["b0"] if c["init"] != "flat" else np.ones(len(n))
-            lag_sb = lambda t_lag: (lambda tb, T: budget.lag_start_bias(b0_s, mc["gamma"], tb, T, t_lag))  # noqa: E731
+            lag_sb = lambda t_lag: (lambda tb, T: (budget.lag_start_bias(b0_s, mc["gamma"], tb, T, t_lag), 0.0))  # noqa: E731
             st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1,
                                               c["t_meas"], c["t_burn"], sb[False] if is_s else lag_sb(lag), lag)
             tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1,

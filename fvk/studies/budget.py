@@ -14,8 +14,9 @@ configuration with N seeds × R realisations × T_meas measured time is combined
 * a burn-in remainder: the start's deficit decays as e^{−2Γ t}, so after t_burn the time-averaged
   bias over T_meas is b_0 e^{−2Γ_n t_burn}/(2Γ_n T_meas) with b_0 the relative deficit at t = 0
   (measured in the burn-in study; 1 for a flat start) — the plain estimator's model — or, given as
-  ``start_bias(t_burn, T_meas)``, the estimator's own start bias measured by coupled starts
-  (fvk/studies/startbias.py).  It is added to the bias;
+  ``start_bias(t_burn, T_meas)`` -> (bias, variance per run), the estimator's own start bias measured by
+  coupled starts (fvk/studies/startbias.py) and the start's variance, added to the statistical error's
+  (the start is random: a short run keeps some of it).  The bias is added to the bias;
 * ``t_lag``: a lag estimator's pairs (ξ(t0), ξ(t0 + τ)) cover only T_meas − τ, so Γ^dyn's statistical error
   is taken as v/(N R (T_meas − t_lag)) with t_lag its largest lag (v measured the same way);
 * Γ^dyn's start bias (:func:`lag_start_bias`): the lag τ's pairs start in [t_burn, t_burn + T_meas − τ], earlier
@@ -83,7 +84,11 @@ def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0)):
 def errors(v, S0, gamma, bias, b0, seeds, realisations, t_meas, t_burn, start_bias=None, t_lag=0.0):
     """(stat, bias incl. burn-in, total) relative errors per shell (``start_bias``, ``t_lag``: module doc)."""
     st = stat_error(v, S0, seeds, realisations, t_meas - t_lag)
-    sb = start_bias(t_burn, t_meas) if start_bias is not None else burnin_bias(b0, gamma, t_burn, t_meas)
+    if start_bias is not None:
+        sb, var = start_bias(t_burn, t_meas)
+        st = np.sqrt(st**2 + np.asarray(var, float) / (seeds * realisations))
+    else:
+        sb = burnin_bias(b0, gamma, t_burn, t_meas)
     bi = np.asarray(bias, float) + sb
     return st, bi, np.hypot(st, bi)
 

@@ -30,7 +30,8 @@ from fvk.run.config import ConfigError, RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
-__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "budget_start_bias", "ESTIMATORS"]
+__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "extended_start_bias", "budget_start_bias",
+           "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")
@@ -132,33 +133,43 @@ def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
     return jackknife(np.array(replicas(d)))
 
 
-def budget_start_bias(ds, n, b0, gamma, estimator="xfit", S=None, conservative=True):
-    """The start bias per shell ``n`` of ``estimator`` as the error budget takes it: a function (t_burn, t_meas) ->
-    |bias| (+ 2σ if ``conservative``), relative, from the study ``ds`` (one g) on the shells ``n`` it has.
+def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=None):
+    """(measured, err, modelled) per shell ``n``: the start bias of ``estimator`` over [t_burn, t_burn + t_meas] is
+    measured + modelled ± err (signed, relative), from the study ``ds`` (one g) on the shells ``n`` it has.
 
     A window past the study's end t_max is the measured one up to t_max, weighted by its share of the window,
-    plus the plain estimator's modelled remainder after t_max (``b0`` e^{−2Γ t} of :func:`fvk.studies.budget.
-    burnin_bias`, which the Poisson controls would mostly cancel): an over-estimate.  A window starting at or after
-    t_max is modelled alone."""
+    plus the plain estimator's modelled deficit after t_max (−``b0`` e^{−2Γ t} of :func:`fvk.studies.budget.
+    burnin_bias`, which the Poisson controls would mostly cancel: an over-estimate of its size).  A window
+    starting at or after t_max is modelled alone (error 0)."""
     from fvk.studies.budget import burnin_bias
 
     blk = float(ds.attrs["block"])
     t_max = ds.sizes["block"] * blk
-    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in np.asarray(n, float)])
+    n = np.asarray(n, float)
+    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in n])
     if np.any(np.abs(ds.n.values[on] - n) > 1e-6):
-        raise ValueError("the start-bias study lacks some of the budget's shells")
+        raise ValueError("the start-bias study lacks some of the shells asked for")
+    zero = np.zeros(len(n))
+    if t_burn > t_max - blk:
+        return zero, zero, -burnin_bias(b0, gamma, t_burn, t_meas)
     S = None if S is None else np.interp(ds.n.values, n, S)
+    inside = min(t_meas, t_max - t_burn)
+    b, e = window_bias(ds, t_burn, inside, estimator, S)
+    rest = t_meas - inside
+    model = -burnin_bias(b0, gamma, t_max, rest) * rest / t_meas if rest > 0 else zero
+    return b[on] * inside / t_meas, e[on] * inside / t_meas, model
+
+
+def budget_start_bias(ds, n, b0, gamma, estimator="xfit", S=None, conservative=True):
+    """The start bias per shell ``n`` as the error budget takes it: a function (t_burn, t_meas) -> (|measured| (+ 2σ
+    if ``conservative``) + |modelled| of :func:`extended_start_bias` (the two never cancel), the start's variance
+    per run): the start is random, and what a run keeps of it adds to the stationary variance v/T.  Its size is the
+    pairs' spread, err² × pairs (which also holds the stationary run's own window noise: an over-estimate)."""
+    P = ds.sizes["pair"]
 
     def bias(t_burn, t_meas):
-        if t_burn > t_max - blk:
-            return burnin_bias(b0, gamma, t_burn, t_meas)
-        inside = min(t_meas, t_max - t_burn)
-        b, e = window_bias(ds, t_burn, inside, estimator, S)
-        out = (np.abs(b) + (2 * e if conservative else 0.0))[on] * inside / t_meas
-        if t_meas > inside:
-            rest = t_meas - inside
-            out = out + burnin_bias(b0, gamma, t_max, rest) * rest / t_meas
-        return out
+        b, e, model = extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator, S)
+        return np.abs(b) + (2 * e if conservative else 0.0) + np.abs(model), e**2 * P
 
     return bias
 
