@@ -325,3 +325,19 @@ def test_reader_gone_no_traceback(tmp_path):
         os.close(w_fd)
     assert p.returncode == 141, p.stderr
     assert "Traceback" not in p.stderr
+
+
+@needs_root
+def test_real_full_disk_study_keeps_its_rounds(tmp_path):
+    """fvk study startbias on a 24 KiB tmpfs: its rounds' progress file fits, its output does not: 'no space left'
+    in one line, exit 5, no output and no temporary file, the progress file kept for the same command to go on."""
+    full = tmp_path / "full"
+    if not _tmpfs(full, "24k"):
+        pytest.skip("mount -t tmpfs failed here")
+    try:
+        r = fvk("study", "startbias", "--config", "config/studies_tiny.yaml", "--quiet", "--rounds", "1",
+                "--out", str(full / "sb.nc"))
+        one_line(r, 5, "no space left")
+        assert os.listdir(full) == ["sb.nc.progress.g0.1.npz"], os.listdir(full)
+    finally:
+        subprocess.run(["umount", str(full)])

@@ -273,3 +273,43 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
         z_model, z_null = np.abs(ratio - pred) / err, np.abs(ratio - 1) / err
     assert np.all(z_model[on] < 4), np.max(z_model[on])
     assert np.max(z_null[on]) > 4
+
+
+def test_start_bias_study_resumes_after_sigkill(tmp_path):
+    """fvk study startbias killed by SIGKILL after its first round (a real signal) and run again goes on from its
+    progress file and writes the same arrays, to the bit, as a run never interrupted; the progress file is removed
+    once the output is written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import xarray as xr
+
+    args = [sys.executable, "-m", "fvk.cli", "study", "startbias", "--config", "config/studies_tiny.yaml", "--quiet",
+            "--t-max", "2.0", "--block", "0.5", "--rounds", "3"]
+    ref, out = tmp_path / "ref.nc", tmp_path / "cut.nc"
+    r = subprocess.run(args + ["--out", str(ref)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    progress = tmp_path / "cut.nc.progress.g0.1.npz"
+    p = subprocess.Popen(args + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:
+        if progress.exists():
+            with np.load(progress) as f:
+                if int(f["rounds_done"]) >= 1:
+                    break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert progress.exists() and not out.exists()
+    with np.load(progress) as f:
+        assert 1 <= int(f["rounds_done"]) < 3, "the kill came too late to test a resume"
+    r = subprocess.run([x for x in args if x != "--quiet"] + ["--out", str(out)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "of 3 rounds done, from" in r.stderr and "stationary states after" not in r.stderr   # it went on
+    a, b = xr.open_dataset(ref), xr.open_dataset(out)
+    for v in ("P_A", "P_B", "D_A", "D_B", "S_sce"):
+        np.testing.assert_array_equal(a[v].values, b[v].values)
+    assert not progress.exists()

@@ -21,6 +21,8 @@ START_BIAS_OPTIONS = DT_PAIR_OPTIONS[:4] + (
     ("t_eq", float, "relaxation of the stationary states"), ("shells", float, "shells n <= shells x n_max kept"))
 #: the studies whose config section the command line can override (the sweep's facts: one config serves all)
 KIND_OPTIONS = {"dtpair": DT_PAIR_OPTIONS, "startbias": START_BIAS_OPTIONS}
+#: the studies that save their progress next to --out (OUT.progress.*) and go on from it when run again
+RESUMABLE = ("startbias",)
 
 
 def cmd_study(args) -> int:
@@ -42,10 +44,14 @@ def cmd_study(args) -> int:
     if section not in spec:
         return _fail("study", f"--config {args.config}: no section {section!r} (the {args.kind} study's)")
     t0 = time.monotonic()
+    resume = {"resume": f"{args.out}.progress"} if args.kind in RESUMABLE else {}
     try:
-        ds = fn(spec[section], progress=not args.quiet)
+        ds = fn(spec[section], progress=not args.quiet, **resume)
     except ConfigError as e:            # a value the schema allows but a run refuses (say dt too large)
         return _fail("study", f"--config {args.config}: {e}")
+    except NoSpace as e:                # saving its progress: the rounds saved before are kept
+        return _fail("study", f"{e.strerror} (ENOSPC); the rounds done so far are kept in {resume['resume']}.g*.npz "
+                              "and the same command goes on from them", 5)
     for v in list(ds.data_vars) + list(ds.coords):   # every number is dimensionless unless it says so
         if ds[v].dtype.kind in "fiu":
             ds[v].attrs.setdefault("units", "1")
@@ -55,6 +61,12 @@ def cmd_study(args) -> int:
         write_dataset(ds, args.out)
     except NoSpace as e:
         return _fail("study", f"{e.strerror} (ENOSPC)", 5)
+    if resume:                                # the output is written: its progress files are done with
+        import glob
+        import os
+
+        for f in glob.glob(glob.escape(resume["resume"]) + ".g*.npz"):
+            os.remove(f)
     if not args.quiet:
         print(f"fvk study: wrote {args.out} ({time.monotonic() - t0:.0f} s)", file=sys.stderr)
     return 0

@@ -48,31 +48,70 @@ def _block_means(ens, prev):
     return ((A - prev[0]) / dn, (D - prev[1]) / dn), cur
 
 
+def _save_progress(path, sig, rounds_done, state, out):
+    """The rounds done so far, atomically (fvk.io.atomic_write): what :func:`coupled_starts` resumes from."""
+    from fvk.io import atomic_write
+
+    arrays = {f"{k}_{i}": a for k, v in out.items() for i, a in enumerate(v)}
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, sig=np.array(sig), rounds_done=rounds_done, state=state, **arrays)
+
+    atomic_write(path, write)
+
+
+def _load_progress(path, sig):
+    """(rounds done, B's state, per-round arrays) from ``path`` if it exists and is this study's, else None."""
+    import os
+
+    if not path or not os.path.exists(path):
+        return None
+    with np.load(path) as f:
+        if str(f["sig"]) != sig:
+            raise ConfigError("start_bias", f"{path} holds another study's rounds ({f['sig']}); remove it")
+        done = int(f["rounds_done"])
+        out = {k: [f[f"{k}_{i}"] for i in range(done)] for k in ("P_A", "P_B", "D_A", "D_B")}
+        return done, f["state"].copy(), out
+
+
 def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, init="sce", scene="full",
-                   progress=True):
+                   progress=True, resume=None):
     """Rounds of R coupled pairs (start ``init`` against stationary, one noise) at K, g, dt: a dict of
     per-(pair, block, shell) arrays P_A, P_B, D_A, D_B, the shells n, the block start times t, the shells'
-    SCE S (the shadow's exact S(0)) and wall seconds.  ``scene`` "linear": the exact OU chain (the tests' oracle)."""
+    SCE S (the shadow's exact S(0)) and wall seconds.  ``scene`` "linear": the exact OU chain (the tests' oracle).
+    ``resume``: a file where each finished round is saved (B's states and the rounds' arrays, atomically) and
+    from which an interrupted study goes on, to the bit."""
     per_block = int(round(block / dt))
     blocks = int(round(t_max / block))
     if per_block < 1 or blocks < 1:
         raise ConfigError("start_bias", f"block {block:g} and t_max {t_max:g} need at least one step of dt {dt:g}")
     base = dict(K=K, g=g, dt=dt, integrator=integrator, realisations=R, t_burn=0.0, observables="static",
                 scene=scene)
-    # the stationary states: R trajectories relaxed for t_eq from the start, on noise no pair uses
-    eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, control_variate="none").validate()
+    sig = repr((K, g, dt, integrator, per_block, blocks, R, rounds, t_eq, seed, init, scene))
     t0 = time.monotonic()
-    ens = Ensemble(eq, range(R))
-    ens.advance(eq.n_steps)
-    ens.check()
-    state = ens.be.to_host(ens.xi).copy()
-    if progress:
-        print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
-              f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
-    out = {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
+    got = _load_progress(resume, sig)
+    if got is not None:
+        first, state, out = got
+        if progress:
+            print(f"  start bias K={K} g={g:g}: {first} of {rounds} rounds done, from {resume}", file=sys.stderr,
+                  flush=True)
+    else:
+        # the stationary states: R trajectories relaxed for t_eq from the start, on noise no pair uses
+        eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, control_variate="none").validate()
+        ens = Ensemble(eq, range(R))
+        ens.advance(eq.n_steps)
+        ens.check()
+        state = ens.be.to_host(ens.xi).copy()
+        first, out = 0, {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
+        if resume:
+            _save_progress(resume, sig, 0, state, out)
+        if progress:
+            print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
+                  f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
     W = n = S_sce = None
-    steps_total, done, t_run = 2 * rounds * blocks * per_block, 0, time.monotonic()
-    for j in range(rounds):
+    steps_total, done, t_run = 2 * (rounds - first) * blocks * per_block, 0, time.monotonic()
+    for j in range(first, rounds):
         cfg = RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init, control_variate="sce",
                         controls="internal").validate()
         A, B = Ensemble(cfg, range(R)), Ensemble(cfg, range(R))
@@ -104,6 +143,13 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
         for k in out:                               # (block, R, n) -> pairs of this round
             out[k].append(np.moveaxis(np.array(rows[k]), 1, 0))
         state = B.be.to_host(B.xi).copy()
+        if resume:
+            _save_progress(resume, sig, j + 1, state, out)
+    if W is None:                                   # every round came from the resume file
+        A = Ensemble(RunConfig(**base, t_total=blocks * per_block * dt, seed=seed, init=init, control_variate="sce",
+                               controls="internal").validate(), range(R))
+        W, n = A.lat.shell_matrix(A.sel)
+        S_sce = W @ A.shadow_exact([0.0])[0][A.sel]
     res = {k: np.concatenate(v, axis=0) for k, v in out.items()}
     res.update(n=n, t=np.arange(blocks) * per_block * dt, S_sce=S_sce, block=per_block * dt,
                wall_s=time.monotonic() - t0)
@@ -190,10 +236,12 @@ def as_dataset(r, g):
     return ds
 
 
-def start_bias_study(spec, progress=True):
+def start_bias_study(spec, progress=True, resume=None):
     """The start_bias section of a studies config (K, g list, dt, integrator, t_max, block, realisations,
     rounds, t_eq, seed, init, shells: the shells n <= shells x n_max kept): an xarray Dataset over (g, pair,
-    block, n)."""
+    block, n).  ``resume``: a path prefix; each g's finished rounds are saved to ``{resume}.g{g}.npz`` and an
+    interrupted study goes on from them (:func:`coupled_starts`); ``fvk study`` removes them once its output is
+    written."""
     import xarray as xr
 
     K, dt, integrator = int(spec["K"]), float(spec["dt"]), spec.get("integrator", "etd2")
@@ -204,7 +252,7 @@ def start_bias_study(spec, progress=True):
         try:
             r = coupled_starts(K, g, dt, integrator, float(spec["t_max"]), float(spec["block"]), R, rounds,
                                float(spec["t_eq"]), seed=int(spec.get("seed", 0)), init=spec.get("init", "sce"),
-                               progress=progress)
+                               progress=progress, resume=f"{resume}.g{g:g}.npz" if resume else None)
         except Divergence as e:
             raise ConfigError("start_bias", f"g = {g:g}: {e}") from None
         ds = as_dataset(r, g)
