@@ -1,10 +1,12 @@
 """Join dt pairs made per g (`fvk study dtpair --g G ...`) into one file along g, for `fvk fit --dt-bias` and
-benchmarks/project_paper.py.
+benchmarks/project_paper.py; or, with ``--along pair``, start-bias studies of the same g made with other seeds
+(`fvk study startbias --seed S ...`) into one with all their pairs.
 
-    python benchmarks/join_pairs.py PAIR.nc [PAIR.nc ...] --out JOINED.nc
+    python benchmarks/join_pairs.py PAIR.nc [PAIR.nc ...] --out JOINED.nc [--along g|pair]
 
-They must share K, dt, integrator, order and levels and have no g twice; the joined file keeps each one's
-realisations, seed, run length and start per g (``realisations_by_g`` ... as "g: value" lists).
+Along g they must share K, dt, integrator, order and levels and have no g twice; the joined file keeps each one's
+realisations, seed, run length and start per g (``realisations_by_g`` ... as "g: value" lists).  Along pair they
+must share K, dt, integrator, the g, t_max, block, t_eq and start, and no seed twice (their noise must differ).
 """
 
 from __future__ import annotations
@@ -36,12 +38,34 @@ def join(paths):
     return out
 
 
+SAME_PAIRS = ("K", "dt", "integrator", "t_max", "block", "t_eq", "init", "shells")
+
+
+def join_pairs(paths):
+    """Start-bias studies of one set of g, other seeds, along their pairs."""
+    runs = [xr.load_dataset(p) for p in paths]
+    for p, d in zip(paths[1:], runs[1:]):
+        diff = [k for k in SAME_PAIRS if str(d.attrs.get(k)) != str(runs[0].attrs.get(k))]
+        if diff or list(d.g.values) != list(runs[0].g.values):
+            raise SystemExit(f"join_pairs: {p} differs from {paths[0]} in {', '.join(diff) or 'g'}")
+    seeds = [int(d.attrs["seed"]) for d in runs]
+    if len(set(seeds)) < len(seeds):
+        raise SystemExit(f"join_pairs: a seed appears twice ({seeds}): the pairs would share their noise")
+    out = xr.concat(runs, "pair", data_vars="minimal", coords="minimal", compat="override",
+                    combine_attrs="override")
+    out = out.assign_coords(pair=range(out.sizes["pair"]))
+    out.attrs["seeds_pairs"] = ", ".join(f"{s}: {d.sizes['pair']}" for s, d in zip(seeds, runs))
+    out.attrs["joined_from"] = ", ".join(paths)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("pairs", nargs="+")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--along", choices=("g", "pair"), default="g")
     a = ap.parse_args(argv)
-    join(a.pairs).to_netcdf(a.out)
+    (join if a.along == "g" else join_pairs)(a.pairs).to_netcdf(a.out)
     return 0
 
 

@@ -239,6 +239,20 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     r = subprocess.run(fvk + ["--realisations", "1", "--out", str(bad)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "start_bias/realisations" in r.stderr and not bad.exists()
     assert len(r.stderr.strip().splitlines()) == 1
+    # more pairs with another seed, joined along the pairs (benchmarks/join_pairs.py --along pair); one seed twice
+    # is refused (the pairs would share their noise)
+    more, joined = tmp_path / "more.nc", tmp_path / "joined.nc"
+    r = subprocess.run(fvk + ["--t-max", "0.06", "--rounds", "1", "--seed", "7", "--out", str(more)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    join = [sys.executable, "benchmarks/join_pairs.py", "--along", "pair", "--out", str(joined)]
+    r = subprocess.run(join + [str(out), str(more)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    j, m = xr.open_dataset(joined), xr.open_dataset(more)
+    assert j.sizes["pair"] == 4
+    np.testing.assert_array_equal(j.P_A.values[:, 2:], m.P_A.values)
+    r = subprocess.run(join + [str(out), str(out)], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "a seed appears twice" in r.stderr
 
 
 def test_lag_start_bias_is_the_pairs_earlier_start():
