@@ -178,6 +178,14 @@ def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None, orde
     return np.interp(n20, d.n.values, b * scale)
 
 
+def start_term(is_s, sb, b0, gamma, t_lag):
+    """The start's term of budget.errors: for S(0) the coupled starts' ``sb`` (None: the plain burn-in model of
+    ``b0``), for Γ^dyn the lags' modelled start bias at the largest lag ``t_lag`` (no variance)."""
+    if is_s:
+        return sb
+    return lambda tb, T: (budget.lag_start_bias(b0, gamma, tb, T, t_lag), 0.0)
+
+
 def _order(orders, q):
     """(order, error) of ``q``'s bias observed by three-level ladders (docs/investigations/dt_extrapolation.py
     --combine of --levels 3 runs: ``order_S0``, ``order_gamma_dyn_cw``), weighted over their g; or None."""
@@ -306,6 +314,7 @@ def main():
               f"{'coupled starts (--start-bias)' if sb[False] is not None else 'the plain burn-in model'}")
         if pb[("S0", False)] is not None:
             cb, cb2 = pb[("S0", False)], pb[("S0", True)]
+        b0_s = mc["b0"] if c["init"] != "flat" else np.ones(len(n))          # the start's deficit of S(0)
         for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if pb[("gamma_dyn", False)] is not None
                                                               else "Γdyn (statistical only)")):
             is_s = q == "S0"
@@ -319,15 +328,12 @@ def main():
                                    np.ones(len(n)) if is_s else zero, PAPER["seeds"], 1, PAPER["t_meas"] - tb, tb)
                 best = e3 if best is None else tuple(np.where(e3[2] < best[2], x, y) for x, y in zip(e3, best))
             st_p, bi_p, tot_p = best
-            b0 = (mc["b0"] if c["init"] != "flat" else np.ones(len(n))) if is_s else zero
+            b0 = b0_s if is_s else zero
             lag = 0.0 if is_s else c["lag"]
-            # S(0): the coupled starts' measurement (or the plain model); Γdyn: the lags' start bias, modelled
-            b0_s = mc["b0"] if c["init"] != "flat" else np.ones(len(n))
-            lag_sb = lambda t_lag: (lambda tb, T: (budget.lag_start_bias(b0_s, mc["gamma"], tb, T, t_lag), 0.0))  # noqa: E731
-            st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1,
-                                              c["t_meas"], c["t_burn"], sb[False] if is_s else lag_sb(lag), lag)
-            tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1,
-                                   c["t_meas"], c["t_burn"], sb[True] if is_s else lag_sb(lag), lag)[2]
+            st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1, c["t_meas"],
+                                              c["t_burn"], start_term(is_s, sb[False], b0_s, mc["gamma"], lag), lag)
+            tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1, c["t_meas"],
+                                   c["t_burn"], start_term(is_s, sb[True], b0_s, mc["gamma"], lag), lag)[2]
             worst[q] = max(worst[q], float(np.max(tot_c / tot_p)))
             worst2[q] = max(worst2[q], float(np.max(tot_c2 / tot_p)))
             print(f"  {label}: variance gain of the estimator (plain/xfit, median over shells) "
@@ -339,6 +345,9 @@ def main():
                       f"{100 * tot_p[s_]:6.3f} | {100 * st_c[s_]:11.3f} {100 * bi_c[s_]:6.3f} {100 * tot_c[s_]:6.3f} | "
                       f"{tot_c[s_] / tot_p[s_]:5.2f}")
             if a.derive:
+                # a derived setting keeps the production's largest lag (its max_lag)
+                lag_d = 0.0 if is_s else mc["lag"]
+                term_d = start_term(is_s, sb[True], b0_s, mc["gamma"], lag_d)
                 # the configuration's integrator at its dt and at dt/2, dt/4 (the bias scaled by the study's
                 # order; the variance constants, measured at the config's dt, taken as they are)
                 cands = []
@@ -351,7 +360,7 @@ def main():
                     cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
                                   "step_cost": cost})
                 _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
-                                               sb[True] if is_s else lag_sb(mc["lag"]), 0.0 if is_s else mc["lag"])
+                                               term_d, lag_d)
                 for e in evaluated:
                     key = (e["dt"], e["t_burn"])
                     need[key] = max(need.get(key, 0.0), e["t_meas"])
@@ -361,7 +370,7 @@ def main():
                               "scale": S_, "bias": pair_bias(pair, g, q, c["integrator"], c["dt"], n, True,
                                                              residual=S_, orders=orders)} for S_ in PAIR_SCALES]
                     _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
-                                               sb[True] if is_s else lag_sb(mc["lag"]), 0.0 if is_s else mc["lag"])
+                                                   term_d, lag_d)
                     for e in evaluated:
                         key = (e["scale"], e["t_burn"])
                         need_c[key] = max(need_c.get(key, 0.0), e["t_meas"])

@@ -261,7 +261,7 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
     noise, 64 realisations.  The flat start's S(τ)/S(0), over the stationary start's, is (1 − d̄(t_b, T − τ))/(1 − d̄(t_b,
     T)) with d̄ the mean of the deficit e^{−2λt} over the lag's pairs' start times: within 4 jackknife σ at every lag
     and shell where the effect is above 1e-3; the ratio without the lags' own start ranges (1) is rejected."""
-    from fvk.studies.budget import mean_deficit
+    from fvk.studies.budget import burnin_bias
     from fvk.studies.common import observables, replicas
 
     K, g, dt, tb, T = 3, 2.0, 1e-4, 0.05, 0.5
@@ -280,7 +280,7 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
                 for a, b in zip(replicas(out["flat"]), replicas(out["bare"]))]      # (lag, n_sh) each
     ratio, err = reps[0], np.sqrt((len(reps) - 2) / (len(reps) - 1) * np.sum((np.array(reps[1:]) - np.mean(reps[1:], 0)) ** 2, 0))
     tau = t[1:, None]
-    pred = (1 - mean_deficit(1.0, lam[None], tb, T - tau)) / (1 - mean_deficit(1.0, lam[None], tb, T))
+    pred = (1 - burnin_bias(1.0, lam[None], tb, T - tau)) / (1 - burnin_bias(1.0, lam[None], tb, T))
     on = np.abs(pred - 1) > 1e-3
     assert on.sum() > 20
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -37,7 +37,7 @@ import numpy as np
 
 from fvk.studies.ladder import trusted_order
 
-__all__ = ["stat_error", "bias_at", "burnin_bias", "mean_deficit", "lag_start_bias", "errors", "cheapest"]
+__all__ = ["stat_error", "bias_at", "burnin_bias", "lag_start_bias", "errors", "cheapest"]
 
 
 def stat_error(v, S0, seeds, realisations, t_meas):
@@ -61,15 +61,11 @@ def bias_at(dt, dts, bias, bias_err, order, conservative):
 
 
 def burnin_bias(b0, gamma, t_burn, t_meas):
-    """Time-averaged remainder of a start deficit b0 relaxing at 2Γ, after t_burn, over t_meas."""
-    return mean_deficit(b0, gamma, t_burn, t_meas)
-
-
-def mean_deficit(b0, gamma, start, length):
-    """Mean of the relative deficit b0 e^{−2Γt} over [start, start + length]."""
+    """Time-averaged remainder of a start deficit b0 relaxing at 2Γ, after t_burn, over t_meas: the mean of
+    b0 e^{−2Γt} over [t_burn, t_burn + t_meas]."""
     gamma = np.asarray(gamma, float)
-    x = 2 * gamma * np.maximum(length, 1e-300)
-    return np.abs(b0) * np.exp(-2 * gamma * start) * -np.expm1(-x) / x
+    x = 2 * gamma * np.maximum(t_meas, 1e-300)
+    return np.abs(b0) * np.exp(-2 * gamma * t_burn) * -np.expm1(-x) / x
 
 
 def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0)):
@@ -77,7 +73,7 @@ def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0)):
     τ_w = min(t_lag, −ln(floor)/Γ), d̄(t_burn, T − τ_w) − d̄(t_burn, T), over τ_w Γ."""
     gamma = np.asarray(gamma, float)
     tw = np.minimum(t_lag, -math.log(floor) / gamma)
-    extra = mean_deficit(b0, gamma, t_burn, t_meas - tw) - mean_deficit(b0, gamma, t_burn, t_meas)
+    extra = burnin_bias(b0, gamma, t_burn, t_meas - tw) - burnin_bias(b0, gamma, t_burn, t_meas)
     return extra / (tw * gamma)
 
 

@@ -48,6 +48,12 @@ def _block_means(ens, prev):
     return ((A - prev[0]) / dn, (D - prev[1]) / dn), cur
 
 
+def _shells(ens):
+    """(shell matrix W, shells n, the shells' SCE S = the shadow's exact S(0)) of an ensemble's lattice."""
+    W, n = ens.lat.shell_matrix(ens.sel)
+    return W, n, W @ ens.shadow_exact([0.0])[0][ens.sel]
+
+
 def _save_progress(path, sig, rounds_done, state, out):
     """The rounds done so far, atomically (fvk.io.atomic_write): what :func:`coupled_starts` resumes from."""
     from fvk.io import atomic_write
@@ -109,17 +115,16 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
         if progress:
             print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
                   f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
+    round_cfg = lambda j: RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init,  # noqa: E731
+                                    control_variate="sce", controls="internal").validate()
     W = n = S_sce = None
     steps_total, done, t_run = 2 * (rounds - first) * blocks * per_block, 0, time.monotonic()
     for j in range(first, rounds):
-        cfg = RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init, control_variate="sce",
-                        controls="internal").validate()
+        cfg = round_cfg(j)
         A, B = Ensemble(cfg, range(R)), Ensemble(cfg, range(R))
         B.xi[...] = B.be.asarray(state)
         if W is None:
-            W, n = A.lat.shell_matrix(A.sel)
-            exact = A.shadow_exact([0.0])[0][A.sel]
-            S_sce = W @ exact
+            W, n, S_sce = _shells(A)
         prev = {"A": None, "B": None}
         for e, key in ((A, "A"), (B, "B")):
             e.advance(0)
@@ -146,10 +151,7 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
         if resume:
             _save_progress(resume, sig, j + 1, state, out)
     if W is None:                                   # every round came from the resume file
-        A = Ensemble(RunConfig(**base, t_total=blocks * per_block * dt, seed=seed, init=init, control_variate="sce",
-                               controls="internal").validate(), range(R))
-        W, n = A.lat.shell_matrix(A.sel)
-        S_sce = W @ A.shadow_exact([0.0])[0][A.sel]
+        W, n, S_sce = _shells(Ensemble(round_cfg(0), range(R)))
     res = {k: np.concatenate(v, axis=0) for k, v in out.items()}
     res.update(n=n, t=np.arange(blocks) * per_block * dt, S_sce=S_sce, block=per_block * dt,
                wall_s=time.monotonic() - t0)
