@@ -29,6 +29,7 @@ def cmd_study(args) -> int:
     from fvk.io import NoSpace, PathError, check_target, provenance, write_dataset
     from fvk.run.config import ConfigError
     from fvk.studies import load_config, study_function, validate
+    from fvk.studies.startbias import progress_files
 
     fn, section = study_function(args.kind)
     try:
@@ -50,8 +51,9 @@ def cmd_study(args) -> int:
     except ConfigError as e:            # a value the schema allows but a run refuses (say dt too large)
         return _fail("study", f"--config {args.config}: {e}")
     except NoSpace as e:                # saving its progress: the rounds saved before are kept
-        return _fail("study", f"{e.strerror} (ENOSPC); the rounds done so far are kept in {resume['resume']}.g*.npz "
-                              "and the same command goes on from them", 5)
+        return _fail("study", f"{e.strerror} (ENOSPC); the rounds done so far are kept in "
+                              f"{', '.join(progress_files(resume['resume'])) or 'no file yet'} and the same command "
+                              "goes on from them", 5)
     for v in list(ds.data_vars) + list(ds.coords):   # every number is dimensionless unless it says so
         if ds[v].dtype.kind in "fiu":
             ds[v].attrs.setdefault("units", "1")
@@ -62,10 +64,9 @@ def cmd_study(args) -> int:
     except NoSpace as e:
         return _fail("study", f"{e.strerror} (ENOSPC)", 5)
     if resume:                                # the output is written: its progress files are done with
-        import glob
         import os
 
-        for f in glob.glob(glob.escape(resume["resume"]) + ".g*.npz"):
+        for f in progress_files(resume["resume"]):
             os.remove(f)
     if not args.quiet:
         print(f"fvk study: wrote {args.out} ({time.monotonic() - t0:.0f} s)", file=sys.stderr)

@@ -31,7 +31,7 @@ from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
 __all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "extended_start_bias", "budget_start_bias",
-           "ESTIMATORS"]
+           "progress_path", "progress_files", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")
@@ -238,10 +238,22 @@ def as_dataset(r, g):
     return ds
 
 
+def progress_path(resume, g):
+    """The file where g's finished rounds are saved, for the path prefix ``resume``."""
+    return f"{resume}.g{float(g):g}.npz"
+
+
+def progress_files(resume):
+    """The progress files that exist for the path prefix ``resume``."""
+    import glob
+
+    return glob.glob(glob.escape(resume) + ".g*.npz")
+
+
 def start_bias_study(spec, progress=True, resume=None):
     """The start_bias section of a studies config (K, g list, dt, integrator, t_max, block, realisations,
     rounds, t_eq, seed, init, shells: the shells n <= shells x n_max kept): an xarray Dataset over (g, pair,
-    block, n).  ``resume``: a path prefix; each g's finished rounds are saved to ``{resume}.g{g}.npz`` and an
+    block, n).  ``resume``: a path prefix; each g's finished rounds are saved to :func:`progress_path` and an
     interrupted study goes on from them (:func:`coupled_starts`); ``fvk study`` removes them once its output is
     written."""
     import xarray as xr
@@ -254,7 +266,7 @@ def start_bias_study(spec, progress=True, resume=None):
         try:
             r = coupled_starts(K, g, dt, integrator, float(spec["t_max"]), float(spec["block"]), R, rounds,
                                float(spec["t_eq"]), seed=int(spec.get("seed", 0)), init=spec.get("init", "sce"),
-                               progress=progress, resume=f"{resume}.g{g:g}.npz" if resume else None)
+                               progress=progress, resume=progress_path(resume, g) if resume else None)
         except Divergence as e:
             raise ConfigError("start_bias", f"g = {g:g}: {e}") from None
         ds = as_dataset(r, g)
