@@ -55,10 +55,11 @@ def compare(short, long, window):
     return out
 
 
-def predicted_shift(p, pl, mc, starts, g):
+def predicted_shift(p, pl, mc, starts, g, own=(False, False)):
     """Per rate (gamma_stat, gamma_dyn): the budget's start-bias difference short − long per shell of ``mc`` and its
     error: Γ^stat −(b_S(short) − b_S(long)) from the coupled starts where ``starts`` has g (else None), Γ^dyn the
-    lags' modelled start bias (error 0)."""
+    lags' modelled start bias (error 0); ``own`` (short, long): whether that sweep's lags have their zero lags over
+    their own t0 (the fits' lag_zero attribute)."""
     from fvk.studies.budget import lag_start_bias
     from fvk.studies.startbias import extended_start_bias
 
@@ -66,12 +67,13 @@ def predicted_shift(p, pl, mc, starts, g):
     if d is None:
         return None
     out = {"gamma_stat": [], "gamma_dyn": []}
-    for q in (p, pl):
+    for q, o in zip((p, pl), own):
         tb, T = float(q["t_burn"]), float(q["t_total"]) - float(q["t_burn"])
         b, e, model = extended_start_bias(d, mc["n"], mc["b0"], mc["gamma"], tb, T, S=mc[("S0", "mean")])
         lag = project_paper.largest_lag(float(q["dt"]), float(q["t_total"]), tb, q.get("max_lag"))
         out["gamma_stat"].append((-(b + model), e))
-        out["gamma_dyn"].append((lag_start_bias(mc["b0"], mc["gamma"], tb, T, lag), np.zeros(len(b))))
+        out["gamma_dyn"].append((lag_start_bias(mc["b0"], mc["gamma"], tb, T, lag,
+                                                  mismatch=project_paper.mismatch(mc) if o else None), np.zeros(len(b))))
     return {k: (v[0][0] - v[1][0], np.hypot(v[0][1], v[1][1])) for k, v in out.items()}
 
 
@@ -100,6 +102,7 @@ def main(argv=None):
             sys.exit(f"compare_sweeps: {e}")
     starts = xr.open_dataset(a.start_bias) if a.start_bias and os.path.exists(a.start_bias) else None
     res = compare(short, long, window)
+    own = tuple(d.attrs.get("lag_zero", "all t0") == "own t0" for d in (short, long))
     print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
           f"shells n <= n_max/4")
     allz = []
@@ -113,7 +116,7 @@ def main(argv=None):
             N = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
             for v, q, _ in RATES:
                 pred[v] = np.interp(n, mc["n"], np.sqrt(mc[(q, "xfit")] / (N * (T - (lag if q == "gamma_dyn" else 0)))))
-            shift = predicted_shift(p, pl, mc, starts, g)
+            shift = predicted_shift(p, pl, mc, starts, g, own)
         for v, _, label in RATES:
             z, es, el = r[v]
             ok = np.isfinite(z)

@@ -17,7 +17,7 @@ import sys
 import xarray as xr
 
 SAME = ("K", "dt", "integrator", "order", "levels")
-PER_G = ("realisations", "seed", "t_total", "t_burn", "init")
+PER_G = ("realisations", "seed", "t_total", "t_burn", "init", "init_scale")
 
 
 def join(paths):

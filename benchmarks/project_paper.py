@@ -23,7 +23,10 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   central line, +2σ in the "+2σ" line and in --derive: fvk.studies.startbias.budget_start_bias; the pairs' spread
   added to the statistical error as the start's variance), else that model;
 * Γ^dyn's start bias for the configuration (not the paper's: never in the candidate's favour), modelled from the
-  same deficit (fvk.studies.budget.lag_start_bias: the lags' pairs start earlier on average than the zero lag's);
+  same deficit (fvk.studies.budget.lag_start_bias): with ``--lag-zero own`` (the default: run files with
+  S_plain_zero, each lag normalised over its own t0) the second-order remainder, the deficit times the mismatch
+  |Γ^stat/Γ^dyn − 1| of the control's decay; with ``--lag-zero all`` (run files before) the first-order term (the
+  lags' pairs start earlier on average than the zero lag's);
 * Γ^dyn's statistical error over T_meas − the largest lag (the correlator's pairs cover no more; v measured
   the same way; the production's largest lag is 0.28 for max_lag's default T/10 = 0.229): the derived setting
   keeps the production's ``max_lag`` (printed with it);
@@ -74,6 +77,10 @@ PAPER = {"integrator": "eem", "dt": 1e-6, "seeds": 10, "realisations": 1, "t_mea
 #: where --start-bias has the g, else the plain estimator's model b0 e^{-2Γ t_burn}/(2Γ T), which over-states
 #: the Poisson controls' remainder)
 BURNS = (0.0, 0.05, 0.1, 0.25, 0.5, 1.0)
+#: what --derive asks of a setting, each a list of (bias with +2σ?, the paper's error times): the conservative bias
+#: within the paper's error, or (the issue's other headline) the central bias within it and the +2σ within 1.2 x
+STRICT = "+2σ bias ≤ 1"
+DERIVE_MODES = {STRICT: ((True, 1.0),), "central bias ≤ 1, +2σ ≤ 1.2": ((False, 1.0), (True, 1.2))}
 #: time steps tried by --derive, as fractions of the configuration's
 DT_FACTORS = (1.0, 0.5, 0.25)
 #: sizes tried by --derive for a coupled pair that corrects the production's rates, as multiples of the pair
@@ -96,7 +103,7 @@ def largest_lag(dt, t_total, t_burn, max_lag=None):
 def measured_constants(path, n_max):
     """Per shell n <= n_max/4 of one g's compact production file: {quantity: (mean, v per estimator)}
     with v = T_meas x (mean over the shell's modes of the seed-to-seed variance) / k (Γ^dyn: T_meas − the largest
-    lag); plus b0, rates, the largest lag ``lag``."""
+    lag); plus b0 = |S_SCE/S − 1| and r0 = S_SCE/S (the SCE start's deficit), rates, the largest lag ``lag``."""
     d = xr.open_dataset(path)
     T = float(d.attrs["t_total"]) - float(d.attrs["t_burn"])
     max_lag = float(d.attrs["max_lag"]) if "max_lag" in d.attrs else T / 10
@@ -109,7 +116,7 @@ def measured_constants(path, n_max):
         for est in ("plain", "xfit"):
             out[(q, est)] = []
         out[(q, "mean")] = []
-    out["b0"], out["gamma"] = [], []
+    out["b0"], out["r0"], out["gamma"] = [], [], []
     for n in shells:
         m = np.abs(radius - n) < 1e-6
         k = int(m.sum())
@@ -122,7 +129,8 @@ def measured_constants(path, n_max):
                 T_q = T - lag if q == "gamma_dyn" else T
                 out[(q, est)].append(T_q * var / k / mean**2)        # relative: (v / mean²)
         S = float(np.nanmean(d["S0_xfit"].values[:, m]))
-        out["b0"].append(abs(float(np.nanmean(d["S0_sce"].values[:, m])) / S - 1))
+        out["r0"].append(float(np.nanmean(d["S0_sce"].values[:, m])) / S)            # S_SCE/S
+        out["b0"].append(abs(out["r0"][-1] - 1))
         out["gamma"].append(n**2 / (2 * S))
     return {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in out.items()}
 
@@ -145,6 +153,28 @@ def _pair_g(pair, g):
         return None
     i = np.flatnonzero(np.isclose(pair.g.values, g, rtol=0, atol=1e-12))
     return pair.isel(g=int(i[0])) if len(i) else None
+
+
+def start_scales(p, gs):
+    """{g: the start's variance scale} of a sweep config ``p`` (init_scale_by_g, else init_scale, else 1)."""
+    from fvk.sweep.layout import g_name, init_scales
+
+    if p.get("init_scale_by_g") is not None:
+        by = init_scales(p["init_scale_by_g"], gs)
+        return {float(g): by[g_name(g)] for g in gs}
+    return {float(g): float(p.get("init_scale", 1.0)) for g in gs}
+
+
+def study_scale(ds, g):
+    """The start scale of a start-bias study at ``g`` (its init_scale, or a joined file's init_scale_by_g; 1 before
+    the option)."""
+    by = ds.attrs.get("init_scale_by_g")
+    if by:
+        for item in str(by).split(","):
+            key, _, v = item.partition(":")
+            if math.isclose(float(key), g, abs_tol=1e-12):
+                return 1.0 if v.strip() == "None" else float(v)
+    return float(ds.attrs.get("init_scale", 1.0))
 
 
 def pair_name(d, q):
@@ -178,12 +208,18 @@ def pair_bias(pair, g, q, integrator, dt, n20, conservative, residual=None, orde
     return np.interp(n20, d.n.values, b * scale)
 
 
-def start_term(is_s, sb, b0, gamma, t_lag):
+def mismatch(mc):
+    """|Γ'/Γ^dyn − 1| per shell: the cross-fitted lag control's rate (the seeds' static one) against the decay."""
+    return np.abs(mc["n"] ** 2 / (2 * mc[("S0", "mean")]) / mc[("gamma_dyn", "mean")] - 1)
+
+
+def start_term(is_s, sb, b0, gamma, t_lag, mis=None):
     """The start's term of budget.errors: for S(0) the coupled starts' ``sb`` (None: the plain burn-in model of
-    ``b0``), for Γ^dyn the lags' modelled start bias at the largest lag ``t_lag`` (no variance)."""
+    ``b0``), for Γ^dyn the lags' modelled start bias at the largest lag ``t_lag`` (no variance); ``mis``
+    (:func:`mismatch`): the lags' zero lags over their own t0, the second-order remainder."""
     if is_s:
         return sb
-    return lambda tb, T: (budget.lag_start_bias(b0, gamma, tb, T, t_lag), 0.0)
+    return lambda tb, T: (budget.lag_start_bias(b0, gamma, tb, T, t_lag, mismatch=mis), 0.0)
 
 
 def _order(orders, q):
@@ -230,6 +266,9 @@ def main():
     ap.add_argument("--start-bias", default=os.path.join(STUDIES, "start_bias.nc"),
                     help="coupled starts at K = 20 (fvk study startbias): the start bias of the configuration's S(0) "
                          "(S_xfit) per g it holds ('' : the plain estimator's burn-in model)")
+    ap.add_argument("--lag-zero", choices=("own", "all"), default="own",
+                    help="the configuration's lag control: zero lags over each lag's own t0 (fvk since the run files' "
+                         "S_plain_zero) or over all t0 (the run files before: Γdyn's first-order start bias)")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
     ap.add_argument("--derive", action="store_true", help="the shortest run that meets the paper's error")
@@ -264,6 +303,10 @@ def main():
                                                           else "2 (etd2's weak order, not observed)"))
     lat = Lattice(K)
     n_max = float(lat.n_max)
+    try:
+        scales = start_scales(p, p["g"])
+    except ValueError as e:
+        sys.exit(f"project_paper: {e}")
     seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
     runs = len(p["g"]) * seeds
     c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
@@ -281,7 +324,7 @@ def main():
     worst = {"S0": 0.0, "gamma_dyn": 0.0}
     worst2 = {"S0": 0.0, "gamma_dyn": 0.0}
     biased = {}
-    need, need_c, pair_g = {}, {}, {}
+    need, need_c, pair_g = {m: {} for m in DERIVE_MODES}, {m: {} for m in DERIVE_MODES}, {}
     for f in files:
         mc = measured_constants(os.path.join(a.measured, f), n_max)
         g = float(xr.open_dataset(os.path.join(a.measured, f)).attrs["g"])
@@ -304,7 +347,13 @@ def main():
         src = "the coupled dt pair (--dt-bias)" if pb[("S0", False)] is not None else \
             ("the study's ladder" if err is not None else "none")
         sd = _pair_g(starts, g)
-        sb = {cons: budget_start_bias(sd, n, mc["b0"], mc["gamma"], S=mc[("S0", "mean")], conservative=cons)
+        scale = scales.get(g, 1.0)
+        if sd is not None and not math.isclose(study_scale(starts, g), scale, rel_tol=1e-9):
+            sys.exit(f"project_paper: {a.start_bias} measured the start scaled by {study_scale(starts, g):g} at g = {g:g}, "
+                     f"the configuration starts scaled by {scale:g} (init_scale): give --start-bias the study of its start")
+        # the start's deficit of S(0): |S_start/S − 1| = |scale·S_SCE/S − 1|
+        b0_s = np.abs(scale * mc["r0"] - 1) if c["init"] != "flat" else np.ones(len(n))
+        sb = {cons: budget_start_bias(sd, n, b0_s, mc["gamma"], S=mc[("S0", "mean")], conservative=cons)
               for cons in (False, True)} if sd is not None and c["init"] == "sce" else {False: None, True: None}
         print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "
               f"error per shell n <= n_max/4 in % (stat | bias incl. burn-in | total), paper vs config; the "
@@ -314,7 +363,7 @@ def main():
               f"{'coupled starts (--start-bias)' if sb[False] is not None else 'the plain burn-in model'}")
         if pb[("S0", False)] is not None:
             cb, cb2 = pb[("S0", False)], pb[("S0", True)]
-        b0_s = mc["b0"] if c["init"] != "flat" else np.ones(len(n))          # the start's deficit of S(0)
+        mis = mismatch(mc) if a.lag_zero == "own" else None
         for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if pb[("gamma_dyn", False)] is not None
                                                               else "Γdyn (statistical only)")):
             is_s = q == "S0"
@@ -331,9 +380,9 @@ def main():
             b0 = b0_s if is_s else zero
             lag = 0.0 if is_s else c["lag"]
             st_c, bi_c, tot_c = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb, b0, seeds, 1, c["t_meas"],
-                                              c["t_burn"], start_term(is_s, sb[False], b0_s, mc["gamma"], lag), lag)
+                                              c["t_burn"], start_term(is_s, sb[False], b0_s, mc["gamma"], lag, mis), lag)
             tot_c2 = budget.errors(mc[(q, "xfit")], 1.0, mc["gamma"], qb2, b0, seeds, 1, c["t_meas"],
-                                   c["t_burn"], start_term(is_s, sb[True], b0_s, mc["gamma"], lag), lag)[2]
+                                   c["t_burn"], start_term(is_s, sb[True], b0_s, mc["gamma"], lag, mis), lag)[2]
             worst[q] = max(worst[q], float(np.max(tot_c / tot_p)))
             worst2[q] = max(worst2[q], float(np.max(tot_c2 / tot_p)))
             print(f"  {label}: variance gain of the estimator (plain/xfit, median over shells) "
@@ -347,61 +396,66 @@ def main():
             if a.derive:
                 # a derived setting keeps the production's largest lag (its max_lag)
                 lag_d = 0.0 if is_s else mc["lag"]
-                term_d = start_term(is_s, sb[True], b0_s, mc["gamma"], lag_d)
-                # the configuration's integrator at its dt and at dt/2, dt/4 (the bias scaled by the study's
-                # order; the variance constants, measured at the config's dt, taken as they are)
-                cands = []
-                for f in DT_FACTORS:
-                    dt = c["dt"] * f
-                    b = pair_bias(pair, g, q, c["integrator"], dt, n, True, orders=orders)
-                    if b is None:
-                        b = bias_table(err, c["integrator"], dt, n, conservative=True) if (is_s and err is not None) \
-                            else zero
-                    cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
-                                  "step_cost": cost})
-                _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
-                                               term_d, lag_d)
-                for e in evaluated:
-                    key = (e["dt"], e["t_burn"])
-                    need[key] = max(need.get(key, 0.0), e["t_meas"])
-                if c["integrator"] == "etd2" and _pair_g(pair, g) is not None:
-                    # the production's rates corrected by a coupled pair (dt, dt/2) of S x the file's size
-                    cands = [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")], "step_cost": cost,
-                              "scale": S_, "bias": pair_bias(pair, g, q, c["integrator"], c["dt"], n, True,
-                                                             residual=S_, orders=orders)} for S_ in PAIR_SCALES]
-                    _, evaluated = budget.cheapest(tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS, runs, a.cores,
-                                                   term_d, lag_d)
-                    for e in evaluated:
-                        key = (e["scale"], e["t_burn"])
-                        need_c[key] = max(need_c.get(key, 0.0), e["t_meas"])
-                    pair_g[g] = pair_steps(pair, g, c["dt"])
-                print(f"  shortest measured time per run meeting the paper's {label} at every shell: "
-                      + ", ".join(f"{e['t_meas']:.3g} (dt {e['dt']:.3g}, t_burn {e['t_burn']:g})" for e in evaluated
+                for mode, checks in DERIVE_MODES.items():
+                    for cons, factor in checks:
+                        term_d = start_term(is_s, sb[cons], b0_s, mc["gamma"], lag_d, mis)
+                        # the configuration's integrator at its dt and at dt/2, dt/4 (the bias scaled by the study's
+                        # order; the variance constants, measured at the config's dt, taken as they are)
+                        cands = []
+                        for f in DT_FACTORS:
+                            dt = c["dt"] * f
+                            b = pair_bias(pair, g, q, c["integrator"], dt, n, cons, orders=orders)
+                            if b is None:
+                                b = bias_table(err, c["integrator"], dt, n, conservative=cons) \
+                                    if (is_s and err is not None) else zero
+                            cands.append({"integrator": c["integrator"], "dt": dt, "v": mc[(q, "xfit")], "bias": b,
+                                          "step_cost": cost})
+                        _, evaluated = budget.cheapest(factor * tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS,
+                                                       runs, a.cores, term_d, lag_d)
+                        for e in evaluated:
+                            key = (e["dt"], e["t_burn"])
+                            need[mode][key] = max(need[mode].get(key, 0.0), e["t_meas"])
+                        if mode == STRICT and factor == 1.0:
+                            shown = evaluated
+                        if c["integrator"] == "etd2" and _pair_g(pair, g) is not None:
+                            # the production's rates corrected by a coupled pair (dt, dt/2) of S x the file's size
+                            cands = [{"integrator": c["integrator"], "dt": c["dt"], "v": mc[(q, "xfit")],
+                                      "step_cost": cost, "scale": S_,
+                                      "bias": pair_bias(pair, g, q, c["integrator"], c["dt"], n, cons, residual=S_,
+                                                        orders=orders)} for S_ in PAIR_SCALES]
+                            _, evaluated = budget.cheapest(factor * tot_p, cands, 1.0, mc["gamma"], b0, seeds, 1, BURNS,
+                                                           runs, a.cores, term_d, lag_d)
+                            for e in evaluated:
+                                key = (e["scale"], e["t_burn"])
+                                need_c[mode][key] = max(need_c[mode].get(key, 0.0), e["t_meas"])
+                            pair_g[g] = pair_steps(pair, g, c["dt"])
+                print(f"  shortest measured time per run meeting the paper's {label} at every shell ({STRICT}): "
+                      + ", ".join(f"{e['t_meas']:.3g} (dt {e['dt']:.3g}, t_burn {e['t_burn']:g})" for e in shown
                                   if e["t_burn"] == BURNS[0]) + " (first burn-in shown)")
     for q, label in (("S0", "Γstat"), ("gamma_dyn", "Γdyn")):
         print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
               f"{worst[q]:.2f}" + (f" (with +2σ bias: {worst2[q]:.2f})" if biased.get(q) else ""))
     hours_of = lambda t_total, dt: runs * t_total / dt * cost / a.cores / 3600      # noqa: E731  (the sweep's)
-    if a.derive:
-        (dt, tb), T = min(need.items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
+    for mode in DERIVE_MODES if a.derive else ():
+        (dt, tb), T = min(need[mode].items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
         hours = hours_of(T + tb, dt)
-        print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, +2σ bias): dt = {dt:.3g}, "
+        print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, {mode}): dt = {dt:.3g}, "
               f"t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = {mc['max_lag']:.3g}: {hours:.2f} h on {a.cores} cores")
-    if a.derive and need_c:
+    for mode in DERIVE_MODES if a.derive and need_c[STRICT] else ():
         # the pair's cost: per g of the config, that g's pair (the mean of the measured ones where it has none)
         per_g = [pair_g.get(float(x), float(np.mean(list(pair_g.values())))) for x in p["g"]]
         pair_hours = lambda S_: S_ * sum(per_g) * cost_plain / a.cores / 3600          # noqa: E731
-        hours_c = {k: hours_of(T + k[1], c["dt"]) + pair_hours(k[0]) for k, T in need_c.items()}
+        hours_c = {k: hours_of(T + k[1], c["dt"]) + pair_hours(k[0]) for k, T in need_c[mode].items()}
         (S_, tb), h = min(hours_c.items(), key=lambda kv: kv[1])
-        T = need_c[(S_, tb)]
+        T = need_c[mode][(S_, tb)]
         ph = pair_hours(S_)
         if not math.isfinite(h):
-            print(f"derived with the rates corrected by a coupled pair: no pair size of {PAIR_SCALES} x the file's "
-                  "meets the paper at every shell")
+            print(f"derived with the rates corrected by a coupled pair ({mode}): no pair size of {PAIR_SCALES} x the "
+                  "file's meets the paper at every shell")
         else:
             print(f"derived with the rates corrected by a coupled pair ({c['integrator']} at dt = {c['dt']:.3g} and "
-                  f"dt/2, {S_:g} x the pair file's realisation-time per g; residual: the correction's 2σ and its "
-                  "order's): "
+                  f"dt/2, {S_:g} x the pair file's realisation-time per g; residual: the correction's error and its "
+                  f"order's; {mode}): "
                   f"dt = {c['dt']:.3g}, t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = {mc['max_lag']:.3g}: {h:.2f} h "
                   f"on {a.cores} cores "
                   f"(the pairs {ph:.2f} h of it)")

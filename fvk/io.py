@@ -361,14 +361,16 @@ class RunVariable(NamedTuple):
 
 #: every estimator field of a run with a control variate, in the order run files carry them: the one
 #: list that io (writing), merge, slim/expand and publish iterate over.  A run writes those of them that
-#: its estimators produce (S_cross and S_internal: dynamic runs only).
+#: its estimators produce (S_cross, S_plain_zero, S_cross_zero and S_internal: dynamic runs only).
 RUN_VARIABLES = (
     RunVariable("S_plain", "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)"),
     RunVariable("S_shadow", "measured S of the shadow OU process zeta (same noise, rate shadow_rate)", slim="dropped"),
     RunVariable("S_shadow_exact", "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)", slim="remade"),
     RunVariable("S_cross", "cross correlation Re<xi_n(t0) conj zeta_n(t0+t)> of the simulation and the shadow"),
-    RunVariable("S_internal", "internal control-variate estimate S_plain - (S_cross - e S_cross(0)) + e (S_poisson - "
-                              "S_plain(0)), e = exp(-shadow_rate t)", slim="remade"),
+    RunVariable("S_plain_zero", "zero lag <|xi_n(t0)|^2> over the lag's own t0 (those whose pairs S_plain(t) sums)"),
+    RunVariable("S_cross_zero", "equal-time Re<xi_n(t0) conj zeta_n(t0)> over the lag's own t0"),
+    RunVariable("S_internal", "internal control-variate estimate S_plain - (S_cross - e S_cross_zero) + e (S_poisson - "
+                              "S_plain_zero), e = exp(-shadow_rate t)", slim="remade"),
     RunVariable("S_poisson", "Poisson-equation estimate of S(0) (internal control variate at c = 1/(1 - "
                              "exp(-2 shadow_rate dt)))", lags=False, slim="full"),
     RunVariable("S_poisson_control", "the Poisson estimator's mean-zero control D: S_poisson = S_plain(0) + D over "

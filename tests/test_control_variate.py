@@ -45,11 +45,22 @@ def test_linear_scene_bare_shadow_is_exact(integrator):
         np.testing.assert_allclose(ds.shadow_rate.values[k2 > 0], 0.5 * k2[k2 > 0] ** 2.0, rtol=1e-15)
 
 
-def test_linear_scene_flat_start_is_not_exact():
-    """Negative control: a flat start (ξ(0) = 0 ≠ ζ(0)) breaks ζ ≡ ξ, the previous test would see it."""
+def test_linear_scene_flat_start_is_exact_with_the_lags_own_t0():
+    """A flat start (ξ(0) = 0 ≠ ζ(0)) breaks ζ ≡ ξ: ξ − ζ = −e^{−Γt} ζ(0) decays at the shadow's rate, so with each
+    lag's zero lags over its own t0 (S_plain_zero, S_cross_zero) the internal estimate is still e^{−Γt} S_poisson
+    (exact for any start) to round-off, while the zero lags over all t0 (the formula before them) are not: the
+    start's transient enters there (negative control, same run)."""
+    from fvk.numerics.correlator import internal_estimate
+
     ds = _run(K=3, g=0.5, dt=2e-3, t_total=2.0, t_burn=0.0, realisations=2, seed=4, scene="linear",
               control_variate="bare", init="flat")
-    assert not np.allclose(ds.S_mode.values, ds.S_shadow_exact_mode.values, equal_nan=True, rtol=1e-6)
+    exact = ds.S_shadow_exact_mode.values
+    assert not np.allclose(ds.S_plain_mode.values, exact, equal_nan=True, rtol=1e-2)      # ξ alone is not
+    np.testing.assert_allclose(ds.S_mode.values, exact, rtol=1e-10, atol=1e-14)
+    first = lambda v: np.moveaxis(ds[v].values, -1, 0)
+    decay = first("S_shadow_exact_mode") / ds.S_shadow_exact_mode.values[None, ..., 0]
+    old = internal_estimate(first("S_plain_mode"), first("S_cross_mode"), ds.S_poisson_mode.values, decay)
+    assert not np.allclose(np.moveaxis(old, 0, -1), exact, equal_nan=True, rtol=1e-6)
 
 
 def test_shadow_moments_match_exact_ou():
@@ -238,3 +249,22 @@ def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
     n = m.n.values
     err = analysis.jackknife_error(analysis.gamma_stat(n, loo[:, :, 0]))
     np.testing.assert_allclose(f.gamma_stat_err.sel(g=0.1).values, err, rtol=1e-10)
+
+
+def test_init_scale_scales_the_start_and_nothing_else():
+    """--init-scale k: ξ(0) is sqrt(k) times the unscaled start on the same draws (its variance k|n|²/(2Γ)); the
+    shadow's start is unchanged; k = 1 is the unscaled start to the bit; refused with a flat start or k <= 0."""
+    base = dict(K=4, g=0.1, dt=1e-3, t_total=0.01, t_burn=0.0, realisations=2, seed=3, init="sce",
+                control_variate="sce")
+    one = Ensemble(RunConfig(**base).validate(), range(2))
+    same = Ensemble(RunConfig(**base, init_scale=1.0).validate(), range(2))
+    big = Ensemble(RunConfig(**base, init_scale=1.44).validate(), range(2))
+    assert np.array_equal(one.xi, same.xi)
+    np.testing.assert_allclose(big.xi, 1.2 * one.xi, rtol=1e-15, atol=0)
+    assert np.array_equal(big.zeta, one.zeta)
+    assert "init_scale" not in RunConfig(**base).as_dict()                 # the default is not recorded
+    assert RunConfig(**base, init_scale=1.44).as_dict()["init_scale"] == 1.44
+    for bad, words in ((dict(init_scale=0.0), "> 0"), (dict(init_scale=float("nan")), "> 0"),
+                       (dict(init="flat", init_scale=2.0), "only applies")):
+        with pytest.raises(ConfigError, match=words):
+            RunConfig(**{**base, **bad})

@@ -114,3 +114,56 @@ def test_cross_sums_match_brute_force(nsamp):
         d.push(s)
     for u, v in zip(c.result(), d.result()):
         assert np.array_equal(u, v)
+
+
+def brute_own(x, p, L, own, later, earlier):
+    """Per lag: Σ over the lag's own t0 (the decimated samples y[s − j] its pairs used) of |y_own|² and of
+    Re(y_earlier conj y_later) at equal times."""
+    out = {}
+    for k in range(L):
+        y = x[:: 2**k].reshape(len(x[:: 2**k]), x.shape[1], -1, 2)
+        for j in range(0 if k == 0 else p // 2, p):
+            if j < len(y):
+                t0 = y[: len(y) - j]
+                sq = (t0[:, :, own] ** 2).sum(-1).sum(0)
+                xr = (t0[:, :, later] * t0[:, :, earlier]).sum(-1).sum(0)
+                out.setdefault(j * 2**k, np.concatenate([sq, xr], axis=-1))
+    return out
+
+
+@pytest.mark.parametrize("nsamp", [5, 17, 100, 333])
+@pytest.mark.parametrize("block", [8, 64])
+def test_own_t0_zero_lags_match_brute_force(nsamp, block):
+    """The own-t0 zero lags (after the auto and cross columns) against the direct sums over each lag's own t0,
+    at every lag and after a checkpoint round trip; they differ from the full zero lag (negative control)."""
+    rng = np.random.default_rng(200 + nsamp)
+    R, m, p = 2, 4, 8
+    cross = (slice(2, 4), slice(0, 2))
+    x = rng.standard_normal((nsamp, R, 2 * m)) + 1.0          # a mean, so no sum is near zero by chance
+    L = levels_for(nsamp, p)
+    c = MultiTau(R, m, L, p, block=block, cross=cross, own=2)
+    plain = MultiTau(R, m, L, p, block=block, cross=cross)
+    for s in x:
+        c.push(s)
+        plain.push(s)
+    lags, sums, counts = c.result()
+    assert sums.shape == (R, len(lags), m + 2 + 2 + 2)
+    assert np.array_equal(sums[..., :m + 2], plain.result()[1])
+    ref = brute_own(x, p, L, slice(0, 2), cross[0], cross[1])
+    own = sums[..., m + 2:]
+    for q, lag in enumerate(lags):
+        assert np.allclose(own[:, q], ref[lag], rtol=1e-12, atol=1e-12), lag
+    assert np.allclose(own[:, 0, :2], sums[:, 0, :2], rtol=1e-13)            # lag 0: the zero lag itself
+    if nsamp > 16:
+        assert not np.allclose(own[:, -1, :2], sums[:, 0, :2])
+    b = MultiTau(R, m, L, p, block=block, cross=cross, own=2)
+    for s in x[: nsamp // 3]:
+        b.push(s)
+    d = MultiTau(R, m, L, p, block=block, cross=cross, own=2)
+    d.set_state({k: np.array(v) for k, v in b.get_state().items()})
+    for s in x[nsamp // 3:]:
+        d.push(s)
+    for u, v in zip(c.result(), d.result()):
+        assert np.array_equal(u, v)
+    with pytest.raises(ValueError, match="tot"):
+        MultiTau(R, m, L, p, block=block, cross=cross, own=2).set_state(plain.get_state())

@@ -337,3 +337,53 @@ def test_sweep_status(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "1/3 runs done, 1 started, 1 not started" in r.stdout
     assert "g0.1/seed1: checkpoint at step 640; step 640/1000" in r.stdout and "g0.1/seed2" in r.stdout
+
+
+def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
+    """Run files of an fvk before the lags' own-t0 zero lags (no S_plain_zero, S_cross_zero) still merge and fit
+    with the zero lags over all t0 (the formula they were made with; the fits say which: lag_zero), and the
+    re-made S_internal is the run's own; a sweep mixing them with new runs is refused in one line, not a traceback."""
+    import xarray as xr
+
+    new, old = [], []
+    for seed in (0, 1):
+        p = tmp_path / f"new{seed}.nc"
+        assert sim("--seed", str(seed), "--control-variate", "sce", "--init", "sce", "--out", str(p)).returncode == 0
+        new.append(str(p))
+        with xr.open_dataset(p) as ds:
+            d = ds.load().drop_vars(["S_plain_zero", "S_plain_zero_mode", "S_cross_zero", "S_cross_zero_mode"])
+        old.append(str(tmp_path / f"old{seed}.nc"))
+        d.to_netcdf(old[-1])
+    from fvk.sweep.fit import expand_run
+
+    with xr.open_dataset(new[0]) as ds:
+        assert "S_plain_zero_mode" in ds
+        assert int(ds.S_plain_zero.sizes["t"]) == int(ds.S.sizes["t"])
+        # the run's S is the formula with the own-t0 zero lags, which differ from the zero lag over all t0
+        assert not np.allclose(ds.S_plain_zero.values[:, -1], ds.S_plain.values[:, 0])
+    for runs, tag in ((new, "own t0"), (old, "all t0")):
+        m, f = tmp_path / f"m_{tag[:3]}.nc", tmp_path / f"f_{tag[:3]}.nc"
+        r = subprocess.run(FVK + ["merge", *runs, "--out", str(m)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        r = subprocess.run(FVK + ["theory", "--K", "3", "--g", "0.1", "--out", str(tmp_path / "th.nc")],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(tmp_path / "th.nc"), "--out", str(f)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        with xr.open_dataset(f) as fits:
+            assert fits.attrs["lag_zero"] == tag
+    from fvk.sweep.fit import slim_run
+
+    with xr.open_dataset(new[0]) as ds:                  # a slim file keeps the zero lags and re-makes S from them
+        full = ds.load()
+    slim, _ = slim_run(full)
+    assert "S_plain_zero_mode" in slim and "S_cross_zero_mode" in slim
+    np.testing.assert_allclose(expand_run(slim).S_mode.values, full.S_mode.values, rtol=1e-6, atol=1e-9)
+    slim_old, _ = slim_run(full.drop_vars(["S_plain_zero_mode", "S_cross_zero_mode"]))
+    assert not np.allclose(expand_run(slim_old).S_mode.values, full.S_mode.values, rtol=1e-6, atol=1e-9,
+                           equal_nan=True)
+    r = subprocess.run(FVK + ["merge", new[0], old[1], "--out", str(tmp_path / "mix.nc")], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and not (tmp_path / "mix.nc").exists()
+    one_error_line(r, "S_plain_zero", "not one sweep")

@@ -4,6 +4,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from fvk import RunConfig
 from fvk.run.engine import Ensemble, predicted_dt_max
@@ -163,10 +164,11 @@ def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and not os.path.exists(bad)
 
 
-def _start_bias_exact(ens, g, dt, block, t_burn, t_meas, estimator, rate_factor=1.0):
+def _start_bias_exact(ens, g, dt, block, t_burn, t_meas, estimator, rate_factor=1.0, start=0.0):
     """The exact start bias (relative, per shell) of ``estimator`` over the window of the linear scene's exact OU
-    chain from a flat sheet: E|ξ_k|² = S (1 − E^{2k}), E = e^{−λ dt}, λ = g n⁴ (× ``rate_factor``: a wrong rate
-    for the negative control); the Poisson control adds c (E|ξ_end|² − E|ξ_start|²)/N (its martingale has mean 0)."""
+    chain from a start of variance ``start`` × S (0: a flat sheet): E|ξ_k|² = S (1 + (start − 1) E^{2k}), E = e^{−λ dt},
+    λ = g n⁴ (× ``rate_factor``: a wrong rate for the negative control); the Poisson control adds c (E|ξ_end|² −
+    E|ξ_start|²)/N (its martingale has mean 0)."""
     W, _ = ens.lat.shell_matrix(ens.sel)
     k2 = ens.lat.k2[ens.sel].astype(float)
     lam = g * k2**2 * rate_factor
@@ -174,16 +176,18 @@ def _start_bias_exact(ens, g, dt, block, t_burn, t_meas, estimator, rate_factor=
     L = int(round(block / dt))
     i0, N = int(round(t_burn / block)) * L, max(1, int(round(t_meas / block))) * L
     E2 = np.exp(-2 * lam * dt)
-    m = lambda k: -S * E2**k                                           # noqa: E731  E|ξ_k|² − S
-    plain = -S * E2**i0 * (1 - E2**N) / (1 - E2) / N
+    m = lambda k: (start - 1) * S * E2**k                              # noqa: E731  E|ξ_k|² − S
+    plain = (start - 1) * S * E2**i0 * (1 - E2**N) / (1 - E2) / N
     c = 1 / -np.expm1(-2 * ens.shadow_rate[ens.sel] * dt)
     S_sh = W @ S
     beta = {"plain": 0.0, "poisson": 1.0, "xfit": S_sh / (W @ ens.shadow_exact([0.0])[0][ens.sel])}[estimator]
     return (W @ plain + beta * (W @ (c * (m(i0 + N) - m(i0)) / N))) / S_sh, S_sh
 
 
-def test_start_bias_by_coupled_starts_is_the_exact_ou_deficit():
-    """fvk study startbias in the linear scene (exact OU chain, flat start, 16 pairs): the start bias of the plain
+@pytest.mark.parametrize("init, scale", [("flat", 1.0), ("bare", 1.5)])
+def test_start_bias_by_coupled_starts_is_the_exact_ou_deficit(init, scale):
+    """fvk study startbias in the linear scene (exact OU chain, 16 pairs, a flat start or the stationary law's
+    variance scaled by 1.5 (init_scale; the start above S)): the start bias of the plain
     mean, of the Poisson estimator (β = 1) and of the cross-fitted one (β = S/S_SCE) over two windows equals the
     exact one within 4 jackknife σ (15 dof) at every shell; the Poisson estimator's at twice the true rate is
     rejected (> 4σ: the test has power); the cross-fitted estimator's bias is zero path by path to O(Γ dt) (its
@@ -191,21 +195,23 @@ def test_start_bias_by_coupled_starts_is_the_exact_ou_deficit():
     from fvk.studies.startbias import as_dataset, coupled_starts, window_bias
 
     K, g, dt, block = 3, 2.0, 1e-4, 0.05
-    r = coupled_starts(K, g, dt, "etd2", 0.6, block, 8, 2, 3.0, seed=3, init="flat", scene="linear", progress=False)
+    r = coupled_starts(K, g, dt, "etd2", 0.6, block, 8, 2, 3.0, seed=3, init=init, scene="linear", progress=False,
+                       init_scale=scale)
+    start = 0.0 if init == "flat" else scale
     ds = as_dataset(r, g)
     ens = Ensemble(RunConfig(K=K, g=g, dt=dt, t_total=0.6, t_burn=0.0, realisations=1, scene="linear",
                              control_variate="sce", observables="static"), [0])
     wrong = 0.0
     for tb, T in ((0.0, 0.3), (0.1, 0.4)):
         for est in ("plain", "poisson", "xfit"):
-            x, S = _start_bias_exact(ens, g, dt, block, tb, T, est)
+            x, S = _start_bias_exact(ens, g, dt, block, tb, T, est, start=start)
             b, e = window_bias(ds, tb, T, est, S=S)
             assert np.all(np.abs(b - x) < 4 * e), (tb, T, est, (b - x) / e)
             if est == "poisson":
-                xw, _ = _start_bias_exact(ens, g, dt, block, tb, T, est, rate_factor=2.0)
+                xw, _ = _start_bias_exact(ens, g, dt, block, tb, T, est, rate_factor=2.0, start=start)
                 wrong = max(wrong, float(np.max(np.abs(b - xw) / e)))
             if est == "xfit":
-                plain, _ = _start_bias_exact(ens, g, dt, block, tb, T, "plain")
+                plain, _ = _start_bias_exact(ens, g, dt, block, tb, T, "plain", start=start)
                 slow = ds.n.values <= 1.5                         # Γ dt <= 1e-3
                 assert np.all(np.abs(b[slow]) <= 1e-2 * np.abs(plain[slow])), (b, plain)
     assert wrong > 4, wrong
@@ -260,19 +266,26 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
     linear scene's OU chain from a flat sheet against the same chain from its stationary law (init bare) on the same
     noise, 64 realisations.  The flat start's S(τ)/S(0), over the stationary start's, is (1 − d̄(t_b, T − τ))/(1 − d̄(t_b,
     T)) with d̄ the mean of the deficit e^{−2λt} over the lag's pairs' start times: within 4 jackknife σ at every lag
-    and shell where the effect is above 1e-3; the ratio without the lags' own start ranges (1) is rejected."""
+    and shell where the effect is above 1e-3; the ratio without the lags' own start ranges (1) is rejected.  And
+    the fix: normalised by each lag's zero lag over its own t0 (the correlator's S_plain_zero columns), the flat
+    start's S(τ)/S₀(τ) is the stationary start's (for the OU chain ⟨ξ(t0) ξ̄(t0 + τ)⟩ = e^{−λτ} Var ξ(t0) from any
+    start): the ratio 1 within 4σ everywhere, where the model's prediction is rejected at > 4σ."""
     from fvk.studies.budget import burnin_bias
     from fvk.studies.common import observables, replicas
 
     K, g, dt, tb, T = 3, 2.0, 1e-4, 0.05, 0.5
-    out = {}
+    out, own = {}, {}
     for init in ("flat", "bare"):
         cfg = RunConfig(K=K, g=g, dt=dt, t_total=tb + T, t_burn=tb, realisations=64, scene="linear", init=init,
-                        seed=4, max_lag=0.2).validate()
+                        seed=4, max_lag=0.2, control_variate="sce").validate()
         ens = Ensemble(cfg, range(cfg.realisations))
         ens.advance(cfg.n_steps)
         obs, n = observables(ens)
         out[init] = obs["S_t"]                                          # (R, lag, n_sh)
+        lags, sums, counts = ens.result()
+        W, _ = ens.lat.shell_matrix(ens.sel)
+        zero = np.einsum("sm,rqm->rqs", W, sums[..., ens.columns["plain_zero"]] / counts[None, :, None])
+        own[init] = obs["S_t"] / zero                                  # S(τ)/S₀(τ) per realisation
     t = obs["t"]
     lam = g * n**2 * n**2
     with np.errstate(invalid="ignore", divide="ignore"):             # lags no pair reached: 0/0, not compared
@@ -287,6 +300,14 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
         z_model, z_null = np.abs(ratio - pred) / err, np.abs(ratio - 1) / err
     assert np.all(z_model[on] < 4), np.max(z_model[on])
     assert np.max(z_null[on]) > 4
+    # own t0: per-realisation ratios S(τ)/S₀(τ), flat over stationary on the same noise (the ratio of means would
+    # need the sums; the mean of per-realisation ratios is unbiased for the same e^{−λτ} in both)
+    d = own["flat"][:, 1:] / own["bare"][:, 1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m, e = d.mean(axis=0), d.std(axis=0, ddof=1) / np.sqrt(d.shape[0])
+        z_own, z_own_model = np.abs(m - 1) / e, np.abs(m - pred) / e
+    assert np.all(z_own[on] < 4), np.max(z_own[on])
+    assert np.max(z_own_model[on]) > 4
 
 
 def test_start_bias_study_resumes_after_sigkill(tmp_path):

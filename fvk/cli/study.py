@@ -18,7 +18,8 @@ DT_PAIR_OPTIONS = (("g", float, "bending parameters"), ("K", int, "the sweep's l
 START_BIAS_OPTIONS = DT_PAIR_OPTIONS[:4] + (
     ("realisations", int, "pairs per round"), ("rounds", int, "rounds"), ("seed", int, "seed of the pairs' streams"),
     ("t_max", float, "simulated time per pair"), ("block", float, "block length"),
-    ("t_eq", float, "relaxation of the stationary states"), ("shells", float, "shells n <= shells x n_max kept"))
+    ("t_eq", float, "relaxation of the stationary states"), ("shells", float, "shells n <= shells x n_max kept"),
+    ("init_scale", float, "the start's variance scale (RunConfig init_scale)"))
 #: the studies whose config section the command line can override (the sweep's facts: one config serves all)
 KIND_OPTIONS = {"dtpair": DT_PAIR_OPTIONS, "startbias": START_BIAS_OPTIONS}
 #: the studies that save their progress next to --out (OUT.progress.*) and go on from it when run again

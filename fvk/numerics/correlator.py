@@ -55,11 +55,17 @@ class MultiTau:
     #: columns per einsum call (fits the level-0 block in L2 cache)
     CHUNK = 2048
 
-    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None, auto=None):
+    def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None, auto=None,
+                 own=0):
         """``cross`` = (later, earlier): two equal-length ranges of the m complex values; the
         correlator then also sums Re(x_earlier(t0) conj x_later(t0 + t)) per lag, returned after
         the auto-correlations (the Poisson lag control, docs/model.md §13).  ``auto``: the auto-correlations
-        of the first ``auto`` complex values only (default all m; the others are kept for ``cross``)."""
+        of the first ``auto`` complex values only (default all m; the others are kept for ``cross``).
+        ``own``: for every lag also the *zero* lag over that lag's own t0 — Σ |x(t0)|² of the first ``own``
+        complex values (and, with ``cross``, Σ Re(x_earlier(t0) conj x_later(t0))) over exactly the t0 whose
+        pairs the lag summed (at level k the samples 2^k·i, i <= seen − 1 − j), returned after the cross
+        sums: a lag's S(t)/S(0) then compares one set of t0, so a start not yet stationary biases it only
+        through the decay, not through its deficit (docs/model.md §13)."""
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
         self.R, self.m, self.L, self.p = R, m, int(levels), p
@@ -84,6 +90,14 @@ class MultiTau:
             self.cross = (slice(2 * later.start, 2 * later.stop), slice(2 * earlier.start, 2 * earlier.stop))
             self.accx = np.zeros((self.L, p, R, 2 * len(later)))
             self.PER_REALISATION["accx"] = 2
+        self.own = int(own)
+        if not 0 <= self.own <= self.auto:
+            raise ValueError(f"own must be in 0..{self.auto}, got {own!r}")
+        if self.own:
+            # Σ over each level's samples of the own-t0 products (level 0: the zero lag acc[0, 0] itself)
+            wx = self.accx.shape[-1] if self.cross else 0
+            self.tot = np.zeros((self.L, R, 2 * self.own + wx))
+            self.PER_REALISATION["tot"] = 1
 
     def lags(self) -> np.ndarray:
         """Lag of each (level, j) in units of the sampling interval, shape (L, p); −1 unused."""
@@ -103,14 +117,16 @@ class MultiTau:
             self.fill[k] = f + 1
             self.seen[k] += 1
             if f + 1 == self.B[k]:
-                self._flush(k, self.acc[k], self.count[k], self.accx[k] if self.cross else None)
+                self._flush(k, self.acc[k], self.count[k], self.accx[k] if self.cross else None,
+                            self.tot[k] if self.own else None)
                 self._shift(k)
             k += 1
         self.n += 1
 
-    def _flush(self, k, acc, count, accx=None):
+    def _flush(self, k, acc, count, accx=None, tot=None):
         """Add the products of level k's current block to ``acc`` (p, R, 2·auto), ``count`` and, with
-        ``cross``, the cross products to ``accx`` (p, R, wx).
+        ``cross``, the cross products to ``accx`` (p, R, wx); with ``own``, level k >= 1's equal-time products
+        to ``tot`` (R, 2·own + wx).
 
         Every lag of a column chunk is one ``einsum`` over a strided view of the history (row s of lag j's
         view is row p − j + s of the history): the same products, summed in the same order, as one call per
@@ -133,6 +149,13 @@ class MultiTau:
             for r in range(self.R):
                 accx[j0:, r] += np.einsum("sd,jsd->jd", H3[p:p + b, r, later],
                                           _lagged(H3[:, r, earlier], p - j0, nl, b))
+        if tot is not None and k > 0:
+            blk = H3[p:p + b]
+            o = 2 * self.own
+            tot[:, :o] += np.einsum("srd,srd->rd", blk[..., :o], blk[..., :o])
+            if self.cross:
+                later, earlier = self.cross
+                tot[:, o:] += np.einsum("srd,srd->rd", blk[..., later], blk[..., earlier])
         j = np.arange(j0, p)
         count[j0:] += np.maximum(first + b - np.maximum(first, j), 0)
 
@@ -173,11 +196,33 @@ class MultiTau:
         over the samples in between)."""
         acc, count = self.acc.copy(), self.count.copy()
         accx = self.accx.copy() if self.cross else None
+        tot = self.tot.copy() if self.own else None
         for k in range(self.L):
-            self._flush(k, acc[k], count[k], accx[k] if self.cross else None)
-        if self.cross:                               # the cross sums as further columns
-            acc = np.concatenate([acc, accx], axis=-1)
-        return self.lags(), acc, count
+            self._flush(k, acc[k], count[k], accx[k] if self.cross else None, tot[k] if self.own else None)
+        parts = [acc] + ([accx] if self.cross else []) + ([self._own_zero(acc, accx, tot)] if self.own else [])
+        return self.lags(), np.concatenate(parts, axis=-1) if len(parts) > 1 else acc, count
+
+    def _own_zero(self, acc, accx, tot):
+        """Every (level, lag) slot's zero lag over its own t0 (L, p, R, 2·own + wx), from the level's total over
+        its samples (``tot``; level 0: the zero lag) less its last j samples, which the history holds (rows
+        p + fill − j .. p + fill − 1; before the first sample it holds zeros, so a lag with no pairs gets 0)."""
+        p, o = self.p, 2 * self.own
+        out = np.zeros((self.L, p) + tot.shape[1:])
+        tot = tot.copy()
+        tot[0, :, :o] = acc[0, 0, :, :o]
+        if self.cross:
+            tot[0, :, o:] = accx[0, 0]
+        for k in range(self.L):
+            f, H = int(self.fill[k]), self.H[k]
+            newest = H[f + 1:p + f][::-1]                # rows p + f − 1 down to f + 1: the newest p − 1 samples
+            prod = [newest[..., :o] * newest[..., :o]]
+            if self.cross:
+                later, earlier = self.cross
+                prod.append(newest[..., later] * newest[..., earlier])
+            tail = np.cumsum(np.concatenate(prod, axis=-1), axis=0)     # tail[j − 1]: the newest j samples
+            out[k, 0] = tot[k]
+            out[k, 1:] = tot[k][None] - tail
+        return out
 
     # ------------------------------------------------------------------ checkpoints
     def get_state(self) -> dict:
@@ -186,6 +231,8 @@ class MultiTau:
                    "n": np.int64(self.n)})
         if self.cross:
             st["accx"] = self.accx
+        if self.own:
+            st["tot"] = self.tot
         return st
 
     def set_state(self, st: dict) -> None:
@@ -195,6 +242,10 @@ class MultiTau:
             if "accx" not in st:
                 raise ValueError("correlator state has no cross sums (accx)")
             arrays["accx"] = self.accx
+        if self.own:
+            if "tot" not in st:
+                raise ValueError("correlator state has no own-t0 zero-lag sums (tot): a checkpoint of an older fvk")
+            arrays["tot"] = self.tot
         for key, a in arrays.items():
             v = np.asarray(st[key])
             if v.shape != a.shape:
@@ -319,12 +370,16 @@ class Poisson:
         self.n = int(st["poisson_n"])
 
 
-def internal_estimate(S_plain, S_cross, S_poisson, decay):
+def internal_estimate(S_plain, S_cross, S_poisson, decay, plain_zero=None, cross_zero=None):
     """The internal control-variate estimate of S(t) (docs/model.md §13), lags on axis 0:
 
-        S_plain(t) − (X(t) − e X(0)) + e (S_poisson − S_plain(0)),   e = ``decay`` = e^{−Γt} (broadcastable),
+        S_plain(t) − (X(t) − e X₀(t)) + e (S_poisson − P₀(t)),   e = ``decay`` = e^{−Γt} (broadcastable),
 
-    with X = ``S_cross`` = Re<ξ(t0) conj ζ(t0 + t)>; S_poisson exactly at t = 0."""
-    S = S_plain - (S_cross - decay * S_cross[:1]) + decay * (S_poisson[None] - S_plain[:1])
+    with X = ``S_cross`` = Re<ξ(t0) conj ζ(t0 + t)>, and P₀(t) = <|ξ(t0)|²>, X₀(t) = Re<ξ(t0) conj ζ(t0)> over
+    the lag's own t0 (``plain_zero``, ``cross_zero``; default the zero lag over all t0, as run files without
+    S_plain_zero have it); S_poisson exactly at t = 0."""
+    P0 = S_plain[:1] if plain_zero is None else plain_zero
+    X0 = S_cross[:1] if cross_zero is None else cross_zero
+    S = S_plain - (S_cross - decay * X0) + decay * (S_poisson[None] - P0)
     S[0] = S_poisson
     return S

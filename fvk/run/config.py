@@ -101,6 +101,10 @@ class RunConfig:
     init: str = option("flat", "start: flat (see init_amplitude), or the stationary Gaussian S_n = |n|^2/(2 Gamma_n) "
                                "of the OU process at the lattice SCE rate (sce) or the bare rate g|n|^4 (bare)",
                        choices=("flat", "sce", "bare"))
+    init_scale: float = option(1.0, "with init sce|bare: the start's variance times this, S_n = scale*|n|^2/(2 Gamma_n) "
+                                    "(the simulated S sits 1.1-1.45 x above the SCE's at the slow shells of K = 20: a "
+                                    "scaled start relaxes less; README, 'A start nearer the stationary law')",
+                               record_default=False)
     control_variate: str = option("auto", "shadow OU process on the same noise at the sce or bare rate; the run "
                                           "file's S is then S_plain - (S_shadow - S_shadow_exact); auto: sce in "
                                           "the full scene, none in the linear one",
@@ -261,6 +265,10 @@ class RunConfig:
              f"must be a finite number >= 0, got {self.init_amplitude!r}")
         need(self.init == "flat" or self.init_amplitude == 0, "init_amplitude",
              f"only applies to --init flat (got --init {self.init})")
+        need(finite(self.init_scale) and self.init_scale > 0, "init_scale",
+             f"must be a finite number > 0, got {self.init_scale!r}")
+        need(self.init != "flat" or self.init_scale == 1, "init_scale",
+             f"only applies to --init sce or bare (got --init {self.init})")
         need(self.controls == "all" or self.shadow != "none", "controls",
              f"{self.controls} needs a shadow (--control-variate sce or bare; this run has none)")
         for name, v in (("init", self.init), ("control_variate", self.shadow)):

@@ -73,7 +73,7 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
         p = cfg.lags_per_level
         L = levels_for(cfg.max_lag_samples, p)
         history = 2 * compact * (2 if cv else 1)                     # float64 values per sample
-        sums = 2 * compact * (autos + (1 if cv else 0))              # per lag (+ the cross sums)
+        sums = 2 * compact * (autos + (3 if cv else 0))              # per lag (+ the cross and own-t0 sums)
         corr = 8 * (history * sum(p + max(1, 64 >> k) for k in range(L)) + sums * L * p)
     else:
         corr = 16 * 2 * compact * autos
@@ -199,7 +199,7 @@ class Ensemble:
             W = np.stack([stationary_normals(lat, cfg.seed, i) for i in self.indices]) if R else \
                 np.zeros((0,) + lat.shape, complex)
         if cfg.init != "flat":
-            self.xi[...] = W * stationary_amplitude(lat, self.rate(cfg.init))
+            self.xi[...] = W * (stationary_amplitude(lat, self.rate(cfg.init)) * math.sqrt(cfg.init_scale))
         return W
 
     def _start_shadow(self, W):
@@ -228,7 +228,9 @@ class Ensemble:
             cross = (slice(m, 2 * m), slice(0, m)) if cv else None
             autos = 2 * m if external else m
             levels = levels_for(cfg.max_lag_samples, cfg.lags_per_level)
-            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=autos)
+            # with the lag control: each lag's zero lags over its own t0 (ξ's and the cross), docs/model.md §13
+            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=autos,
+                                      own=m if cv else 0)
         else:
             width = autos = 2 * m if external else m
             self.estimator = StaticAccumulator(R, width)
@@ -238,6 +240,8 @@ class Ensemble:
             self.columns["shadow"] = slice(m, 2 * m)
         if cv and cfg.observables == "dynamic":
             self.columns["cross"] = slice(autos, autos + m)
+            self.columns["plain_zero"] = slice(autos + m, autos + 2 * m)
+            self.columns["cross_zero"] = slice(autos + 2 * m, autos + 3 * m)
         self._sample_buf = np.empty((R, width), np.complex128)
         #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
         self.poisson = None

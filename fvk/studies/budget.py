@@ -23,7 +23,10 @@ configuration with N seeds × R realisations × T_meas measured time is combined
   on average than the zero lag's, so from a start below the stationary S the estimate of S(τ)/S(0) is low by
   the difference of the mean deficits of the two ranges (in the linear-response picture ⟨ξ(t0) ξ̄(t0 + τ)⟩ =
   Var ξ(t0) e^{−Γτ}, with the plain estimator's deficit b_0 e^{−2Γt}; the controls' S(0) adds back the
-  zero lag's deficit, not this one) and the fitted rate high by that over the window's end lag.
+  zero lag's deficit, not this one) and the fitted rate high by that over the window's end lag.  With each
+  lag's zero lags over its own t0 (run files' S_plain_zero, S_cross_zero: fvk.numerics.correlator) that first-
+  order term is gone; what is left is second order, the deficit times the mismatch of the decay e^{−Γ't} the
+  control assumes and the true one (``mismatch`` = |Γ'/Γ − 1|): |Γ'/Γ − 1| (d̄(t_burn, T − τ) + d̄(t_burn, T)).
 
 :func:`cheapest` searches (integrator, dt, T_meas) for the configuration whose err_n is no larger
 than the reference's at every shell n <= n_max/4, at the least CPU time.
@@ -68,13 +71,16 @@ def burnin_bias(b0, gamma, t_burn, t_meas):
     return np.abs(b0) * np.exp(-2 * gamma * t_burn) * -np.expm1(-x) / x
 
 
-def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0)):
+def lag_start_bias(b0, gamma, t_burn, t_meas, t_lag, floor=math.exp(-2.0), mismatch=None):
     """Relative start bias of Γ^dyn per shell (module doc): the extra decay of S(τ)/S(0) at the fit window's end
-    τ_w = min(t_lag, −ln(floor)/Γ), d̄(t_burn, T − τ_w) − d̄(t_burn, T), over τ_w Γ."""
+    τ_w = min(t_lag, −ln(floor)/Γ), d̄(t_burn, T − τ_w) − d̄(t_burn, T), over τ_w Γ; with ``mismatch`` (the lags'
+    own-t0 zero lags; |Γ'/Γ − 1| per shell) the second-order remainder |Γ'/Γ − 1| (d̄(t_burn, T − τ_w) + d̄(t_burn, T))."""
     gamma = np.asarray(gamma, float)
     tw = np.minimum(t_lag, -math.log(floor) / gamma)
-    extra = burnin_bias(b0, gamma, t_burn, t_meas - tw) - burnin_bias(b0, gamma, t_burn, t_meas)
-    return extra / (tw * gamma)
+    lags, zero = burnin_bias(b0, gamma, t_burn, t_meas - tw), burnin_bias(b0, gamma, t_burn, t_meas)
+    if mismatch is not None:
+        return np.abs(np.asarray(mismatch, float)) * (lags + zero)
+    return (lags - zero) / (tw * gamma)
 
 
 def errors(v, S0, gamma, bias, b0, seeds, realisations, t_meas, t_burn, start_bias=None, t_lag=0.0):

@@ -82,10 +82,11 @@ def _load_progress(path, sig):
 
 
 def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, init="sce", scene="full",
-                   progress=True, resume=None):
+                   progress=True, resume=None, init_scale=1.0):
     """Rounds of R coupled pairs (start ``init`` against stationary, one noise) at K, g, dt: a dict of
     per-(pair, block, shell) arrays P_A, P_B, D_A, D_B, the shells n, the block start times t, the shells'
     SCE S (the shadow's exact S(0)) and wall seconds.  ``scene`` "linear": the exact OU chain (the tests' oracle).
+    ``init_scale``: the start's variance scale (RunConfig.init_scale) of A.
     ``resume``: a file where each finished round is saved (B's states and the rounds' arrays, atomically) and
     from which an interrupted study goes on, to the bit."""
     per_block = int(round(block / dt))
@@ -94,7 +95,8 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
         raise ConfigError("start_bias", f"block {block:g} and t_max {t_max:g} need at least one step of dt {dt:g}")
     base = dict(K=K, g=g, dt=dt, integrator=integrator, realisations=R, t_burn=0.0, observables="static",
                 scene=scene)
-    sig = repr((K, g, dt, integrator, per_block, blocks, R, rounds, t_eq, seed, init, scene))
+    sig = repr((K, g, dt, integrator, per_block, blocks, R, rounds, t_eq, seed, init, scene)
+               + ((float(init_scale),) if init_scale != 1 else ()))
     t0 = time.monotonic()
     got = _load_progress(resume, sig)
     if got is not None:
@@ -104,7 +106,8 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
                   flush=True)
     else:
         # the stationary states: R trajectories relaxed for t_eq from the start, on noise no pair uses
-        eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, control_variate="none").validate()
+        eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, init_scale=init_scale,
+                       control_variate="none").validate()
         ens = Ensemble(eq, range(R))
         ens.advance(eq.n_steps)
         ens.check()
@@ -116,7 +119,7 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
             print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
                   f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
     round_cfg = lambda j: RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init,  # noqa: E731
-                                    control_variate="sce", controls="internal").validate()
+                                    init_scale=init_scale, control_variate="sce", controls="internal").validate()
     W = n = S_sce = None
     steps_total, done, t_run = 2 * (rounds - first) * blocks * per_block, 0, time.monotonic()
     for j in range(first, rounds):
@@ -252,7 +255,7 @@ def progress_files(resume):
 
 def start_bias_study(spec, progress=True, resume=None):
     """The start_bias section of a studies config (K, g list, dt, integrator, t_max, block, realisations,
-    rounds, t_eq, seed, init, shells: the shells n <= shells x n_max kept): an xarray Dataset over (g, pair,
+    rounds, t_eq, seed, init, init_scale, shells: the shells n <= shells x n_max kept): an xarray Dataset over (g, pair,
     block, n).  ``resume``: a path prefix; each g's finished rounds are saved to :func:`progress_path` and an
     interrupted study goes on from them (:func:`coupled_starts`); ``fvk study`` removes them once its output is
     written."""
@@ -266,7 +269,8 @@ def start_bias_study(spec, progress=True, resume=None):
         try:
             r = coupled_starts(K, g, dt, integrator, float(spec["t_max"]), float(spec["block"]), R, rounds,
                                float(spec["t_eq"]), seed=int(spec.get("seed", 0)), init=spec.get("init", "sce"),
-                               progress=progress, resume=progress_path(resume, g) if resume else None)
+                               progress=progress, resume=progress_path(resume, g) if resume else None,
+                               init_scale=float(spec.get("init_scale", 1.0)))
         except Divergence as e:
             raise ConfigError("start_bias", f"g = {g:g}: {e}") from None
         ds = as_dataset(r, g)
@@ -276,6 +280,7 @@ def start_bias_study(spec, progress=True, resume=None):
     res.attrs.update({"title": "fvk study: the start's bias by coupled starts", "K": K, "dt": dt,
                       "integrator": integrator, "realisations": R, "rounds": rounds, "t_max": float(spec["t_max"]),
                       "t_eq": float(spec["t_eq"]), "seed": int(spec.get("seed", 0)), "init": spec.get("init", "sce"),
+                      "init_scale": float(spec.get("init_scale", 1.0)),
                       "block": float(out[0].attrs["block"]), "shells": float(spec.get("shells", 1.0)),
                       "method": "A from the start, B stationary, one noise (fvk/studies/startbias.py)"})
     return res

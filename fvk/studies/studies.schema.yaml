@@ -122,6 +122,7 @@ properties:
       dt: {type: number, exclusiveMinimum: 0, description: the sweep's time step}
       integrator: {type: string, description: "the sweep's integrator (default etd2)"}
       init: {enum: [flat, sce, bare], description: "the sweep's start (default sce)"}
+      init_scale: {type: number, exclusiveMinimum: 0, description: "the sweep's start scale (RunConfig init_scale; default 1)"}
       t_max: {type: number, exclusiveMinimum: 0, description: simulated time per pair after the start}
       block: {type: number, exclusiveMinimum: 0, description: "block length: windows are whole blocks"}
       t_eq: {type: number, exclusiveMinimum: 0, description: relaxation of the stationary states before the first round}

@@ -364,7 +364,7 @@ def poisson_xfit(S_poisson, D, S_sce):
     return (P - D) + beta * D
 
 
-def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None):
+def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None, P0=None, X0=None):
     """Per-seed lag estimates with the internal control tuned to the rate the *other* seeds measure.
 
     ``S_plain``, ``S_cross`` : (..., seed, k, t) per-seed plain S(t) and X(t) = Re<ξ(t0) conj ζ(t0 + t)>;
@@ -372,13 +372,17 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None):
     broadcastable, the shadow's rate Γ_s; ``n2`` : |n|² (broadcastable to (..., k)).  With Γ = the other
     seeds' static rate n²/(2 S_(−s)) (quasi-linearity makes it the decay rate to ~1 %), the estimate is
 
-        C(t) = S_plain(t) − β(t) (X(t) − e^{−Γ_s t} X(0)) + e^{−Γ t} (S_poisson − S_plain(0)),
+        C(t) = S_plain(t) − β(t) (X(t) − e^{−Γ_s t} X₀(t)) + e^{−Γ t} (S_poisson − P₀(t)),
         β(t) = 2Γ_s/(Γ + Γ_s) · (1 − e^{−(Γ + Γ_s) t}) / (1 − e^{−2Γ_s t}),
 
     β(t) being Cov/Var of the noise the simulation and the shadow integrate over (0, t) when their rates
     are Γ and Γ_s (1 when Γ = Γ_s: the run files' S_internal).  Both controls have mean zero exactly and their
     coefficients do not depend on the seed's own data, so every C is unbiased.  ``S0`` (default S_poisson)
-    replaces S_poisson in the last term, e.g. :func:`poisson_xfit`'s S(0), which C(0) then equals.
+    replaces S_poisson in the last term, e.g. :func:`poisson_xfit`'s S(0), which C(0) then equals.  ``P0``,
+    ``X0`` (..., seed, k, t): the zero lags <|ξ(t0)|²> and Re<ξ(t0) conj ζ(t0)> over each lag's own t0 (run
+    files' S_plain_zero, S_cross_zero); default the zero lag over all t0, S_plain(0) and X(0).  With them the
+    X-control has mean zero from any start, and a start below the stationary S biases C(t)/C(0) only through
+    the mismatch of e^{−Γt} and the true decay (docs/model.md §13).
     Returns (..., seed, k, t).
     """
     P, X, Pois = (np.asarray(a, float) for a in (S_plain, S_cross, S_poisson))
@@ -394,7 +398,9 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None):
         beta = np.where(tt > 0, 2 * Gs[..., None] / (G + Gs)[..., None] * num / np.where(den > 0, den, 1.0), 1.0)
         es, et = np.exp(-Gs[..., None] * tt), np.exp(-G[..., None] * tt)
     target = Pois if S0 is None else np.asarray(S0, float)
-    return P - beta * (X - es * X[..., :1]) + et * (target - P[..., 0])[..., None]
+    P0 = P[..., :1] if P0 is None else np.asarray(P0, float)
+    X0 = X[..., :1] if X0 is None else np.asarray(X0, float)
+    return P - beta * (X - es * X0) + et * (target[..., None] - P0)
 
 
 def jackknife_error(replicas):

@@ -19,7 +19,7 @@ __all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes", "m
 #: run attributes that may differ between the runs of one sweep (the FFTW wisdom's hash too: it changes the
 #: FFTs' round-off, not the run; a sweep resumed on another checkout plans from new wisdom)
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim",
-           "fftw_wisdom_sha256")
+           "fftw_wisdom_sha256", "init_scale")        # init_scale: per g (a sweep's init_scale_by_g)
 
 
 def merged_fields():
@@ -44,7 +44,7 @@ def slim_run(ds):
     from fvk.io import encoding
 
     internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
-    keep = _slim_modes("kept") if internal else ("S_mode",)
+    keep = tuple(v for v in _slim_modes("kept") if v in ds) if internal else ("S_mode",)   # (older runs: fewer)
     drop = ("S_mode",) + _slim_modes("remade") + _slim_modes("dropped")
     out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
     half = out["ny"] >= 0
@@ -65,6 +65,8 @@ def expand_run(ds):
         return ds
     ds = ds.copy()
     for v in (_slim_modes("kept") if "S_cross_mode" in ds else ("S_mode",)):
+        if v not in ds:                            # a run file of an older fvk (no S_plain_zero)
+            continue
         a = ds[v].values.astype(float)
         flip = a[::-1, ::-1]                       # (nx, ny) -> (-nx, -ny) on the centred grid
         ds[v] = (ds[v].dims, np.where(np.isnan(a), flip, a), ds[v].attrs)
@@ -76,8 +78,10 @@ def expand_run(ds):
     with np.errstate(divide="ignore", invalid="ignore"):
         exact = (k2 / (2 * rate))[..., None] * np.exp(-rate[..., None] * t)
     lags_first = lambda a: np.moveaxis(a, -1, 0)
+    zero = [lags_first(ds[v].values) if v in ds else None for v in ("S_plain_zero_mode", "S_cross_zero_mode")]
     S = np.moveaxis(internal_estimate(lags_first(ds["S_plain_mode"].values), lags_first(ds["S_cross_mode"].values),
-                                      ds["S_poisson_mode"].values, lags_first(np.exp(-rate[..., None] * t))), 0, -1)
+                                      ds["S_poisson_mode"].values, lags_first(np.exp(-rate[..., None] * t)), *zero),
+                    0, -1)
     dims = ds["S_plain_mode"].dims
     ds["S_shadow_exact_mode"] = (dims, exact, {"units": "1", "long_name": "per-mode exact S of the shadow (re-made)"})
     ds["S_mode"] = (dims, S, {"units": "1", "long_name": "per-mode S_internal (re-made from the slim run file)"})
@@ -95,6 +99,11 @@ def _one_sweep(paths, runs):
                 str(a.get(k)) != str(ref.get(k))]
         if diff:
             raise ValueError(f"{p} differs from {paths[0]} in {', '.join(sorted(diff))}: not one sweep")
+        fields = lambda d: {v for v in merged_fields() if v in d}          # noqa: E731
+        if fields(ds) != fields(runs[0]):
+            odd = sorted(fields(ds) ^ fields(runs[0]))
+            raise ValueError(f"{p} and {paths[0]} differ in their estimator fields ({', '.join(odd)}): runs of "
+                             "different fvk versions are not one sweep (run the older ones again)")
         for k in ("n_modes", "n_samples"):        # kept once, over (n) and (t)
             if not np.array_equal(ds[k].values, runs[0][k].values):
                 raise ValueError(f"{p} differs from {paths[0]} in {k}: not one sweep")
@@ -176,8 +185,9 @@ def xfit_modes(runs, modes):
     P, C, X = get("S_plain_mode"), get("S_cross_mode"), get("S_shadow_exact_mode")
     Pois, D = get("S_poisson_mode"), get("S_poisson_control_mode")
     k2 = (r0.nx.values[:, None] ** 2 + r0.ny.values[None, :] ** 2)[modes].astype(float)
+    zero = {k: get(v) for k, v in (("P0", "S_plain_zero_mode"), ("X0", "S_cross_zero_mode")) if v in r0}
     S0 = analysis.poisson_xfit(Pois, D, X[..., 0])
-    return S0, analysis.internal_xfit(P, C, Pois, r0.t.values, r0.shadow_rate.values[modes], k2, S0=S0)
+    return S0, analysis.internal_xfit(P, C, Pois, r0.t.values, r0.shadow_rate.values[modes], k2, S0=S0, **zero)
 
 
 def _xfit_shells(runs, gs, seeds, leave_out=False):
@@ -268,6 +278,8 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     ds.attrs.update(provenance())
     ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
+                     # the lag control's zero lags: over each lag's own t0 (S_plain_zero), or over all t0
+                     "lag_zero": "own t0" if "S_plain_zero" in merged else "all t0",
                      "t68": t68, "t95": t95})
     enc = encoding(ds)
     return ds, enc

@@ -35,3 +35,38 @@ def sweep_paths(results: str) -> dict:
             "log_fit": f"{results}/logs/fit.log",
             "log_plots": f"{results}/logs/plots.log",
             "log_slim": f"{results}/logs/slim/g{{g}}_seed{{seed}}.log"}
+
+
+def init_scales(value, gs) -> dict:
+    """The sweep key ``init_scale_by_g`` resolved for the sweep's g: {g_name(g): scale}.
+
+    ``value``: a mapping g -> scale (YAML), or its command-line form "0:1.44,0.1:1.38" (``--config``); every g of
+    the sweep must have a finite scale > 0, and every g named must be one of the sweep's.  Raises ValueError
+    with a one-line reason."""
+    if isinstance(value, str):
+        pairs = {}
+        for item in filter(None, (x.strip() for x in value.split(","))):
+            key, sep, v = item.partition(":")
+            if not sep:
+                raise ValueError(f"config init_scale_by_g: {item!r} is not G:SCALE (e.g. '0:1.44,0.1:1.38')")
+            pairs[key.strip()] = v.strip()
+        value = pairs
+    if not isinstance(value, dict) or not value:
+        raise ValueError(f"config init_scale_by_g: a mapping g -> scale (or 'G:SCALE,...'), got {value!r}")
+    out = {}
+    for key, v in value.items():
+        try:
+            g, s = float(key), float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"config init_scale_by_g: {key!r}: {v!r} is not a number") from None
+        if not (s > 0 and s < float("inf")):
+            raise ValueError(f"config init_scale_by_g: the scale of g = {key} must be a finite number > 0, got {v!r}")
+        out[g_name(g)] = s
+    names = [g_name(g) for g in gs]
+    extra = sorted(set(out) - set(names))
+    if extra:
+        raise ValueError(f"config init_scale_by_g: g = {', '.join(extra)} not in the sweep's g ({', '.join(names)})")
+    missing = [g for g in names if g not in out]
+    if missing:
+        raise ValueError(f"config init_scale_by_g: no scale for g = {', '.join(missing)}")
+    return out

@@ -38,6 +38,11 @@ SWEEP_KEYS = {
     "dt_bias": {"type": ["string", "null"],
                 "description": "a coupled dt pair for the sweep's K, dt and integrator (fvk study dtpair): the fits "
                                "also give the rates, ratio, C and kappa at dt -> 0 (fvk fit --dt-bias)"},
+    "init_scale_by_g": {"oneOf": [{"type": "object", "additionalProperties": {"type": "number", "exclusiveMinimum": 0}},
+                                  {"type": "string"}],
+                        "description": "with init sce|bare: the start's variance scale per g (the run option "
+                                       "init_scale of each g's jobs), a mapping g -> scale or, for --config, "
+                                       "'G:SCALE,...'; every g of the sweep needs one"},
     "studies_config": {"type": "string",
                        "description": "parameters of the studies target (default config/studies.yaml)"},
 }

@@ -67,11 +67,27 @@ wildcard_constraints:
 SIM_KEYS = [f for f in RunConfig.declared() if f not in ("g", "seed") and f in config]
 
 
+#: init_scale_by_g: each g's start scale (its jobs' --init-scale), {g as in file names: scale}
+INIT_SCALES = {}
+if config.get("init_scale_by_g") is not None:
+    if "init_scale" in config:
+        raise ValueError("config init_scale_by_g and init_scale: set one (init_scale is the same for every g)")
+    from fvk.sweep.layout import init_scales  # noqa: E402
+
+    INIT_SCALES = init_scales(config["init_scale_by_g"], config["g"])
+
+
+def per_g_options(g):
+    """The run options that differ by g: --init-scale from init_scale_by_g ("" without it)."""
+    return f"--init-scale {INIT_SCALES[g]!r}" if INIT_SCALES else ""
+
+
 def _check_runs():
     """Every job's options, checked before the first job (as `fvk simulate` would check them)."""
     for g in config["g"]:
+        per_g = {"init_scale": INIT_SCALES[g_name(g)]} if INIT_SCALES else {}
         try:
-            RunConfig.from_options({**{k: config[k] for k in SIM_KEYS}, "g": float(g), "seed": max(SEEDS)})
+            RunConfig.from_options({**{k: config[k] for k in SIM_KEYS}, "g": float(g), "seed": max(SEEDS), **per_g})
         except ConfigError as e:
             opt = e.option.lstrip("-").replace("-", "_")
             raise ValueError(f"config {opt}: {e.reason} (g = {g})") from None

@@ -12,6 +12,7 @@ rule simulate:
         run_paths(RESULTS, "{g}", "{seed}")["log"],
     params:
         options=simulate_options(),
+        per_g=lambda wc: per_g_options(wc.g),
         checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
         every=config.get("checkpoint_every", CHECKPOINT_EVERY),
         fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
@@ -26,7 +27,7 @@ rule simulate:
     conda:
         ENV
     shell:
-        "{params.fvk} simulate {params.options} --g {wildcards.g} --seed {wildcards.seed} "
+        "{params.fvk} simulate {params.options} {params.per_g} --g {wildcards.g} --seed {wildcards.seed} "
         "--checkpoint {params.checkpoint} --checkpoint-every {params.every} --progress-every 30 "
         "--out {output.run} > {log} 2>&1"
 

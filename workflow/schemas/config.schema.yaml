@@ -85,6 +85,11 @@ properties:
     - flat
     - sce
     - bare
+  init_scale:
+    type: number
+    description: 'with init sce|bare: the start''s variance times this, S_n = scale*|n|^2/(2 Gamma_n) (the simulated
+      S sits 1.1-1.45 x above the SCE''s at the slow shells of K = 20: a scaled start relaxes less; README, ''A
+      start nearer the stationary law'')'
   control_variate:
     type: string
     description: 'shadow OU process on the same noise at the sce or bare rate; the run file''s S is then S_plain
@@ -172,6 +177,15 @@ properties:
     - 'null'
     description: 'a coupled dt pair for the sweep''s K, dt and integrator (fvk study dtpair): the fits also give
       the rates, ratio, C and kappa at dt -> 0 (fvk fit --dt-bias)'
+  init_scale_by_g:
+    oneOf:
+    - type: object
+      additionalProperties:
+        type: number
+        exclusiveMinimum: 0
+    - type: string
+    description: 'with init sce|bare: the start''s variance scale per g (the run option init_scale of each g''s
+      jobs), a mapping g -> scale or, for --config, ''G:SCALE,...''; every g of the sweep needs one'
   studies_config:
     type: string
     description: parameters of the studies target (default config/studies.yaml)
