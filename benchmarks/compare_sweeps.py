@@ -104,7 +104,7 @@ def main(argv=None):
     res = compare(short, long, window)
     own = tuple(d.attrs.get("lag_zero", "all t0") == "own t0" for d in (short, long))
     print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
-          f"shells n <= n_max/4")
+          f"shells n <= n_max/4; the lags' zero lags over " + " and ".join("their own t0" if o else "all t0" for o in own))
     allz = []
     for g, (n, r) in res.items():
         pred, shift = {}, None

@@ -109,8 +109,15 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
         eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, init_scale=init_scale,
                        control_variate="none").validate()
         ens = Ensemble(eq, range(R))
-        ens.advance(eq.n_steps)
-        ens.check()
+        chunk, last = max(1, eq.n_steps // 20), time.monotonic()
+        while ens.step < eq.n_steps:                 # in chunks, with progress (minutes at K = 20)
+            ens.advance(min(chunk, eq.n_steps - ens.step))
+            ens.check()
+            if progress and (time.monotonic() - last > 30 or ens.step == eq.n_steps):
+                last, el = time.monotonic(), time.monotonic() - t0
+                print(f"  start bias K={K} g={g:g}: stationary states, t = {ens.step * dt:.3g} of {t_eq:g} "
+                      f"({ens.step * R / el:.0f} realisation-steps/s, ETA {(eq.n_steps - ens.step) * el / ens.step:.0f} s)",
+                      file=sys.stderr, flush=True)
         state = ens.be.to_host(ens.xi).copy()
         first, out = 0, {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
         if resume:
