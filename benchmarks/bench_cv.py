@@ -10,12 +10,29 @@ production run), with --control-variate none and sce (and --controls internal), 
 """
 
 import argparse
+import time
 
+import numpy as np
 
 from fvk import RunConfig
 from fvk.numerics.correlator import MultiTau
 from fvk.run.engine import Ensemble
 from fvk.studies.common import interleaved
+
+
+def own_cost(m, levels, samples=4096, repeats=7):
+    """Median CPU seconds per sample of the lag-controlled correlator (ξ and the shadow's modes, the cross sums) with
+    and without each lag's own-t0 zero lags, interleaved: (without, with)."""
+    x = np.random.default_rng(0).standard_normal((samples, 1, 4 * m))
+    cs = {o: MultiTau(1, 2 * m, levels, 16, cross=(slice(m, 2 * m), slice(0, m)), auto=m, own=o) for o in (0, m)}
+    times = {o: [] for o in cs}
+    for _ in range(repeats):
+        for o, c in cs.items():
+            t0 = time.process_time()
+            for s in x:
+                c.push(s)
+            times[o].append((time.process_time() - t0) / samples)
+    return float(np.median(times[0])), float(np.median(times[m]))
 
 
 def main():
@@ -48,6 +65,11 @@ def main():
           f"{med['shadow+internal'] / med['none']:.3f})")
     print(f"internal controls alone (--controls internal, no S_shadow): {100 * (med['internal'] / med['none'] - 1):.1f} "
           f"% of a plain step (ratio {med['internal'] / med['none']:.3f})")
+    e = ens["internal"]
+    without, with_own = own_cost(e.m, e.estimator.L)
+    print(f"each lag's own-t0 zero lags (S_plain_zero, S_cross_zero; in the rows shadow+internal and internal): the correlator "
+          f"{without * 1e6:.1f} -> {with_own * 1e6:.1f} us per sample, {100 * (with_own - without) / med['none']:.1f} % "
+          "of a plain step")
 
 
 if __name__ == "__main__":
