@@ -263,9 +263,10 @@ def main():
     ap.add_argument("--dt-bias", default=os.path.join(STUDIES, "dt_pair.nc"),
                     help="coupled etd2 dt pair at K = 20 (docs/investigations/dt_extrapolation.py --out): the "
                          "configuration's time-step bias of S(0) and Γdyn per g it holds ('' : the study's ladder)")
-    ap.add_argument("--start-bias", default=os.path.join(STUDIES, "start_bias.nc"),
+    ap.add_argument("--start-bias", default=None,
                     help="coupled starts at K = 20 (fvk study startbias): the start bias of the configuration's S(0) "
-                         "(S_xfit) per g it holds ('' : the plain estimator's burn-in model)")
+                         "(S_xfit) per g it holds ('' : the plain estimator's burn-in model; default: results/studies/"
+                         "start_bias.nc for the SCE start, start_bias_scaled.nc for a scaled one, init_scale)")
     ap.add_argument("--lag-zero", choices=("own", "all"), default="own",
                     help="the configuration's lag control: zero lags over each lag's own t0 (fvk since the run files' "
                          "S_plain_zero) or over all t0 (the run files before: Γdyn's first-order start bias)")
@@ -294,6 +295,13 @@ def main():
         pair = xr.open_dataset(a.dt_bias)
     orders = xr.open_dataset(a.dt_order) if a.dt_order and os.path.exists(a.dt_order) else None
     paper_pair = xr.open_dataset(a.paper_bias) if a.paper_bias and os.path.exists(a.paper_bias) else None
+    try:
+        scales = start_scales(p, p["g"])
+    except (KeyError, ValueError) as e:
+        sys.exit(f"project_paper: {a.config}: {e}")
+    if a.start_bias is None:                      # the study of the configuration's start
+        scaled = any(v != 1 for v in scales.values())
+        a.start_bias = os.path.join(STUDIES, "start_bias_scaled.nc" if scaled else "start_bias.nc")
     starts = xr.open_dataset(a.start_bias) if a.start_bias and os.path.exists(a.start_bias) else None
     print("the paper's time-step bias (eem at dt = 1e-6): " + (f"a coupled eem pair, {a.paper_bias}, where it has the g"
                                                               if paper_pair is not None else "the study's ladder"))
@@ -303,10 +311,6 @@ def main():
                                                           else "2 (etd2's weak order, not observed)"))
     lat = Lattice(K)
     n_max = float(lat.n_max)
-    try:
-        scales = start_scales(p, p["g"])
-    except ValueError as e:
-        sys.exit(f"project_paper: {e}")
     seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
     runs = len(p["g"]) * seeds
     c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),

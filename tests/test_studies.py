@@ -348,3 +348,75 @@ def test_start_bias_study_resumes_after_sigkill(tmp_path):
     for v in ("P_A", "P_B", "D_A", "D_B", "S_sce"):
         np.testing.assert_array_equal(a[v].values, b[v].values)
     assert not progress.exists()
+
+
+def test_internal_lag_estimate_from_a_cold_start_is_the_exact_ou_expectation():
+    """The run's internal lag estimate S_internal(τ) = P(τ) − (X(τ) − e X₀(τ)) + e (S_poisson − P₀(τ)) with each lag's
+    own-t0 zero lags, from a flat start, checked where it is exact: the linear scene's OU chain (rate λ = g n⁴) with
+    the shadow at the SCE rate Γ_s ≠ λ (e = e^{−Γ_s τ}), 64 realisations, against the same chain from its stationary
+    law on the same noise.  For the OU chain E P(τ) = e^{−λτ} E P₀(τ) and E[X(τ) − e X₀(τ)] = 0 from any start, so
+
+        E S_internal(τ) / E S_internal(0) = e^{−λτ} [(1 − e/e^{−λτ}) (1 − d_τ) + (e/e^{−λτ})(1 + b)] / (1 + b),
+
+    d_τ the mean deficit of the lag's own t0 (the correlator's decimated samples, exactly) and b the Poisson
+    estimate's start bias (exact, tests' _start_bias_exact): the flat start's ratio over the stationary start's
+    within 4 jackknife σ at every lag and shell where the remainder exceeds 1e-3 — the second order left of the
+    start (docs/model.md §13) — and the ratio 1 (no remainder) rejected at > 4σ."""
+    from fvk.numerics.correlator import levels_for
+    from fvk.studies.common import replicas
+
+    K, g, dt, tb, T = 3, 2.0, 1e-4, 0.05, 0.5
+    cfgs = {init: RunConfig(K=K, g=g, dt=dt, t_total=tb + T, t_burn=tb, realisations=64, scene="linear", init=init,
+                            seed=5, max_lag=0.2, control_variate="sce").validate() for init in ("flat", "bare")}
+    est = {}
+    for init, cfg in cfgs.items():
+        ens = Ensemble(cfg, range(cfg.realisations))
+        ens.advance(cfg.n_steps)
+        lags, sums, counts = ens.result()
+        S = sums / counts[None, :, None]                               # (R, Q, cols) per realisation
+        c = ens.columns
+        P, X, P0, X0 = (S[..., c[k]] for k in ("plain", "cross", "plain_zero", "cross_zero"))
+        A, D, n = ens.poisson.result()
+        Sp = ((A + D) / n)[:, None, :]
+        e = np.exp(-ens.shadow_rate[ens.sel][None, None, :] * (lags * dt)[None, :, None])
+        Si = P - (X - e * X0) + e * (Sp - P0)
+        W, nsh = ens.lat.shell_matrix(ens.sel)
+        est[init] = np.einsum("sm,rqm->rqs", W, Si)                   # (R, Q, n_sh)
+    cfg = cfgs["flat"]
+    lam_m = g * ens.lat.k2[ens.sel].astype(float) ** 2
+    Gs_m = ens.shadow_rate[ens.sel]
+    # the own t0 of each lag: level k's samples i 2^k, i <= n_k − 1 − j, sample s at step burn + s
+    p, N = cfg.lags_per_level, cfg.n_steps - cfg.burn_steps + 1
+    L = levels_for(cfg.max_lag_samples, p)
+    E2 = np.exp(-2 * lam_m * dt)
+
+    def own_deficit(q):
+        k = 0 if q < p else next(k for k in range(1, L) if q % 2**k == 0 and p // 2 <= q // 2**k < p)
+        j, nk = q // 2**k, (N - 1) // 2**k + 1
+        steps = cfg.burn_steps + np.arange(nk - j) * 2**k
+        return (E2[None, :] ** steps[:, None]).mean(axis=0)                # mean E^{2 step}: the relative deficit
+    # the Poisson estimate's start bias per mode (as _start_bias_exact): its n = N − 1 tracked steps from burn
+    c_m = 1 / -np.expm1(-2 * Gs_m * dt)
+    S_m = 1 / (2 * g * ens.lat.k2[ens.sel].astype(float))
+    i0, Nn = cfg.burn_steps, N - 1
+    assert ens.poisson.n == Nn
+    plain = -S_m * E2**i0 * (1 - E2**Nn) / (1 - E2) / Nn
+    b_m = (plain + c_m * (-S_m * E2**(i0 + Nn) + S_m * E2**i0) / Nn) / S_m
+    pred = []
+    for q in lags:
+        tau = q * dt
+        r = np.exp(-(Gs_m - lam_m) * tau)                                # e / e^{−λτ}
+        d = own_deficit(q)
+        pred.append(((1 - r) * (1 - d) + r * (1 + b_m)) / (1 + b_m))   # per mode, × e^{−λτ} cancels in flat/bare
+    pred = np.array(pred)                                                # (Q, m)
+    # shells: the expectation of the shell average (modes of one shell share λ, Γ_s): the mode mean
+    Wn = W / W.sum(axis=1, keepdims=True)
+    pred_sh = pred @ Wn.T
+    ratio = est["flat"][:, 1:] / est["flat"][:, :1] / (est["bare"][:, 1:] / est["bare"][:, :1])   # (R, Q−1, n_sh)
+    reps = replicas(ratio)
+    m, err = reps[0], np.sqrt((len(reps) - 2) / (len(reps) - 1) * np.sum((np.array(reps[1:]) - np.mean(reps[1:], 0)) ** 2, 0))
+    on = (np.abs(pred_sh[1:] - 1) > 1e-3) & (err > 0)
+    assert on.sum() > 20
+    z, z_null = np.abs(m - pred_sh[1:])[on] / err[on], np.abs(m - 1)[on] / err[on]
+    assert np.all(z < 4), np.max(z)
+    assert np.max(z_null) > 4
