@@ -57,22 +57,24 @@ def compare(short, long, window):
 
 def predicted_shift(p, pl, mc, starts, g, own=(False, False)):
     """Per rate (gamma_stat, gamma_dyn): the budget's start-bias difference short − long per shell of ``mc`` and its
-    error: Γ^stat −(b_S(short) − b_S(long)) from the coupled starts where ``starts`` has g (else None), Γ^dyn the
-    lags' modelled start bias (error 0); ``own`` (short, long): whether that sweep's lags have their zero lags over
-    their own t0 (the fits' lag_zero attribute)."""
+    error: Γ^stat −(b_S(short) − b_S(long)) from the coupled starts of each sweep's start (``starts``: (short's,
+    long's) studies; None where one lacks g), Γ^dyn the lags' modelled start bias (error 0) from each start's
+    deficit |scale·S_SCE/S − 1|; ``own`` (short, long): whether that sweep's lags have their zero lags over their
+    own t0 (the fits' lag_zero attribute)."""
     from fvk.studies.budget import lag_start_bias
     from fvk.studies.startbias import extended_start_bias
 
-    d = project_paper._pair_g(starts, g)
-    if d is None:
+    ds = [project_paper._pair_g(s, g) for s in starts]
+    if any(d is None for d in ds):
         return None
     out = {"gamma_stat": [], "gamma_dyn": []}
-    for q, o in zip((p, pl), own):
+    for q, o, d in zip((p, pl), own, ds):
         tb, T = float(q["t_burn"]), float(q["t_total"]) - float(q["t_burn"])
-        b, e, model = extended_start_bias(d, mc["n"], mc["b0"], mc["gamma"], tb, T, S=mc[("S0", "mean")])
+        b0 = np.abs(project_paper.start_scales(q, [g])[g] * mc["r0"] - 1)
+        b, e, model = extended_start_bias(d, mc["n"], b0, mc["gamma"], tb, T, S=mc[("S0", "mean")])
         lag = project_paper.largest_lag(float(q["dt"]), float(q["t_total"]), tb, q.get("max_lag"))
         out["gamma_stat"].append((-(b + model), e))
-        out["gamma_dyn"].append((lag_start_bias(mc["b0"], mc["gamma"], tb, T, lag,
+        out["gamma_dyn"].append((lag_start_bias(b0, mc["gamma"], tb, T, lag,
                                                   mismatch=project_paper.mismatch(mc) if o else None), np.zeros(len(b))))
     return {k: (v[0][0] - v[1][0], np.hypot(v[0][1], v[1][1])) for k, v in out.items()}
 
@@ -86,7 +88,9 @@ def main(argv=None):
     ap.add_argument("--long-config", default=os.path.join(ROOT, "config", "paper.yaml"),
                     help="the longer sweep's config (with --config: the start biases the budget predicts for both)")
     ap.add_argument("--start-bias", default=os.path.join(ROOT, "results", "studies", "start_bias.nc"),
-                    help="fvk study startbias: the measured start bias of S(0)")
+                    help="fvk study startbias of the SCE start: the measured start bias of S(0)")
+    ap.add_argument("--start-bias-scaled", default=os.path.join(ROOT, "results", "studies", "start_bias_scaled.nc"),
+                    help="fvk study startbias of the scaled start (init_scale): for a sweep that starts so")
     a = ap.parse_args(argv)
     short, long = xr.open_dataset(a.short), xr.open_dataset(a.long)
     K = int(short.attrs["K"])
@@ -100,7 +104,14 @@ def main(argv=None):
             p, pl = read_yaml(a.config), read_yaml(a.long_config)
         except ConfigError as e:
             sys.exit(f"compare_sweeps: {e}")
-    starts = xr.open_dataset(a.start_bias) if a.start_bias and os.path.exists(a.start_bias) else None
+    opened = lambda f: xr.open_dataset(f) if f and os.path.exists(f) else None          # noqa: E731
+    starts = (None, None)
+    if p is not None:                             # each sweep's own start's study
+        try:
+            starts = tuple(opened(a.start_bias_scaled if any(v != 1 for v in project_paper.start_scales(
+                q, list(short.g.values)).values()) else a.start_bias) for q in (p, pl))
+        except ValueError as e:
+            sys.exit(f"compare_sweeps: {e}")
     res = compare(short, long, window)
     own = tuple(d.attrs.get("lag_zero", "all t0") == "own t0" for d in (short, long))
     print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
