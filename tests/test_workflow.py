@@ -273,18 +273,19 @@ def test_corrupt_or_deleted_run_file_is_remade(workdir):
 
 def test_init_scale_by_g_reaches_each_gs_jobs(workdir):
     """init_scale_by_g gives each g's simulate jobs their own --init-scale (YAML mapping, or 'G:SCALE,...' on the
-    command line); a g without a scale, a scale <= 0 and a g not in the sweep are refused in one line, before any
-    job (nothing written)."""
+    command line; g the sweep lacks are not used); a g without a scale, a scale <= 0 or not a number are refused,
+    before any job (nothing written)."""
     base = ["-n", "-p", "--cores", "1", "--config", "Kmax=3", "seeds=1", "g_values=[0, 0.1]", "init=sce"]
     for bad, words in (("0:1.44", "no scale for g = 0.1"), ("0:1.44,0.1:0", "finite number > 0"),
-                       ("0:1.4,0.1:1.3,1:1.1", "not in the sweep's g")):
+                       ("0:1.44,0.1:x", "not a number")):
         r = smk(workdir, *base, f"init_scale_by_g={bad}")
         assert r.returncode != 0 and words in r.stdout + r.stderr, r.stdout + r.stderr
         assert "Traceback" not in r.stdout + r.stderr
         assert not (workdir / "results").exists()
     r = smk(workdir, *base[:-1], "init=flat", "init_scale_by_g=0:1.44,0.1:1.38")
     assert r.returncode != 0 and "init_scale" in r.stdout + r.stderr and "only applies" in r.stdout + r.stderr
-    r = smk(workdir, *base, "init_scale_by_g=0:1.44,0.1:1.38")
+    r = smk(workdir, *base, "init_scale_by_g=0:1.44,0.1:1.38,1:1.13")        # g the sweep lacks: not used
     assert r.returncode == 0, r.stderr
     cmds = [ln for ln in r.stdout.splitlines() if " simulate " in ln]
     assert any("--init-scale 1.44 --g 0 " in c for c in cmds) and any("--init-scale 1.38 --g 0.1 " in c for c in cmds)
+    assert len(cmds) == 2

@@ -41,8 +41,8 @@ def init_scales(value, gs) -> dict:
     """The sweep key ``init_scale_by_g`` resolved for the sweep's g: {g_name(g): scale}.
 
     ``value``: a mapping g -> scale (YAML), or its command-line form "0:1.44,0.1:1.38" (``--config``); every g of
-    the sweep must have a finite scale > 0, and every g named must be one of the sweep's.  Raises ValueError
-    with a one-line reason."""
+    the sweep must have a finite scale > 0 (g it names beyond the sweep's are not used: a sweep narrowed by
+    ``--config g_values=...`` keeps its map).  Raises ValueError with a one-line reason."""
     if isinstance(value, str):
         pairs = {}
         for item in filter(None, (x.strip() for x in value.split(","))):
@@ -63,10 +63,7 @@ def init_scales(value, gs) -> dict:
             raise ValueError(f"config init_scale_by_g: the scale of g = {key} must be a finite number > 0, got {v!r}")
         out[g_name(g)] = s
     names = [g_name(g) for g in gs]
-    extra = sorted(set(out) - set(names))
-    if extra:
-        raise ValueError(f"config init_scale_by_g: g = {', '.join(extra)} not in the sweep's g ({', '.join(names)})")
     missing = [g for g in names if g not in out]
     if missing:
         raise ValueError(f"config init_scale_by_g: no scale for g = {', '.join(missing)}")
-    return out
+    return {g: out[g] for g in names}
