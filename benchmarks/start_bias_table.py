@@ -6,7 +6,8 @@ Per g of the study (``fvk study startbias``) and window [t_burn, t_burn + T]: th
 plain mean of |ξ|², the Poisson estimator (β = 1, the run files' S_poisson) and the cross-fitted one (β = S/S_SCE,
 fvk merge's S_xfit), ± the jackknife error over the study's pairs (N − 1 degrees of freedom), at the slowest
 shells and as the mean over n <= n_max/4; and the budget's model for the plain estimator, b0 e^{−2Γt} averaged
-over the window (b0 and Γ from the production runs, ``--measured``).  Seconds.
+over the window (b0 = scale S_SCE/S − 1 of the study's start, S and Γ from the production runs, ``--measured``);
+windows past the study's t_max are left out.  Seconds.
 """
 
 from __future__ import annotations
@@ -50,7 +51,11 @@ def main(argv=None):
         print(f"\ng = {float(g):g}" + ("" if mc is None else f" (S, b0 and Γ from {f})"))
         print(f"  {'window':>12s} {'estimator':>9s} | " + " ".join(f"{'n = %.3g' % x:>15s}" for x in n[:SHOW])
               + f" | {'mean n <= n_max/4':>17s}")
+        t_max = ds.sizes["block"] * float(ds.attrs["block"])
+        scale = project_paper.study_scale(ds, float(g))         # the study's start: S_start/S = scale S_SCE/S
         for tb, T in WINDOWS:
+            if tb + T > t_max * (1 + 1e-6):                     # past the study's end
+                continue
             for est in ("plain", "poisson", "xfit"):
                 b, e = window_bias(d, tb, T, est, S)
                 m = float(np.mean(b[w]))
@@ -59,7 +64,8 @@ def main(argv=None):
                       + " ".join(f"{100 * x:+7.2f} ± {100 * y:5.2f}" for x, y in zip(b[:SHOW], e[:SHOW]))
                       + f" | {100 * m:+8.3f} ± {100 * me:5.3f}")
             if mc is not None:
-                mod = -burnin_bias(mc["b0"], mc["gamma"], tb, T)
+                d0 = scale * mc["r0"] - 1                               # the start's relative deficit, signed
+                mod = np.sign(d0) * burnin_bias(d0, mc["gamma"], tb, T)
                 print(f"  {'':>12s} {'model':>9s} | " + " ".join(f"{100 * x:+7.2f}        " for x in mod[:SHOW])
                       + f" | {100 * float(np.mean(mod)):+8.3f}")
     return 0
