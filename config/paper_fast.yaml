@@ -1,19 +1,21 @@
 # The paper's experiment (K = 20, g in {0, 0.01, 0.1, 1}, 10 runs per g) re-derived for error per CPU-second with
 # the levers config/paper.yaml's sweep predates: each lag normalised over its own t0 (Gamma_dyn's start bias gone
 # at first order) and a start nearer the stationary law (the SCE Gaussian's variance times S/S_SCE at the slow
-# shells, measured by the paper sweep: python benchmarks/start_scale.py).  Budget: python
-# benchmarks/project_paper.py --config config/paper_fast.yaml (README, "The paper's experiment").  No burn-in:
-# the scaled start is within 1-3 % of the stationary S at |n| <= 2, and the start bias that is left is measured by
-# coupled starts of this start (results/studies/start_bias_scaled.nc).  Not kept per run (the published fits
-# and shells are committed: results/paper_fast).  It differs from the paper in integrator, dt, run length, start
-# and estimator.
+# shells, measured by the paper sweep: python benchmarks/start_scale.py).  Budget (python
+# benchmarks/project_paper.py --config config/paper_fast.yaml [--derive]; README, "The paper's experiment"): worst
+# error over the shells n <= n_max/4 against the paper's 0.66 for Gamma_stat (0.86 with its biases raised by
+# 2 sigma) and 0.86 for Gamma_dyn (0.97), 1.3 h on 2 cores against the paper's 15.4 h.  The burn-in is what the
+# start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, +2 sigma) asks for:
+# without it (docs/investigations/scaled_start.yaml) |n| = sqrt 2 misses the paper's error.  Not kept per run
+# (publish its fits and shells: fvk publish).  It differs from the paper in integrator, dt, run length, start and
+# estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from the paper sweep's 0-9 and the short runs' 10-19
 K: 20
 integrator: etd2          # 0.5 x its predicted stability limit at g = 0
 dt: 2.25e-6
-t_total: 0.6              # 2.67e5 steps per run
-t_burn: 0.0
+t_total: 1.0              # 4.44e5 steps per run
+t_burn: 0.5               # the start bias measured by coupled starts of this start (+2 sigma) needs it
 max_lag: 0.229            # the paper sweep's (largest lag 0.276): |n| = 1's fit window unchanged
 init: sce                 # the Gaussian law S_n = scale x n^2/(2 Gamma_SCE), scale per g:
 init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks/start_scale.py
