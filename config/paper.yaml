@@ -4,12 +4,13 @@
 # experiment"): with the internal control variates, this setting's time-step bias measured by a coupled etd2
 # pair (results/studies/dt_pair.nc: S(0) 1.3-1.5 % low and Gamma_dyn as much high at g <= 0.1), the paper's own
 # by a coupled eem pair at dt = 1e-6 (results/studies/dt_pair_eem.nc: 2.4-2.9 % and 2.6-3.2 %) and the start's
-# bias of S(0) measured by coupled starts (results/studies/start_bias.nc; Gamma_dyn's modelled), this setting's
+# bias of S(0) measured by coupled starts (results/studies/start_bias.nc; Gamma_dyn's modelled, its first order
+# gone in runs with each lag over its own t0), this setting's
 # worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.60 for
 # Gamma_stat (0.89 with its biases raised by 2 sigma) and 0.60 for Gamma_dyn (0.78): it meets the paper's error
-# at every shell, in 3.4 h on 2 cores against 15.4 h.  The cheapest setting that does (the same dt, T = 1.09
-# with t_burn 0.5 and max_lag 0.229) would take 1.5 h; this one is kept so that the kept runs
-# (results/paper/runs) stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0
+# at every shell, in 3.2-3.4 h on 2 cores against 15 h.  The cheapest setting that does with this start (the
+# same dt, T = 1.09 with t_burn 0.5 and max_lag 0.229) would take 1.56 h, config/paper_fast.yaml (a scaled start)
+# 1.3 h; this one is kept so that the kept runs (results/paper/runs) stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0
 # (fvk fit --dt-bias).  It differs from the paper in integrator, dt, run length, start and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
