@@ -45,7 +45,8 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
 The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
 ``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
 time per run for which the error is no larger than the paper's at every shell, for Γ^stat and Γ^dyn, with the
-conservative bias, and the cheapest of them; and the cheapest with the rates corrected to dt -> 0 by a coupled
+conservative bias, and the cheapest of them — and the same for the issue's other headline, the central bias
+within the paper's error and the conservative one within 1.2 × it; and the cheapest with the rates corrected to dt -> 0 by a coupled
 pair (``fvk fit --dt-bias``) of 0.5-4 x the pair file's size per g, its cost included: the residual bias is
 the correction's 2σ error and the change of Richardson's factor with the observed order ± 2σ.  The last line is
 ``projected wall time on N cores: X h`` for ``--config``.
