@@ -1,6 +1,7 @@
 """The start's bias of S(0) measured by coupled starts at K = 20, beside the plain estimator's burn-in model.
 
     python benchmarks/start_bias_table.py [--file results/studies/start_bias.nc] [--measured results/cv_production]
+                                          [--seed S]
 
 Per g of the study (``fvk study startbias``) and window [t_burn, t_burn + T]: the relative start bias in % of the
 plain mean of |ξ|², the Poisson estimator (β = 1, the run files' S_poisson) and the cross-fitted one (β = S/S_SCE,
@@ -31,12 +32,27 @@ WINDOWS = ((0.0, 0.3), (0.05, 0.4), (0.1, 0.5), (0.25, 0.55), (0.1, 0.7))
 SHOW = 3
 
 
+def pairs_of_seed(ds, seed):
+    """The pair indices of ``seed`` in a start-bias study (its seed, or a joined file's seeds_pairs "S: N, ...")."""
+    parts = [tuple(int(x) for x in item.split(":")) for item in str(ds.attrs.get("seeds_pairs", "")).split(",")
+             if ":" in item] or [(int(ds.attrs["seed"]), ds.sizes["pair"])]
+    start = 0
+    for s, n in parts:
+        if s == seed:
+            return slice(start, start + n)
+        start += n
+    sys.exit(f"start_bias_table: no pairs of seed {seed} (seeds: {', '.join(str(s) for s, _ in parts)})")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--file", default=os.path.join(ROOT, "results", "studies", "start_bias.nc"))
     ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"))
+    ap.add_argument("--seed", type=int, help="only the pairs of this seed (a file joined along the pairs)")
     a = ap.parse_args(argv)
     ds = xr.open_dataset(a.file)
+    if a.seed is not None:
+        ds = ds.isel(pair=pairs_of_seed(ds, a.seed))
     K = int(ds.attrs["K"])
     n_max = float(Lattice(K).n_max)
     print(f"{a.file}: K = {K}, {ds.sizes['pair']} pairs per g (jackknife, {ds.sizes['pair'] - 1} dof), blocks of "
