@@ -38,7 +38,7 @@ def join(paths):
     return out
 
 
-SAME_PAIRS = ("K", "dt", "integrator", "t_max", "block", "t_eq", "init", "shells")
+SAME_PAIRS = ("K", "dt", "integrator", "t_max", "block", "t_eq", "init", "init_scale", "init_scale_by_g", "shells")
 
 
 def join_pairs(paths):
