@@ -3,10 +3,10 @@
 # at first order) and a start nearer the stationary law (the SCE Gaussian's variance times S/S_SCE at the slow
 # shells, measured by the paper sweep: python benchmarks/start_scale.py).  Budget (python
 # benchmarks/project_paper.py --config config/paper_fast.yaml [--derive]; README, "The paper's experiment"): worst
-# error over the shells n <= n_max/4 against the paper's 0.66 for Gamma_stat (0.86 with its biases raised by
+# error over the shells n <= n_max/4 against the paper's 0.66 for Gamma_stat (0.87 with its biases raised by
 # 2 sigma) and 0.86 for Gamma_dyn (0.97), 1.3 h on 2 cores against the paper's 15.4 h.  The burn-in is what the
 # start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, +2 sigma) asks for:
-# without it (docs/investigations/scaled_start.yaml) |n| = sqrt 2 misses the paper's error.  Not kept per run
+# without it (docs/investigations/scaled_start.yaml) the slow shells miss the paper's error with the +2 sigma bias.  Not kept per run
 # (publish its fits and shells: fvk publish).  It differs from the paper in integrator, dt, run length, start and
 # estimator.
 g: [0, 0.01, 0.1, 1]
