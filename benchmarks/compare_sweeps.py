@@ -70,7 +70,7 @@ def predicted_shift(p, pl, mc, starts, g, own=(False, False)):
     out = {"gamma_stat": [], "gamma_dyn": []}
     for q, o, d in zip((p, pl), own, ds):
         tb, T = float(q["t_burn"]), float(q["t_total"]) - float(q["t_burn"])
-        b0 = np.abs(project_paper.start_scales(q, [g])[g] * mc["r0"] - 1)
+        b0 = np.abs(project_paper.start_deficit(mc, project_paper.start_scales(q, [g])[g]))
         b, e, model = extended_start_bias(d, mc["n"], b0, mc["gamma"], tb, T, S=mc[("S0", "mean")])
         lag = project_paper.largest_lag(float(q["dt"]), float(q["t_total"]), tb, q.get("max_lag"))
         out["gamma_stat"].append((-(b + model), e))

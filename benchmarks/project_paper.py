@@ -167,15 +167,20 @@ def start_scales(p, gs):
 
 
 def study_scale(ds, g):
-    """The start scale of a start-bias study at ``g`` (its init_scale, or a joined file's init_scale_by_g; 1 before
-    the option)."""
+    """The start scale of a start-bias study at ``g`` (its init_scale, or a joined file's init_scale_by_g, "g: scale,
+    ..." as benchmarks/join_pairs.py writes it; None there and no attribute: a study from before the option, 1)."""
+    from fvk.sweep.layout import g_name, init_scales
+
     by = ds.attrs.get("init_scale_by_g")
     if by:
-        for item in str(by).split(","):
-            key, _, v = item.partition(":")
-            if math.isclose(float(key), g, abs_tol=1e-12):
-                return 1.0 if v.strip() == "None" else float(v)
+        return init_scales(str(by).replace("None", "1"), [g])[g_name(g)]
     return float(ds.attrs.get("init_scale", 1.0))
+
+
+def start_deficit(mc, scale):
+    """The start's relative deficit S_start/S − 1 = scale·S_SCE/S − 1 per shell of ``mc`` (signed), for the SCE
+    start with its variance times ``scale`` (init_scale)."""
+    return scale * mc["r0"] - 1
 
 
 def pair_name(d, q):
@@ -357,7 +362,7 @@ def main():
             sys.exit(f"project_paper: {a.start_bias} measured the start scaled by {study_scale(starts, g):g} at g = {g:g}, "
                      f"the configuration starts scaled by {scale:g} (init_scale): give --start-bias the study of its start")
         # the start's deficit of S(0): |S_start/S − 1| = |scale·S_SCE/S − 1|
-        b0_s = np.abs(scale * mc["r0"] - 1) if c["init"] != "flat" else np.ones(len(n))
+        b0_s = np.abs(start_deficit(mc, scale)) if c["init"] != "flat" else np.ones(len(n))
         sb = {cons: budget_start_bias(sd, n, b0_s, mc["gamma"], S=mc[("S0", "mean")], conservative=cons)
               for cons in (False, True)} if sd is not None and c["init"] == "sce" else {False: None, True: None}
         print(f"\ng = {g:g} ({mc['seeds']} production seeds of T = {mc['T']:.3g}; k = modes per shell): relative "

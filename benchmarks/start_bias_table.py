@@ -80,7 +80,7 @@ def main(argv=None):
                       + " ".join(f"{100 * x:+7.2f} ± {100 * y:5.2f}" for x, y in zip(b[:SHOW], e[:SHOW]))
                       + f" | {100 * m:+8.3f} ± {100 * me:5.3f}")
             if mc is not None:
-                d0 = scale * mc["r0"] - 1                               # the start's relative deficit, signed
+                d0 = project_paper.start_deficit(mc, scale)
                 mod = np.sign(d0) * burnin_bias(d0, mc["gamma"], tb, T)
                 print(f"  {'':>12s} {'model':>9s} | " + " ".join(f"{100 * x:+7.2f}        " for x in mod[:SHOW])
                       + f" | {100 * float(np.mean(mod)):+8.3f}")

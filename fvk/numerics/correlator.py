@@ -150,12 +150,7 @@ class MultiTau:
                 accx[j0:, r] += np.einsum("sd,jsd->jd", H3[p:p + b, r, later],
                                           _lagged(H3[:, r, earlier], p - j0, nl, b))
         if tot is not None and k > 0:
-            blk = H3[p:p + b]
-            o = 2 * self.own
-            tot[:, :o] += np.einsum("srd,srd->rd", blk[..., :o], blk[..., :o])
-            if self.cross:
-                later, earlier = self.cross
-                tot[:, o:] += np.einsum("srd,srd->rd", blk[..., later], blk[..., earlier])
+            tot += self._equal_time(H3[p:p + b]).sum(axis=0)
         j = np.arange(j0, p)
         count[j0:] += np.maximum(first + b - np.maximum(first, j), 0)
 
@@ -202,24 +197,30 @@ class MultiTau:
         parts = [acc] + ([accx] if self.cross else []) + ([self._own_zero(acc, accx, tot)] if self.own else [])
         return self.lags(), np.concatenate(parts, axis=-1) if len(parts) > 1 else acc, count
 
+    def _equal_time(self, rows):
+        """The own-t0 products of history rows (..., R, w): |x|² of the first ``own`` values and, with ``cross``,
+        x_later·x_earlier, as columns (..., R, 2·own + wx)."""
+        o = 2 * self.own
+        prod = [rows[..., :o] * rows[..., :o]]
+        if self.cross:
+            later, earlier = self.cross
+            prod.append(rows[..., later] * rows[..., earlier])
+        return np.concatenate(prod, axis=-1)
+
     def _own_zero(self, acc, accx, tot):
         """Every (level, lag) slot's zero lag over its own t0 (L, p, R, 2·own + wx), from the level's total over
-        its samples (``tot``; level 0: the zero lag) less its last j samples, which the history holds (rows
-        p + fill − j .. p + fill − 1; before the first sample it holds zeros, so a lag with no pairs gets 0)."""
+        its samples (``tot``, a copy :meth:`totals` made, overwritten at level 0 by the zero lag itself) less its
+        last j samples, which the history holds (rows p + fill − j .. p + fill − 1; before the first sample it
+        holds zeros, so a lag with no pairs gets 0)."""
         p, o = self.p, 2 * self.own
         out = np.zeros((self.L, p) + tot.shape[1:])
-        tot = tot.copy()
         tot[0, :, :o] = acc[0, 0, :, :o]
         if self.cross:
             tot[0, :, o:] = accx[0, 0]
         for k in range(self.L):
             f, H = int(self.fill[k]), self.H[k]
             newest = H[f + 1:p + f][::-1]                # rows p + f − 1 down to f + 1: the newest p − 1 samples
-            prod = [newest[..., :o] * newest[..., :o]]
-            if self.cross:
-                later, earlier = self.cross
-                prod.append(newest[..., later] * newest[..., earlier])
-            tail = np.cumsum(np.concatenate(prod, axis=-1), axis=0)     # tail[j − 1]: the newest j samples
+            tail = np.cumsum(self._equal_time(newest), axis=0)      # tail[j − 1]: the newest j samples
             out[k, 0] = tot[k]
             out[k, 1:] = tot[k][None] - tail
         return out

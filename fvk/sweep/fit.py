@@ -22,6 +22,10 @@ PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit"
            "fftw_wisdom_sha256", "init_scale")        # init_scale: per g (a sweep's init_scale_by_g)
 
 
+#: each lag's zero lags over its own t0, per mode (runs made before them lack them: the zero lag over all t0)
+ZERO_LAGS = ("S_plain_zero_mode", "S_cross_zero_mode")
+
+
 def merged_fields():
     """Shell-averaged estimator fields that the merge carries beside S (fvk.io.RUN_VARIABLES, same names)."""
     from fvk.io import RUN_VARIABLES
@@ -78,7 +82,7 @@ def expand_run(ds):
     with np.errstate(divide="ignore", invalid="ignore"):
         exact = (k2 / (2 * rate))[..., None] * np.exp(-rate[..., None] * t)
     lags_first = lambda a: np.moveaxis(a, -1, 0)
-    zero = [lags_first(ds[v].values) if v in ds else None for v in ("S_plain_zero_mode", "S_cross_zero_mode")]
+    zero = [lags_first(ds[v].values) if v in ds else None for v in ZERO_LAGS]
     S = np.moveaxis(internal_estimate(lags_first(ds["S_plain_mode"].values), lags_first(ds["S_cross_mode"].values),
                                       ds["S_poisson_mode"].values, lags_first(np.exp(-rate[..., None] * t)), *zero),
                     0, -1)
@@ -185,7 +189,7 @@ def xfit_modes(runs, modes):
     P, C, X = get("S_plain_mode"), get("S_cross_mode"), get("S_shadow_exact_mode")
     Pois, D = get("S_poisson_mode"), get("S_poisson_control_mode")
     k2 = (r0.nx.values[:, None] ** 2 + r0.ny.values[None, :] ** 2)[modes].astype(float)
-    zero = {k: get(v) for k, v in (("P0", "S_plain_zero_mode"), ("X0", "S_cross_zero_mode")) if v in r0}
+    zero = {k: get(v) for k, v in zip(("P0", "X0"), ZERO_LAGS) if v in r0}
     S0 = analysis.poisson_xfit(Pois, D, X[..., 0])
     return S0, analysis.internal_xfit(P, C, Pois, r0.t.values, r0.shadow_rate.values[modes], k2, S0=S0, **zero)
 

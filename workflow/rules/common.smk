@@ -14,6 +14,7 @@ sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import ConfigError, RunConfig, numeric_strings, read_yaml  # noqa: E402
 from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
+from fvk.sweep.layout import init_scales  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
@@ -72,8 +73,6 @@ INIT_SCALES = {}
 if config.get("init_scale_by_g") is not None:
     if "init_scale" in config:
         raise ValueError("config init_scale_by_g and init_scale: set one (init_scale is the same for every g)")
-    from fvk.sweep.layout import init_scales  # noqa: E402
-
     INIT_SCALES = init_scales(config["init_scale_by_g"], config["g"])
 
 
