@@ -95,9 +95,14 @@ class MultiTau:
             raise ValueError(f"own must be in 0..{self.auto}, got {own!r}")
         if self.own:
             # Σ over each level's samples of the own-t0 products (level 0: the zero lag acc[0, 0] itself)
-            wx = self.accx.shape[-1] if self.cross else 0
-            self.tot = np.zeros((self.L, R, 2 * self.own + wx))
+            o, wx = 2 * self.own, self.accx.shape[-1] if self.cross else 0
+            self.tot = np.zeros((self.L, R, o + wx))
             self.PER_REALISATION["tot"] = 1
+            #: the own-t0 products: (columns of tot, factor columns, factor columns) — |x|² of the first own
+            #: values, and with cross x_later·x_earlier
+            self.own_pairs = [(slice(0, o), slice(0, o), slice(0, o))]
+            if self.cross:
+                self.own_pairs.append((slice(o, o + wx),) + self.cross)
 
     def lags(self) -> np.ndarray:
         """Lag of each (level, j) in units of the sampling interval, shape (L, p); −1 unused."""
@@ -150,7 +155,8 @@ class MultiTau:
                 accx[j0:, r] += np.einsum("sd,jsd->jd", H3[p:p + b, r, later],
                                           _lagged(H3[:, r, earlier], p - j0, nl, b))
         if tot is not None and k > 0:
-            tot += self._equal_time(H3[p:p + b]).sum(axis=0)
+            for c, x, y in self.own_pairs:
+                tot[:, c] += np.einsum("srd,srd->rd", H3[p:p + b, :, x], H3[p:p + b, :, y])
         j = np.arange(j0, p)
         count[j0:] += np.maximum(first + b - np.maximum(first, j), 0)
 
@@ -197,16 +203,6 @@ class MultiTau:
         parts = [acc] + ([accx] if self.cross else []) + ([self._own_zero(acc, accx, tot)] if self.own else [])
         return self.lags(), np.concatenate(parts, axis=-1) if len(parts) > 1 else acc, count
 
-    def _equal_time(self, rows):
-        """The own-t0 products of history rows (..., R, w): |x|² of the first ``own`` values and, with ``cross``,
-        x_later·x_earlier, as columns (..., R, 2·own + wx)."""
-        o = 2 * self.own
-        prod = [rows[..., :o] * rows[..., :o]]
-        if self.cross:
-            later, earlier = self.cross
-            prod.append(rows[..., later] * rows[..., earlier])
-        return np.concatenate(prod, axis=-1)
-
     def _own_zero(self, acc, accx, tot):
         """Every (level, lag) slot's zero lag over its own t0 (L, p, R, 2·own + wx), from the level's total over
         its samples (``tot``, a copy :meth:`totals` made, overwritten at level 0 by the zero lag itself) less its
@@ -220,7 +216,8 @@ class MultiTau:
         for k in range(self.L):
             f, H = int(self.fill[k]), self.H[k]
             newest = H[f + 1:p + f][::-1]                # rows p + f − 1 down to f + 1: the newest p − 1 samples
-            tail = np.cumsum(self._equal_time(newest), axis=0)      # tail[j − 1]: the newest j samples
+            prod = np.concatenate([newest[..., x] * newest[..., y] for _, x, y in self.own_pairs], axis=-1)
+            tail = np.cumsum(prod, axis=0)               # tail[j − 1]: the newest j samples
             out[k, 0] = tot[k]
             out[k, 1:] = tot[k][None] - tail
         return out
