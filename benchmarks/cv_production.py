@@ -11,6 +11,13 @@ the table gives plain / estimator ratios of these averages, per shell, for n <= 
 shadow": the shadow's estimate as a second control on top of the cross-fitted one (β per shell from the other
 seeds, :func:`with_shadow`) — does S_shadow add anything to what the fits use?  With N seeds and
 k independent modes in a shell a ratio carries ~k (N − 1) degrees of freedom: say which when quoting it.
+
+The second table holds the issue's two targets per shell with a 95 % interval
+(:func:`fvk.sweep.analysis.variance_ratio`: the jackknife over seeds of the log of the ratio, Student t with N − 1
+dof): S(0) plain / cross-fitted ≥ 15 and Γ^dyn shadow / cross-fitted ≥ 9 (an error 3 × smaller than the shadow's).
+A shell counts as below (above) a target only where its whole interval is.  The cross-fitted values of one seed use
+the other seeds' S(0); leaving a seed out keeps the values the full set gave them (the interval leaves out that
+dependence, which is of order 1/N).
 """
 
 from __future__ import annotations
@@ -76,6 +83,42 @@ def with_shadow(ds, q, radius):
     return out
 
 
+def shell_variance(a, m):
+    """Per-mode seed-to-seed variance of ``a`` (seed, mode), averaged over the modes ``m``."""
+    return float(np.nanmean(np.nanvar(a[:, m], axis=0, ddof=1)))
+
+
+#: the issue's targets: (label, numerator, denominator, target ratio of variances)
+TARGETS = (("S(0) plain / cross-fitted", "S0_plain", "S0_xfit", 15.0),
+           ("Γdyn shadow / cross-fitted", "gamma_dyn_shadow", "gamma_dyn_xfit", 9.0))
+
+
+def target_rows(ds, window=analysis.PAPER_WINDOW):
+    """Per shell n <= window·n_max: (n, k, [(ratio, low, high) per TARGETS])."""
+    radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
+    shells = np.unique(np.round(radius, 9))
+    rows = []
+    for n in shells[shells <= window * float(ds.attrs["n_max"]) + 1e-9]:
+        m = np.abs(radius - n) < 1e-6
+        rows.append((n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m])
+                                       for _, a, b, _ in TARGETS]))
+    return rows
+
+
+def render_targets(rows, N):
+    lines = [f"95 % intervals (jackknife over the {N} seeds of the log ratio, Student t with {N - 1} dof)\n",
+             "| n | k | " + " | ".join(f"{label} (target {t:g})" for label, _, _, t in TARGETS) + " |",
+             "| --- | --- |" + " --- |" * len(TARGETS)]
+    for n, k, iv in rows:
+        lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{r:.1f} [{lo:.1f}, {hi:.1f}]" for r, lo, hi in iv) + " |")
+    for i, (label, _, _, t) in enumerate(TARGETS):
+        below = [f"{n:.3f}" for n, _, iv in rows if iv[i][2] < t]
+        above = sum(iv[i][1] >= t for _, _, iv in rows)
+        lines.append(f"\n{label} >= {t:g}: {above} of {len(rows)} shells above it (whole interval), "
+                     f"{len(below)} below it ({', '.join(below) or 'none'}), the others undecided")
+    return "\n".join(lines) + "\n"
+
+
 def table(ds, window=analysis.PAPER_WINDOW):
     radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
     n_max = float(ds.attrs["n_max"])
@@ -84,7 +127,7 @@ def table(ds, window=analysis.PAPER_WINDOW):
     rows = []
     for n in shells[shells <= window * n_max + 1e-9]:
         m = np.abs(radius - n) < 1e-6
-        v = lambda a: float(np.nanmean(np.nanvar(a[:, m], axis=0, ddof=1)))
+        v = lambda a: shell_variance(a, m)
         var = lambda k: v(ds[k].values)
         s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
         rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), var("S0_plain") / v(both["S0"]),
@@ -131,7 +174,7 @@ def main(argv=None):
             write_dataset(ds, args.save, {k: {**v, "dtype": "float32"} for k, v in encoding(ds).items()})
     else:
         ds = xr.open_dataset(args.compact)
-    text = render(table(ds), ds)
+    text = render(table(ds), ds) + "\n" + render_targets(target_rows(ds), ds.sizes["seed"])
     print(text)
     if args.out:
         with open(args.out, "w") as fh:

@@ -301,3 +301,26 @@ def test_dt_correction_is_the_exact_rescaling():
             check_dt_bias(m, bad)
     with pytest.raises(ValueError, match="no g = 0.1"):
         check_dt_bias(m, _pair([0.0], n, bS, bD))
+
+
+@pytest.mark.parametrize("k", [2, 6])
+def test_variance_ratio_interval_covers_the_true_ratio(k):
+    """analysis.variance_ratio on a control-variate pair from the same seeds (plain = control part + residual,
+    estimator = the residual, true variance ratio 20; 10 seeds, k modes): over 400 independent sets the 95 % interval
+    holds 20 in a fraction within 4 binomial σ (σ = 0.011) of 0.95, and a ratio 4 × off (5, 80) in at most half (with
+    k = 2 such an interval spans about 4 × each way: 29 % measured; with k = 6, 1 %)."""
+    rng = np.random.default_rng(20261215 + k)
+    T = 400
+    hits = {5.0: 0, 20.0: 0, 80.0: 0}
+    for _ in range(T):
+        resid = rng.standard_normal((10, k))
+        plain = resid + math.sqrt(19.0) * rng.standard_normal((10, k))
+        r, lo, hi = analysis.variance_ratio(plain, resid)
+        assert lo < r < hi
+        for truth in hits:
+            hits[truth] += lo <= truth <= hi
+    sigma = math.sqrt(0.95 * 0.05 / T)
+    assert abs(hits[20.0] / T - 0.95) < 4 * sigma, hits
+    assert hits[5.0] / T < 0.5 and hits[80.0] / T < 0.5, hits
+    with pytest.raises(ValueError, match="need >= 3"):
+        analysis.variance_ratio(plain[:2], resid[:2])
