@@ -1,0 +1,78 @@
+"""Are the internal controls' coefficients at their best for Γ^dyn?  A cross-fitted regression on the K = 20 runs.
+
+S_xfit's lag estimate (fvk.sweep.analysis.internal_xfit) weights its two controls — the lag control X(t) − e^{−Γ_s t}
+X₀ and the Poisson term S_poisson − P₀ — with coefficients from an OU model (β(t), e^{−Γt}).  If those were not the
+best for the fitted rate, regressing Γ^dyn on the two controls' contributions would cut its variance further.  Per
+mode and seed: d_lag = Γ(S_xfit) − Γ(S_xfit without the lag control), d_P = Γ(S_xfit) − Γ(S_xfit without the Poisson
+term) (Γ = analysis.fit_decay); per shell and seed s, Γ(S_xfit) − c·d with c the least-squares coefficients of
+Γ(S_xfit) on (d_lag, d_P) over the *other* seeds' modes (each mode centred on its mean over those seeds), so c does
+not use seed s.  Prints var(Γ xfit) / var(Γ regressed) per shell with a 95 % interval (analysis.variance_ratio), and
+the coefficients' mean (c = 0: the OU coefficients are already the best multiples).
+
+    python docs/investigations/regressed_controls.py [--g 0.1 0]      (the committed kept runs of config/paper.yaml;
+                                                                        ~1 min)
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+
+import numpy as np
+import xarray as xr
+
+from fvk.sweep import analysis
+from fvk.sweep.fit import expand_run
+
+
+def measure(g):
+    runs = [expand_run(xr.open_dataset(p)) for p in sorted(glob.glob(f"results/paper/runs/g{g}/seed*.nc"))]
+    if len(runs) < 3:
+        raise SystemExit(f"results/paper/runs/g{g}: {len(runs)} run files; need >= 3")
+    r0 = runs[0]
+    nx, ny = np.meshgrid(r0.nx.values, r0.ny.values, indexing="ij")
+    one = ((ny > 0) | ((ny == 0) & (nx > 0))) & np.isfinite(r0.S_plain_mode.values[..., 0])
+    rad, t = np.sqrt(nx[one] ** 2 + ny[one] ** 2), r0.t.values
+    get = lambda v: np.array([r[v].values[one] for r in runs])                # (seed, mode[, t])
+    P, C, Pois, D = (get(v) for v in ("S_plain_mode", "S_cross_mode", "S_poisson_mode", "S_poisson_control_mode"))
+    rate = r0.shadow_rate.values[one]
+    S0 = analysis.poisson_xfit(Pois, D, rad ** 2 / (2 * rate))
+    est = lambda cross, pois, s0: analysis.fit_decay(t, analysis.internal_xfit(P, cross, pois, t, rate, rad ** 2, S0=s0))
+    G = est(C, Pois, S0)
+    d = np.stack([G - est(0 * C, Pois, S0), G - est(C, P[..., 0], P[..., 0])], -1)   # (seed, mode, 2)
+    N = len(runs)
+    reg, coef = np.full_like(G, np.nan), []
+    shells = np.unique(np.round(rad, 9))
+    shells = shells[shells <= analysis.PAPER_WINDOW * float(r0.attrs["n_max"]) + 1e-9]
+    rows = []
+    for n in shells:
+        m = np.abs(rad - n) < 1e-6
+        cs = []
+        for s in range(N):
+            o = np.delete(np.arange(N), s)
+            y, A = G[o][:, m], d[o][:, m]
+            c, *_ = np.linalg.lstsq((A - A.mean(0)).reshape(-1, 2), (y - y.mean(0)).ravel(), rcond=None)
+            reg[s, m] = G[s, m] - d[s, m] @ c
+            cs.append(c)
+        rows.append((n, int(m.sum()), analysis.variance_ratio(G[:, m], reg[:, m]), np.mean(cs, axis=0)))
+    return rows, N
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--g", nargs="+", default=["0.1", "0"])
+    a = ap.parse_args(argv)
+    for g in a.g:
+        rows, N = measure(g)
+        print(f"\ng = {g} ({N} seeds of config/paper.yaml): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
+              f"(jackknife over seeds, t with {N - 1} dof); mean coefficients c_lag, c_P")
+        print("| n | k | ratio [95 %] | c_lag | c_P |\n| --- | --- | --- | --- | --- |")
+        for n, k, (r, lo, hi), c in rows:
+            print(f"| {n:.3f} | {k} | {r:.2f} [{lo:.2f}, {hi:.2f}] | {c[0]:+.2f} | {c[1]:+.2f} |")
+        ratios = np.array([r[2][0] for r in rows])
+        print(f"median {np.median(ratios):.2f}, {np.sum([r[2][1] > 1 for r in rows])} of {len(rows)} shells with "
+              f"the whole interval above 1, {np.sum([r[2][2] < 1 for r in rows])} below")
+
+
+if __name__ == "__main__":
+    main()
