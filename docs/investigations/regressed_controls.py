@@ -7,7 +7,9 @@ mode and seed: d_lag = Γ(S_xfit) − Γ(S_xfit without the lag control), d_P = 
 term) (Γ = analysis.fit_decay); per shell and seed s, Γ(S_xfit) − c·d with c the least-squares coefficients of
 Γ(S_xfit) on (d_lag, d_P) over the *other* seeds' modes (each mode centred on its mean over those seeds), so c does
 not use seed s.  Prints var(Γ xfit) / var(Γ regressed) per shell with a 95 % interval (analysis.variance_ratio), and
-the coefficients' mean (c = 0: the OU coefficients are already the best multiples).
+the coefficients' mean (c = 0: the OU coefficients are already the best multiples).  And, as another candidate, the
+same regression on the Poisson control D/S itself (mean zero exactly, the run's deviation of its mean |ξ|² from S):
+the last column.
 
     python docs/investigations/regressed_controls.py [--g 0.1 0]      (the committed kept runs of config/paper.yaml;
                                                                         ~1 min)
@@ -41,7 +43,8 @@ def measure(g):
     G = est(C, Pois, S0)
     d = np.stack([G - est(0 * C, Pois, S0), G - est(C, P[..., 0], P[..., 0])], -1)   # (seed, mode, 2)
     N = len(runs)
-    reg, coef = np.full_like(G, np.nan), []
+    reg, regD = np.full_like(G, np.nan), np.full_like(G, np.nan)
+    Dn = (D / S0.mean(0))[..., None]                                           # (seed, mode, 1)
     shells = np.unique(np.round(rad, 9))
     shells = shells[shells <= analysis.PAPER_WINDOW * float(r0.attrs["n_max"]) + 1e-9]
     rows = []
@@ -54,7 +57,11 @@ def measure(g):
             c, *_ = np.linalg.lstsq((A - A.mean(0)).reshape(-1, 2), (y - y.mean(0)).ravel(), rcond=None)
             reg[s, m] = G[s, m] - d[s, m] @ c
             cs.append(c)
-        rows.append((n, int(m.sum()), analysis.variance_ratio(G[:, m], reg[:, m]), np.mean(cs, axis=0)))
+            x = Dn[o][:, m]
+            cD, *_ = np.linalg.lstsq((x - x.mean(0)).reshape(-1, 1), (y - y.mean(0)).ravel(), rcond=None)
+            regD[s, m] = G[s, m] - Dn[s, m] @ cD
+        rows.append((n, int(m.sum()), analysis.variance_ratio(G[:, m], reg[:, m]), np.mean(cs, axis=0),
+                     analysis.variance_ratio(G[:, m], regD[:, m])))
     return rows, N
 
 
@@ -66,12 +73,14 @@ def main(argv=None):
         rows, N = measure(g)
         print(f"\ng = {g} ({N} seeds of config/paper.yaml): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
               f"(jackknife over seeds, t with {N - 1} dof); mean coefficients c_lag, c_P")
-        print("| n | k | ratio [95 %] | c_lag | c_P |\n| --- | --- | --- | --- | --- |")
-        for n, k, (r, lo, hi), c in rows:
-            print(f"| {n:.3f} | {k} | {r:.2f} [{lo:.2f}, {hi:.2f}] | {c[0]:+.2f} | {c[1]:+.2f} |")
-        ratios = np.array([r[2][0] for r in rows])
-        print(f"median {np.median(ratios):.2f}, {np.sum([r[2][1] > 1 for r in rows])} of {len(rows)} shells with "
-              f"the whole interval above 1, {np.sum([r[2][2] < 1 for r in rows])} below")
+        print("| n | k | ratio [95 %] | c_lag | c_P | on D/S: ratio [95 %] |\n| --- | --- | --- | --- | --- | --- |")
+        for n, k, (r, lo, hi), c, (rD, loD, hiD) in rows:
+            print(f"| {n:.3f} | {k} | {r:.2f} [{lo:.2f}, {hi:.2f}] | {c[0]:+.2f} | {c[1]:+.2f} | "
+                  f"{rD:.2f} [{loD:.2f}, {hiD:.2f}] |")
+        for i, what in ((2, "on the two controls"), (4, "on D/S")):
+            iv = [r[i] for r in rows]
+            print(f"{what}: median {np.median([x[0] for x in iv]):.2f}, {sum(x[1] > 1 for x in iv)} of {len(rows)} "
+                  f"shells with the whole interval above 1, {sum(x[2] < 1 for x in iv)} below")
 
 
 if __name__ == "__main__":
