@@ -6,7 +6,11 @@ benchmarks/project_paper.py; or, with ``--along pair``, start-bias studies of th
 
 Along g they must share K, dt, integrator, order and levels and have no g twice; the joined file keeps each one's
 realisations, seed, run length and start per g (``realisations_by_g`` ... as "g: value" lists).  Along pair they
-must share K, dt, integrator, the g, t_max, block, t_eq and start, and no seed twice (their noise must differ).
+must share K, dt, integrator, the g, t_max, block, t_eq and start, and no noise stream: a study of seed S and R
+rounds draws its pairs' noise from the streams S .. S + R − 1 and its stationary states from S + R
+(fvk.studies.startbias.coupled_starts), so seed 12 shares seed 11's second round.  A joined file can be joined
+again: it keeps every part's seed and pairs (``seeds_pairs``, "S: N, ...") and the streams they used (``noise_seeds``;
+for a joined file made before that attribute, S .. S + N for each part, which covers its rounds).
 """
 
 from __future__ import annotations
@@ -41,20 +45,42 @@ def join(paths):
 SAME_PAIRS = ("K", "dt", "integrator", "t_max", "block", "t_eq", "init", "init_scale", "init_scale_by_g", "shells")
 
 
+def seed_parts(d):
+    """[(seed, pairs)] of a start-bias study: a joined file's seeds_pairs "S: N, ...", else its own seed."""
+    parts = [tuple(int(x) for x in item.split(":")) for item in str(d.attrs.get("seeds_pairs", "")).split(",")
+             if ":" in item]
+    return parts or [(int(d.attrs["seed"]), d.sizes["pair"])]
+
+
+def noise_seeds(d):
+    """The noise streams a start-bias study used (see the module's docstring)."""
+    if "noise_seeds" in d.attrs:
+        return {int(x) for x in str(d.attrs["noise_seeds"]).split(",")}
+    if "seeds_pairs" in d.attrs:                  # joined before noise_seeds: N pairs came from at most N rounds
+        return {s + i for s, n in seed_parts(d) for i in range(n + 1)}
+    seed = int(d.attrs["seed"])
+    return set(range(seed, seed + int(d.attrs["rounds"]) + 1))
+
+
 def join_pairs(paths):
-    """Start-bias studies of one set of g, other seeds, along their pairs."""
+    """Start-bias studies of one set of g, other noise, along their pairs."""
     runs = [xr.load_dataset(p) for p in paths]
     for p, d in zip(paths[1:], runs[1:]):
         diff = [k for k in SAME_PAIRS if str(d.attrs.get(k)) != str(runs[0].attrs.get(k))]
         if diff or list(d.g.values) != list(runs[0].g.values):
             raise SystemExit(f"join_pairs: {p} differs from {paths[0]} in {', '.join(diff) or 'g'}")
-    seeds = [int(d.attrs["seed"]) for d in runs]
-    if len(set(seeds)) < len(seeds):
-        raise SystemExit(f"join_pairs: a seed appears twice ({seeds}): the pairs would share their noise")
+    streams = [noise_seeds(d) for d in runs]
+    for i in range(len(runs)):
+        for j in range(i):
+            common = streams[i] & streams[j]
+            if common:
+                raise SystemExit(f"join_pairs: {paths[j]} and {paths[i]} use the same noise streams (seeds "
+                                 f"{', '.join(str(x) for x in sorted(common))}): the pairs would share their noise")
     out = xr.concat(runs, "pair", data_vars="minimal", coords="minimal", compat="override",
                     combine_attrs="override")
     out = out.assign_coords(pair=range(out.sizes["pair"]))
-    out.attrs["seeds_pairs"] = ", ".join(f"{s}: {d.sizes['pair']}" for s, d in zip(seeds, runs))
+    out.attrs["seeds_pairs"] = ", ".join(f"{s}: {n}" for d in runs for s, n in seed_parts(d))
+    out.attrs["noise_seeds"] = ", ".join(str(x) for x in sorted(set().union(*streams)))
     out.attrs["joined_from"] = ", ".join(paths)
     return out
 

@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import join_pairs  # noqa: E402
 import project_paper  # noqa: E402
 
 from fvk.numerics.lattice import Lattice  # noqa: E402
@@ -34,8 +35,7 @@ SHOW = 3
 
 def pairs_of_seed(ds, seed):
     """The pair indices of ``seed`` in a start-bias study (its seed, or a joined file's seeds_pairs "S: N, ...")."""
-    parts = [tuple(int(x) for x in item.split(":")) for item in str(ds.attrs.get("seeds_pairs", "")).split(",")
-             if ":" in item] or [(int(ds.attrs["seed"]), ds.sizes["pair"])]
+    parts = join_pairs.seed_parts(ds)
     start = 0
     for s, n in parts:
         if s == seed:

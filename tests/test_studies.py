@@ -258,7 +258,26 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     assert j.sizes["pair"] == 4
     np.testing.assert_array_equal(j.P_A.values[:, 2:], m.P_A.values)
     r = subprocess.run(join + [str(out), str(out)], capture_output=True, text=True, timeout=60)
-    assert r.returncode != 0 and "a seed appears twice" in r.stderr
+    assert r.returncode != 0 and "use the same noise streams" in r.stderr
+    # a joined file joins again, keeping every part's seed; a study whose streams overlap a part's is refused, also
+    # through a joined file, and also where only a round's or the stationary states' stream is shared (seed 1 of
+    # one round draws from streams 1 and 2, the default seed 0's stationary states from 1)
+    studies = {}
+    for seed in (9, 1):
+        studies[seed] = tmp_path / f"s{seed}.nc"
+        r = subprocess.run(fvk + ["--t-max", "0.06", "--rounds", "1", "--seed", str(seed), "--out",
+                                  str(studies[seed])], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    again = tmp_path / "again.nc"
+    r = subprocess.run(join[:-1] + [str(again), str(joined), str(studies[9])], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    a = xr.open_dataset(again)
+    assert a.attrs["seeds_pairs"] == "0: 2, 7: 2, 9: 2" and a.attrs["noise_seeds"] == "0, 1, 7, 8, 9, 10"
+    assert a.sizes["pair"] == 6
+    for clash in ([str(again), str(more)], [str(joined), str(studies[1])], [str(out), str(studies[1])]):
+        r = subprocess.run(join + clash, capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0 and "use the same noise streams" in r.stderr, clash
 
 
 def test_lag_start_bias_is_the_pairs_earlier_start():
