@@ -122,6 +122,9 @@ def main(argv=None):
         f = os.path.join(a.measured, f"g{g:g}.nc")
         if p is not None and os.path.exists(f):
             mc = project_paper.measured_constants(f, n_max)
+            sd = project_paper._pair_g(starts[0], g)
+            if sd is not None:                    # S(0)'s constants as project_paper.py pools them
+                mc = project_paper.pool_s0_variance(mc, sd)[0]
             T = float(p["t_total"]) - float(p["t_burn"])
             lag = project_paper.largest_lag(float(p["dt"]), float(p["t_total"]), float(p["t_burn"]), p.get("max_lag"))
             N = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])

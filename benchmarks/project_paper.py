@@ -65,7 +65,7 @@ from fvk.studies import budget
 from fvk.numerics.lattice import Lattice
 from fvk.studies.common import step_cost
 from fvk.studies.dtpair import richardson_factor
-from fvk.studies.startbias import budget_start_bias
+from fvk.studies.startbias import budget_start_bias, stationary_variance
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")
@@ -134,6 +134,28 @@ def measured_constants(path, n_max):
         out["b0"].append(abs(out["r0"][-1] - 1))
         out["gamma"].append(n**2 / (2 * S))
     return {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in out.items()}
+
+
+def pool_s0_variance(mc, sd):
+    """``mc`` with S(0)'s variance constants (plain and xfit) pooled with those of the start-bias study ``sd``'s
+    stationary runs (:func:`fvk.studies.startbias.stationary_variance`), weighted by their degrees of freedom
+    ((seeds − 1)·k per shell for the production runs, pairs − 1 for the study): a shell's k modes of 10 seeds are
+    18–54 dof, and one fluctuation then sets a shell's budget.  Returns (the new mc, {estimator: pooled/production}
+    per shell, the study's dof)."""
+    out = dict(mc)
+    n = mc["n"]
+    on = np.array([int(np.argmin(np.abs(sd.n.values - x))) for x in n])
+    if np.any(np.abs(sd.n.values[on] - n) > 1e-6):
+        raise ValueError("the start-bias study lacks some of the shells asked for")
+    S = np.interp(sd.n.values, n, mc[("S0", "mean")])
+    dof_p = (mc["seeds"] - 1) * np.asarray(mc["k"], float)
+    change = {}
+    for est in ("plain", "xfit"):
+        v, dof = stationary_variance(sd, est, S)
+        pooled = (dof_p * mc[("S0", est)] + dof * v[on]) / (dof_p + dof)
+        change[est] = pooled / mc[("S0", est)]
+        out[("S0", est)] = pooled
+    return out, change, dof
 
 
 def bias_table(err, integrator, dt, n20, conservative, q="S0"):
@@ -276,6 +298,9 @@ def main():
     ap.add_argument("--lag-zero", choices=("own", "all"), default="own",
                     help="the configuration's lag control: zero lags over each lag's own t0 (fvk since the run files' "
                          "S_plain_zero) or over all t0 (the run files before: Γdyn's first-order start bias)")
+    ap.add_argument("--pool-variance", action=argparse.BooleanOptionalAction, default=True,
+                    help="pool S(0)'s variance constants with the start-bias study's stationary runs (default; "
+                         "--no-pool-variance: the production runs' alone)")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--steps", type=int, default=256, help="steps per timing repeat")
     ap.add_argument("--derive", action="store_true", help="the shortest run that meets the paper's error")
@@ -361,6 +386,14 @@ def main():
         if sd is not None and not math.isclose(study_scale(starts, g), scale, rel_tol=1e-9):
             sys.exit(f"project_paper: {a.start_bias} measured the start scaled by {study_scale(starts, g):g} at g = {g:g}, "
                      f"the configuration starts scaled by {scale:g} (init_scale): give --start-bias the study of its start")
+        if sd is not None and a.pool_variance:
+            mc, change, dof_b = pool_s0_variance(mc, sd)
+            big = np.argmax(np.abs(np.log(change["xfit"])))
+            print(f"\ng = {g:g}: S(0)'s variance constants pooled with {a.start_bias}'s {dof_b + 1} stationary runs "
+                  f"({dof_b} dof a shell; the production's {mc['seeds'] - 1}·k): pooled/production for xfit at |n| = 1, "
+                  f"√2, 2 {', '.join(f'{x:.2f}' for x in change['xfit'][:3])} (plain "
+                  f"{', '.join(f'{x:.2f}' for x in change['plain'][:3])}), most at |n| = {n[big]:.3f}: "
+                  f"{change['xfit'][big]:.2f}, median {np.median(change['xfit']):.2f}")
         # the start's deficit of S(0): |S_start/S − 1| = |scale·S_SCE/S − 1|
         b0_s = np.abs(start_deficit(mc, scale)) if c["init"] != "flat" else np.ones(len(n))
         sb = {cons: budget_start_bias(sd, n, b0_s, mc["gamma"], S=mc[("S0", "mean")], conservative=cons)

@@ -1,5 +1,6 @@
 """Studies: the coupled noise of the dt ladders is exact, and the stability cases end cleanly."""
 
+import math
 import os
 from pathlib import Path
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from fvk import RunConfig
+from fvk.numerics.lattice import Lattice
 from fvk.run.engine import Ensemble, predicted_dt_max
 from fvk.studies.common import CoupledNoise
 from fvk.studies.ladder import ladder
@@ -439,3 +441,42 @@ def test_internal_lag_estimate_from_a_cold_start_is_the_exact_ou_expectation():
     z, z_null = np.abs(m - pred_sh[1:])[on] / err[on], np.abs(m - 1)[on] / err[on]
     assert np.all(z < 4), np.max(z)
     assert np.max(z_null) > 4
+
+
+def test_stationary_variance_of_the_coupled_starts_is_the_exact_ou_one():
+    """fvk.studies.startbias.stationary_variance, the budget's variance constant of S(0) from a study's stationary B
+    runs, in the linear scene (exact OU chain at λ = g|n|⁴, 32 pairs, 31 dof): the plain mean's t_max Var(mean/S)
+    equals the exact one, t_max/(k N²) Σ_ij E^{2|i−j|} over the run's N steps (|ξ|²'s autocovariance S² E^{2j}, k
+    modes a shell), per shell within the χ²_31 band that holds it with probability 1 − 1e-4 (about 0.35–2.1), and
+    over the shells in their mean within 4σ (σ = sqrt(2/31)/sqrt(shells)); the same formula at twice the rate is
+    rejected; the cross-fitted estimator's constant is under 1 % of the plain one's (its control is the chain's own
+    Poisson solution up to O(Γ dt))."""
+    from scipy.stats import chi2
+
+    from fvk.studies.startbias import as_dataset, coupled_starts, stationary_variance
+
+    K, g, dt, block, t_max = 3, 2.0, 1e-4, 0.05, 0.6
+    r = coupled_starts(K, g, dt, "etd2", t_max, block, 32, 1, 3.0, seed=5, init="bare", scene="linear",
+                       progress=False)
+    ds = as_dataset(r, g)
+    lat = Lattice(K)
+    sel = lat.independent
+    W, n = lat.shell_matrix(sel)
+    k = (W > 0).sum(axis=1)
+    lam = g * n**4
+    N = int(round(t_max / dt))
+
+    def exact(rate):
+        rho = np.exp(-2 * rate * dt)                                # (shell,)
+        j = np.arange(1, N)
+        return t_max * (N + 2 * np.sum((N - j)[None] * rho[:, None] ** j[None], axis=1)) / (k * N**2)
+
+    v, dof = stationary_variance(ds, "plain")
+    assert dof == 31
+    lo, hi = chi2.ppf(0.5e-4, dof) / dof, chi2.ppf(1 - 0.5e-4, dof) / dof
+    ratio = v / exact(lam)
+    assert np.all((ratio > lo) & (ratio < hi)), ratio
+    assert abs(np.mean(ratio) - 1) < 4 * math.sqrt(2 / dof / len(n)), ratio
+    assert abs(np.mean(v / exact(2 * lam)) - 1) > 4 * math.sqrt(2 / dof / len(n))
+    vx, _ = stationary_variance(ds, "xfit")
+    assert np.all(vx < 1e-2 * v), vx / v

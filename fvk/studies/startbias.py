@@ -31,7 +31,7 @@ from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
 __all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "extended_start_bias", "budget_start_bias",
-           "progress_path", "progress_files", "ESTIMATORS"]
+           "stationary_variance", "progress_path", "progress_files", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")
@@ -189,6 +189,26 @@ def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
     beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
     d = (PA - PB + beta * (DA - DB)) / S
     return jackknife(np.array(replicas(d)))
+
+
+def stationary_variance(ds, estimator="xfit", S=None):
+    """(v, dof) per shell of ds.n: the variance constant of ``estimator``'s S(0) from the study's stationary
+    trajectories — each pair's B run over the study's whole length t_max, relative to S: v = t_max Var(est/S) over
+    the pairs (the budget's v, fvk.studies.budget: relative variance × measured time), with pairs − 1 degrees of
+    freedom.  The B runs are stationary K = 20 runs at the sweep's dt with its estimators, so they measure the same
+    constant as the production runs' seed-to-seed variance, on other noise.  (A later round's B goes on from the
+    earlier one's end: its window is correlated with that one's over a relaxation time, so the dof are an upper
+    bound.)  ``estimator``, ``S``: as :func:`window_bias`."""
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {ESTIMATORS}, not {estimator!r}")
+    if S is None:
+        S = (ds["P_B"].values + ds["D_B"].values).mean(axis=(0, 1))
+    S = np.asarray(S, float)
+    beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
+    est = (ds["P_B"].values.mean(axis=1) + beta * ds["D_B"].values.mean(axis=1)) / S      # (pair, n)
+    P = est.shape[0]
+    t_max = ds.sizes["block"] * float(ds.attrs["block"])
+    return np.var(est, axis=0, ddof=1) * t_max, P - 1
 
 
 def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=None):
