@@ -15,7 +15,9 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   real K = 20 production runs: ``--measured`` holds one compact file per g written by
   ``benchmarks/cv_production.py --save`` (committed: results/cv_production/g*.nc).  The seed-to-seed
   variance of each mode, averaged over the shell's independent modes and divided by their number k
-  (the shell average of k nearly independent modes), times the runs' measured time;
+  (the shell average of k nearly independent modes), times the runs' measured time; S(0)'s pooled, by degrees
+  of freedom, with the same constant from the ``--start-bias`` study's stationary runs (:func:`pool_s0_variance`;
+  ``--no-pool-variance``: the production's alone);
 * the start's deficit b0 = |S_SCE/S − 1| of the SCE-stationary start (1 for a flat sheet) from the same
   runs, relaxing at twice the *measured* rate n²/(2S) (fvk.studies.budget.burnin_bias): the plain estimator's
   burn-in model; for the configuration's S(0) (S_xfit) the start bias measured by coupled starts at K = 20

@@ -14,8 +14,8 @@ seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from the paper 
 K: 20
 integrator: etd2          # 0.5 x its predicted stability limit at g = 0
 dt: 2.25e-6
-t_total: 1.0              # 4.44e5 steps per run
-t_burn: 0.5               # the start bias measured by coupled starts of this start (+2 sigma) needs it
+t_total: 0.715            # 3.18e5 steps per run
+t_burn: 0.1               # the start bias measured by coupled starts of this start (+2 sigma) needs it
 max_lag: 0.229            # the paper sweep's (largest lag 0.276): |n| = 1's fit window unchanged
 init: sce                 # the Gaussian law S_n = scale x n^2/(2 Gamma_SCE), scale per g:
 init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks/start_scale.py
