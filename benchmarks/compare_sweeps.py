@@ -38,8 +38,9 @@ RATES = (("gamma_stat", "S0", "Γstat"), ("gamma_dyn", "gamma_dyn", "Γdyn"))
 SLOW = 4
 
 
-def compare(short, long, window):
-    """Per g both have: {rate: (z per shell in the window, relative error of short, of long)}."""
+def compare(short, long, window, syst=False):
+    """Per g both have: {rate: (z per shell in the window, relative error of short, of long)}; ``syst``: the z with
+    both fits' window systematics (``{rate}_syst``, where the files have them) added in quadrature to their errors."""
     out = {}
     for g in short.g.values:
         if not np.any(np.isclose(long.g.values, g)):
@@ -50,7 +51,10 @@ def compare(short, long, window):
         for v, _, _ in RATES:
             a, b = s[v].values[w], lg[v].values[w]
             ea, eb = s[f"{v}_err"].values[w], lg[f"{v}_err"].values[w]
-            res[v] = ((a - b) / np.hypot(ea, eb), ea / np.abs(a), eb / np.abs(b))
+            za, zb = ea, eb
+            if syst:
+                za, zb = (np.hypot(e, d[f"{v}_syst"].values[w]) if f"{v}_syst" in d else e for e, d in ((ea, s), (eb, lg)))
+            res[v] = ((a - b) / np.hypot(za, zb), ea / np.abs(a), eb / np.abs(b))
         out[float(g)] = (s.n.values[w], res)
     return out
 
@@ -150,6 +154,11 @@ def main(argv=None):
                 print("    short/long - 1 in %, measured ± err | the budget's start-bias prediction ± err: " + ", ".join(
                     f"n = {n[i]:.3g}: {100 * rel[i]:+.2f} ± {100 * err[i]:.2f} | {100 * b[i]:+.2f} ± {100 * be[i]:.2f}"
                     for i in range(SLOW)))
+    with_syst = [z for _, (_, r) in compare(short, long, window, syst=True).items() for v in r for z in r[v][0]
+                 if np.isfinite(z)]
+    with_syst = np.asarray(with_syst)
+    print(f"with both fits' window systematics (gamma_*_syst) added to their errors: chi2 {np.sum(with_syst ** 2):.1f} / "
+          f"{len(with_syst)}, |z| > 2: {int(np.sum(np.abs(with_syst) > 2))}, |z| > 3: {int(np.sum(np.abs(with_syst) > 3))}")
     from scipy.stats import t as student
 
     allz = np.asarray(allz)

@@ -3,12 +3,13 @@
 # at first order) and a start nearer the stationary law (the SCE Gaussian's variance times S/S_SCE at the slow
 # shells, measured by the paper sweep: python benchmarks/start_scale.py).  Budget (python
 # benchmarks/project_paper.py --config config/paper_fast.yaml [--derive]; README, "The paper's experiment"): worst
-# error over the shells n <= n_max/4 against the paper's 0.66 for Gamma_stat (0.87 with its biases raised by
-# 2 sigma) and 0.86 for Gamma_dyn (0.97), 1.3 h on 2 cores against the paper's 15.4 h.  The burn-in is what the
-# start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, +2 sigma) asks for:
-# without it (docs/investigations/scaled_start.yaml) the slow shells miss the paper's error with the +2 sigma bias.  Not kept per run
-# (publish its fits and shells: fvk publish).  It differs from the paper in integrator, dt, run length, start and
-# estimator.
+# error over the shells n <= n_max/4 against the paper's 0.64 for Gamma_stat (0.95 with its biases raised by
+# 2 sigma) and 0.72 for Gamma_dyn (0.85), about 1.0 h on 2 cores, 0.065 of the paper's budget timed beside it.  The
+# burn-in of 0.1 is what the start bias measured by coupled starts of this start (results/studies/
+# start_bias_scaled.nc, 18 pairs, +2 sigma) asks for.  Run as a sweep for g = 0 and 0.1 (--config 'g_values=[0,
+# 0.1]'; fits docs/investigations/paper_fast_gamma.nc): every rate within its errors and fit-window systematics of
+# the paper sweep's (docs/investigations/paper_fast.md).  Not kept per run (publish its fits and shells: fvk publish).  It differs
+# from the paper in integrator, dt, run length, start and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from the paper sweep's 0-9 and the short runs' 10-19
 K: 20
