@@ -67,7 +67,7 @@ from fvk.studies import budget
 from fvk.numerics.lattice import Lattice
 from fvk.studies.common import step_cost
 from fvk.studies.dtpair import richardson_factor
-from fvk.studies.startbias import budget_start_bias, stationary_variance
+from fvk.studies.startbias import budget_start_bias, shell_index, stationary_variance
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")
@@ -146,9 +146,7 @@ def pool_s0_variance(mc, sd):
     per shell, the study's dof)."""
     out = dict(mc)
     n = mc["n"]
-    on = np.array([int(np.argmin(np.abs(sd.n.values - x))) for x in n])
-    if np.any(np.abs(sd.n.values[on] - n) > 1e-6):
-        raise ValueError("the start-bias study lacks some of the shells asked for")
+    on = shell_index(sd, n)
     S = np.interp(sd.n.values, n, mc[("S0", "mean")])
     dof_p = (mc["seeds"] - 1) * np.asarray(mc["k"], float)
     change = {}

@@ -31,7 +31,7 @@ from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
 __all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "extended_start_bias", "budget_start_bias",
-           "stationary_variance", "progress_path", "progress_files", "ESTIMATORS"]
+           "stationary_variance", "shell_index", "progress_path", "progress_files", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")
@@ -168,14 +168,33 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
     return res
 
 
+def _coefficient(ds, estimator, S):
+    """(S, β) of ``estimator`` for a study ``ds`` (one g): S per shell (default: the B runs' Poisson mean) and the
+    Poisson control's coefficient, 0 (plain), 1 (poisson) or S/S_SCE (xfit)."""
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {ESTIMATORS}, not {estimator!r}")
+    if S is None:
+        S = (ds["P_B"].values + ds["D_B"].values).mean(axis=(0, 1))
+    S = np.asarray(S, float)
+    return S, {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
+
+
+def shell_index(ds, n):
+    """Indices into ds.n of the shells ``n`` (ValueError if the study lacks one)."""
+    n = np.asarray(n, float)
+    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in n])
+    if np.any(np.abs(ds.n.values[on] - n) > 1e-6):
+        raise ValueError("the start-bias study lacks some of the shells asked for")
+    return on
+
+
 def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
     """Relative start bias per shell of ``estimator`` over the window [t_burn, t_burn + t_meas] (rounded to the
     study's blocks) and its jackknife error over the pairs: (bias, err), arrays over ds.n.
 
     ``estimator``: "plain" (the mean of |ξ|²), "poisson" (β = 1: the run files' S_poisson) or "xfit" (β =
     S/S_SCE: fvk merge's S_xfit).  ``S``: the stationary S per shell (default: the B runs' Poisson mean)."""
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}, not {estimator!r}")
+    S, beta = _coefficient(ds, estimator, S)
     blk = float(ds.attrs["block"])
     i0 = int(round(t_burn / blk))
     i1 = i0 + max(1, int(round(t_meas / blk)))
@@ -183,10 +202,6 @@ def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
         raise ValueError(f"window [{t_burn:g}, {t_burn + t_meas:g}] runs past the study's {ds.sizes['block'] * blk:g}")
     w = slice(i0, i1)
     PA, PB, DA, DB = (ds[k].values[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
-    if S is None:
-        S = (ds["P_B"].values + ds["D_B"].values).mean(axis=(0, 1))
-    S = np.asarray(S, float)
-    beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
     d = (PA - PB + beta * (DA - DB)) / S
     return jackknife(np.array(replicas(d)))
 
@@ -199,12 +214,7 @@ def stationary_variance(ds, estimator="xfit", S=None):
     constant as the production runs' seed-to-seed variance, on other noise.  (A later round's B goes on from the
     earlier one's end: its window is correlated with that one's over a relaxation time, so the dof are an upper
     bound.)  ``estimator``, ``S``: as :func:`window_bias`."""
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}, not {estimator!r}")
-    if S is None:
-        S = (ds["P_B"].values + ds["D_B"].values).mean(axis=(0, 1))
-    S = np.asarray(S, float)
-    beta = {"plain": 0.0, "poisson": 1.0, "xfit": S / ds["S_sce"].values}[estimator]
+    S, beta = _coefficient(ds, estimator, S)
     est = (ds["P_B"].values.mean(axis=1) + beta * ds["D_B"].values.mean(axis=1)) / S      # (pair, n)
     P = est.shape[0]
     t_max = ds.sizes["block"] * float(ds.attrs["block"])
@@ -224,9 +234,7 @@ def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=No
     blk = float(ds.attrs["block"])
     t_max = ds.sizes["block"] * blk
     n = np.asarray(n, float)
-    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in n])
-    if np.any(np.abs(ds.n.values[on] - n) > 1e-6):
-        raise ValueError("the start-bias study lacks some of the shells asked for")
+    on = shell_index(ds, n)
     zero = np.zeros(len(n))
     if t_burn > t_max - blk:
         return zero, zero, -burnin_bias(b0, gamma, t_burn, t_meas)
