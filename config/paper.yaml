@@ -7,10 +7,11 @@
 # bias of S(0) measured by coupled starts (results/studies/start_bias.nc; Gamma_dyn's modelled, its first order
 # gone in runs with each lag over its own t0), this setting's
 # worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.60 for
-# Gamma_stat (0.89 with its biases raised by 2 sigma) and 0.60 for Gamma_dyn (0.78): it meets the paper's error
-# at every shell, in 3.2-3.4 h on 2 cores against 15 h.  The cheapest setting that does with this start (the
-# same dt, T = 1.09 with t_burn 0.5 and max_lag 0.229) would take 1.56 h, config/paper_fast.yaml (a scaled start)
-# 1.3 h; this one is kept so that the kept runs (results/paper/runs) stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0
+# Gamma_stat (0.78 with its biases raised by 2 sigma; S(0)'s variance constants pooled with the coupled starts'
+# stationary runs) and 0.60 for Gamma_dyn (0.78): it meets the paper's error at every shell, in 3.2 h on 2 cores
+# against 15 h.  The cheapest setting that does with this start (the same dt, T = 0.98 with t_burn 0.5 and max_lag
+# 0.229) would take 1.3 h, config/paper_fast.yaml (a scaled start, t_burn 0.1) 1.0 h; this one is kept so that the
+# kept runs (results/paper/runs) stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0
 # (fvk fit --dt-bias).  It differs from the paper in integrator, dt, run length, start and estimator.
 g: [0, 0.01, 0.1, 1]
 seeds: 10
