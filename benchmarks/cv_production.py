@@ -83,11 +83,6 @@ def with_shadow(ds, q, radius):
     return out
 
 
-def shell_variance(a, m):
-    """Per-mode seed-to-seed variance of ``a`` (seed, mode), averaged over the modes ``m``."""
-    return float(np.nanmean(np.nanvar(a[:, m], axis=0, ddof=1)))
-
-
 #: the issue's targets: (label, numerator, denominator, target ratio of variances)
 TARGETS = (("S(0) plain / cross-fitted", "S0_plain", "S0_xfit", 15.0),
            ("Γdyn shadow / cross-fitted", "gamma_dyn_shadow", "gamma_dyn_xfit", 9.0))
@@ -127,7 +122,7 @@ def table(ds, window=analysis.PAPER_WINDOW):
     rows = []
     for n in shells[shells <= window * n_max + 1e-9]:
         m = np.abs(radius - n) < 1e-6
-        v = lambda a: shell_variance(a, m)
+        v = lambda a: analysis.seed_variance(a[:, m])
         var = lambda k: v(ds[k].values)
         s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
         rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), var("S0_plain") / v(both["S0"]),

@@ -68,6 +68,7 @@ from fvk.numerics.lattice import Lattice
 from fvk.studies.common import step_cost
 from fvk.studies.dtpair import richardson_factor
 from fvk.studies.startbias import budget_start_bias, shell_index, stationary_variance
+from fvk.sweep import analysis
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDIES = os.path.join(ROOT, "results", "studies")
@@ -128,7 +129,7 @@ def measured_constants(path, n_max):
             mean = float(np.nanmean(d[f"{q}_xfit"].values[:, m]))
             out[(q, "mean")].append(mean)
             for est in ("plain", "xfit"):
-                var = float(np.nanmean(np.nanvar(d[f"{q}_{est}"].values[:, m], axis=0, ddof=1)))
+                var = analysis.seed_variance(d[f"{q}_{est}"].values[:, m])
                 T_q = T - lag if q == "gamma_dyn" else T
                 out[(q, est)].append(T_q * var / k / mean**2)        # relative: (v / mean²)
         S = float(np.nanmean(d["S0_xfit"].values[:, m]))

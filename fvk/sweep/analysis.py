@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["fit_decay", "fit_decay_seeds", "fit_decay_replicas", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
-           "gamma_stat", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "variance_ratio", "WINDOW_FLOOR",
+           "gamma_stat", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "seed_variance", "variance_ratio", "WINDOW_FLOOR",
            "WINDOW_FLOORS", "MIN_POINTS", "PAPER_WINDOW"]
 
 WINDOW_FLOOR = math.exp(-2.0)
@@ -417,6 +417,11 @@ def jackknife_error(replicas):
         return np.where(np.all(np.isnan(r), axis=0), np.nan, np.sqrt((N - 1) / N * np.nansum((r - mean) ** 2, axis=0)))
 
 
+def seed_variance(a):
+    """The seed-to-seed variance of ``a`` (seed, mode): per mode (ddof 1, NaN ignored), averaged over the modes."""
+    return float(np.nanmean(np.nanvar(a, axis=0, ddof=1)))
+
+
 def variance_ratio(num, den, level=0.95):
     """(ratio, low, high): the seed-to-seed variance of ``num`` over that of ``den`` (both (seed, mode), the same
     seeds; per-mode variances averaged over the modes), and its ``level`` interval from the jackknife (leave one seed
@@ -426,8 +431,7 @@ def variance_ratio(num, den, level=0.95):
     N = num.shape[0]
     if N < 3:
         raise ValueError(f"variance_ratio: {N} seeds; need >= 3")
-    var = lambda a, keep: float(np.nanmean(np.nanvar(a[keep], axis=0, ddof=1)))
-    log = lambda keep: math.log(var(num, keep) / var(den, keep))
+    log = lambda keep: math.log(seed_variance(num[keep]) / seed_variance(den[keep]))
     full = log(slice(None))
     half = t_quantile(N, level) * float(jackknife_error(np.array([log(np.delete(np.arange(N), s)) for s in range(N)])))
     return math.exp(full), math.exp(full - half), math.exp(full + half)
