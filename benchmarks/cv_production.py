@@ -88,16 +88,17 @@ TARGETS = (("S(0) plain / cross-fitted", "S0_plain", "S0_xfit", 15.0),
            ("Γdyn shadow / cross-fitted", "gamma_dyn_shadow", "gamma_dyn_xfit", 9.0))
 
 
-def target_rows(ds, window=analysis.PAPER_WINDOW):
-    """Per shell n <= window·n_max: (n, k, [(ratio, low, high) per TARGETS])."""
+def window_shells(ds, window):
+    """[(n, mask of its modes)] for the shells n <= window·n_max of a compact file ``ds``."""
     radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
     shells = np.unique(np.round(radius, 9))
-    rows = []
-    for n in shells[shells <= window * float(ds.attrs["n_max"]) + 1e-9]:
-        m = np.abs(radius - n) < 1e-6
-        rows.append((n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m])
-                                       for _, a, b, _ in TARGETS]))
-    return rows
+    return [(n, np.abs(radius - n) < 1e-6) for n in shells[shells <= window * float(ds.attrs["n_max"]) + 1e-9]]
+
+
+def target_rows(ds, window=analysis.PAPER_WINDOW):
+    """Per shell n <= window·n_max: (n, k, [(ratio, low, high) per TARGETS])."""
+    return [(n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m]) for _, a, b, _ in TARGETS])
+            for n, m in window_shells(ds, window)]
 
 
 def render_targets(rows, N):
@@ -116,12 +117,9 @@ def render_targets(rows, N):
 
 def table(ds, window=analysis.PAPER_WINDOW):
     radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
-    n_max = float(ds.attrs["n_max"])
-    shells = np.unique(np.round(radius, 9))
     both = {q: with_shadow(ds, q, radius) for q in ("S0", "gamma_dyn")}
     rows = []
-    for n in shells[shells <= window * n_max + 1e-9]:
-        m = np.abs(radius - n) < 1e-6
+    for n, m in window_shells(ds, window):
         v = lambda a: analysis.seed_variance(a[:, m])
         var = lambda k: v(ds[k].values)
         s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
