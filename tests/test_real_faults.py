@@ -92,6 +92,18 @@ def test_numeric_strings_taken_as_numbers():
     assert numeric_strings({"dt": "fast"}, schema) == {"dt": "fast"}     # left for the schema to refuse
 
 
+def test_numeric_strings_in_lists_and_branches():
+    """Snakemake's ``--config seeds=[70,71]`` gives ['70', '71']: the workflow's schema (seeds is oneOf an integer
+    or an array of integers) takes the numbers meant, item by item; what reads as no number is left to be refused."""
+    schema = read_yaml(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "workflow", "schemas",
+                                    "config.schema.yaml"), "schema")
+    got = numeric_strings({"seeds": ["70", "71"], "g": ["0", "0.1"], "seeds2": ["1"]}, schema)
+    assert got == {"seeds": [70, 71], "g": [0.0, 0.1], "seeds2": ["1"]}
+    assert isinstance(got["seeds"][0], int)
+    assert numeric_strings({"seeds": "4"}, schema) == {"seeds": 4}
+    assert numeric_strings({"seeds": ["a", "1.5"]}, schema) == {"seeds": ["a", "1.5"]}
+
+
 def test_read_yaml_accepts_a_plain_config(tmp_path):
     path = _write(tmp_path / "ok.yaml", "\ufeff# UTF-8 with a BOM: ü\nK: 4\ng: [0, 0.1]\n".encode("utf-8"))
     assert read_yaml(path) == {"K": 4, "g": [0, 0.1]}

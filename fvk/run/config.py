@@ -433,19 +433,36 @@ def load_yaml_options(path: str, option: str = "--config") -> dict:
 
 def numeric_strings(config: dict, schema: dict) -> dict:
     """``config`` with strings that read as numbers turned into numbers where ``schema`` wants a number
-    (PyYAML reads ``5e-4`` as a string: YAML 1.1 needs ``5.0e-4``); other values unchanged."""
+    (PyYAML reads ``5e-4`` as a string: YAML 1.1 needs ``5.0e-4``; Snakemake's ``--config seeds=[3,4]``
+    gives a list of strings), also inside lists whose items the schema wants as numbers and across the
+    branches of ``oneOf`` / ``anyOf``; other values unchanged."""
     props = schema.get("properties", {})
-    out = dict(config)
-    for k, v in config.items():
-        kinds = props.get(k, {}).get("type", [])
-        kinds = [kinds] if isinstance(kinds, str) else kinds
-        if isinstance(v, str) and ("number" in kinds or "integer" in kinds):
-            try:
-                x = float(v)
-            except ValueError:
-                continue
-            if "integer" in kinds and x.is_integer() and "number" not in kinds:
-                out[k] = int(x)
-            elif "number" in kinds and math.isfinite(x):
-                out[k] = x
-    return out
+    return {k: _numeric(v, props.get(k, {})) for k, v in config.items()}
+
+
+def _kinds(schema: dict) -> tuple[set, list]:
+    """The JSON types ``schema`` allows (over its oneOf / anyOf branches) and the item schemas of its arrays."""
+    kinds, items = set(), []
+    for s in [schema] + schema.get("oneOf", []) + schema.get("anyOf", []):
+        t = s.get("type", [])
+        t = {t} if isinstance(t, str) else set(t)
+        kinds |= t
+        if "array" in t and isinstance(s.get("items"), dict):
+            items.append(s["items"])
+    return kinds, items
+
+
+def _numeric(v, schema: dict):
+    kinds, items = _kinds(schema)
+    if isinstance(v, list) and len(items) == 1:
+        return [_numeric(x, items[0]) for x in v]
+    if isinstance(v, str) and ("number" in kinds or "integer" in kinds):
+        try:
+            x = float(v)
+        except ValueError:
+            return v
+        if "integer" in kinds and x.is_integer() and "number" not in kinds:
+            return int(x)
+        if "number" in kinds and math.isfinite(x):
+            return x
+    return v
