@@ -1,6 +1,6 @@
-# The K ladder of the paper's experiment (issue 20 item 4): config/paper.yaml (K = 20) on the 57 x 57
+# The K ladder of the paper's experiment (issue 20 item 4): config/paper_long.yaml (K = 20) on the 57 x 57
 # lattice K = 28, the same run options with dt = 0.5 x etd2's predicted stability limit at g = 0 (as
-# paper.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
+# paper_long.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
 # All four g, 3 seeds of T = 0.9 each (~33 CPU min per run on this machine; K = 28 costs 7.3 x K = 20 per unit
 # time; g in {0, 1} in one session, g in {0.01, 0.1} in the next).  Raise seeds to go on: the kept runs stay valid.
 # Figure and table: python benchmarks/k_ladder.py (README, "The K ladder").

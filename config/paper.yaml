@@ -1,28 +1,30 @@
-# The paper's experiment (Steinbock & Katzav): the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs
-# per g, as in the paper.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator.  Budget
-# (python benchmarks/project_paper.py --derive, from committed K = 20 measurements; README, "The paper's
-# experiment"): with the internal control variates, this setting's time-step bias measured by a coupled etd2
-# pair (results/studies/dt_pair.nc: S(0) 1.3-1.5 % low and Gamma_dyn as much high at g <= 0.1), the paper's own
-# by a coupled eem pair at dt = 1e-6 (results/studies/dt_pair_eem.nc: 2.4-2.9 % and 2.6-3.2 %) and the start's
-# bias of S(0) measured by coupled starts (results/studies/start_bias.nc; Gamma_dyn's modelled, its first order
-# gone in runs with each lag over its own t0), this setting's
-# worst error over the shells n <= n_max/4, against 10 x 1e7 steps of plain eem at dt = 1e-6, is 0.60 for
-# Gamma_stat (0.78 with its biases raised by 2 sigma; S(0)'s variance constants pooled with the coupled starts'
-# stationary runs) and 0.60 for Gamma_dyn (0.78): it meets the paper's error at every shell, in 3.2 h on 2 cores
-# against 15 h.  The cheapest setting that does with this start (the same dt, T = 0.98 with t_burn 0.5 and max_lag
-# 0.229) would take 1.3 h, config/paper_fast.yaml (a scaled start, t_burn 0.1) 1.0 h; this one is kept so that the
-# kept runs (results/paper/runs) stay one sweep.  dt_bias: the fits also give the rates, ratio, C and kappa at dt -> 0
-# (fvk fit --dt-bias).  It differs from the paper in integrator, dt, run length, start and estimator.
+# The paper's experiment (Steinbock & Katzav): the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1}, 10 runs per g,
+# re-derived for error per CPU-second.  The paper ran 1e7 steps of dt = 1e-6 per run and names no integrator; this
+# setting differs from it in integrator, dt, run length, start and estimator: the internal control variates, each
+# lag normalised over its own t0 (Gamma_dyn's start bias gone at first order) and a start nearer the stationary law
+# (the SCE Gaussian's variance times S/S_SCE at the slow shells, measured by config/paper_long.yaml's sweep: python
+# benchmarks/start_scale.py).  Budget (python benchmarks/project_paper.py [--derive], from committed K = 20
+# measurements; README, "The paper's experiment"): worst error over the shells n <= n_max/4, against 10 x 1e7 steps
+# of plain eem at dt = 1e-6, 0.64 for Gamma_stat (0.95 with its biases raised by 2 sigma) and 0.72 for Gamma_dyn
+# (0.85), in about 1.0 h on 2 cores, 0.062 of the paper's budget timed beside it.  The burn-in of 0.1 is what the
+# start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, 18 pairs, +2 sigma)
+# asks for.  Its g = 0 and 0.1 sweep (fits docs/investigations/paper_fast_gamma.nc) has every rate within its
+# errors and fit-window systematics of config/paper_long.yaml's (docs/investigations/paper_fast.md).  Until
+# 2026-12-15 this file was config/paper_fast.yaml, and config/paper.yaml held what is now config/paper_long.yaml.
+# Not kept per run (publish its fits and shells: fvk publish).
 g: [0, 0.01, 0.1, 1]
-seeds: 10
+seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from paper_long.yaml's 0-9 and the short runs' 10-19
 K: 20
 integrator: etd2          # 0.5 x its predicted stability limit at g = 0
 dt: 2.25e-6
-t_total: 2.39             # 1.06e6 steps per run
-t_burn: 0.1               # after a stationary start (init: sce) the slow shells need little burn-in
-init: sce                 # start in the Gaussian law S_n = n^2/(2 Gamma_SCE)
-control_variate: sce      # shadow OU process at the lattice SCE rate: S = S_plain - (S_shadow - exact)
-fft_planning: measure     # FFTW_MEASURE plans from one shared wisdom file (results/paper_run/fftw_wisdom.npz)
+t_total: 0.715            # 3.18e5 steps per run
+t_burn: 0.1               # the start bias measured by coupled starts of this start (+2 sigma) needs it
+max_lag: 0.229            # paper_long.yaml's sweep's (largest lag 0.276): |n| = 1's fit window unchanged
+init: sce                 # the Gaussian law S_n = scale x n^2/(2 Gamma_SCE), scale per g:
+init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks/start_scale.py
+control_variate: sce
+controls: internal        # the fits' S_xfit uses the internal controls alone (no S_shadow: 10 % less a step)
+fft_planning: measure
 realisations: 1
 ranks: 1
 scene: full
@@ -30,7 +32,5 @@ observables: dynamic
 cutoff: square
 sample_every: 1
 checkpoint_every: 300
-results: results/paper_run     # publish: fvk publish --results results/paper_run --out results/paper
-dt_bias: results/studies/dt_pair.nc   # fvk study dtpair --config config/studies.yaml (its dt_pair section)
-keep_runs: results/paper/runs  # every finished run kept as a slim run file (fvk slim, ~1.25 MB), committed: the
-                               # sweep goes on across sessions from what is committed (the merge reads these)
+results: results/paper_fast_run   # publish: fvk publish --results results/paper_fast_run --out results/paper_fast
+dt_bias: results/studies/dt_pair.nc

@@ -23,12 +23,12 @@ error:
       - {K: 20, g: [0, 0.1, 1], dt_fraction: 0.5, t_burn: 0.02, block: 0.02, blocks: 16, realisations: 2}
   # relaxation of S(0) from a flat and from an SCE-stationary start (how much burn-in is needed)
   burnin: {K: 10, g: 0.1, dt_fraction: 0.5, t_total: 2.0, block: 0.05, realisations: 16, inits: [flat, sce]}
-# the time-step bias of config/paper.yaml's rates (fvk study dtpair --config config/studies.yaml --out
-# results/studies/dt_pair.nc; fvk fit --dt-bias corrects the sweep with it): etd2 at the sweep's dt and dt/2 on one
-# Brownian path, 10 realisations of T = 0.15 from the SCE start per g (~9 CPU min per g here)
+# the time-step bias of config/paper.yaml's and config/paper_long.yaml's rates (fvk study dtpair --config
+# config/studies.yaml --out results/studies/dt_pair.nc; fvk fit --dt-bias corrects the sweep with it): etd2 at the
+# sweep's dt and dt/2 on one Brownian path, 10 realisations of T = 0.15 from the SCE start per g (~9 CPU min per g here)
 dt_pair: {K: 20, g: [0, 0.01, 0.1, 1], dt: 2.25e-6, integrator: etd2, init: sce, levels: 2, t_total: 0.15,
           t_burn: 0.05, realisations: 10, seed: 2}
-# the start's bias of config/paper.yaml's S(0) estimators (the budget's burn-in; benchmarks/project_paper.py
+# the start's bias of config/paper_long.yaml's S(0) estimators (the budget's burn-in; benchmarks/project_paper.py
 # --start-bias): per g, 2 rounds of 4 pairs, one from the SCE start and one stationary (relaxed t_eq = 1.2 first) on
 # one noise, 0.8 time units each, blocks of 0.01 (~60 CPU min per g here; run per g with --g G and join them with
 # benchmarks/join_pairs.py), then one more round with --rounds 1 --seed 31, joined along the pairs (--along pair):

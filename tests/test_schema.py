@@ -32,7 +32,7 @@ def test_every_run_option_and_sweep_key_is_in_the_schema():
         assert props[name]["description"] == f.metadata["help"]
     for name in schema.SWEEP_KEYS:
         assert name in props
-    for cfg in ("config.yaml", "paper.yaml", "paper_fast.yaml", "tiny.yaml"):
+    for cfg in ("config.yaml", "paper.yaml", "paper_long.yaml", "tiny.yaml"):
         with open(os.path.join(REPO, "config", cfg)) as fh:
             jsonschema.validate(yaml.safe_load(fh), sch)
 

@@ -7,8 +7,8 @@ production dt, from coupled runs on one Brownian path, and the production ratio 
 
 For each g: R independent realisations (each its own seeded stream) run at dt0 * 2^j, j = 0..levels-1, the
 coarse steps' noise built exactly from the fine ones (fvk.studies.ladder, plain estimator, etd2, start in the
-SCE law).  The production dt (config/paper.yaml, 2.25e-6) is level 1 of the default ladder.  Per shell the
-ratio r = Gamma_stat/Gamma_dyn at each level; its bias at the production dt against dt -> 0 is
+SCE law).  The production dt (config/paper.yaml and config/paper_long.yaml, 2.25e-6) is level 1 of the default
+ladder.  Per shell the ratio r = Gamma_stat/Gamma_dyn at each level; its bias at the production dt against dt -> 0 is
 (r(dt) - r(dt0)) * 2^p/(2^p - 1) with the order p observed from the three levels where resolved (else
 etd2's 2), errors paired jackknife over the R realisations.  The production ratio (10 seeds, fvk's weighted
 fit, results/paper/gamma.nc) minus that bias is the dt -> 0 ratio; its error adds both in quadrature.

@@ -11,7 +11,7 @@ the coefficients' mean (c = 0: the OU coefficients are already the best multiple
 same regression on the Poisson control D/S itself (mean zero exactly, the run's deviation of its mean |ξ|² from S):
 the last column.
 
-    python docs/investigations/regressed_controls.py [--g 0.1 0]      (the committed kept runs of config/paper.yaml;
+    python docs/investigations/regressed_controls.py [--g 0.1 0]      (the committed kept runs of config/paper_long.yaml;
                                                                         ~1 min)
 """
 
@@ -71,7 +71,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     for g in a.g:
         rows, N = measure(g)
-        print(f"\ng = {g} ({N} seeds of config/paper.yaml): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
+        print(f"\ng = {g} ({N} seeds of config/paper_long.yaml): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
               f"(jackknife over seeds, t with {N - 1} dof); mean coefficients c_lag, c_P")
         print("| n | k | ratio [95 %] | c_lag | c_P | on D/S: ratio [95 %] |\n| --- | --- | --- | --- | --- | --- |")
         for n, k, (r, lo, hi), c, (rD, loD, hiD) in rows:

@@ -3,7 +3,7 @@
 # (init_scale_by_g) and no burn-in, T = 0.6, seeds 20-29 (independent of the paper sweep's 0-9); run for g = 0 and
 # 0.1 (--config 'g_values=[0, 0.1]').  The budget with the coupled starts of this start does not let it meet the
 # paper at the slow shells with the +2 sigma bias (worst 0.74 central, 1.09 +2 sigma; 18 pairs, pooled variance constants):
-# config/paper_fast.yaml adds the burn-in of 0.1 it needs.
+# config/paper.yaml adds the burn-in of 0.1 it needs.
 g: [0, 0.01, 0.1, 1]
 seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from the paper sweep's 0-9 and the short runs' 10-19
 K: 20

@@ -1,4 +1,4 @@
-# The budget's start-bias models tested where they bite (docs/investigations/short_runs.md): config/paper.yaml's
+# The budget's start-bias models tested where they bite (docs/investigations/short_runs.md): config/paper_long.yaml's
 # lattice, integrator, dt, start and estimators, but runs of T = 0.45 after t_burn = 0.05 (a fifth of the paper
 # sweep's), g = 0 and 0.1, 10 seeds disjoint from the paper sweep's (10-19: independent noise), max_lag kept at
 # the paper sweep's 0.229 (its largest lag 0.276, so |n| = 1's fit window is the same).  Compared shell by shell with
