@@ -34,12 +34,19 @@ from fvk.sweep.fit import xfit_modes
 
 
 def load(paths):
-    runs = [xr.open_dataset(p) for p in sorted(paths)]
-    need = ("S_plain_mode", "S_shadow_mode", "S_shadow_exact_mode", "S_poisson_mode", "S_internal_mode")
+    """The run files, which need the internal controls' fields; the shadow's own estimate ``S_shadow_mode`` is
+    optional (runs of ``--controls internal`` have none: the table's shadow columns are then left out)."""
+    paths = sorted(paths)
+    runs = [xr.open_dataset(p) for p in paths]
+    need = ("S_plain_mode", "S_shadow_exact_mode", "S_poisson_mode", "S_internal_mode")
     for p, r in zip(paths, runs):
         missing = [v for v in need if v not in r]
         if missing:
             raise SystemExit(f"{p}: no {', '.join(missing)} (a run without the internal control variates)")
+    shadow = {"S_shadow_mode" in r for r in runs}
+    if len(shadow) > 1:
+        raise SystemExit("--runs: some runs have the shadow's own estimate S_shadow_mode and some not (--controls "
+                         "all and internal mixed): give one kind")
     return runs
 
 
@@ -50,13 +57,14 @@ def measure(runs):
     one = ((ny > 0) | ((ny == 0) & (nx > 0))) & np.isfinite(r0.S_plain_mode.values[..., 0])
     t = r0.t.values
     get = lambda v: np.array([r[v].values[one] for r in runs])        # (seed, mode[, t])
-    P, Z, X, I = (get(v) for v in ("S_plain_mode", "S_shadow_mode", "S_shadow_exact_mode", "S_internal_mode"))
-    sh = P - Z + X
+    P, X, I = (get(v) for v in ("S_plain_mode", "S_shadow_exact_mode", "S_internal_mode"))
     S0x, xfit = xfit_modes(runs, one)
-    values = {"S0_plain": P[..., 0], "S0_shadow": sh[..., 0], "S0_poisson": get("S_poisson_mode"), "S0_xfit": S0x,
+    values = {"S0_plain": P[..., 0], "S0_poisson": get("S_poisson_mode"), "S0_xfit": S0x,
               "S0_sce": X[..., 0], "gamma_dyn_plain": analysis.fit_decay(t, P),
-              "gamma_dyn_shadow": analysis.fit_decay(t, sh), "gamma_dyn_internal": analysis.fit_decay(t, I),
-              "gamma_dyn_xfit": analysis.fit_decay(t, xfit)}
+              "gamma_dyn_internal": analysis.fit_decay(t, I), "gamma_dyn_xfit": analysis.fit_decay(t, xfit)}
+    if "S_shadow_mode" in r0:                                          # --controls all
+        sh = P - get("S_shadow_mode") + X
+        values.update(S0_shadow=sh[..., 0], gamma_dyn_shadow=analysis.fit_decay(t, sh))
     ds = xr.Dataset({k: (("seed", "mode"), v, {"units": "1"}) for k, v in values.items()},
                     coords={"seed": [int(r.attrs["seed"]) for r in runs], "nx": ("mode", nx[one]),
                             "ny": ("mode", ny[one])})
@@ -96,18 +104,20 @@ def window_shells(ds, window):
 
 
 def target_rows(ds, window=analysis.PAPER_WINDOW):
-    """Per shell n <= window·n_max: (n, k, [(ratio, low, high) per TARGETS])."""
-    return [(n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m]) for _, a, b, _ in TARGETS])
-            for n, m in window_shells(ds, window)]
+    """(the TARGETS ``ds`` has the estimators of, per shell n <= window·n_max: (n, k, [(ratio, low, high) per
+    target]))."""
+    targets = [t for t in TARGETS if t[1] in ds and t[2] in ds]
+    return targets, [(n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m])
+                                         for _, a, b, _ in targets]) for n, m in window_shells(ds, window)]
 
 
-def render_targets(rows, N):
+def render_targets(targets, rows, N):
     lines = [f"95 % intervals (jackknife over the {N} seeds of the log ratio, Student t with {N - 1} dof)\n",
-             "| n | k | " + " | ".join(f"{label} (target {t:g})" for label, _, _, t in TARGETS) + " |",
-             "| --- | --- |" + " --- |" * len(TARGETS)]
+             "| n | k | " + " | ".join(f"{label} (target {t:g})" for label, _, _, t in targets) + " |",
+             "| --- | --- |" + " --- |" * len(targets)]
     for n, k, iv in rows:
         lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{r:.1f} [{lo:.1f}, {hi:.1f}]" for r, lo, hi in iv) + " |")
-    for i, (label, _, _, t) in enumerate(TARGETS):
+    for i, (label, _, _, t) in enumerate(targets):
         below = [f"{n:.3f}" for n, _, iv in rows if iv[i][2] < t]
         above = sum(iv[i][1] >= t for _, _, iv in rows)
         lines.append(f"\n{label} >= {t:g}: {above} of {len(rows)} shells above it (whole interval), "
@@ -116,16 +126,20 @@ def render_targets(rows, N):
 
 
 def table(ds, window=analysis.PAPER_WINDOW):
+    """Per shell: (n, k, the ratios of the columns of :func:`render`); a ratio with an estimator ``ds`` lacks (the
+    shadow's, in runs of --controls internal) is NaN."""
     radius = np.sqrt(ds.nx.values ** 2 + ds.ny.values ** 2)
-    both = {q: with_shadow(ds, q, radius) for q in ("S0", "gamma_dyn")}
+    shadow = "S0_shadow" in ds
+    both = {q: with_shadow(ds, q, radius) for q in ("S0", "gamma_dyn")} if shadow else {}
     rows = []
     for n, m in window_shells(ds, window):
         v = lambda a: analysis.seed_variance(a[:, m])
-        var = lambda k: v(ds[k].values)
+        var = lambda k: v(ds[k].values) if k in ds else np.nan
+        vb = lambda q: v(both[q]) if shadow else np.nan
         s, d = (lambda k: var("S0_plain") / var("S0_" + k)), (lambda a, b: var("gamma_dyn_" + a) / var("gamma_dyn_" + b))
-        rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), var("S0_plain") / v(both["S0"]),
+        rows.append((n, int(m.sum()), s("shadow"), s("poisson"), s("xfit"), var("S0_plain") / vb("S0"),
                      d("plain", "shadow"), d("plain", "internal"), d("plain", "xfit"),
-                     var("gamma_dyn_plain") / v(both["gamma_dyn"]), d("shadow", "internal"), d("shadow", "xfit")))
+                     var("gamma_dyn_plain") / vb("gamma_dyn"), d("shadow", "internal"), d("shadow", "xfit")))
     return rows
 
 
@@ -139,11 +153,18 @@ def render(rows, ds):
              "Γdyn plain/internal cross-fitted | Γdyn plain/(cross-fitted + shadow) | Γdyn shadow/internal | "
              "Γdyn shadow/internal cross-fitted |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    cell = lambda x, f: "—" if not np.isfinite(x) else format(x, f)             # noqa: E731
     for n, k, *r in rows:
-        lines.append(f"| {n:.3f} | {k} | " + " | ".join(f"{v:.1f}" for v in r) + " |")
+        lines.append(f"| {n:.3f} | {k} | " + " | ".join(cell(v, ".1f") for v in r) + " |")
     arr = np.array([r[2:] for r in rows])
-    lines.append("| median | | " + " | ".join(f"{v:.1f}" for v in np.median(arr, axis=0)) + " |")
-    lines.append("| min–max | | " + " | ".join(f"{lo:.1f}–{hi:.0f}" for lo, hi in zip(arr.min(0), arr.max(0))) + " |")
+    med, lo, hi = (np.full(arr.shape[1], np.nan) for _ in range(3))
+    ok = np.isfinite(arr).all(0)
+    med[ok], lo[ok], hi[ok] = np.median(arr[:, ok], 0), arr[:, ok].min(0), arr[:, ok].max(0)
+    lines.append("| median | | " + " | ".join(cell(v, ".1f") for v in med) + " |")
+    lines.append("| min–max | | " + " | ".join("—" if not np.isfinite(a) else f"{a:.1f}–{b:.0f}"
+                                                for a, b in zip(lo, hi)) + " |")
+    if not ok.all():
+        head += "(— : runs of --controls internal, without the shadow's own estimate S_shadow)\n\n"
     return head + "\n".join(lines) + "\n"
 
 
@@ -167,7 +188,7 @@ def main(argv=None):
             write_dataset(ds, args.save, {k: {**v, "dtype": "float32"} for k, v in encoding(ds).items()})
     else:
         ds = xr.open_dataset(args.compact)
-    text = render(table(ds), ds) + "\n" + render_targets(target_rows(ds), ds.sizes["seed"])
+    text = render(table(ds), ds) + "\n" + render_targets(*target_rows(ds), ds.sizes["seed"])
     print(text)
     if args.out:
         with open(args.out, "w") as fh:
