@@ -104,8 +104,8 @@ def window_shells(ds, window):
 
 
 def target_rows(ds, window=analysis.PAPER_WINDOW):
-    """(the TARGETS ``ds`` has the estimators of, per shell n <= window·n_max: (n, k, [(ratio, low, high) per
-    target]))."""
+    """(the TARGETS whose estimators ``ds`` has, [(n, k, [(ratio, low, high) per target]) per shell n <=
+    window·n_max])."""
     targets = [t for t in TARGETS if t[1] in ds and t[2] in ds]
     return targets, [(n, int(m.sum()), [analysis.variance_ratio(ds[a].values[:, m], ds[b].values[:, m])
                                          for _, a, b, _ in targets]) for n, m in window_shells(ds, window)]
