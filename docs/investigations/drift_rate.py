@@ -1,6 +1,6 @@
 """Can a drift correlator cut Γ^dyn's variance?  (docs/investigations/drift_rate.md)
 
-    python docs/investigations/drift_rate.py run --seeds 901-910 --out DIR [--g 0.1]   # ~35 s a seed, one core
+    python docs/investigations/drift_rate.py run --seeds 901-910 --out DIR [--g 0.1]   # ~25-35 s a seed, one core
     python docs/investigations/drift_rate.py table --dir DIR [--save c.nc]
     python docs/investigations/drift_rate.py table --from docs/investigations/drift_rate.nc   # seconds, committed
 
