@@ -11,7 +11,7 @@
 # asks for.  Its g = 0 and 0.1 sweep (fits docs/investigations/paper_fast_gamma.nc) has every rate within its
 # errors and fit-window systematics of config/paper_long.yaml's (docs/investigations/paper_fast.md).  Until
 # 2026-12-15 this file was config/paper_fast.yaml, and config/paper.yaml held what is now config/paper_long.yaml.
-# Not kept per run (publish its fits and shells: fvk publish).
+# Not kept per run; its whole sweep is published in results/paper_1h (fits, shells, figures: fvk publish).
 g: [0, 0.01, 0.1, 1]
 seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from paper_long.yaml's 0-9 and the short runs' 10-19
 K: 20
@@ -32,5 +32,5 @@ observables: dynamic
 cutoff: square
 sample_every: 1
 checkpoint_every: 300
-results: results/paper_fast_run   # publish: fvk publish --results results/paper_fast_run --out results/paper_fast
+results: results/paper_fast_run   # publish: fvk publish --results results/paper_fast_run --out results/paper_1h
 dt_bias: results/studies/dt_pair.nc
