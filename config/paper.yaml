@@ -8,8 +8,8 @@
 # of plain eem at dt = 1e-6, 0.64 for Gamma_stat (0.95 with its biases raised by 2 sigma) and 0.72 for Gamma_dyn
 # (0.85), in about 1.0 h on 2 cores, 0.062 of the paper's budget timed beside it.  The burn-in of 0.1 is what the
 # start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, 18 pairs, +2 sigma)
-# asks for.  Its g = 0 and 0.1 sweep (fits docs/investigations/paper_fast_gamma.nc) has every rate within its
-# errors and fit-window systematics of config/paper_long.yaml's (docs/investigations/paper_fast.md).  Until
+# asks for.  Its whole sweep took about 1.0 h here and has every rate at n <= n_max/4 within its errors and fit-
+# window systematics of config/paper_long.yaml's at every g (README, "The paper's experiment in an hour").  Until
 # 2026-12-15 this file was config/paper_fast.yaml, and config/paper.yaml held what is now config/paper_long.yaml.
 # Not kept per run; its whole sweep is published in results/paper_1h (fits, shells, figures: fvk publish).
 g: [0, 0.01, 0.1, 1]
