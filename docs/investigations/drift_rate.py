@@ -44,7 +44,6 @@ from fvk.numerics.correlator import MultiTau  # noqa: E402
 from fvk.run import driver  # noqa: E402
 from fvk.run.engine import Ensemble  # noqa: E402
 from fvk.sweep import analysis  # noqa: E402
-from fvk.sweep.layout import init_scales  # noqa: E402
 from fvk.run.config import read_yaml  # noqa: E402
 
 MODES = ("drift", "chain")
@@ -52,10 +51,11 @@ MODES = ("drift", "chain")
 
 def run_seed(g, seed, T, t_burn, out):
     """One run with a drift correlator per kind in MODES beside the engine's own; writes ``out``."""
+    import project_paper
+
     paper = read_yaml(os.path.join(ROOT, "config", "paper.yaml"))
-    scale = init_scales(paper["init_scale_by_g"], [g])
     cfg = RunConfig(K=int(paper["K"]), g=g, dt=float(paper["dt"]), integrator=paper["integrator"], init="sce",
-                    init_scale=next(iter(scale.values())), control_variate="sce", controls="all", t_total=T,
+                    init_scale=project_paper.start_scales(paper, [g])[g], control_variate="sce", controls="all", t_total=T,
                     t_burn=t_burn, seed=seed, realisations=1, max_lag=min(0.02, (T - t_burn) / 2))
     ens = Ensemble(cfg, [0])
     st, scheme, idx, m = ens.stepper, ens.scheme, ens._sel_idx, ens.m
@@ -69,8 +69,8 @@ def run_seed(g, seed, T, t_burn, out):
     def step(s, xi, normals):
         sampled = k_step[0] >= cfg.burn_steps
         if sampled:
-            x0 = xi.reshape(-1)[idx].copy()
-            z = normals.reshape(-1)[idx].copy()
+            x0 = xi.reshape(-1)[idx]                    # fancy indexing: copies
+            z = normals.reshape(-1)[idx]
         scheme.step(s, xi, normals)
         if sampled:
             b = {"drift": -lam * x0 - s.f0.reshape(-1)[idx],                    # etd2: f0 = F(ξ_k) after the step
