@@ -65,7 +65,7 @@ import xarray as xr
 from fvk import RunConfig
 from fvk.studies import budget
 from fvk.numerics.lattice import Lattice
-from fvk.studies.common import step_cost
+from fvk.studies.common import step_costs
 from fvk.studies.dtpair import richardson_factor
 from fvk.studies.startbias import budget_start_bias, shell_index, stationary_variance
 from fvk.sweep import analysis
@@ -349,14 +349,21 @@ def main():
          "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double"),
          "controls": p.get("controls", "all"), "max_lag": p.get("max_lag")}
     c["lag"] = largest_lag(c["dt"], float(p["t_total"]), c["t_burn"], c["max_lag"])
-    cost = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"], control_variate="sce",
-                               precision=c["precision"], controls=c["controls"]), a.steps, 5)
-    cost_paper = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator="eem", control_variate="none"),
-                           a.steps, 5)
-    cost_plain = step_cost(RunConfig(K=K, g=0.1, dt=1e-7, realisations=1, integrator=c["integrator"],
-                                     control_variate="none", precision=c["precision"]), a.steps, 5) if a.derive else cost
-    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median, this process): "
-          f"{c['integrator']} with the control variates (controls {c['controls']}) {cost * 1e6:.1f}; eem plain (the paper's) {cost_paper * 1e6:.1f}")
+    # the configuration's step as its runs take it (integrator, controls, precision, FFT planning), the paper's (plain
+    # eem, double: the paper names no precision) with the same planning, timed interleaved in this process
+    plan = p.get("fft_planning", "estimate")
+    one = dict(K=K, g=0.1, dt=1e-7, realisations=1, fft_planning=plan)
+    cfgs = {"config": RunConfig(**one, integrator=c["integrator"], control_variate="sce", precision=c["precision"],
+                                controls=c["controls"]),
+            "paper": RunConfig(**one, integrator="eem", control_variate="none")}
+    if a.derive:
+        cfgs["plain"] = RunConfig(**one, integrator=c["integrator"], control_variate="none", precision=c["precision"])
+    costs = step_costs(cfgs, a.steps, 5)
+    cost, cost_paper = costs["config"], costs["paper"]
+    cost_plain = costs.get("plain", cost)
+    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median of 5 x {a.steps} steps interleaved, this "
+          f"process, FFT planning {plan}): {c['integrator']} with the control variates (controls {c['controls']}, "
+          f"{c['precision']} precision) {cost * 1e6:.1f}; eem plain, double (the paper's) {cost_paper * 1e6:.1f}")
     worst = {"S0": 0.0, "gamma_dyn": 0.0}
     worst2 = {"S0": 0.0, "gamma_dyn": 0.0}
     biased = {}

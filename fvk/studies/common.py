@@ -107,12 +107,20 @@ def interleaved(ensembles: dict, steps: int, repeats: int) -> dict:
     return {k: float(np.median(v)) for k, v in times.items()}
 
 
+def step_costs(cfgs: dict, steps=200, repeats=3) -> dict:
+    """Median CPU seconds per realisation-step of each ``cfgs[k]``'s ordinary engine (after a warm-up), timed
+    interleaved in this process (:func:`interleaved`), so that their ratios do not follow the machine's load."""
+    ens = {}
+    for k, cfg in cfgs.items():
+        cfg = dataclasses.replace(cfg, t_total=cfg.dt * (steps * (repeats + 1) + 1), t_burn=0.0)
+        ens[k] = Ensemble(cfg, range(cfg.realisations))
+        ens[k].advance(steps // 4)
+    return interleaved(ens, steps, repeats)
+
+
 def step_cost(cfg, steps=200, repeats=3):
     """Median CPU seconds per realisation-step of ``cfg``'s ordinary engine (after a warm-up)."""
-    cfg = dataclasses.replace(cfg, t_total=cfg.dt * (steps * (repeats + 1) + 1), t_burn=0.0)
-    ens = Ensemble(cfg, range(cfg.realisations))
-    ens.advance(steps // 4)
-    return interleaved({0: ens}, steps, repeats)[0]
+    return step_costs({0: cfg}, steps, repeats)[0]
 
 
 # ---------------------------------------------------------------------- stability
