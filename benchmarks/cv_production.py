@@ -60,6 +60,7 @@ def measure(runs):
     P, X, I = (get(v) for v in ("S_plain_mode", "S_shadow_exact_mode", "S_internal_mode"))
     S0x, xfit = xfit_modes(runs, one)
     values = {"S0_plain": P[..., 0], "S0_poisson": get("S_poisson_mode"), "S0_xfit": S0x,
+              "S0_poisson_control": get("S_poisson_control_mode"),
               "S0_sce": X[..., 0], "gamma_dyn_plain": analysis.fit_decay(t, P),
               "gamma_dyn_internal": analysis.fit_decay(t, I), "gamma_dyn_xfit": analysis.fit_decay(t, xfit)}
     if "S_shadow_mode" in r0:                                          # --controls all
@@ -70,6 +71,7 @@ def measure(runs):
                             "ny": ("mode", ny[one])})
     ds.attrs.update({k: r0.attrs[k] for k in ("K", "g", "integrator", "dt", "t_total", "t_burn", "realisations",
                                               "n_max", "init")})
+    ds.attrs["precision"] = r0.attrs.get("precision", "double")
     ds.attrs["title"] = "fvk benchmark: per-mode estimators of production runs (benchmarks/cv_production.py)"
     return ds
 
@@ -89,6 +91,50 @@ def with_shadow(ds, q, radius):
             x, c = x - x.mean(0), c - c.mean(0)
             out[s, m] = X[s, m] - np.sum(x * c) / np.sum(c * c) * C[s, m]
     return out
+
+
+#: what combined compact files must share
+SAME = ("K", "g", "integrator", "dt", "t_total", "t_burn", "realisations", "n_max", "init")
+
+
+def poisson_control(ds):
+    """The Poisson control D (seed, mode) of a compact file: its own ``S0_poisson_control``, or, in files written
+    before it was kept, recovered from S0_xfit = (S0_poisson − D) + β D with β = the other seeds' mean S0_poisson /
+    S0_sce (:func:`fvk.sweep.analysis.poisson_xfit`, the file's own seeds): D = (S0_xfit − S0_poisson)/(β − 1)."""
+    if "S0_poisson_control" in ds:
+        return ds.S0_poisson_control.values.astype(float)
+    P, X, S = (ds[v].values.astype(float) for v in ("S0_poisson", "S0_xfit", "S0_sce"))
+    N = P.shape[0]
+    beta = ((P.sum(0, keepdims=True) - P) / (N - 1)) / S
+    return (X - P) / (beta - 1)
+
+
+def combine(sets):
+    """Compact files of one configuration and disjoint seeds as one (seed, mode) dataset, S0_xfit cross-fitted
+    again over all their seeds (with :func:`poisson_control`); Γdyn's cross-fitted values keep each file's own
+    cross-fit (the lags are not in compact files), which the S(0) target does not use."""
+    if len(sets) == 1:
+        return sets[0]
+    a0 = sets[0].attrs
+    for d in sets[1:]:
+        diff = [k for k in SAME if str(d.attrs.get(k)) != str(a0.get(k))]
+        if diff:
+            raise SystemExit(f"--from: the files differ in {', '.join(diff)}: not one configuration")
+    seeds = np.concatenate([d.seed.values for d in sets])
+    if len(set(seeds.tolist())) < len(seeds):
+        raise SystemExit("--from: a seed is in more than one file")
+    for d in sets[1:]:
+        if not (np.array_equal(d.nx.values, sets[0].nx.values) and np.array_equal(d.ny.values, sets[0].ny.values)):
+            raise SystemExit("--from: the files hold different modes")
+    D = np.concatenate([poisson_control(d) for d in sets])
+    keys = [k for k in sets[0].data_vars if all(k in d for d in sets)]
+    ds = xr.concat([d[keys] for d in sets], dim="seed")
+    ds["S0_poisson_control"] = (("seed", "mode"), D, {"units": "1"})
+    ds["S0_xfit"] = (("seed", "mode"), analysis.poisson_xfit(ds.S0_poisson.values.astype(float), D,
+                                                             ds.S0_sce.values.astype(float)), {"units": "1"})
+    ds.attrs = dict(a0)
+    ds.attrs["precision"] = ", ".join(sorted({str(d.attrs.get("precision", "double")) for d in sets}))
+    return ds
 
 
 #: the issue's targets: (label, numerator, denominator, target ratio of variances)
@@ -172,8 +218,9 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--runs", help="glob of run files of one g")
-    src.add_argument("--from", dest="compact", help="a compact file written by --save (committed ones: "
-                                                    "results/cv_production/)")
+    src.add_argument("--from", dest="compact", nargs="+", help="compact files written by --save (committed ones: "
+                     "results/cv_production/, docs/investigations/paper_cv_*.nc); several of one configuration and "
+                     "disjoint seeds are taken as one set, S(0) cross-fitted over all of them")
     p.add_argument("--save", help="write the per-seed, per-mode values (compact NetCDF) here")
     p.add_argument("--out", help="write the table (markdown) here as well")
     args = p.parse_args(argv)
@@ -187,7 +234,7 @@ def main(argv=None):
 
             write_dataset(ds, args.save, {k: {**v, "dtype": "float32"} for k, v in encoding(ds).items()})
     else:
-        ds = xr.open_dataset(args.compact)
+        ds = combine([xr.open_dataset(f) for f in args.compact])
     text = render(table(ds), ds) + "\n" + render_targets(*target_rows(ds), ds.sizes["seed"])
     print(text)
     if args.out:
