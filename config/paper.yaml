@@ -6,14 +6,16 @@
 # benchmarks/start_scale.py).  Budget (python benchmarks/project_paper.py [--derive], from committed K = 20
 # measurements; README, "The paper's experiment"): worst error over the shells n <= n_max/4, against 10 x 1e7 steps
 # of plain eem at dt = 1e-6, 0.64 for Gamma_stat (0.95 with its biases raised by 2 sigma) and 0.72 for Gamma_dyn
-# (0.85), in about 1.0 h on 2 cores, 0.062 of the paper's budget timed beside it.  The burn-in of 0.1 is what the
-# start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc, 18 pairs, +2 sigma)
-# asks for.  Its whole sweep took about 1.0 h here and has every rate at n <= n_max/4 within its errors and fit-
-# window systematics of config/paper_long.yaml's at every g (README, "The paper's experiment in an hour").  Until
-# 2026-12-15 this file was config/paper_fast.yaml, and config/paper.yaml held what is now config/paper_long.yaml.
+# (0.85), in 0.58-0.86 h on 2 cores as the VM goes, 0.054-0.059 of the paper's budget timed beside it.  The burn-in
+# of 0.1 is what the start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc,
+# 18 pairs, +2 sigma) asks for.  Its whole sweep took 49 min here (median 130 s a run, two at a time) and has every
+# rate at n <= n_max/4 within its errors and fit-window systematics of config/paper_long.yaml's at every g (README,
+# "The paper's experiment in an hour").  Until 2026-12-15 this file was config/paper_fast.yaml, and
+# config/paper.yaml held what is now config/paper_long.yaml; until 2026-12-20 it ran double precision on seeds 20-29.
 # Not kept per run; its whole sweep is published in results/paper_1h (fits, shells, figures: fvk publish).
 g: [0, 0.01, 0.1, 1]
-seeds: [20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # 10; disjoint from paper_long.yaml's 0-9 and the short runs' 10-19
+seeds: [90, 91, 92, 93, 94, 95, 96, 97, 98, 99]   # 10, disjoint from every other sweep's and study's (the double runs of
+                                                   # this setting until 2026-12-20 used 20-29, the S(0) target 70-89)
 K: 20
 integrator: etd2          # 0.5 x its predicted stability limit at g = 0
 dt: 2.25e-6
@@ -25,6 +27,8 @@ init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks
 control_variate: sce
 controls: internal        # the fits' S_xfit uses the internal controls alone (no S_shadow: 10 % less a step)
 fft_planning: measure
+precision: single         # 1.06-1.13 x faster with the controls; the same noise's double run differs by <= 0.016 of a
+                          # seed-to-seed sigma (docs/investigations/single_precision.md)
 realisations: 1
 ranks: 1
 scene: full
