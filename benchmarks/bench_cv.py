@@ -3,6 +3,13 @@ internal controls on top (the Poisson terms of S(0) and the cross correlator of 
 internal controls alone (``--controls internal``: the shadow's modes kept for the cross sums, no S_shadow).
 
     python benchmarks/bench_cv.py [--K 20] [--R 1] [--steps 256] [--repeat 7] [--integrator etd2]
+    python benchmarks/bench_cv.py --config config/paper.yaml [--steps 96] [--repeat 41]
+
+With --config: the configuration's own run (its K, integrator, dt, precision, FFT planning, controls, and its
+t_total and max_lag, so the correlator has the production's levels), at g = 0.1, against the same run with no
+control variate, and with its controls less the Poisson terms; every ensemble advanced --steps in turn, --repeat
+rounds, and each round's CPU time divided by the plain run's of the same round: the median and quartiles of those
+ratios (machine noise that lasts longer than a round cancels).
 
 Builds ensembles of the same run (t_total = 10, so the multi-tau correlator has the levels of a
 production run), with --control-variate none and sce (and --controls internal), and times them interleaved in this process
@@ -35,15 +42,49 @@ def own_cost(m, levels, samples=4096, repeats=7):
     return float(np.median(times[0])), float(np.median(times[m]))
 
 
+def of_config(path, steps, rounds):
+    import dataclasses
+
+    from fvk.run.config import ConfigError, read_yaml
+    from fvk.studies.common import paired_ratios
+
+    try:
+        p = read_yaml(path)
+    except ConfigError as e:
+        raise SystemExit(f"bench_cv: {e}")
+    keys = ("K", "integrator", "dt", "control_variate", "controls", "fft_planning", "realisations", "init", "precision",
+            "t_total", "max_lag", "sample_every", "lags_per_level", "cutoff", "observables")
+    cfg = RunConfig(g=0.1, t_burn=0.0, **{k: p[k] for k in keys if k in p})
+    if cfg.control_variate == "none":
+        raise SystemExit(f"bench_cv: {path} runs no control variate: nothing to measure")
+    ens = {"plain": Ensemble(dataclasses.replace(cfg, control_variate="none", controls="all"), range(cfg.realisations)),
+           "controls": Ensemble(cfg, range(cfg.realisations)),
+           "controls less Poisson": Ensemble(cfg, range(cfg.realisations))}
+    ens["controls less Poisson"].poisson = None
+    for e in ens.values():
+        e.advance(steps)                              # warm-up
+    r = paired_ratios(ens, "plain", steps, rounds)
+    print(f"{path}: K = {cfg.K}, {cfg.integrator} at dt = {cfg.dt:g}, {cfg.precision}, R = {cfg.realisations}, FFT planning "
+          f"{cfg.fft_planning}, controls {cfg.controls}, {ens['controls'].estimator.L} correlator levels; g = 0.1; CPU "
+          f"time per round of {steps} steps / the plain run's in the same round, {rounds} rounds: median [quartiles]")
+    for name in ("controls", "controls less Poisson"):
+        med, lo, hi = r[name]
+        print(f"  {name:22s}: {med:.4f} [{lo:.4f}, {hi:.4f}]  ({100 * (med - 1):.1f} % of a plain step)")
+
+
 def main():
     ap = argparse.ArgumentParser()
+    ap.add_argument("--config", help="time this configuration's controls against its plain step (see the module doc)")
     ap.add_argument("--K", type=int, default=20)
     ap.add_argument("--R", type=int, default=1)
     ap.add_argument("--dt", type=float, default=1e-6)
-    ap.add_argument("--steps", type=int, default=256)
-    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--steps", type=int, help="steps per repeat (default 256; with --config 96 per round)")
+    ap.add_argument("--repeat", type=int, help="repeats (default 7; with --config 41 rounds)")
     ap.add_argument("--integrator", default="etd2")
     a = ap.parse_args()
+    if a.config:
+        return of_config(a.config, a.steps or 96, a.repeat or 41)
+    a.steps, a.repeat = a.steps or 256, a.repeat or 7
     ens = {}
     for name, cv, controls in (("none", "none", "all"), ("shadow", "sce", "all"), ("shadow+internal", "sce", "all"),
                                ("internal", "sce", "internal")):

@@ -22,7 +22,24 @@ import numpy as np
 
 from fvk.numerics import fft
 
-__all__ = ["ArrayBackend", "NumpyBackend", "BACKENDS", "register", "as_backend"]
+__all__ = ["ArrayBackend", "NumpyBackend", "BACKENDS", "register", "as_backend", "pair", "mul_pair"]
+
+#: the real dtype of each complex one (the float view of a complex array)
+_REAL = {np.dtype(np.complex128): np.float64, np.dtype(np.complex64): np.float32}
+
+
+def pair(r, dtype=None) -> np.ndarray:
+    """The real host array ``r`` (..., n) with every value twice along its last axis (..., 2n): the multiplier
+    of a complex array's float view (re, im interleaved), for :func:`mul_pair`."""
+    return np.repeat(np.asarray(r, dtype), 2, axis=-1)
+
+
+def mul_pair(xp, c, r2, out):
+    """``out = c · r`` for complex ``c`` and ``out`` (last axis contiguous) and a real multiplier r given as its
+    :func:`pair` ``r2``, computed on the float views: the values a complex-by-real multiply gives (bit for bit, but for the
+    sign of a zero and which non-finite value), without numpy's mixed complex-real loop (which casts r to complex in a buffer: 2-3 x slower at these
+    sizes).  ``r2`` may be of another precision than ``c`` or ``out`` (one cast, as the mixed multiply made)."""
+    xp.multiply(c.view(_REAL[c.dtype]), r2, out=out.view(_REAL[out.dtype]))
 
 
 class ArrayBackend:
@@ -45,10 +62,10 @@ class ArrayBackend:
         """This backend's array as a numpy array (no copy where it already is one)."""
         return np.asarray(a)
 
-    def take_to_host(self, a, idx, out) -> None:
-        """Columns ``idx`` (a backend array of indices) of the 2-D backend array ``a`` into the host array ``out``
-        (cast to its dtype): the sampled modes, once per sample."""
-        out[...] = self.to_host(a[:, idx])
+    def copy_to_host(self, a, out) -> None:
+        """The backend array ``a`` into the host array ``out`` of its shape (cast to its dtype): the sampled
+        state, once per sample."""
+        out[...] = self.to_host(a)
 
     def plan(self, src, dst, axes, kind, n=None, effort="estimate"):
         """An unnormalised transform ``src -> dst`` (:class:`fvk.numerics.fft.Plan`'s kinds)."""
@@ -89,11 +106,8 @@ class NumpyBackend(ArrayBackend):
     def asarray(self, a, dtype=None):
         return np.asarray(a, dtype=dtype)
 
-    def take_to_host(self, a, idx, out) -> None:
-        if a.dtype == out.dtype:            # np.take into the buffer: half the time of fancy indexing
-            np.take(a, idx, axis=1, out=out)
-        else:                               # single precision: cast on assignment
-            out[...] = a[:, idx]
+    def copy_to_host(self, a, out) -> None:
+        np.copyto(out, a, casting="same_kind")      # the shadow's complex128 rounded into a single-precision sample
 
     def plan(self, src, dst, axes, kind, n=None, effort="estimate"):
         return fft.Plan(src, dst, axes, kind, backend=self._fft, n=n, effort=effort, wisdom_only=self.wisdom_only)

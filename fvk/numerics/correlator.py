@@ -50,13 +50,16 @@ class MultiTau:
     levels : int
     p : int          lags per level (even)
     block : int      level-0 block length B
+    dtype            of the history and of each block's products and sums (float64, or float32 for a
+                     single-precision state: the history holds the state's own values, and the block sums of
+                     at most B products each are added to the float64 totals)
     """
 
     #: columns per einsum call (fits the level-0 block in L2 cache)
     CHUNK = 2048
 
     def __init__(self, R: int, m: int, levels: int, p: int = DEFAULT_P, block: int = 64, cross=None, auto=None,
-                 own=0):
+                 own=0, dtype=np.float64):
         """``cross`` = (later, earlier): two equal-length ranges of the m complex values; the
         correlator then also sums Re(x_earlier(t0) conj x_later(t0 + t)) per lag, returned after
         the auto-correlations (the Poisson lag control, docs/model.md §13).  ``auto``: the auto-correlations
@@ -75,7 +78,10 @@ class MultiTau:
             raise ValueError(f"auto must be in 1..{m}, got {auto!r}")
         self.B = [max(1, block >> k) for k in range(self.L)]
         # history: rows 0..p-1 the last p samples before the block, rows p.. the block
-        self.H = [np.zeros((p + b, R, w)) for b in self.B]
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in (np.float64, np.float32):
+            raise ValueError(f"dtype must be float64 or float32, not {self.dtype}")
+        self.H = [np.zeros((p + b, R, w), self.dtype) for b in self.B]
         self.fill = np.zeros(self.L, np.int64)       # samples in the current block
         self.acc = np.zeros((self.L, p, R, 2 * self.auto))
         self.count = np.zeros((self.L, p), np.int64)
@@ -216,7 +222,8 @@ class MultiTau:
         for k in range(self.L):
             f, H = int(self.fill[k]), self.H[k]
             newest = H[f + 1:p + f][::-1]                # rows p + f − 1 down to f + 1: the newest p − 1 samples
-            prod = np.concatenate([newest[..., x] * newest[..., y] for _, x, y in self.own_pairs], axis=-1)
+            prod = np.concatenate([np.multiply(newest[..., x], newest[..., y], dtype=np.float64)
+                                   for _, x, y in self.own_pairs], axis=-1)
             tail = np.cumsum(prod, axis=0)               # tail[j − 1]: the newest j samples
             out[k, 0] = tot[k]
             out[k, 1:] = tot[k][None] - tail
@@ -271,7 +278,7 @@ class StaticAccumulator:
         self._tmp = np.empty((R, 2 * m))
 
     def push(self, x: np.ndarray) -> None:
-        np.multiply(x, x, out=self._tmp)
+        np.multiply(x, x, out=self._tmp, dtype=np.float64)
         self.acc += self._tmp
         self.n += 1
 
@@ -303,8 +310,8 @@ class Poisson:
 
     The sums are kept apart, per realisation and per (re, im) component in float64, and combined in
     :meth:`result`: Σ|ξ_k|², Σ(|ξ_{k+1}|² − |ξ_k|²) (a difference per sample, so no cancellation between
-    large sums) on the m modes (R, 2m), and Σ Re(conj(a_k) Z_k), Σ|Z_k|² on the whole compact layout of
-    ``size`` values (R, 2·size; the m modes at the flat indices ``idx`` are taken in :meth:`result`), with
+    large sums), Σ Re(conj(a_k) Z_k) and Σ|Z_k|², each on the whole compact layout of ``size`` values
+    (R, 2·size; the m modes at the flat indices ``idx`` are taken in :meth:`result`), with
     a_k = B_k + σZ_k the step's array that carries its noise (2 Re(conj(B)σZ) + |σZ|² = 2σ Re(conj(a) Z) − σ²|Z|²).
     The engine hands over the squares of the sampled modes it has already taken (:meth:`start`, :meth:`end`)
     and the step's a and Z as they are (:meth:`step`): a few vector operations per step.
@@ -317,16 +324,16 @@ class Poisson:
         self.sigma = np.asarray(sigma, float)      # (m,): σ in the state's precision, as the step uses it
         self.idx = np.asarray(idx)                 # (m,) flat indices of the modes in the compact layout
         self.R, self.m = R, self.c.shape[0]
-        w = 2 * self.m
+        w = 2 * size
         self.sq, self.dsq = np.zeros((R, w)), np.zeros((R, w))
-        self.aZ, self.ZZ = np.zeros((R, 2 * size)), np.zeros((R, 2 * size))
+        self.aZ, self.ZZ = np.zeros((R, w)), np.zeros((R, w))
         self.n = 0
         self._sq0 = None
         self._tmp = np.empty((R, w))
-        self._tmpc = np.empty((R, 2 * size))
+        self._tmpc = np.empty((R, w))
 
     def start(self, sq) -> None:
-        """A sampled step begins from the state whose (re², im²) per mode are ``sq`` (R, 2m)."""
+        """A sampled step begins from the state whose (re², im²) are ``sq`` (R, 2·size)."""
         self.sq += sq
         self._sq0 = sq
 
@@ -351,8 +358,8 @@ class Poisson:
         pair = lambda x: x.reshape(self.R, -1, 2).sum(-1)
         modes = lambda x: pair(x)[:, self.idx]
         s = self.sigma
-        D = self.c * (pair(self.dsq) - 2 * s * modes(self.aZ) + s * s * modes(self.ZZ) + self.n * (s * s))
-        return pair(self.sq), D, self.n
+        D = self.c * (modes(self.dsq) - 2 * s * modes(self.aZ) + s * s * modes(self.ZZ) + self.n * (s * s))
+        return modes(self.sq), D, self.n
 
     def get_state(self) -> dict:
         return {"poisson_sq": self.sq, "poisson_dsq": self.dsq, "poisson_aZ": self.aZ, "poisson_ZZ": self.ZZ,

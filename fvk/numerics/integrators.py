@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from fvk.numerics.backend import as_backend
+from fvk.numerics.backend import as_backend, mul_pair, pair
 from fvk.numerics.lattice import Lattice
 from fvk.numerics.nonlinear import make_cubic_term
 
@@ -148,28 +148,35 @@ class Stepper:
         real = np.dtype(dtype)
         cplx = np.result_type(real, np.complex64)
         E, sigma = ou_coefficients(lattice, lam, dt)
-        self.E = be.asarray(E.astype(real))
-        self.h1 = be.asarray((dt * phi1(z) * mask).astype(real))
-        self.h2 = be.asarray((dt * phi2(z) * mask).astype(real))
-        self.sigma = be.asarray(sigma.astype(real))
+        # the coefficients as pairs (each value twice: multipliers of the float views, fvk.numerics.backend.mul_pair),
+        # shape (2K+1, 2(K+1)); σ is rounded to the state's precision, and its pair kept in float64, so that σZ
+        # is formed in float64 from the float64 normals and rounded once, into the state
+        self.sigma = sigma.astype(real)              # (2K+1, K+1), host: what the Poisson estimator needs
+        self.E = be.asarray(pair(E.astype(real)))
+        self.h1 = be.asarray(pair((dt * phi1(z) * mask).astype(real)))
+        self.h2 = be.asarray(pair((dt * phi2(z) * mask).astype(real)))
+        self.sigma2 = be.asarray(pair(self.sigma, np.float64))
         shift = ((lam - bare) * mask).astype(real)  # F = N − shift ξ
         self.has_shift = bool(np.any(shift != 0))
-        self.shift = be.asarray(shift)
+        self.shift = be.asarray(pair(shift))
+        self.neg_shift = be.asarray(pair(-shift))
         self.N = make_cubic_term(lattice, R, backend=be, dtype=real, effort=effort) if nonlinear else None
         self.explicit = self.N is not None or self.has_shift
         shape = (R,) + lattice.shape
         self.f0 = be.zeros(shape, cplx)
         self.f1 = be.zeros(shape, cplx)
         self.a = be.zeros(shape, cplx)
+        self._tmp = be.zeros(shape, cplx) if self.has_shift and self.N is not None else None
 
     def F(self, xi, out):
         """Explicit part F[ξ] = N[ξ] − shift ξ into ``out``."""
         if self.N is not None:
             self.N(xi, out)
             if self.has_shift:
-                out -= self.shift * xi
+                mul_pair(self.xp, xi, self.shift, self._tmp)
+                self.xp.subtract(out, self._tmp, out=out)
         else:
-            self.xp.multiply(xi, -self.shift, out=out)
+            mul_pair(self.xp, xi, self.neg_shift, out)
         return out
 
 
@@ -179,12 +186,12 @@ def _eem_step(st: Stepper, xi, normals):
     xp = st.xp
     if st.explicit:
         f = st.F(xi, st.f0)
-        xp.multiply(f, st.h1, out=f)
-        xp.multiply(xi, st.E, out=xi)
+        mul_pair(xp, f, st.h1, f)
+        mul_pair(xp, xi, st.E, xi)
         xp.subtract(xi, f, out=xi)
     else:
-        xp.multiply(xi, st.E, out=xi)
-    xp.multiply(normals, st.sigma, out=st.f1)
+        mul_pair(xp, xi, st.E, xi)
+    mul_pair(xp, normals, st.sigma2, st.f1)
     xp.add(xi, st.f1, out=xi)
     st.lat.hermitian_column(xi)
 
@@ -196,14 +203,14 @@ def _etd2_step(st: Stepper, xi, normals):
     xp = st.xp
     f0 = st.F(xi, st.f0)
     a = st.a
-    xp.multiply(f0, st.h1, out=a)
-    xp.multiply(xi, st.E, out=xi)
+    mul_pair(xp, f0, st.h1, a)
+    mul_pair(xp, xi, st.E, xi)
     xp.subtract(xi, a, out=a)
-    xp.multiply(normals, st.sigma, out=xi)  # xi is free now; reuse it for σZ
+    mul_pair(xp, normals, st.sigma2, xi)  # xi is free now; reuse it for σZ
     xp.add(a, xi, out=a)
     f1 = st.F(a, st.f1)
     xp.subtract(f1, f0, out=f1)
-    xp.multiply(f1, st.h2, out=f1)
+    mul_pair(xp, f1, st.h2, f1)
     xp.subtract(a, f1, out=xi)
     st.lat.hermitian_column(xi)
 

@@ -167,7 +167,7 @@ class Lattice:
         """Impose ξ_{(-nx,0)} = conj ξ_{(nx,0)} and ξ_0 = 0 in place (compact layout; any array library)."""
         K = self.K
         col = a[..., :, 0]
-        col[..., K + 1:] = col[..., K:0:-1].conj()
+        np.conjugate(col[..., K:0:-1], out=col[..., K + 1:])    # a ufunc: other libraries' arrays dispatch it
         col[..., 0] = 0.0
 
     # ------------------------------------------------------------------ conversions

@@ -19,7 +19,7 @@ import functools
 
 import numpy as np
 
-from fvk.numerics.backend import as_backend
+from fvk.numerics.backend import as_backend, mul_pair, pair
 from fvk.numerics.lattice import Lattice
 
 __all__ = ["CubicTerm", "PerRealisation", "make_cubic_term", "nonlinear_term", "stretching_energy"]
@@ -59,8 +59,9 @@ class CubicTerm:
         def plan(src, dst, axes, kind, n=None):
             return be.plan(src, dst, axes, kind, n=n, effort=effort)
 
-        # ξ's second derivatives: multipliers (−kx², −ky², −kx ky), compact layout
-        self._dmult = be.asarray(np.stack(np.broadcast_arrays(-kx**2, -ky**2, -kx * ky)).astype(f8))
+        # ξ's second derivatives: multipliers (−kx², −ky², −kx ky), compact layout; this and every real
+        # multiplier of a complex array below is kept as its pair (fvk.numerics.backend.mul_pair)
+        self._dmult = be.asarray(pair(np.stack(np.broadcast_arrays(-kx**2, -ky**2, -kx * ky)).astype(f8)))
         # stage 1 (column transforms along x on K+1 columns) keeps its input: the rows
         # off the lattice are zero once and stay zero
         self._xs = be.zeros((3, R, M, K + 1), c16)
@@ -93,11 +94,11 @@ class CubicTerm:
         q4 = (qx**2 + qy**2) ** 2
         with np.errstate(divide="ignore"):
             inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
-        self._ckern = be.asarray(np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv,
-                                                              2.0 * qx * qy * inv)).astype(f8))
+        self._ckern = be.asarray(pair(np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv,
+                                                                   2.0 * qx * qy * inv)).astype(f8)))
         self._pscale = 1.0 / M**2
         # output scaling and lattice mask (disk cutoff), compact layout
-        self._nscale = be.asarray((lat.mask / M**2).astype(f8))
+        self._nscale = be.asarray(pair((lat.mask / M**2).astype(f8)))
         self.n_fft = 8
 
     # -------------------------------------------------------------- pieces
@@ -105,8 +106,8 @@ class CubicTerm:
         """ξ_xx, ξ_yy, ξ_xy on the grid -> self._xreal (3, R, M, M)."""
         K, M = self.lat.K, self.M
         xs, xp = self._xs, self.xp
-        xp.multiply(self._dmult[:, None, :K + 1], xi[None, :, :K + 1], out=xs[:, :, :K + 1])
-        xp.multiply(self._dmult[:, None, K + 1:], xi[None, :, K + 1:], out=xs[:, :, M - K:])
+        mul_pair(xp, xi[None, :, :K + 1], self._dmult[:, None, :K + 1], xs[:, :, :K + 1])
+        mul_pair(xp, xi[None, :, K + 1:], self._dmult[:, None, K + 1:], xs[:, :, M - K:])
         self._p1()
         self._p2()
         return self._xreal
@@ -125,7 +126,7 @@ class CubicTerm:
         xp = self.xp
         d = self._p_real(xi)
         self._p3()
-        xp.multiply(self._ckern[:, None], self._pspec[None], out=self._cspec)
+        mul_pair(xp, self._pspec[None], self._ckern[:, None], self._cspec)
         self._p4()
         c = self._creal
         n, t = self._nreal, self._tmp
@@ -137,8 +138,8 @@ class CubicTerm:
         self._p5()
         self._p6()
         no = self._nout
-        xp.multiply(no[:, :K + 1], self._nscale[:K + 1], out=out[:, :K + 1])
-        xp.multiply(no[:, M - K:], self._nscale[K + 1:], out=out[:, K + 1:])
+        mul_pair(xp, no[:, :K + 1], self._nscale[:K + 1], out[:, :K + 1])
+        mul_pair(xp, no[:, M - K:], self._nscale[K + 1:], out[:, K + 1:])
         self.lat.hermitian_column(out)
         return out
 

@@ -29,7 +29,8 @@ CHECKPOINT_EVERY = 300.0
 
 __all__ = ["save", "load", "CheckpointError", "FORMAT"]
 
-FORMAT = 1
+#: 2 (2026-12-20): the estimators' sums and history hold whole compact layouts (1: the independent modes)
+FORMAT = 2
 
 
 class CheckpointError(RuntimeError):

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from fvk.run.config import RunConfig
-from fvk.numerics.backend import as_backend
+from fvk.numerics.backend import as_backend, mul_pair, pair
 from fvk.numerics.correlator import MultiTau, Poisson, StaticAccumulator, levels_for
 from fvk.numerics.integrators import Stepper, get_scheme, ou_coefficients
 from fvk.numerics.lattice import Lattice
@@ -72,9 +72,9 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     if cfg.observables == "dynamic":
         p = cfg.lags_per_level
         L = levels_for(cfg.max_lag_samples, p)
-        history = 2 * compact * (2 if cv else 1)                     # float64 values per sample
+        history = 2 * compact * (2 if cv else 1)                     # real values per sample, f bytes each
         sums = 2 * compact * (autos + (3 if cv else 0))              # per lag (+ the cross and own-t0 sums)
-        corr = 8 * (history * sum(p + max(1, 64 >> k) for k in range(L)) + sums * L * p)
+        corr = f * history * sum(p + max(1, 64 >> k) for k in range(L)) + 8 * sums * L * p
     else:
         corr = 16 * 2 * compact * autos
     per = fft + 6 * c * compact + 64 * 16 * compact + corr
@@ -168,8 +168,10 @@ class Ensemble:
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
         self._sel_idx = np.flatnonzero(self.sel)
-        self._sel_idx_be = be.asarray(self._sel_idx)
         self.m = int(self.sel.sum())
+        #: values of one realisation's compact layout: the estimators run on all of them (a copy of the state, not a
+        #: gather of its independent modes, per sample) and :meth:`independent` picks the m independent ones
+        self.size = int(np.prod(lat.shape))
         self.modes = np.stack([np.broadcast_to(lat.kx, lat.shape)[self.sel],
                                np.broadcast_to(lat.ky, lat.shape)[self.sel]], axis=1)
         absn = np.sqrt(lat.k2.astype(float))
@@ -210,7 +212,7 @@ class Ensemble:
             self.shadow_rate = self.rate(cfg.shadow)
             E, sig = ou_coefficients(lat, self.shadow_rate, cfg.dt)
             be = self.be
-            self._zE, self._zsig = be.asarray(E), be.asarray(sig)
+            self._zE, self._zsig = be.asarray(pair(E)), be.asarray(pair(sig))     # (fvk.numerics.backend.mul_pair)
             self.zeta = be.asarray(W * stationary_amplitude(lat, self.shadow_rate))
             self._ztmp = be.zeros(self.zeta.shape, self.zeta.dtype)
         else:
@@ -220,21 +222,26 @@ class Ensemble:
         """The correlator (multi-tau for dynamic runs, with the shadow's modes and the cross sums) or the static
         accumulator, and the Poisson estimator of S(0) with a control variate."""
         cfg, R, m, cv = self.cfg, self.R, self.m, self.cv
+        #: the samples' precision: the state's (a single-precision state's correlator products and block sums are
+        #: float32, the shadow's modes rounded to it; every total stays float64)
+        self._sample_real = np.float32 if cfg.precision == "single" else np.float64
         #: the shadow's own estimate S_shadow (the external control): controls "all"
         external = cv and cfg.controls == "all"
+        n = self.size                                # the estimators' columns: whole compact layouts
+        nauto = 2 if external else 1                 # auto-correlated layouts: ξ (and the shadow's)
         if cfg.observables == "dynamic":
-            width = 2 * m if cv else m               # the shadow's modes follow the real ones
+            width = 2 * n if cv else n               # the shadow's values follow the real ones
             # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/model.md §13)
-            cross = (slice(m, 2 * m), slice(0, m)) if cv else None
-            autos = 2 * m if external else m
+            cross = (slice(n, 2 * n), slice(0, n)) if cv else None
             levels = levels_for(cfg.max_lag_samples, cfg.lags_per_level)
             # with the lag control: each lag's zero lags over its own t0 (ξ's and the cross), docs/model.md §13
-            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=autos,
-                                      own=m if cv else 0)
+            self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=nauto * n,
+                                      own=n if cv else 0, dtype=self._sample_real)
         else:
-            width = autos = 2 * m if external else m
+            width = nauto * n
             self.estimator = StaticAccumulator(R, width)
-        #: the estimator's result columns (of the m independent modes each): plain, shadow, cross
+        #: the result columns (of the m independent modes each, :meth:`result`): plain, shadow, cross
+        autos = nauto * m
         self.columns = {"plain": slice(0, m)}
         if external:
             self.columns["shadow"] = slice(m, 2 * m)
@@ -242,29 +249,29 @@ class Ensemble:
             self.columns["cross"] = slice(autos, autos + m)
             self.columns["plain_zero"] = slice(autos + m, autos + 2 * m)
             self.columns["cross_zero"] = slice(autos + 2 * m, autos + 3 * m)
-        self._sample_buf = np.empty((R, width), np.complex128)
+        self._sample_buf = np.empty((R, width), np.result_type(self._sample_real, np.complex64))
         #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
             psig = self.be.to_host(self.stepper.sigma)[self.sel]      # the state's precision, as the step uses it
             self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, int(np.prod(self.lat.shape)))
-            self._xi_modes = np.empty((R, self.m), np.complex128)   # the state's modes, when not sampled
-            #: (re², im²) of the state's modes at step _sq_step, in one of two buffers (a step's start and end)
-            self._sq = [np.empty((R, 2 * self.m)) for _ in range(2)]
+            self._xi_modes = np.empty((R, n), self.xi.dtype)        # the state, when not sampled
+            #: (re², im²) of the state at step _sq_step (compact), in one of two buffers (a step's start and end)
+            self._sq = [np.empty((R, 2 * n)) for _ in range(2)]
             self._sq_i, self._sq_step = 0, -1
 
     def _squares(self, sample=None):
-        """(re², im²) of the independent modes of the state now (R, 2m): from ``sample`` (its first m complex
-        columns, taken this step), kept for the step if asked again, else taken now."""
+        """(re², im²) of the state now, compact (R, 2·size): from ``sample`` (its first ``size`` complex columns,
+        taken this step), kept for the step if asked again, else taken now."""
         if sample is None and self._sq_step == self.step:
             return self._sq[self._sq_i]
         if sample is None:
-            self._take(self.xi, self._xi_modes)
+            self.be.copy_to_host(self.xi.reshape(self.R, -1), self._xi_modes)
             sample = self._xi_modes
         self._sq_i ^= 1
-        v = sample[:, :self.m].view(np.float64)
-        np.multiply(v, v, out=self._sq[self._sq_i])
+        v = sample[:, :self.size].view(sample.real.dtype)
+        np.multiply(v, v, out=self._sq[self._sq_i], dtype=np.float64)      # exact: the state's values squared
         self._sq_step = self.step
         return self._sq[self._sq_i]
 
@@ -290,10 +297,12 @@ class Ensemble:
         k = step - self.cfg.burn_steps
         return k >= 0 and k % self.cfg.sample_every == 0
 
-    def _take(self, a, out):
-        """The independent modes of compact ``a`` (R, 2K+1, K+1; on the backend) into the complex128 host
-        buffer ``out`` (R, m)."""
-        self.be.take_to_host(a.reshape(self.R, -1), self._sel_idx_be, out)
+    def independent(self, a, axis=-1):
+        """The independent modes of estimator columns: ``a`` with ``axis`` made of whole compact layouts
+        (c·size values) -> the same with c·m values, the m independent modes of each layout."""
+        a = np.moveaxis(np.asarray(a), axis, -1)
+        a = a.reshape(a.shape[:-1] + (-1, self.size))[..., self._sel_idx]
+        return np.moveaxis(a.reshape(a.shape[:-2] + (-1,)), -1, axis)
 
     def _poisson_step(self, normals):
         """After a sampled step: the step's noise-carrying array and standard normals to the Poisson estimator."""
@@ -301,11 +310,11 @@ class Ensemble:
 
     def _maybe_sample(self):
         if self._sampling(self.step):
-            s, m = self._sample_buf, self.m
-            self._take(self.xi, s[:, :m])
-            if s.shape[1] > m:                       # the shadow's modes
-                self._take(self.zeta, s[:, m:])
-            self.estimator.push(s.view(np.float64))
+            s, n, be = self._sample_buf, self.size, self.be
+            be.copy_to_host(self.xi.reshape(self.R, -1), s[:, :n])
+            if s.shape[1] > n:                       # the shadow, rounded to the state's precision
+                be.copy_to_host(self.zeta.reshape(self.R, -1), s[:, n:])
+            self.estimator.push(s.view(self._sample_real))
             if self.poisson is not None:
                 self._squares(s)
 
@@ -327,8 +336,8 @@ class Ensemble:
                 if track:
                     self._poisson_step(host_normals)
                 if cv:                      # exact OU step on the same Z (same operations as eem's)
-                    xp.multiply(zeta, zE, out=zeta)
-                    xp.multiply(normals, zsig, out=ztmp)
+                    mul_pair(xp, zeta, zE, zeta)
+                    mul_pair(xp, normals, zsig, ztmp)
                     xp.add(zeta, ztmp, out=zeta)
                 self.step += 1
                 self._maybe_sample()
@@ -415,6 +424,7 @@ class Ensemble:
         self.step = int(payload["step"])
 
     def result(self):
-        """(lags in steps, sums (R, Q, m), counts (Q,)) of the estimator."""
+        """(lags in steps, sums (R, Q, c·m), counts (Q,)) of the estimator: the independent modes of its c blocks of
+        columns (:attr:`columns`)."""
         lags, sums, counts = self.estimator.result()
-        return lags * self.cfg.sample_every, sums, counts
+        return lags * self.cfg.sample_every, self.independent(sums), counts

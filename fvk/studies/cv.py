@@ -35,7 +35,8 @@ __all__ = ["cv_case", "cv_study"]
 
 
 def _cumulative(ens):
-    """Cumulative (lags (L, p), sums (L, p, R, 2m), counts (L, p)) of the ensemble's correlator."""
+    """Cumulative (lags (L, p), sums (L, p, R, 2·w), counts (L, p)) of the ensemble's correlator (w: its columns,
+    whole compact layouts: Ensemble.independent picks the modes)."""
     return ens.estimator.totals()
 
 
@@ -73,7 +74,7 @@ def cv_case(K, g, dt, t_burn, block, blocks, R, seed=0, integrator="eem", progre
     plain, shadow = [], []
     for d, c in diffs:
         lags, sums, counts = ens.estimator.arrange(lag, d, c, use)
-        Sb = sums / counts[None, :, None]                            # (R, Q, 2m)
+        Sb = ens.independent(sums) / counts[None, :, None]          # (R, Q, 2m)
         plain.append(np.einsum("sm,rqm->rqs", W, Sb[..., :m]))
         shadow.append(np.einsum("sm,rqm->rqs", W, Sb[..., m:2 * m]))     # (the cross sums follow)
     # samples: (R*B, Q, n_sh)
@@ -182,7 +183,7 @@ def burnin_case(K, g, dt, t_total, block, R, init, seed=0, integrator="eem", pro
         ens.advance(per_block)
         ens.check()
         cur = ens.estimator.acc.copy()
-        S_r = (cur - prev).reshape(R, -1, 2).sum(-1) / (ens.estimator.n - nprev)       # (R, m)
+        S_r = ens.independent((cur - prev).reshape(R, -1, 2).sum(-1)) / (ens.estimator.n - nprev)       # (R, m)
         sh = S_r @ W.T                                                                 # (R, n_sh)
         means.append(sh.mean(axis=0))
         errs.append(sh.std(axis=0, ddof=1) / np.sqrt(R))
