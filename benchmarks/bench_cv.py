@@ -42,11 +42,25 @@ def own_cost(m, levels, samples=4096, repeats=7):
     return float(np.median(times[0])), float(np.median(times[m]))
 
 
+def paired_ratios(ensembles: dict, base, steps: int, rounds: int) -> dict:
+    """Per-round CPU-time ratios to ``ensembles[base]``: every ensemble advanced ``steps`` in turn, ``rounds``
+    times; {name: (median, lower quartile, upper quartile) of the rounds' ratios}.  A ratio of times taken
+    seconds apart follows the machine's load far less than a ratio of medians taken minutes apart.  (Only the
+    Ensemble API, so this script also times an older checkout: PYTHONPATH=/path/to/it python benchmarks/bench_cv.py.)"""
+    times = {k: [] for k in ensembles}
+    for _ in range(rounds):
+        for k, e in ensembles.items():
+            c0 = time.process_time()
+            e.advance(steps)
+            times[k].append((time.process_time() - c0) / (steps * e.R))
+    ref = np.asarray(times[base])
+    return {k: tuple(float(q) for q in np.quantile(np.asarray(v) / ref, [0.5, 0.25, 0.75])) for k, v in times.items()}
+
+
 def of_config(path, steps, rounds):
     import dataclasses
 
     from fvk.run.config import ConfigError, read_yaml
-    from fvk.studies.common import paired_ratios
 
     try:
         p = read_yaml(path)

@@ -27,7 +27,8 @@ init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks
 control_variate: sce
 controls: internal        # the fits' S_xfit uses the internal controls alone (no S_shadow: 10 % less a step)
 fft_planning: measure
-precision: single         # 1.06-1.13 x faster with the controls; the same noise's double run differs by <= 0.016 of a
+precision: single         # 1.15-1.17 x faster with the controls (its correlator in float32 too: bench_precision --config,
+                          # 2026-12-20); the same noise's double run differs by <= 0.016 of a
                           # seed-to-seed sigma (docs/investigations/single_precision.md)
 realisations: 1
 ranks: 1

@@ -11,6 +11,9 @@ result are made of.
     python docs/investigations/single_precision.py --runs '/tmp/fvk_single/runs/g0/seed*.nc' \\
         --save docs/investigations/single_precision_g0.nc
     python docs/investigations/single_precision.py --from docs/investigations/single_precision_g0.nc
+    # after the float32 correlator (2026-12-20): the same two seeds at g = 0.1 again, against the runs above
+    python docs/investigations/single_precision.py --from docs/investigations/single_precision_f32corr_g0.1.nc \
+        --previous docs/investigations/single_precision_g0.1.nc
 
 The double values are the committed per-mode values of config/paper.yaml's double runs
 (docs/investigations/paper_cv_g{g}.nc, benchmarks/cv_production.py --save; 30 seeds): the same estimators as
@@ -109,6 +112,8 @@ def main(argv=None):
     src.add_argument("--from", dest="compact", help="a compact file written by --save")
     ap.add_argument("--double", help="per-mode values of the double runs (default: docs/investigations/paper_cv_g{g}.nc)")
     ap.add_argument("--save", help="write the single runs' per-mode values (compact NetCDF) here")
+    ap.add_argument("--previous", help="also compare with another version's single runs of the same seeds (a compact "
+                                       "file written by --save): largest |d| over n <= n_max/4 in units of σ, and relative")
     a = ap.parse_args(argv)
     if a.runs:
         paths = sorted(glob.glob(a.runs))
@@ -126,6 +131,18 @@ def main(argv=None):
     rows, seeds, nd = table(single, double)
     print(render(rows, seeds, nd, g))
     print(f"wall time of the single runs (s): {', '.join(f'{w:.0f}' for w in np.atleast_1d(single.attrs['wall_time_s']))}")
+    if a.previous:
+        prev = xr.open_dataset(a.previous)
+        if not np.array_equal(prev.seed.values, single.seed.values):
+            raise SystemExit(f"--previous {a.previous}: seeds {prev.seed.values.tolist()}, not {single.seed.values.tolist()}")
+        n = np.hypot(single.nx.values, single.ny.values)
+        w = n <= single.attrs["n_max"] / 4 * (1 + 1e-12)
+        print(f"against {a.previous} (same seeds), over the modes n <= n_max/4: largest |d|/σ, largest |d|/value")
+        for q in QUANTITIES:
+            x, y = single[q].values[:, w], prev[q].values[:, w]
+            sig = double[q].values.astype(float).std(0, ddof=1)[w]
+            d = np.abs(x - y)
+            print(f"  {q}: {np.max(d / sig):.2g}, {np.max(d / np.abs(y)):.2g}")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from fvk.run.engine import Ensemble
 from fvk.sweep.analysis import fit_decay, jackknife_error
 
 __all__ = ["CoupledNoise", "OBSERVABLES", "representative_shells", "observables", "replicas", "jackknife", "measured",
-           "interleaved", "paired_ratios", "step_cost", "step_costs"]
+           "interleaved", "step_cost", "step_costs"]
 
 #: the observables every study reports per shell
 OBSERVABLES = ("S0", "gamma_dyn", "gamma_stat")
@@ -105,20 +105,6 @@ def interleaved(ensembles: dict, steps: int, repeats: int) -> dict:
             e.advance(steps)
             times[k].append((time.process_time() - c0) / (steps * e.R))
     return {k: float(np.median(v)) for k, v in times.items()}
-
-
-def paired_ratios(ensembles: dict, base, steps: int, rounds: int) -> dict:
-    """Per-round CPU-time ratios to ``ensembles[base]``: every ensemble advanced ``steps`` in turn, ``rounds``
-    times; {name: (median, lower quartile, upper quartile) of the rounds' ratios}.  A ratio of times taken
-    seconds apart follows the machine's load far less than a ratio of medians taken minutes apart."""
-    times = {k: [] for k in ensembles}
-    for _ in range(rounds):
-        for k, e in ensembles.items():
-            c0 = time.process_time()
-            e.advance(steps)
-            times[k].append((time.process_time() - c0) / (steps * e.R))
-    ref = np.asarray(times[base])
-    return {k: tuple(float(q) for q in np.quantile(np.asarray(v) / ref, [0.5, 0.25, 0.75])) for k, v in times.items()}
 
 
 def step_costs(cfgs: dict, steps=200, repeats=3) -> dict:

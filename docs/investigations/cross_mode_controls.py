@@ -1,0 +1,64 @@
+"""Do other modes' Poisson controls cut what is left of a mode's S(0) and Γ^dyn variance after S_xfit?
+
+    python docs/investigations/cross_mode_controls.py            # seconds, from committed compact files
+
+The nonlinear force on mode n grows with the other modes' amplitudes, so a run whose slow modes happened to be
+large might relax mode n faster.  The Poisson control D_q of mode q (``S0_poisson_control``, D/N per mode) is,
+up to its endpoint terms, minus the run's fluctuation of q's time-averaged |ξ_q|²: if such a coupling drove
+what is left of mode n's fluctuation, regressing S_xfit_n (and Γ^dyn xfit_n) on the D_q of slow shells would take
+it out.  Predictors, relative to S_SCE: the sum of D/S over every mode ("total"), over |q| <= 2.3, and the sums
+over each shell |q| <= 3 apart (6 predictors).  Coefficients by least squares on the other seeds (leave one seed
+out), applied to the left-out seed; per shell the ratio of the seed-to-seed variances, summed over the shell's
+modes, xfit / regressed (> 1: the regression helps).  The 40 seeds of config/paper.yaml's S(0) target (30 double,
+10 single; docs/investigations/paper_targets.md), g = 0 and 0.1.  (D's mean is not exactly zero from the
+production's start, so a real control would use its martingale part; as a test of whether any variance is there
+to take, D serves.)
+"""
+
+import os
+import sys
+
+import numpy as np
+import xarray as xr
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "benchmarks"))
+import cv_production  # noqa: E402
+
+
+def loo_ratio(y, X):
+    """var(y) / var(y − X β₋ᵢ) over the seeds, β₋ᵢ fitted without seed i (y: (N,), X: (N, p))."""
+    N = len(y)
+    adj = np.empty(N)
+    for i in range(N):
+        m = np.arange(N) != i
+        b = np.linalg.lstsq(X[m] - X[m].mean(0), y[m] - y[m].mean(), rcond=None)[0]
+        adj[i] = y[i] - X[i] @ b
+    return y.var(ddof=1), adj.var(ddof=1)
+
+
+def main():
+    for g in ("0", "0.1"):
+        ds = cv_production.combine([xr.open_dataset(os.path.join(HERE, f"paper_cv_g{g}.nc")),
+                                    xr.open_dataset(os.path.join(HERE, f"paper_cv_g{g}_seeds90-99.nc"))])
+        n = np.hypot(ds.nx.values, ds.ny.values)
+        Dn = ds.S0_poisson_control.values.astype(float) / ds.S0_sce.values.astype(float)[0]
+        preds = {"total": Dn.sum(1, keepdims=True), "|q| <= 2.3": Dn[:, n <= 2.3].sum(1, keepdims=True),
+                 "shells |q| <= 3 apart": np.stack([Dn[:, np.isclose(n, s)].sum(1)
+                                                    for s in np.unique(np.round(n[n <= 3.01], 6))], 1)}
+        shells = np.unique(np.round(n[n <= ds.attrs["n_max"] / 4 * (1 + 1e-12)], 6))
+        print(f"g = {g}, {Dn.shape[0]} seeds: var(xfit)/var(regressed) per shell n <= n_max/4 (leave one seed out)")
+        for name, var in (("S(0)", "S0_xfit"), ("Γdyn", "gamma_dyn_xfit")):
+            Y = ds[var].values.astype(float)
+            for pname, X in preds.items():
+                r = []
+                for s in shells:
+                    v = np.sum([loo_ratio(Y[:, j], X) for j in np.flatnonzero(np.isclose(n, s))], axis=0)
+                    r.append(v[0] / v[1])
+                r = np.array(r)
+                print(f"  {name:5s} on {pname:22s}: median {np.median(r):.2f}, {r.min():.2f}-{r.max():.2f} over "
+                      f"{len(r)} shells")
+
+
+if __name__ == "__main__":
+    main()
