@@ -134,3 +134,60 @@ def test_as_backend():
     assert bk.as_backend(None).fft_name == ("fftw" if fft.HAVE_FFTW else "numpy")
     with pytest.raises(ValueError, match="unknown FFT backend"):
         bk.as_backend("cuda")
+
+
+@pytest.mark.parametrize("cdt, rdt, odt", [(np.complex128, np.float64, np.complex128), (np.complex64, np.float32, np.complex64),
+                                           (np.complex128, np.float64, np.complex64)],
+                         ids=["double", "single", "float64-noise-into-single"])
+def test_mul_pair_is_the_mixed_multiply_bit_for_bit(rng, cdt, rdt, odt):
+    """mul_pair (a complex array times a real one, on float views) gives the mixed complex-by-real multiply's values
+    exactly, on strided row slices like the cubic term's; and a negative control: a pair whose two copies differ
+    (a wrong pair) does not."""
+    c = (rng.standard_normal((3, 9, 5)) + 1j * rng.standard_normal((3, 9, 5))).astype(cdt)
+    r = rng.standard_normal((9, 5)).astype(rdt)
+    want = np.empty(c.shape, odt)
+    np.multiply(c, r, out=want)
+    got = np.empty(c.shape, odt)
+    bk.mul_pair(np, c, bk.pair(r), got)
+    assert np.array_equal(got, want)
+    rows = np.empty((3, 4, 5), odt)                      # a row slice (last axis whole), as in the cubic term
+    bk.mul_pair(np, c[:, 2:6], bk.pair(r)[2:6], rows)
+    assert np.array_equal(rows, want[:, 2:6])
+    bad = bk.pair(r)
+    bad[..., 1::2] *= 1 + 2 ** -10                      # the imaginary parts' copy off by a little
+    bk.mul_pair(np, c, bad, got)
+    assert not np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("kw", [{}, {"cutoff": "disk", "n_max": 3.5}, {"observables": "static"}],
+                         ids=["square", "disk", "static"])
+def test_compact_layout_estimator_equals_the_gathered_modes(kw):
+    """The estimators run on whole compact layouts and Ensemble.result picks the independent modes: the same sums,
+    bit for bit (double), as a correlator fed with the gathered independent modes of the state and the shadow."""
+    from fvk.numerics.correlator import MultiTau, StaticAccumulator
+
+    cfg = RunConfig(K=4, g=0.1, dt=5e-4, t_total=0.2, t_burn=0.0, realisations=2, seed=5, integrator="etd2",
+                    init="sce", controls="all", **kw)
+    ens = Ensemble(cfg, range(2))
+    m, idx = ens.m, ens._sel_idx
+    e = ens.estimator
+    if cfg.observables == "dynamic":
+        ref = MultiTau(2, 2 * m, e.L, e.p, cross=(slice(m, 2 * m), slice(0, m)), auto=2 * m, own=m)
+    else:
+        ref = StaticAccumulator(2, 2 * m)
+    buf = np.empty((2, 2 * m), complex)
+
+    def push():
+        buf[:, :m] = ens.xi.reshape(2, -1)[:, idx]
+        buf[:, m:] = ens.zeta.reshape(2, -1)[:, idx]
+        ref.push(buf.view(np.float64))
+
+    push()
+    for _ in range(300):
+        ens.advance(1)
+        push()
+    lags, sums, counts = ens.result()
+    rl, rs, rc = ref.result()
+    assert np.array_equal(lags, rl) and np.array_equal(counts, rc)
+    assert sums.shape == rs.shape and np.array_equal(sums, rs)
+    assert np.any(sums != 0)
