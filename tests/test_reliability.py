@@ -308,6 +308,29 @@ def test_handmade_checkpoints_refused_in_one_line(tmp_path):
     one_error_line(r, "--checkpoint", "does not fit")
 
 
+def test_checkpoint_of_the_older_format_refused_in_one_line(tmp_path):
+    """A checkpoint of format 1 (before 2026-12-20 the estimators held only the independent modes, so its sums do not
+    fit): the run refuses it in one line naming both formats and what to do, and leaves it in place."""
+    import h5py
+
+    from fvk.run import checkpoint as ckpt
+
+    out = str(tmp_path / "o.nc")
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(runmod, "_Signals", _CaughtAtOnce)
+        with pytest.raises(runmod.Interrupted):
+            runmod.run(cfg, out=out, progress=False)
+    ck = out + ".ckpt.h5"
+    with h5py.File(ck, "r+") as f:
+        assert int(f.attrs["format"]) == ckpt.FORMAT == 2
+        f.attrs["format"] = 1
+    r = sim("--out", out, "--t-total", "0.5", "--realisations", "1")
+    assert r.returncode == 2
+    one_error_line(r, "format 1, expected 2", "--restart")
+    assert os.path.exists(ck) and not os.path.exists(out)
+
+
 def test_orphan_temporary_files_are_cleaned(tmp_path):
     out = tmp_path / "o.nc"
     orphan = tmp_path / ".o.nc.ckpt.h5.abc123.tmp"
