@@ -144,6 +144,17 @@ def test_sigterm_in_the_last_block_keeps_the_work(tmp_path, monkeypatch):
     assert os.path.exists(out2 + ".ckpt.h5") and not os.path.exists(out2)
 
 
+def _interrupted_checkpoint(tmp_path):
+    """(out, cfg, checkpoint path) of a K = 3 run stopped by a signal at its first block: a real checkpoint, no output."""
+    out = str(tmp_path / "o.nc")
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(runmod, "_Signals", _CaughtAtOnce)
+        with pytest.raises(runmod.Interrupted):
+            runmod.run(cfg, out=out, progress=False)
+    return out, cfg, out + ".ckpt.h5"
+
+
 def _enospc(*a, **k):
     raise OSError(errno.ENOSPC, "No space left on device")
 
@@ -171,13 +182,7 @@ def test_full_disk_one_line_and_checkpoint_kept(tmp_path, monkeypatch, capsys):
 def test_full_disk_during_a_checkpoint_keeps_the_previous_one(tmp_path, monkeypatch):
     import h5py
 
-    out = str(tmp_path / "o.nc")
-    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
-    with monkeypatch.context() as m:
-        m.setattr(runmod, "_Signals", _CaughtAtOnce)
-        with pytest.raises(runmod.Interrupted):
-            runmod.run(cfg, out=out, progress=False)
-    ck = out + ".ckpt.h5"
+    out, cfg, ck = _interrupted_checkpoint(tmp_path)
     before = open(ck, "rb").read()
 
     def full(*a, **k):
@@ -287,13 +292,7 @@ def test_handmade_checkpoints_refused_in_one_line(tmp_path):
 
     from fvk.run import checkpoint as ckpt
 
-    out = str(tmp_path / "o.nc")
-    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
-    with pytest.MonkeyPatch.context() as m:
-        m.setattr(runmod, "_Signals", _CaughtAtOnce)
-        with pytest.raises(runmod.Interrupted):
-            runmod.run(cfg, out=out, progress=False)
-    ck = out + ".ckpt.h5"
+    out, cfg, ck = _interrupted_checkpoint(tmp_path)
     good = open(ck, "rb").read()
     with h5py.File(ck, "r+") as f:                    # wrong attribute type
         f.attrs["step"] = "sixty-four"
@@ -315,13 +314,7 @@ def test_checkpoint_of_the_older_format_refused_in_one_line(tmp_path):
 
     from fvk.run import checkpoint as ckpt
 
-    out = str(tmp_path / "o.nc")
-    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
-    with pytest.MonkeyPatch.context() as m:
-        m.setattr(runmod, "_Signals", _CaughtAtOnce)
-        with pytest.raises(runmod.Interrupted):
-            runmod.run(cfg, out=out, progress=False)
-    ck = out + ".ckpt.h5"
+    out, _, ck = _interrupted_checkpoint(tmp_path)
     with h5py.File(ck, "r+") as f:
         assert int(f.attrs["format"]) == ckpt.FORMAT == 2
         f.attrs["format"] = 1

@@ -36,9 +36,10 @@ def pair(r, dtype=None) -> np.ndarray:
 
 def mul_pair(xp, c, r2, out):
     """``out = c · r`` for complex ``c`` and ``out`` (last axis contiguous) and a real multiplier r given as its
-    :func:`pair` ``r2``, computed on the float views: the values a complex-by-real multiply gives (bit for bit, but for the
-    sign of a zero and which non-finite value), without numpy's mixed complex-real loop (which casts r to complex in a buffer: 2-3 x slower at these
-    sizes).  ``r2`` may be of another precision than ``c`` or ``out`` (one cast, as the mixed multiply made)."""
+    :func:`pair` ``r2``, computed on the float views: the values a complex-by-real multiply gives (bit for bit, but
+    for the sign of a zero and which non-finite value), without numpy's mixed complex-real loop, which casts r to
+    complex in a buffer (2-3 x slower at these sizes).  ``r2`` may be of another precision than ``c`` or ``out``
+    (one cast, as the mixed multiply made)."""
     xp.multiply(c.view(_REAL[c.dtype]), r2, out=out.view(_REAL[out.dtype]))
 
 

@@ -313,8 +313,8 @@ class Poisson:
     large sums), Σ Re(conj(a_k) Z_k) and Σ|Z_k|², each on the whole compact layout of ``size`` values
     (R, 2·size; the m modes at the flat indices ``idx`` are taken in :meth:`result`), with
     a_k = B_k + σZ_k the step's array that carries its noise (2 Re(conj(B)σZ) + |σZ|² = 2σ Re(conj(a) Z) − σ²|Z|²).
-    The engine hands over the squares of the sampled modes it has already taken (:meth:`start`, :meth:`end`)
-    and the step's a and Z as they are (:meth:`step`): a few vector operations per step.
+    The engine hands over the squares of the states it has already sampled (:meth:`start`, :meth:`end`) and the
+    step's a and Z as they are (:meth:`step`): a few vector operations per step.
     """
 
     PER_REALISATION = {"poisson_sq": 0, "poisson_dsq": 0, "poisson_aZ": 0, "poisson_ZZ": 0}

@@ -254,9 +254,9 @@ class Ensemble:
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
-            psig = self.be.to_host(self.stepper.sigma)[self.sel]      # the state's precision, as the step uses it
-            self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, int(np.prod(self.lat.shape)))
-            self._xi_modes = np.empty((R, n), self.xi.dtype)        # the state, when not sampled
+            psig = self.stepper.sigma[self.sel]                         # the state's precision, as the step uses it
+            self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, n)
+            self._xi_host = np.empty((R, n), self.xi.dtype)         # the state, when not sampled
             #: (re², im²) of the state at step _sq_step (compact), in one of two buffers (a step's start and end)
             self._sq = [np.empty((R, 2 * n)) for _ in range(2)]
             self._sq_i, self._sq_step = 0, -1
@@ -267,8 +267,8 @@ class Ensemble:
         if sample is None and self._sq_step == self.step:
             return self._sq[self._sq_i]
         if sample is None:
-            self.be.copy_to_host(self.xi.reshape(self.R, -1), self._xi_modes)
-            sample = self._xi_modes
+            self.be.copy_to_host(self.xi.reshape(self.R, -1), self._xi_host)
+            sample = self._xi_host
         self._sq_i ^= 1
         v = sample[:, :self.size].view(sample.real.dtype)
         np.multiply(v, v, out=self._sq[self._sq_i], dtype=np.float64)      # exact: the state's values squared
