@@ -4,7 +4,8 @@
     python benchmarks/bench_precision.py --config config/paper.yaml [--steps 512] [--repeat 9]
 
 Without --config: the full step of plain eem at K = 20, R = 1 and R = 8.  With --config: the configuration's own
-step (its K, integrator, dt, control variates and controls, FFT planning, realisations), in double and in single
+step (every run option it sets: K, integrator, dt, control variates and controls, FFT planning, realisations, lattice,
+run length and lags, so the correlator has the production's levels; at g = 0.1), in double and in single
 precision, with and without its control variates, all four timed interleaved (CPU time, median of the repeats).
 """
 
@@ -12,7 +13,8 @@ import argparse
 import dataclasses
 
 from fvk import RunConfig
-from fvk.studies.common import step_cost, step_costs
+from fvk.run.engine import Ensemble
+from fvk.studies.common import interleaved, step_cost
 
 
 def of_config(path, steps, repeat):
@@ -22,16 +24,22 @@ def of_config(path, steps, repeat):
         p = read_yaml(path)
     except ConfigError as e:
         raise SystemExit(f"bench_precision: {e}")
-    keys = ("K", "integrator", "dt", "control_variate", "controls", "fft_planning", "realisations", "init")
-    base = RunConfig(g=0.1, t_total=1.0, t_burn=0.0, **{k: p[k] for k in keys if k in p})
+    try:                                             # every run option the file sets (its correlator's levels too)
+        base = RunConfig.of_sweep(p, g=0.1, t_burn=0.0)
+    except ConfigError as e:
+        raise SystemExit(f"bench_precision: {path}: {e}")
     plain = {"control_variate": "none", "controls": "all"}                 # no shadow, no internal controls
     cfgs = {(prec, cv): dataclasses.replace(base, precision=prec, **({} if cv == base.control_variate else plain))
             for prec in ("double", "single") for cv in (base.control_variate, "none")}
-    t = step_costs(cfgs, steps, repeat)
+    # the runs as configured (their t_total and max_lag set the correlator's levels); only the timed steps are taken
+    ens = {k: Ensemble(c, range(c.realisations)) for k, c in cfgs.items()}
+    for e in ens.values():
+        e.advance(steps // 4)                        # warm-up
+    t = interleaved(ens, steps, repeat)
     cv = base.control_variate
     print(f"{path}: K = {base.K}, {base.integrator} at dt = {base.dt:g}, R = {base.realisations}, FFT planning "
-          f"{base.fft_planning}, controls {base.controls}; CPU us per realisation-step, medians of {repeat} x {steps} "
-          "steps interleaved")
+          f"{base.fft_planning}, controls {base.controls}, {ens[(base.precision, cv)].estimator.L} correlator levels; "
+          f"CPU us per realisation-step, medians of {repeat} x {steps} steps interleaved")
     for c in (cv, "none"):
         d, s = t[("double", c)], t[("single", c)]
         print(f"  control variate {c:5s}: double {d * 1e6:7.1f}  single {s * 1e6:7.1f}  single is {d / s:.3f} x faster")

@@ -345,13 +345,16 @@ def main():
     n_max = float(lat.n_max)
     seeds = int(p["seeds"]) if isinstance(p["seeds"], int) else len(p["seeds"])
     runs = len(p["g"]) * seeds
-    c = {"integrator": p["integrator"], "dt": float(p["dt"]), "t_meas": float(p["t_total"]) - float(p["t_burn"]),
-         "t_burn": float(p["t_burn"]), "init": p.get("init", "flat"), "precision": p.get("precision", "double"),
-         "controls": p.get("controls", "all"), "max_lag": p.get("max_lag")}
-    c["lag"] = largest_lag(c["dt"], float(p["t_total"]), c["t_burn"], c["max_lag"])
+    try:                                          # the file's runs, its options as a run takes them (defaults included)
+        run = RunConfig.of_sweep(p, g=float(p["g"][0]))
+    except ConfigError as e:
+        sys.exit(f"project_paper: {a.config}: {e}")
+    c = {"integrator": run.integrator, "dt": run.dt, "t_meas": run.t_total - run.t_burn, "t_burn": run.t_burn,
+         "init": run.init, "precision": run.precision, "controls": run.controls, "max_lag": run.max_lag}
+    c["lag"] = largest_lag(c["dt"], run.t_total, c["t_burn"], c["max_lag"])
     # the configuration's step as its runs take it (integrator, controls, precision, FFT planning), the paper's (plain
     # eem, double: the paper names no precision) with the same planning, timed interleaved in this process
-    plan = p.get("fft_planning", "estimate")
+    plan = run.fft_planning
     one = dict(K=K, g=0.1, dt=1e-7, realisations=1, fft_planning=plan)
     cfgs = {"config": RunConfig(**one, integrator=c["integrator"], control_variate="sce", precision=c["precision"],
                                 controls=c["controls"]),

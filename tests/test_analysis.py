@@ -168,6 +168,7 @@ def test_shell_average_is_mode_count_weighted():
             assert got[s] == pytest.approx(full[sel].mean(), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_slim_run_file_round_trip(tmp_path):
     """fvk slim drops what can be re-made and casts to float32; fvk merge re-makes it: every per-mode field
     the merge and fits use agrees with the full run file to float32 round-off (S_mode: by the run's own

@@ -25,6 +25,7 @@ SNAKEMAKE = shutil.which("snakemake", path=os.path.dirname(sys.executable))
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.cluster,
+    pytest.mark.xdist_group("slurm"),     # one cluster at STATE: its tests on one pytest-xdist worker
     pytest.mark.skipif(os.environ.get("FVK_CLUSTER_TEST") != "1", reason="set FVK_CLUSTER_TEST=1 to run"),
     pytest.mark.skipif(os.geteuid() != 0 or shutil.which("apt-get") is None, reason="needs root and apt-get"),
     pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed"),

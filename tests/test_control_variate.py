@@ -181,6 +181,7 @@ def test_controls_internal_needs_a_shadow():
     RunConfig.from_options({"controls": "internal", "scene": "linear", "control_variate": "bare"})
 
 
+@pytest.mark.slow
 def test_sweep_of_internal_controls_fits_without_s_shadow(tmp_path):
     """Three seeds with --controls internal merge and fit: the headline S_xfit fits and the Poisson pieces'
     cross-fitted Γ^stat are there, the shadow's optimal-β fits (which need S_shadow) are not."""
@@ -209,6 +210,7 @@ def test_sweep_of_internal_controls_fits_without_s_shadow(tmp_path):
     assert "gamma_dyn_optbeta" not in f and "cv_beta_opt" not in f
 
 
+@pytest.mark.slow
 def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
     """S_xfit couples its seeds (each seed's coefficients come from the others), so its jackknife replica for a
     left-out seed s must be the mean of the other seeds' S_xfit cross-fitted *without* s: recomputed here from

@@ -34,6 +34,7 @@ def test_single_precision_linear_scene_is_exact_ou():
     assert np.all(np.abs(z) < 4.5)
 
 
+@pytest.mark.slow
 def test_single_precision_statistics_agree_with_double():
     """Full scene, same seeds: per shell |S0_single − S0_double| within 4.5 σ, σ the two runs'
     jackknife errors (over independent realisations) added in quadrature — conservative, since the

@@ -289,6 +289,7 @@ def test_real_full_disk_one_line(tmp_path):
         subprocess.run(["umount", str(full)])
 
 
+@pytest.mark.slow
 @needs_root
 def test_real_full_disk_keeps_the_checkpoint(tmp_path):
     """A checkpoint written elsewhere, copied onto a tmpfs with little room beyond it: the resumed run cannot

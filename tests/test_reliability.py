@@ -355,6 +355,7 @@ def test_sweep_status(tmp_path):
     assert "g0.1/seed1: checkpoint at step 640; step 640/1000" in r.stdout and "g0.1/seed2" in r.stdout
 
 
+@pytest.mark.slow
 def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
     """Run files of an fvk before the lags' own-t0 zero lags (no S_plain_zero, S_cross_zero) still merge and fit
     with the zero lags over all t0 (the formula they were made with; the fits say which: lag_zero), and the

@@ -116,6 +116,7 @@ def test_study_config_checked_against_its_schema(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
     """fvk study dtpair at a sweep's K, dt and integrator, then fvk fit --dt-bias: the fits gain the rates at
     dt -> 0, equal to the sweep's divided by 1 + the pair's bias (Γ^dyn) and times 1 + the S(0) bias (Γ^stat);
@@ -219,6 +220,7 @@ def test_start_bias_by_coupled_starts_is_the_exact_ou_deficit(init, scale):
     assert wrong > 4, wrong
 
 
+@pytest.mark.slow
 def test_start_bias_study_from_the_command_line(tmp_path):
     """fvk study startbias: the tiny config's section with flags over it; a window past the study's end is refused;
     a flag value the schema refuses fails in one line with nothing written."""
@@ -282,6 +284,7 @@ def test_start_bias_study_from_the_command_line(tmp_path):
         assert r.returncode != 0 and "use the same noise streams" in r.stderr, clash
 
 
+@pytest.mark.slow
 def test_lag_start_bias_is_the_pairs_earlier_start():
     """The budget's model of Γ^dyn's start bias (fvk.studies.budget.lag_start_bias), checked where it is exact: the
     linear scene's OU chain from a flat sheet against the same chain from its stationary law (init bare) on the same
@@ -331,6 +334,7 @@ def test_lag_start_bias_is_the_pairs_earlier_start():
     assert np.max(z_own_model[on]) > 4
 
 
+@pytest.mark.slow
 def test_start_bias_study_resumes_after_sigkill(tmp_path):
     """fvk study startbias killed by SIGKILL after its first round (a real signal) and run again goes on from its
     progress file and writes the same arrays, to the bit, as a run never interrupted; the progress file is removed
@@ -371,6 +375,7 @@ def test_start_bias_study_resumes_after_sigkill(tmp_path):
     assert not progress.exists()
 
 
+@pytest.mark.slow
 def test_internal_lag_estimate_from_a_cold_start_is_the_exact_ou_expectation():
     """The run's internal lag estimate S_internal(τ) = P(τ) − (X(τ) − e X₀(τ)) + e (S_poisson − P₀(τ)) with each lag's
     own-t0 zero lags, from a flat start, checked where it is exact: the linear scene's OU chain (rate λ = g n⁴) with

@@ -275,6 +275,18 @@ class RunConfig:
             need(v != "bare" or self.g > 0, name, "'bare' needs g > 0 (the bare rate g|n|^4 is 0 at g = 0)")
 
     @classmethod
+    def sweep_keys(cls, sweep) -> list[str]:
+        """The run options a sweep configuration sets: every declared field it holds but g and seed (each job's own)."""
+        return [f for f in cls.declared() if f not in ("g", "seed") and f in sweep]
+
+    @classmethod
+    def of_sweep(cls, sweep, **run) -> "RunConfig":
+        """One run of a sweep configuration (a dict as read from its YAML): every option it sets
+        (:meth:`sweep_keys`), then ``run`` (g, seed, or any option in place of the file's), checked as
+        :meth:`from_options` checks them."""
+        return cls.from_options({**{k: sweep[k] for k in cls.sweep_keys(sweep)}, **run})
+
+    @classmethod
     def from_options(cls, options: dict) -> "RunConfig":
         """Build from a dict with underscore keys; unknown keys are refused by name."""
         import difflib

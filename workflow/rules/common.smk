@@ -65,7 +65,7 @@ wildcard_constraints:
 
 
 #: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
-SIM_KEYS = [f for f in RunConfig.declared() if f not in ("g", "seed") and f in config]
+SIM_KEYS = RunConfig.sweep_keys(config)
 
 
 #: init_scale_by_g: each g's start scale (its jobs' --init-scale), {g as in file names: scale}
@@ -86,7 +86,7 @@ def _check_runs():
     for g in config["g"]:
         per_g = {"init_scale": INIT_SCALES[g_name(g)]} if INIT_SCALES else {}
         try:
-            RunConfig.from_options({**{k: config[k] for k in SIM_KEYS}, "g": float(g), "seed": max(SEEDS), **per_g})
+            RunConfig.of_sweep(config, g=float(g), seed=max(SEEDS), **per_g)
         except ConfigError as e:
             opt = e.option.lstrip("-").replace("-", "_")
             raise ValueError(f"config {opt}: {e.reason} (g = {g})") from None
