@@ -66,14 +66,15 @@ def of_config(path, steps, rounds):
         p = read_yaml(path)
     except ConfigError as e:
         raise SystemExit(f"bench_cv: {e}")
-    try:
-        cfg = RunConfig.of_sweep(p, g=0.1, t_burn=0.0)       # every run option the file sets
-    except AttributeError:                                   # an older checkout (PYTHONPATH): the options it had
+    if hasattr(RunConfig, "of_sweep"):
+        try:
+            cfg = RunConfig.of_sweep(p, g=0.1, t_burn=0.0)   # every run option the file sets
+        except ConfigError as e:
+            raise SystemExit(f"bench_cv: {path}: {e}")
+    else:                                                    # an older checkout (PYTHONPATH): the options it had
         keys = ("K", "integrator", "dt", "control_variate", "controls", "fft_planning", "realisations", "init",
                 "precision", "t_total", "max_lag", "sample_every", "lags_per_level", "cutoff", "observables")
         cfg = RunConfig(g=0.1, t_burn=0.0, **{k: p[k] for k in keys if k in p})
-    except ConfigError as e:
-        raise SystemExit(f"bench_cv: {path}: {e}")
     if cfg.control_variate == "none":
         raise SystemExit(f"bench_cv: {path} runs no control variate: nothing to measure")
     ens = {"plain": Ensemble(dataclasses.replace(cfg, control_variate="none", controls="all"), range(cfg.realisations)),
