@@ -6,7 +6,7 @@
 # benchmarks/start_scale.py).  Budget (python benchmarks/project_paper.py [--derive], from committed K = 20
 # measurements; README, "The paper's experiment"): worst error over the shells n <= n_max/4, against 10 x 1e7 steps
 # of plain eem at dt = 1e-6, 0.64 for Gamma_stat (0.95 with its biases raised by 2 sigma) and 0.72 for Gamma_dyn
-# (0.85), in 0.58-0.86 h on 2 cores as the VM goes, 0.054-0.059 of the paper's budget timed beside it.  The burn-in
+# (0.85), in 0.58-1.67 h on 2 cores as the VM goes, 0.053-0.060 of the paper's budget timed beside it.  The burn-in
 # of 0.1 is what the start bias measured by coupled starts of this start (results/studies/start_bias_scaled.nc,
 # 18 pairs, +2 sigma) asks for.  Its whole sweep took 49 min here (median 130 s a run, two at a time) and has every
 # rate at n <= n_max/4 within its errors and fit-window systematics of config/paper_long.yaml's at every g (README,
