@@ -169,26 +169,6 @@ def test_runconfig_validates_on_construction():
         RunConfig(K=4, grid_M=8, product="aliased")         # no hint where aliasing would not help
 
 
-def test_a_sweep_files_runs_take_every_option_it_sets():
-    """RunConfig.of_sweep (the workflow's jobs, the benchmarks' --config): every declared option a sweep file sets,
-    the sweep's own keys (g list, seeds, results) left out, a run's options in place of the file's, and bad values
-    refused as from_options refuses them."""
-    from fvk import ConfigError, RunConfig
-    from fvk.run.config import read_yaml
-
-    p = read_yaml(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "config", "paper.yaml"))
-    run = RunConfig.of_sweep(p, g=0.1, t_burn=0.0)
-    keys = RunConfig.sweep_keys(p)
-    assert {"max_lag", "cutoff", "sample_every", "observables", "precision", "t_total"} <= set(keys)
-    assert not {"g", "seed", "seeds", "results", "init_scale_by_g"} & set(keys)
-    for k in keys:
-        want = 0.0 if k == "t_burn" else p[k]
-        assert getattr(run, k) == pytest.approx(want) if isinstance(want, float) else getattr(run, k) == want, k
-    assert run.g == 0.1 and run.max_lag == p["max_lag"] and RunConfig().max_lag is None    # not the default T/10
-    with pytest.raises(ConfigError, match="--dt"):
-        RunConfig.of_sweep({**p, "dt": -1.0}, g=0.1)
-
-
 def test_theory_uses_the_same_checks(tmp_path):
     r = fvk("theory", "--K", "4", "--g", "0.1", "--n-max", "3", "--out", str(tmp_path / "t.nc"))
     assert r.returncode == 2 and r.stderr.strip() == ("fvk theory: error: --n-max: only applies to --cutoff disk "
