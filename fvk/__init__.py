@@ -11,10 +11,10 @@ fvk.theory.sce            self-consistent expansion theory on the lattice
 REGISTRY                  registered integrators (fvk.numerics.integrators)
 
 Layers (imports point one way): fvk.numerics ← fvk.theory ← fvk.run (+ fvk.io) ← fvk.sweep,
-fvk.studies ← fvk.cli.  README "Layout" and docs/model.md describe them.
+fvk.studies ← fvk.cli.  README "Layout" and docs/methods/model.md describe them.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.4.0"
 
 __all__ = ["__version__", "nonlinear_term", "stretching_energy", "Lattice", "RunConfig", "ConfigError",
            "REGISTRY"]

@@ -22,6 +22,7 @@ import contextlib
 import datetime as _dt
 import errno
 import functools
+import hashlib
 import json
 import os
 import stat
@@ -38,14 +39,20 @@ __all__ = ["run_dataset", "theory_dataset", "write_dataset", "write_text", "prov
 
 @functools.lru_cache(maxsize=1)
 def git_commit() -> str:
-    """Commit of the fvk source tree, or 'unknown' outside a git checkout."""
+    """Commit of the fvk source tree, or 'unknown' outside a git checkout.
+
+    Only the package's own files count (results written into the checkout do not make it dirty); a package
+    with uncommitted changes reads ``<commit>-dirty.<hash>``, the hash the first 12 hex digits of the SHA-256
+    of ``git diff HEAD -- fvk``, so that two different dirty states are told apart."""
     here = os.path.dirname(os.path.abspath(__file__))
     try:
         out = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
         if out.returncode == 0:
-            dirty = subprocess.run(["git", "-C", here, "status", "--porcelain", "--untracked-files=no"],
-                                   capture_output=True, text=True, timeout=5).stdout.strip()
-            return out.stdout.strip() + ("-dirty" if dirty else "")
+            diff = subprocess.run(["git", "-C", here, "diff", "HEAD", "--", "."], capture_output=True,
+                                  timeout=5).stdout
+            if not diff:
+                return out.stdout.strip()
+            return f"{out.stdout.strip()}-dirty.{hashlib.sha256(diff).hexdigest()[:12]}"
     except (OSError, subprocess.SubprocessError):
         pass
     return "unknown"
@@ -461,7 +468,7 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
             "nx": ("nx", r, {"long_name": "wavevector component n_x", "units": "1"}),
             "ny": ("ny", r, {"long_name": "wavevector component n_y", "units": "1"}),
             "t": ("t", np.asarray(t, float), {"long_name": "lag time", "units": "1",
-                                               "comment": "dimensionless time of docs/model.md"}),
+                                               "comment": "dimensionless time of docs/methods/model.md"}),
             "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
         },
     )

@@ -1,4 +1,4 @@
-"""The Poisson-equation (internal) control variate of S(0) (docs/model.md §13, fvk.numerics.correlator.Poisson).
+"""The Poisson-equation (internal) control variate of S(0) (docs/methods/model.md §13, fvk.numerics.correlator.Poisson).
 
 Per sampled step k it adds c_n(|ξ_{k+1}|² − |ξ_k|² − 2Re(conj(B_k)σZ_k) − (|σZ_k|² − σ_n²)) to |ξ_k|²; the
 added term has mean zero in the stationary law for any scheme and dt, and for the exact OU chain at the rate

@@ -387,7 +387,7 @@ def test_internal_lag_estimate_from_a_cold_start_is_the_exact_ou_expectation():
     d_τ the mean deficit of the lag's own t0 (the correlator's decimated samples, exactly) and b the Poisson
     estimate's start bias (exact, tests' _start_bias_exact): the flat start's ratio over the stationary start's
     within 4 jackknife σ at every lag and shell where the remainder exceeds 1e-3 — the second order left of the
-    start (docs/model.md §13) — and the ratio 1 (no remainder) rejected at > 4σ."""
+    start (docs/methods/model.md §13) — and the ratio 1 (no remainder) rejected at > 4σ."""
     from fvk.numerics.correlator import levels_for
     from fvk.studies.common import replicas
 

@@ -8,7 +8,7 @@ O(levels · p · modes) per realisation, independent of run length.
 
 :class:`StaticAccumulator` keeps only Σ |ξ_n|² (lag 0), for ``observables=static``.
 
-:class:`Poisson` is the internal (Poisson-equation) control variate of S_n(0) (docs/model.md §13).
+:class:`Poisson` is the internal (Poisson-equation) control variate of S_n(0) (docs/methods/model.md §13).
 
 Sums are kept per realisation so an MPI reduction can add realisations in a fixed order
 (bit-identical results for any number of ranks).  Samples are given as real views of
@@ -62,13 +62,13 @@ class MultiTau:
                  own=0, dtype=np.float64):
         """``cross`` = (later, earlier): two equal-length ranges of the m complex values; the
         correlator then also sums Re(x_earlier(t0) conj x_later(t0 + t)) per lag, returned after
-        the auto-correlations (the Poisson lag control, docs/model.md §13).  ``auto``: the auto-correlations
+        the auto-correlations (the Poisson lag control, docs/methods/model.md §13).  ``auto``: the auto-correlations
         of the first ``auto`` complex values only (default all m; the others are kept for ``cross``).
         ``own``: for every lag also the *zero* lag over that lag's own t0 — Σ |x(t0)|² of the first ``own``
         complex values (and, with ``cross``, Σ Re(x_earlier(t0) conj x_later(t0))) over exactly the t0 whose
         pairs the lag summed (at level k the samples 2^k·i, i <= seen − 1 − j), returned after the cross
         sums: a lag's S(t)/S(0) then compares one set of t0, so a start not yet stationary biases it only
-        through the decay, not through its deficit (docs/model.md §13)."""
+        through the decay, not through its deficit (docs/methods/model.md §13)."""
         if p % 2 or p < 2:
             raise ValueError("p must be even and >= 2")
         self.R, self.m, self.L, self.p = R, m, int(levels), p
@@ -376,7 +376,7 @@ class Poisson:
 
 
 def internal_estimate(S_plain, S_cross, S_poisson, decay, plain_zero=None, cross_zero=None):
-    """The internal control-variate estimate of S(t) (docs/model.md §13), lags on axis 0:
+    """The internal control-variate estimate of S(t) (docs/methods/model.md §13), lags on axis 0:
 
         S_plain(t) − (X(t) − e X₀(t)) + e (S_poisson − P₀(t)),   e = ``decay`` = e^{−Γt} (broadcastable),
 

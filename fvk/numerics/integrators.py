@@ -5,7 +5,7 @@ and an explicit remainder F:
 
     dξ_n/dt = −λ_n ξ_n − F_n[ξ] + η_n,    F_n = N_n − (λ_n − g|n|^4) ξ_n
 
-with λ_n = g|n|^4 ("bare") or the lattice SCE rate Γ_n ("sce", docs/model.md §5, §9).  With
+with λ_n = g|n|^4 ("bare") or the lattice SCE rate Γ_n ("sce", docs/methods/model.md §5, §9).  With
 z = λ dt the exact-OU coefficients are
 
     E  = e^{−z},  h1 = dt φ1(z),  h2 = dt φ2(z),  σ_n = |n| sqrt(dt φ1(2z)),
@@ -229,4 +229,4 @@ register(Scheme(
 register(Scheme(
     name="eem-sce", step=_eem_step, evals=1, stability=0.6, linear="sce",
     doc="Exponential Euler–Maruyama with the lattice SCE Γ_n as the exact linear part "
-        "and N − (Γ_n − g|n|^4)ξ explicit (docs/model.md §9)."))
+        "and N − (Γ_n − g|n|^4)ξ explicit (docs/methods/model.md §9)."))

@@ -11,7 +11,7 @@ Three layouts of the same Hermitian field ξ_n (ξ_{-n} = conj ξ_n, ξ_0 = 0) a
            simulation state; Hermitian symmetry is only a constraint on column ny = 0.
 *grid*     shape (..., M, M//2+1), the rfft2 layout of an M x M real-space grid.
 
-Normalisation (docs/model.md §2): ξ(r_j) = Σ_n ξ_n e^{i n·r_j} is the *unnormalised* inverse
+Normalisation (docs/methods/model.md §2): ξ(r_j) = Σ_n ξ_n e^{i n·r_j} is the *unnormalised* inverse
 transform of the grid array; coefficients of a real-space product f are rfft2(f)/M².
 """
 
@@ -29,7 +29,7 @@ FAST_PRIMES = (2, 3, 5, 7)
 
 
 def min_exact_grid(K: int) -> int:
-    """Smallest grid M with no aliasing in P = ξxx ξyy − ξxy² and in [ξ, χ] (docs/model.md §2)."""
+    """Smallest grid M with no aliasing in P = ξxx ξyy − ξxy² and in [ξ, χ] (docs/methods/model.md §2)."""
     return 4 * K + 1
 
 

@@ -40,7 +40,7 @@ def _one_of(choices) -> str:
 def option(default, help: str, *, units: str = "1", choices=None, long_name: str | None = None,
            record_default: bool = True):
     """A declared RunConfig field: its default, one-line ``help`` (CLI and schema), CF ``units`` (every
-    option is dimensionless in the model's units, docs/model.md §1) and ``long_name`` (NetCDF), and
+    option is dimensionless in the model's units, docs/methods/model.md §1) and ``long_name`` (NetCDF), and
     ``choices`` for a string option (a tuple, or a callable giving one).  ``record_default=False``: the
     field is left out of :meth:`RunConfig.as_dict` (run-file attributes, checkpoint hash) while it has its
     default, so an option added later keeps the records of earlier runs (kept runs, checkpoints) valid."""

@@ -20,7 +20,7 @@ from fvk.numerics.noise import NoiseSource
 __all__ = ["Ensemble", "Divergence", "lattice_of", "predicted_dt_max", "dt_warning", "GUARD_FACTOR"]
 
 #: a state with max |n||ξ_n| above GUARD_FACTOR x max(1, initial value) counts as exploding
-#: (in the steady state |n||ξ_n| is O(1) for every g, see docs/model.md §5)
+#: (in the steady state |n||ξ_n| is O(1) for every g, see docs/methods/model.md §5)
 GUARD_FACTOR = 1e4
 #: steps between divergence checks (an exploding mode grows by orders of magnitude per
 #: step, so a sparse check would mostly see NaN and lose the mode that started it)
@@ -231,10 +231,10 @@ class Ensemble:
         nauto = 2 if external else 1                 # auto-correlated layouts: ξ (and the shadow's)
         if cfg.observables == "dynamic":
             width = 2 * n if cv else n               # the shadow's values follow the real ones
-            # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/model.md §13)
+            # with the shadow: also Re<ξ(t0) conj ζ(t0 + t)> (the lag control, docs/methods/model.md §13)
             cross = (slice(n, 2 * n), slice(0, n)) if cv else None
             levels = levels_for(cfg.max_lag_samples, cfg.lags_per_level)
-            # with the lag control: each lag's zero lags over its own t0 (ξ's and the cross), docs/model.md §13
+            # with the lag control: each lag's zero lags over its own t0 (ξ's and the cross), docs/methods/model.md §13
             self.estimator = MultiTau(R, width, levels, cfg.lags_per_level, cross=cross, auto=nauto * n,
                                       own=n if cv else 0, dtype=self._sample_real)
         else:
@@ -250,7 +250,7 @@ class Ensemble:
             self.columns["plain_zero"] = slice(autos + m, autos + 2 * m)
             self.columns["cross_zero"] = slice(autos + 2 * m, autos + 3 * m)
         self._sample_buf = np.empty((R, width), np.result_type(self._sample_real, np.complex64))
-        #: Poisson-equation control variate of S(0) at the shadow's rate (docs/model.md §13)
+        #: Poisson-equation control variate of S(0) at the shadow's rate (docs/methods/model.md §13)
         self.poisson = None
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)

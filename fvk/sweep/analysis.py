@@ -382,7 +382,7 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None, P0=N
     ``X0`` (..., seed, k, t): the zero lags <|ξ(t0)|²> and Re<ξ(t0) conj ζ(t0)> over each lag's own t0 (run
     files' S_plain_zero, S_cross_zero); default the zero lag over all t0, S_plain(0) and X(0).  With them the
     X-control has mean zero from any start, and a start below the stationary S biases C(t)/C(0) only through
-    the mismatch of e^{−Γt} and the true decay (docs/model.md §13).
+    the mismatch of e^{−Γt} and the true decay (docs/methods/model.md §13).
     Returns (..., seed, k, t).
     """
     P, X, Pois = (np.asarray(a, float) for a in (S_plain, S_cross, S_poisson))

@@ -1,6 +1,6 @@
 """Self-consistent expansion (SCE): the lattice equation for Γ_n and its asymptotics.
 
-    Γ_n = g|n|^4 + ½ Σ_{l≠n} |l|² |n×l|^4 / (Γ_l |n−l|^4)          (docs/model.md §5)
+    Γ_n = g|n|^4 + ½ Σ_{l≠n} |l|² |n×l|^4 / (Γ_l |n−l|^4)          (docs/methods/model.md §5)
 
 The sum is a sum of five discrete convolutions:
 
