@@ -11,7 +11,7 @@ fvk.theory.sce            self-consistent expansion theory on the lattice
 REGISTRY                  registered integrators (fvk.numerics.integrators)
 
 Layers (imports point one way): fvk.numerics ← fvk.theory ← fvk.run (+ fvk.io) ← fvk.sweep,
-fvk.studies ← fvk.cli.  README "Layout" and docs/methods/model.md describe them.
+fvk.studies ← fvk.cli.  docs/contributing/layout.md and docs/methods/model.md describe them.
 """
 
 __version__ = "0.4.0"

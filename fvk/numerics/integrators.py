@@ -80,7 +80,7 @@ class Scheme:
     evals: int          #: cubic-term evaluations per step
     stability: float    #: c in the predicted limit dt_max = c / rate_max (fvk.run.engine.predicted_dt_max);
                         #: measured at K = 6, g = 0: eem diverges at c = 0.5, etd2 and eem-sce at 0.87;
-                        #: stability map (README): 3000-step runs stable at 1.0 x, unstable at 1.4 x the
+                        #: stability map (docs/results/studies.md): 3000-step runs stable at 1.0 x, unstable at 1.4 x the
                         #: limit for g <= 1, K = 4..40; long runs: keep dt <= 0.7 x
     linear: str         #: "bare" (λ = g|n|^4) or "sce" (λ = lattice SCE Γ_n)
     doc: str

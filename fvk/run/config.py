@@ -103,7 +103,7 @@ class RunConfig:
                        choices=("flat", "sce", "bare"))
     init_scale: float = option(1.0, "with init sce|bare: the start's variance times this, S_n = scale*|n|^2/(2 Gamma_n) "
                                     "(the simulated S sits 1.1-1.45 x above the SCE's at the slow shells of K = 20: a "
-                                    "scaled start relaxes less; README, \"The paper's experiment\")",
+                                    "scaled start relaxes less; docs/results/budget.md)",
                                record_default=False)
     control_variate: str = option("auto", "shadow OU process on the same noise at the sce or bare rate; the run "
                                           "file's S is then S_plain - (S_shadow - S_shadow_exact); auto: sce in "

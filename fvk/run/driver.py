@@ -370,7 +370,7 @@ def _reduce(cfg, ens, comm, wall):
         P0, X0 = compact(S_sel[:, cols["plain_zero"]]), compact(S_sel[:, cols["cross_zero"]])
         extra.update({"S_cross": X, "S_plain_zero": P0, "S_cross_zero": X0})
         extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay, P0, X0)
-        S = extra["S_internal"]                 # the run's best estimate (K = 20: README, "Control variates")
+        S = extra["S_internal"]                 # the run's best estimate (K = 20: docs/methods/control-variates.md)
     return t, S, counts, extra, float(max(walls))
 
 

@@ -132,7 +132,7 @@ def dt_warning(cfg: RunConfig) -> str | None:
                 f"{cfg.integrator!r} (K = {cfg.K}, g = {cfg.g:g}); the run may diverge")
     if cfg.dt > SAFE_FRACTION * limit and cfg.n_steps > LONG_RUN_STEPS:
         return (f"dt = {cfg.dt:g} is above {SAFE_FRACTION:g} x the predicted stability limit {limit:.3g}; long "
-                "runs this close to it can diverge on a rare excursion (README, stability map)")
+                "runs this close to it can diverge on a rare excursion (docs/results/studies.md, stability map)")
     return None
 
 

@@ -88,8 +88,7 @@ properties:
   init_scale:
     type: number
     description: 'with init sce|bare: the start''s variance times this, S_n = scale*|n|^2/(2 Gamma_n) (the simulated
-      S sits 1.1-1.45 x above the SCE''s at the slow shells of K = 20: a scaled start relaxes less; README, "The
-      paper''s experiment")'
+      S sits 1.1-1.45 x above the SCE''s at the slow shells of K = 20: a scaled start relaxes less; docs/results/budget.md)'
   control_variate:
     type: string
     description: 'shadow OU process on the same noise at the sce or bare rate; the run file''s S is then S_plain
