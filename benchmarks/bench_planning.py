@@ -14,7 +14,7 @@ from fvk import RunConfig
 from fvk.numerics.backend import as_backend
 from fvk.run.engine import Ensemble
 from fvk.studies.common import interleaved
-from fvk.run.driver import SerialComm, _shared_wisdom
+from fvk.run.driver import SerialComm, shared_wisdom
 
 
 def main():
@@ -31,7 +31,7 @@ def main():
                         control_variate=a.control_variate)
         t0 = time.monotonic()
         be = as_backend(None)
-        _shared_wisdom(cfg, SerialComm(), None, be)
+        shared_wisdom(cfg, SerialComm(), None, be)
         ens[eff] = Ensemble(cfg, range(a.R), backend=be)
         print(f"{eff}: planning + set-up {time.monotonic() - t0:.2f} s")
         ens[eff].advance(a.steps)

@@ -1,7 +1,7 @@
 # The K ladder on the disk cutoff (issue 20 item 4): config/ladder_k10.yaml with the modes |n| <= n_max = 10
 # only (no corners: the cutoff is isotropic, the lattice's own anisotropy stays), dt = 0.5 x etd2's predicted
 # stability limit at g = 0 on this disk.  10 seeds of T = 2.39 per g.
-# Table and figures: python benchmarks/k_ladder.py (README, "The K ladder").
+# Table and figures: fvk paper ladder (README, "The K ladder").
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 10

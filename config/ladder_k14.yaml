@@ -2,7 +2,7 @@
 # lattice K = 14, the same run options with dt = 0.5 x etd2's predicted stability limit at g = 0 (as
 # paper_long.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
 # all four g and 10 seeds of T = 2.39, as config/paper_long.yaml.
-# Figure and table: python benchmarks/k_ladder.py (README, "The K ladder").
+# Figure and table: fvk paper ladder (README, "The K ladder").
 g: [0, 0.01, 0.1, 1]
 seeds: 10
 K: 14

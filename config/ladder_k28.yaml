@@ -3,7 +3,7 @@
 # paper_long.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
 # All four g, 3 seeds of T = 0.9 each (~33 CPU min per run on this machine; K = 28 costs 7.3 x K = 20 per unit
 # time; g in {0, 1} in one session, g in {0.01, 0.1} in the next).  Raise seeds to go on: the kept runs stay valid.
-# Figure and table: python benchmarks/k_ladder.py (README, "The K ladder").
+# Figure and table: fvk paper ladder (README, "The K ladder").
 g: [0, 0.01, 0.1, 1]
 seeds: 3
 K: 28

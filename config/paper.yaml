@@ -3,7 +3,7 @@
 # setting differs from it in integrator, dt, run length, start and estimator: the internal control variates, each
 # lag normalised over its own t0 (Gamma_dyn's start bias gone at first order) and a start nearer the stationary law
 # (the SCE Gaussian's variance times S/S_SCE at the slow shells, measured by config/paper_long.yaml's sweep: python
-# benchmarks/start_scale.py).  Budget (python benchmarks/project_paper.py [--derive], from committed K = 20
+# fvk paper start-scale).  Budget (fvk paper budget [--derive], from committed K = 20
 # measurements; README, "The paper's experiment"): worst error over the shells n <= n_max/4, against 10 x 1e7 steps
 # of plain eem at dt = 1e-6, 0.64 for Gamma_stat (0.95 with its biases raised by 2 sigma) and 0.72 for Gamma_dyn
 # (0.85), in 0.58-1.67 h on 2 cores as the VM goes, 0.053-0.060 of the paper's budget timed beside it.  The burn-in
@@ -23,7 +23,7 @@ t_total: 0.715            # 3.18e5 steps per run
 t_burn: 0.1               # the start bias measured by coupled starts of this start (+2 sigma) needs it
 max_lag: 0.229            # paper_long.yaml's sweep's (largest lag 0.276): |n| = 1's fit window unchanged
 init: sce                 # the Gaussian law S_n = scale x n^2/(2 Gamma_SCE), scale per g:
-init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks/start_scale.py
+init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # fvk paper start-scale
 control_variate: sce
 controls: internal        # the fits' S_xfit uses the internal controls alone (no S_shadow: 10 % less a step)
 fft_planning: measure

@@ -1,7 +1,7 @@
 # The paper's experiment (Steinbock & Katzav) in longer runs: the 41 x 41 lattice (K = 20), g in {0, 0.01, 0.1, 1},
 # 10 runs per g, T = 2.39 each: the project's reference sweep, every run kept (results/paper/runs) and published
 # (results/paper).  Until 2026-12-15 this file was config/paper.yaml; config/paper.yaml is now the setting derived
-# for error per CPU-second (1.0 h).  Budget (python benchmarks/project_paper.py --config config/paper_long.yaml
+# for error per CPU-second (1.0 h).  Budget (fvk paper budget --config config/paper_long.yaml
 # [--derive], from committed K = 20 measurements; README, "The paper's experiment"): with the internal control
 # variates, this setting's time-step bias measured by a coupled etd2 pair (results/studies/dt_pair.nc: S(0)
 # 1.3-1.5 % low and Gamma_dyn as much high at g <= 0.1), the paper's own by a coupled eem pair at dt = 1e-6

@@ -28,10 +28,10 @@ error:
 # sweep's dt and dt/2 on one Brownian path, 10 realisations of T = 0.15 from the SCE start per g (~9 CPU min per g here)
 dt_pair: {K: 20, g: [0, 0.01, 0.1, 1], dt: 2.25e-6, integrator: etd2, init: sce, levels: 2, t_total: 0.15,
           t_burn: 0.05, realisations: 10, seed: 2}
-# the start's bias of config/paper_long.yaml's S(0) estimators (the budget's burn-in; benchmarks/project_paper.py
+# the start's bias of config/paper_long.yaml's S(0) estimators (the budget's burn-in; fvk paper budget
 # --start-bias): per g, 2 rounds of 4 pairs, one from the SCE start and one stationary (relaxed t_eq = 1.2 first) on
 # one noise, 0.8 time units each, blocks of 0.01 (~60 CPU min per g here; run per g with --g G and join them with
-# benchmarks/join_pairs.py), then one more round with --rounds 1 --seed 31, joined along the pairs (--along pair):
+# fvk paper join), then one more round with --rounds 1 --seed 31, joined along the pairs (--along pair):
 # results/studies/start_bias.nc, 12 pairs per g
 start_bias: {K: 20, g: [0, 0.1], dt: 2.25e-6, integrator: etd2, init: sce, t_max: 0.8, block: 0.01, t_eq: 1.2,
              realisations: 4, rounds: 2, seed: 11, shells: 0.25}   # the budget's shells n <= n_max/4

@@ -169,7 +169,7 @@ def test_compact_layout_estimator_equals_the_gathered_modes(kw):
     cfg = RunConfig(K=4, g=0.1, dt=5e-4, t_total=0.2, t_burn=0.0, realisations=2, seed=5, integrator="etd2",
                     init="sce", controls="all", **kw)
     ens = Ensemble(cfg, range(2))
-    m, idx = ens.m, ens._sel_idx
+    m, idx = ens.m, ens.sel_idx
     e = ens.estimator
     if cfg.observables == "dynamic":
         ref = MultiTau(2, 2 * m, e.L, e.p, cross=(slice(m, 2 * m), slice(0, m)), auto=2 * m, own=m)

@@ -1,4 +1,4 @@
-"""benchmarks/cv_production.py: compact files of one configuration combined, S(0) cross-fitted over all seeds."""
+"""fvk paper cv (fvk.paper.cv): compact files of one configuration combined, S(0) cross-fitted over all seeds."""
 
 import os
 import subprocess
@@ -9,9 +9,9 @@ import pytest
 import xarray as xr
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "benchmarks"))
 
-from cv_production import combine, poisson_control  # noqa: E402
+from fvk.paper import PaperError  # noqa: E402
+from fvk.paper.cv import combine, poisson_control  # noqa: E402
 
 from fvk.sweep import analysis  # noqa: E402
 
@@ -55,9 +55,9 @@ def test_combine_refuses_other_configurations_and_shared_seeds():
     a = _compact(P, D, S, [0, 1, 2], True)
     b = _compact(P, D, S, [3, 4, 5], True)
     b.attrs = {**ATTRS, "dt": 2e-5}
-    with pytest.raises(SystemExit, match="dt"):
+    with pytest.raises(PaperError, match="dt"):
         combine([a, b])
-    with pytest.raises(SystemExit, match="more than one file"):
+    with pytest.raises(PaperError, match="more than one file"):
         combine([a, _compact(P, D, S, [2, 3, 4], True)])
 
 
@@ -67,7 +67,7 @@ def test_command_line_with_several_files(tmp_path):
     ds = xr.open_dataset(f)
     other = tmp_path / "other.nc"
     ds.assign_coords(seed=ds.seed.values + 1000).to_netcdf(other)
-    r = subprocess.run([sys.executable, os.path.join(HERE, "..", "benchmarks", "cv_production.py"), "--from", f,
+    r = subprocess.run([sys.executable, "-m", "fvk.cli", "paper", "cv", "--from", f,
                         str(other)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     n = 2 * ds.sizes["seed"]

@@ -1,5 +1,5 @@
 """The folders are layers and imports point one way: numerics <- theory <- run (+ io) <- sweep,
-studies <- cli.  Read from the source (every import, also those inside functions)."""
+studies <- paper <- cli.  Read from the source (every import, also those inside functions)."""
 
 import ast
 import pathlib
@@ -15,7 +15,8 @@ ALLOWED = {
     "run": {"numerics", "theory", "io"},
     "sweep": {"numerics", "theory", "io", "run"},
     "studies": {"numerics", "theory", "io", "run", "sweep"},
-    "cli": {"numerics", "theory", "io", "run", "sweep", "studies"},
+    "paper": {"numerics", "theory", "io", "run", "sweep", "studies"},
+    "cli": {"numerics", "theory", "io", "run", "sweep", "studies", "paper"},
 }
 
 

@@ -249,13 +249,13 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     r = subprocess.run(fvk + ["--realisations", "1", "--out", str(bad)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "start_bias/realisations" in r.stderr and not bad.exists()
     assert len(r.stderr.strip().splitlines()) == 1
-    # more pairs with another seed, joined along the pairs (benchmarks/join_pairs.py --along pair); one seed twice
+    # more pairs with another seed, joined along the pairs (fvk paper join --along pair); one seed twice
     # is refused (the pairs would share their noise)
     more, joined = tmp_path / "more.nc", tmp_path / "joined.nc"
     r = subprocess.run(fvk + ["--t-max", "0.06", "--rounds", "1", "--seed", "7", "--out", str(more)],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    join = [sys.executable, "benchmarks/join_pairs.py", "--along", "pair", "--out", str(joined)]
+    join = [sys.executable, "-m", "fvk.cli", "paper", "join", "--along", "pair", "--out", str(joined)]
     r = subprocess.run(join + [str(out), str(more)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     j, m = xr.open_dataset(joined), xr.open_dataset(more)
@@ -279,9 +279,15 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     a = xr.open_dataset(again)
     assert a.attrs["seeds_pairs"] == "0: 2, 7: 2, 9: 2" and a.attrs["noise_seeds"] == "0, 1, 7, 8, 9, 10"
     assert a.sizes["pair"] == 6
+    clash_out = tmp_path / "clash.nc"
     for clash in ([str(again), str(more)], [str(joined), str(studies[1])], [str(out), str(studies[1])]):
-        r = subprocess.run(join + clash, capture_output=True, text=True, timeout=60)
+        r = subprocess.run(join[:-1] + [str(clash_out)] + clash, capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and "use the same noise streams" in r.stderr, clash
+        assert not clash_out.exists()
+    # an output that is one of the inputs is refused before anything is read or written
+    before = joined.read_bytes()
+    r = subprocess.run(join + [str(joined), str(studies[9])], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "is the same file as --out" in r.stderr and joined.read_bytes() == before
 
 
 @pytest.mark.slow

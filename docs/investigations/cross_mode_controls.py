@@ -16,14 +16,12 @@ to take, D serves.)
 """
 
 import os
-import sys
 
 import numpy as np
 import xarray as xr
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "benchmarks"))
-import cv_production  # noqa: E402
+from fvk.paper import cv as cv_production  # noqa: E402
 
 
 def loo_ratio(y, X):

@@ -16,7 +16,7 @@ sample, so −ΣD/ΣC over the fit window would be Γ with no variance.  Two dri
 Runs: config/paper.yaml's lattice, integrator, dt and scaled start at g = 0.1, with every control (the shadow's
 Γ^dyn for the issue's target), T = 0.07 after t_burn 0.02 (≥ 6 relaxation times of the shells |n| ≥ 3, whose
 windows end by t = 0.02 = max_lag), one realisation per seed; a second correlator takes [ξ_k, b_k] every step.
-Per mode and seed: Γ^dyn of the shadow and of S_xfit (benchmarks/cv_production.py), and from D and the second
+Per mode and seed: Γ^dyn of the shadow and of S_xfit (fvk paper cv), and from D and the second
 correlator's C on the window of the seeds' mean C (lags from 0 to before C/C(0) < e⁻²): Γ_ratio = −ΣD/ΣC over
 the window's lags, and Γ_quad = the same straight-line fit to log C as fvk's fit, with log C(τ) − log C(0)
 taken as the trapezoidal integral of D/C (the fit's own functional, for any shape of the decay).
@@ -36,10 +36,8 @@ import xarray as xr
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
 
 from fvk import RunConfig  # noqa: E402
-from fvk.io import run_dataset  # noqa: E402
 from fvk.numerics.correlator import MultiTau  # noqa: E402
 from fvk.run import driver  # noqa: E402
 from fvk.run.engine import Ensemble  # noqa: E402
@@ -51,14 +49,14 @@ MODES = ("drift", "chain")
 
 def run_seed(g, seed, T, t_burn, out):
     """One run with a drift correlator per kind in MODES beside the engine's own; writes ``out``."""
-    import project_paper
+    from fvk.paper import constants as project_paper
 
     paper = read_yaml(os.path.join(ROOT, "config", "paper.yaml"))
     cfg = RunConfig(K=int(paper["K"]), g=g, dt=float(paper["dt"]), integrator=paper["integrator"], init="sce",
                     init_scale=project_paper.start_scales(paper, [g])[g], control_variate="sce", controls="all", t_total=T,
                     t_burn=t_burn, seed=seed, realisations=1, max_lag=min(0.02, (T - t_burn) / 2))
     ens = Ensemble(cfg, [0])
-    st, scheme, idx, m = ens.stepper, ens.scheme, ens._sel_idx, ens.m
+    st, scheme, idx, m = ens.stepper, ens.scheme, ens.sel_idx, ens.m
     lam = np.broadcast_to(np.asarray(st.lam), ens.lat.shape).reshape(-1)[idx]
     sigma = np.broadcast_to(np.asarray(st.sigma), ens.lat.shape).reshape(-1)[idx]
     cors = {k: MultiTau(1, 2 * m, ens.estimator.L, ens.estimator.p, cross=(slice(m, 2 * m), slice(0, m)), auto=m)
@@ -83,8 +81,7 @@ def run_seed(g, seed, T, t_burn, out):
     ens.scheme = types.SimpleNamespace(step=step, predictor=scheme.predictor, name=scheme.name)
     t0 = time.monotonic()
     ens.advance(cfg.n_steps)
-    t, S, counts, extra, wall = driver._reduce(cfg, ens, driver.SerialComm(), time.monotonic() - t0)
-    ds, _ = run_dataset(ens.lat, t, S, counts, cfg, driver._run_meta(cfg, ens, 1, wall, None), extra=extra)
+    ds, _ = driver.ensemble_dataset(cfg, ens, time.monotonic() - t0)
     for k in MODES:
         _, sums, cnt = cors[k].result()
         ds[f"C_{k}"] = (("lag", "sel"), sums[0, :, :m] / cnt[:, None])
@@ -97,7 +94,7 @@ def run_seed(g, seed, T, t_burn, out):
 def measure(paths):
     """Per (seed, mode): the shadow's and S_xfit's Γ^dyn (cv_production.measure) and Γ_ratio, Γ_quad, −D(0)/C(0)
     of each drift, and Γ^stat of S_xfit."""
-    import cv_production
+    from fvk.paper import cv as cv_production
 
     runs = [xr.open_dataset(p) for p in sorted(paths)]
     ds = cv_production.measure(runs)
@@ -128,7 +125,7 @@ def measure(paths):
 
 
 def table(ds, n_min=2.9):
-    import cv_production
+    from fvk.paper import cv as cv_production
 
     f = lambda r: f"{r[0]:.1f} [{r[1]:.1f}, {r[2]:.1f}]"                    # noqa: E731
     N = ds.sizes["seed"]

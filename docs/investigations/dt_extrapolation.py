@@ -15,7 +15,7 @@ fit, results/paper/gamma.nc) minus that bias is the dt -> 0 ratio; its error add
 The difference is nearly free of sampling noise, so short runs measure it; it is the bias of these runs' fit
 (unweighted, their own window), taken as that of the production fit.  The same pair gives the relative
 time-step biases of S(0) and Gamma_dyn themselves (``S0_bias``, ``gamma_dyn_bias``): the error budget's input
-(benchmarks/project_paper.py --dt-bias).
+(fvk paper budget --dt-bias).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ t_total: 0.6              # 2.67e5 steps per run
 t_burn: 0.0
 max_lag: 0.229            # the paper sweep's (largest lag 0.276): |n| = 1's fit window unchanged
 init: sce                 # the Gaussian law S_n = scale x n^2/(2 Gamma_SCE), scale per g:
-init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # python benchmarks/start_scale.py
+init_scale_by_g: {0: 1.44, 0.01: 1.43, 0.1: 1.38, 1: 1.13}   # fvk paper start-scale
 control_variate: sce
 controls: internal        # the fits' S_xfit uses the internal controls alone (no S_shadow: 10 % less a step)
 fft_planning: measure

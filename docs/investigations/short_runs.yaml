@@ -2,7 +2,7 @@
 # lattice, integrator, dt, start and estimators, but runs of T = 0.45 after t_burn = 0.05 (a fifth of the paper
 # sweep's), g = 0 and 0.1, 10 seeds disjoint from the paper sweep's (10-19: independent noise), max_lag kept at
 # the paper sweep's 0.229 (its largest lag 0.276, so |n| = 1's fit window is the same).  Compared shell by shell with
-# the paper sweep (results/paper/gamma.nc) by benchmarks/compare_sweeps.py.  Made twice: before and with each lag's
+# the paper sweep (results/paper/gamma.nc) by fvk paper compare.  Made twice: before and with each lag's
 # zero lags over its own t0 (--config results=results/short_runs_own; short_runs_own_gamma.nc).
 g: [0, 0.1]
 seeds: [10, 11, 12, 13, 14, 15, 16, 17, 18, 19]

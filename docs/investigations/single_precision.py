@@ -16,8 +16,8 @@ result are made of.
         --previous docs/investigations/single_precision_g0.1.nc
 
 The double values are the committed per-mode values of config/paper.yaml's double runs
-(docs/investigations/paper_cv_g{g}.nc, benchmarks/cv_production.py --save; 30 seeds): the same estimators as
-benchmarks/cv_production.py, Γ^dyn by fvk.sweep.analysis.fit_decay.  Per shell n <= n_max/4 the table gives the
+(docs/investigations/paper_cv_g{g}.nc, fvk paper cv --save; 30 seeds): the same estimators as
+fvk paper cv, Γ^dyn by fvk.sweep.analysis.fit_decay.  Per shell n <= n_max/4 the table gives the
 largest |single − double| over the shell's modes and the seeds run, in units of that mode's seed-to-seed standard
 deviation (over the 30 double seeds), and the largest relative difference.
 """
@@ -27,15 +27,13 @@ from __future__ import annotations
 import argparse
 import glob
 import os
-import sys
 
 import numpy as np
 import xarray as xr
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "benchmarks"))
 
-from cv_production import load  # noqa: E402
+from fvk.paper.cv import load  # noqa: E402
 
 from fvk.sweep import analysis  # noqa: E402
 

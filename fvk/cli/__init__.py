@@ -3,6 +3,7 @@
 fvk.cli.simulate  ``fvk simulate`` (flags generated from RunConfig), ``fvk theory``, ``fvk integrators``
 fvk.cli.sweep     ``fvk merge``, ``fvk fit``, ``fvk plot``, ``fvk status``, ``fvk publish`` (the workflow's steps)
 fvk.cli.study     ``fvk study`` (the numerical studies)
+fvk.cli.paper     ``fvk paper`` (the paper's analysis from committed data: tables, budget, K ladder)
 
 Every invalid input ends with one line ``fvk <cmd>: error: <option>: <reason>`` on
 stderr and exit code 2, never a traceback.
@@ -48,9 +49,9 @@ def build_parser():
     p = _Parser(prog="fvk", description="Randomly driven thin elastic sheets: simulation, SCE theory, sweeps.")
     p.add_argument("--version", action="version", version=f"fvk {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    from fvk.cli import simulate, study, sweep
+    from fvk.cli import paper, simulate, study, sweep
 
-    for group in (simulate, sweep, study):
+    for group in (simulate, sweep, study, paper):
         group.add_commands(sub)
     return p
 

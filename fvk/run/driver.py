@@ -24,7 +24,7 @@ from fvk.io import NoSpace
 from fvk.numerics.correlator import internal_estimate
 from fvk.numerics.noise import DEFAULT_CHUNK
 
-__all__ = ["run", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
+__all__ = ["run", "ensemble_dataset", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
 
 #: steps between synchronisation points (== the noise chunk, so checkpoints fall on
 #: chunk boundaries)
@@ -233,7 +233,7 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
     from fvk.numerics.backend import as_backend
 
     be = as_backend(backend)
-    wisdom = _shared_wisdom(cfg, comm, payload, be, wisdom_file)
+    wisdom = shared_wisdom(cfg, comm, payload, be, wisdom_file)
     ens = Ensemble(cfg, split(cfg.realisations, size)[rank], backend=be)
     if size > 1 and comm.bcast(payload is not None, root=0):
         parts = None
@@ -321,6 +321,15 @@ def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log):
             prog(ens.step)
 
 
+def ensemble_dataset(cfg: RunConfig, ens: Ensemble, wall: float = 0.0):
+    """(dataset, encoding) of the run file of a serial ensemble that the caller advanced itself (an investigation
+    that wraps the step): the estimates formed from its sums as :func:`run` forms them."""
+    from fvk.io import run_dataset
+
+    t, S, counts, extra, wall = _reduce(cfg, ens, SerialComm(), wall)
+    return run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, 1, wall, None), extra=extra)
+
+
 def _reduce(cfg, ens, comm, wall):
     """Sum every rank's correlator (and Poisson) sums in realisation order (rank-independent) and form the
     estimates: on rank 0 (t, S, counts, extra, slowest rank's wall time), None elsewhere.  ``S`` is the
@@ -406,7 +415,7 @@ def write_wisdom(path, wisdom):
     atomic_write(path, write)
 
 
-def _shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
+def shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
     """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
     resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
     saves them to ``wisdom_file``, holding a lock on its folder so that runs started together share one

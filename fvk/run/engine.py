@@ -167,7 +167,7 @@ class Ensemble:
             noise(lat, self.indices, self.stepper.lam)
         self.xi = np.zeros((R,) + lat.shape, np.result_type(real, np.complex64))
         self.sel = lat.independent
-        self._sel_idx = np.flatnonzero(self.sel)
+        self.sel_idx = np.flatnonzero(self.sel)
         self.m = int(self.sel.sum())
         #: values of one realisation's compact layout: the estimators run on all of them (a copy of the state, not a
         #: gather of its independent modes, per sample) and :meth:`independent` picks the m independent ones
@@ -255,7 +255,7 @@ class Ensemble:
         if self.cv:
             c = 1.0 / -np.expm1(-2.0 * self.shadow_rate[self.sel] * cfg.dt)
             psig = self.stepper.sigma[self.sel]                         # the state's precision, as the step uses it
-            self.poisson = Poisson(R, c, psig.astype(np.float64), self._sel_idx, n)
+            self.poisson = Poisson(R, c, psig.astype(np.float64), self.sel_idx, n)
             self._xi_host = np.empty((R, n), self.xi.dtype)         # the state, when not sampled
             #: (re², im²) of the state at step _sq_step (compact), in one of two buffers (a step's start and end)
             self._sq = [np.empty((R, 2 * n)) for _ in range(2)]
@@ -301,7 +301,7 @@ class Ensemble:
         """The independent modes of estimator columns: ``a`` with ``axis`` made of whole compact layouts
         (c·size values) -> the same with c·m values, the m independent modes of each layout."""
         a = np.moveaxis(np.asarray(a), axis, -1)
-        a = a.reshape(a.shape[:-1] + (-1, self.size))[..., self._sel_idx]
+        a = a.reshape(a.shape[:-1] + (-1, self.size))[..., self.sel_idx]
         return np.moveaxis(a.reshape(a.shape[:-2] + (-1,)), -1, axis)
 
     def _poisson_step(self, normals):

@@ -111,7 +111,7 @@ properties:
       seed: {type: integer, minimum: 0}
   start_bias:
     description: >
-      The start's bias of a sweep's S(0) estimators (fvk study startbias; benchmarks/project_paper.py --start-bias
+      The start's bias of a sweep's S(0) estimators (fvk study startbias; fvk paper budget --start-bias
       uses it): per g, rounds of R pairs, one from the sweep's start and one stationary, on one noise.
     type: object
     additionalProperties: false

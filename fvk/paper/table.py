@@ -1,6 +1,6 @@
-"""The table of README's "The paper's result" section, from the published fits.
+"""The paper's result per g from the published fits (docs/results/paper.md; README's headline table).
 
-    python benchmarks/paper_table.py [--fits results/paper/gamma.nc]          (a second)
+    fvk paper table [--fits results/paper/gamma.nc] [--headline]          (a second)
 
 Per g: the error-weighted mean of Γ^stat/Γ^dyn over n <= n_max/4 with its statistical (jackknife over
 seeds) and fit-window errors and z with both in quadrature, the per-shell range, Γ^dyn/Γ^SCE, C of the
@@ -11,10 +11,10 @@ dt -> 0 (``fvk fit --dt-bias``), a second table of the same at dt -> 0.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
-import xarray as xr
+
+
+from fvk.paper import FITS, PaperError
 
 
 def _per_g(f):
@@ -62,13 +62,23 @@ def table(f) -> str:
     return "\n".join(rows)
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--fits", default="results/paper/gamma.nc")
-    a = p.parse_args(argv)
-    with xr.open_dataset(a.fits) as f:
-        print(table(f))
+def headline(f) -> str:
+    """README's headline table: per g, Γ^stat/Γ^dyn over n <= n_max/4 (± the seeds' jackknife and the dt pair's in
+    quadrature ± the fit window), κ = Γ^dyn/Γ^SCE and C of the paper's form, all at dt -> 0."""
+    if "C_dt0" not in f:
+        raise PaperError("the fits have no dt -> 0 correction (fvk fit --dt-bias): no headline table")
+    rows = ["| g | Γ^stat/Γ^dyn, n ≤ n_max/4 | κ = Γ^dyn/Γ^SCE | C of the paper's fit form |",
+            "| --- | --- | --- | --- |"]
+    for g, _, v in _per_g(f):
+        rows.append(f"| {g:g} | {v('qlin_ratio_dt0'):.4f} ± {v('qlin_ratio_dt0_err'):.4f} ± "
+                    f"{v('qlin_ratio_dt0_syst'):.4f} | {v('sce_scale_dt0'):.4f} ± {v('sce_scale_dt0_err'):.4f} | "
+                    f"{v('C_dt0'):.4f} ± {v('C_dt0_err'):.4f} |")
+    return "\n".join(rows)
 
 
-if __name__ == "__main__":
-    main()
+def run(a) -> int:
+    from fvk.io import open_input
+
+    with open_input(a.fits, "--fits", FITS) as f:
+        print(headline(f) if a.headline else table(f))
+    return 0

@@ -1,7 +1,6 @@
 """The start's bias of S(0) measured by coupled starts at K = 20, beside the plain estimator's burn-in model.
 
-    python benchmarks/start_bias_table.py [--file results/studies/start_bias.nc] [--measured results/cv_production]
-                                          [--seed S]
+    fvk paper startbias [--file results/studies/start_bias.nc] [--measured results/cv_production] [--seed S]
 
 Per g of the study (``fvk study startbias``) and window [t_burn, t_burn + T]: the relative start bias in % of the
 plain mean of |ξ|², the Poisson estimator (β = 1, the run files' S_poisson) and the cross-fitted one (β = S/S_SCE,
@@ -13,43 +12,33 @@ windows past the study's t_max are left out.  Seconds.
 
 from __future__ import annotations
 
-import argparse
 import os
-import sys
 
 import numpy as np
 import xarray as xr
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import join_pairs  # noqa: E402
-import project_paper  # noqa: E402
+from fvk.numerics.lattice import Lattice
+from fvk.paper import PaperError, pairs
+from fvk.paper import constants as budget
+from fvk.studies.budget import burnin_bias
+from fvk.studies.startbias import window_bias
 
-from fvk.numerics.lattice import Lattice  # noqa: E402
-from fvk.studies.budget import burnin_bias  # noqa: E402
-from fvk.studies.startbias import window_bias  # noqa: E402
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 WINDOWS = ((0.0, 0.3), (0.05, 0.4), (0.1, 0.5), (0.25, 0.55), (0.1, 0.7))
 SHOW = 3
 
 
 def pairs_of_seed(ds, seed):
     """The pair indices of ``seed`` in a start-bias study (its seed, or a joined file's seeds_pairs "S: N, ...")."""
-    parts = join_pairs.seed_parts(ds)
+    parts = pairs.seed_parts(ds)
     start = 0
     for s, n in parts:
         if s == seed:
             return slice(start, start + n)
         start += n
-    sys.exit(f"start_bias_table: no pairs of seed {seed} (seeds: {', '.join(str(s) for s, _ in parts)})")
+    raise PaperError(f"no pairs of seed {seed} (seeds: {', '.join(str(s) for s, _ in parts)})")
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--file", default=os.path.join(ROOT, "results", "studies", "start_bias.nc"))
-    ap.add_argument("--measured", default=os.path.join(ROOT, "results", "cv_production"))
-    ap.add_argument("--seed", type=int, help="only the pairs of this seed (a file joined along the pairs)")
-    a = ap.parse_args(argv)
+def run(a) -> int:
     ds = xr.open_dataset(a.file)
     if a.seed is not None:
         ds = ds.isel(pair=pairs_of_seed(ds, a.seed))
@@ -60,7 +49,7 @@ def main(argv=None):
     for g in ds.g.values:
         d = ds.sel(g=g)
         f = os.path.join(a.measured, f"g{float(g):g}.nc")
-        mc = project_paper.measured_constants(f, n_max) if os.path.exists(f) else None
+        mc = budget.measured_constants(f, n_max) if os.path.exists(f) else None
         n = d.n.values
         w = n <= n_max / 4 * (1 + 1e-12)
         S = np.interp(n, mc["n"], mc[("S0", "mean")]) if mc is not None else None
@@ -68,7 +57,7 @@ def main(argv=None):
         print(f"  {'window':>12s} {'estimator':>9s} | " + " ".join(f"{'n = %.3g' % x:>15s}" for x in n[:SHOW])
               + f" | {'mean n <= n_max/4':>17s}")
         t_max = ds.sizes["block"] * float(ds.attrs["block"])
-        scale = project_paper.study_scale(ds, float(g))         # the study's start: S_start/S = scale S_SCE/S
+        scale = budget.study_scale(ds, float(g))         # the study's start: S_start/S = scale S_SCE/S
         for tb, T in WINDOWS:
             if tb + T > t_max * (1 + 1e-6):                     # past the study's end
                 continue
@@ -80,12 +69,9 @@ def main(argv=None):
                       + " ".join(f"{100 * x:+7.2f} ± {100 * y:5.2f}" for x, y in zip(b[:SHOW], e[:SHOW]))
                       + f" | {100 * m:+8.3f} ± {100 * me:5.3f}")
             if mc is not None:
-                d0 = project_paper.start_deficit(mc, scale)
+                d0 = budget.start_deficit(mc, scale)
                 mod = np.sign(d0) * burnin_bias(d0, mc["gamma"], tb, T)
                 print(f"  {'':>12s} {'model':>9s} | " + " ".join(f"{100 * x:+7.2f}        " for x in mod[:SHOW])
                       + f" | {100 * float(np.mean(mod)):+8.3f}")
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

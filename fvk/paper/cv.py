@@ -1,7 +1,7 @@
 """Variance of the estimators of S(0) = Γ^stat and of Γ^dyn, measured on production run files.
 
-    python benchmarks/cv_production.py --runs 'results/paper_run/runs/g0.1/seed*.nc' [--save c.nc] [--out t.md]
-    python benchmarks/cv_production.py --from results/cv_production/g0.1.nc      # from the committed values
+    fvk paper cv --runs 'results/paper_run/runs/g0.1/seed*.nc' [--save c.nc] [--out t.md]
+    fvk paper cv --from results/cv_production/g0.1.nc      # from the committed values
 
 Per mode and seed: S(0) from the plain, shadow (S_plain − S_shadow + exact) and Poisson estimators, and
 Γ^dyn (fvk.sweep.analysis.fit_decay on the per-mode S(t)) from the plain, shadow and internal ones.  For
@@ -22,13 +22,12 @@ dependence, which is of order 1/N).
 
 from __future__ import annotations
 
-import argparse
 import glob
-import sys
 
 import numpy as np
 import xarray as xr
 
+from fvk.paper import PaperError
 from fvk.sweep import analysis
 from fvk.sweep.fit import xfit_modes
 
@@ -42,10 +41,10 @@ def load(paths):
     for p, r in zip(paths, runs):
         missing = [v for v in need if v not in r]
         if missing:
-            raise SystemExit(f"{p}: no {', '.join(missing)} (a run without the internal control variates)")
+            raise PaperError(f"{p}: no {', '.join(missing)} (a run without the internal control variates)")
     shadow = {"S_shadow_mode" in r for r in runs}
     if len(shadow) > 1:
-        raise SystemExit("--runs: some runs have the shadow's own estimate S_shadow_mode and some not (--controls "
+        raise PaperError("--runs: some runs have the shadow's own estimate S_shadow_mode and some not (--controls "
                          "all and internal mixed): give one kind")
     return runs
 
@@ -72,7 +71,7 @@ def measure(runs):
     ds.attrs.update({k: r0.attrs[k] for k in ("K", "g", "integrator", "dt", "t_total", "t_burn", "realisations",
                                               "n_max", "init")})
     ds.attrs["precision"] = r0.attrs.get("precision", "double")
-    ds.attrs["title"] = "fvk benchmark: per-mode estimators of production runs (benchmarks/cv_production.py)"
+    ds.attrs["title"] = "fvk benchmark: per-mode estimators of production runs (fvk paper cv)"
     return ds
 
 
@@ -119,13 +118,13 @@ def combine(sets):
     for d in sets[1:]:
         diff = [k for k in SAME if str(d.attrs.get(k)) != str(a0.get(k))]
         if diff:
-            raise SystemExit(f"--from: the files differ in {', '.join(diff)}: not one configuration")
+            raise PaperError(f"--from: the files differ in {', '.join(diff)}: not one configuration")
     seeds = np.concatenate([d.seed.values for d in sets])
     if len(set(seeds.tolist())) < len(seeds):
-        raise SystemExit("--from: a seed is in more than one file")
+        raise PaperError("--from: a seed is in more than one file")
     for d in sets[1:]:
         if not (np.array_equal(d.nx.values, sets[0].nx.values) and np.array_equal(d.ny.values, sets[0].ny.values)):
-            raise SystemExit("--from: the files hold different modes")
+            raise PaperError("--from: the files hold different modes")
     D = np.concatenate([poisson_control(d) for d in sets])
     keys = [k for k in sets[0].data_vars if all(k in d for d in sets)]
     ds = xr.concat([d[keys] for d in sets], dim="seed")
@@ -214,34 +213,24 @@ def render(rows, ds):
     return head + "\n".join(lines) + "\n"
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--runs", help="glob of run files of one g")
-    src.add_argument("--from", dest="compact", nargs="+", help="compact files written by --save (committed ones: "
-                     "results/cv_production/, docs/investigations/paper_cv_*.nc); several of one configuration and "
-                     "disjoint seeds are taken as one set, S(0) cross-fitted over all of them")
-    p.add_argument("--save", help="write the per-seed, per-mode values (compact NetCDF) here")
-    p.add_argument("--out", help="write the table (markdown) here as well")
-    args = p.parse_args(argv)
+def run(args) -> int:
+    from fvk.io import check_distinct, check_target, encoding, write_dataset, write_text
+
+    for opt in ("save", "out"):
+        if getattr(args, opt):
+            check_target(getattr(args, opt), f"--{opt}")
+    check_distinct({"--save": args.save, "--out": args.out, **{f"--from ({f})": f for f in args.compact or ()}})
     if args.runs:
-        paths = glob.glob(args.runs)
+        paths = sorted(glob.glob(args.runs))
         if len(paths) < 2:
-            raise SystemExit(f"--runs: {len(paths)} files match {args.runs!r}; need >= 2 seeds")
+            raise PaperError(f"--runs: {len(paths)} files match {args.runs!r}; need >= 2 seeds")
         ds = measure(load(paths))
         if args.save:
-            from fvk.io import encoding, write_dataset
-
             write_dataset(ds, args.save, {k: {**v, "dtype": "float32"} for k, v in encoding(ds).items()})
     else:
         ds = combine([xr.open_dataset(f) for f in args.compact])
     text = render(table(ds), ds) + "\n" + render_targets(*target_rows(ds), ds.sizes["seed"])
     print(text)
     if args.out:
-        with open(args.out, "w") as fh:
-            fh.write(text)
+        write_text(args.out, text)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,8 +1,8 @@
 """Join dt pairs made per g (`fvk study dtpair --g G ...`) into one file along g, for `fvk fit --dt-bias` and
-benchmarks/project_paper.py; or, with ``--along pair``, start-bias studies of the same g made with other seeds
+fvk paper budget; or, with ``--along pair``, start-bias studies of the same g made with other seeds
 (`fvk study startbias --seed S ...`) into one with all their pairs.
 
-    python benchmarks/join_pairs.py PAIR.nc [PAIR.nc ...] --out JOINED.nc [--along g|pair]
+    fvk paper join PAIR.nc [PAIR.nc ...] --out JOINED.nc [--along g|pair]
 
 Along g they must share K, dt, integrator, order and levels and have no g twice; the joined file keeps each one's
 realisations, seed, run length and start per g (``realisations_by_g`` ... as "g: value" lists).  Along pair they
@@ -15,10 +15,11 @@ for a joined file made before that attribute, S .. S + N for each part, which co
 
 from __future__ import annotations
 
-import argparse
-import sys
+import os
 
 import xarray as xr
+
+from fvk.paper import PaperError
 
 SAME = ("K", "dt", "integrator", "order", "levels")
 PER_G = ("realisations", "seed", "t_total", "t_burn", "init", "init_scale")
@@ -29,10 +30,10 @@ def join(paths):
     for p, d in zip(paths[1:], pairs[1:]):
         diff = [k for k in SAME if str(d.attrs.get(k)) != str(pairs[0].attrs.get(k))]
         if diff:
-            raise SystemExit(f"join_pairs: {p} differs from {paths[0]} in {', '.join(diff)}")
+            raise PaperError(f"{p} differs from {paths[0]} in {', '.join(diff)}")
     gs = [float(g) for d in pairs for g in d.g.values]
     if len(set(gs)) < len(gs):
-        raise SystemExit(f"join_pairs: a g appears twice ({gs})")
+        raise PaperError(f"a g appears twice ({gs})")
     out = xr.concat(pairs, "g", combine_attrs="override").sortby("g")
     for k in PER_G:
         out.attrs[f"{k}_by_g"] = ", ".join(f"{float(g):g}: {d.attrs.get(k)}" for d in pairs for g in d.g.values)
@@ -68,13 +69,13 @@ def join_pairs(paths):
     for p, d in zip(paths[1:], runs[1:]):
         diff = [k for k in SAME_PAIRS if str(d.attrs.get(k)) != str(runs[0].attrs.get(k))]
         if diff or list(d.g.values) != list(runs[0].g.values):
-            raise SystemExit(f"join_pairs: {p} differs from {paths[0]} in {', '.join(diff) or 'g'}")
+            raise PaperError(f"{p} differs from {paths[0]} in {', '.join(diff) or 'g'}")
     streams = [noise_seeds(d) for d in runs]
     for i in range(len(runs)):
         for j in range(i):
             common = streams[i] & streams[j]
             if common:
-                raise SystemExit(f"join_pairs: {paths[j]} and {paths[i]} use the same noise streams (seeds "
+                raise PaperError(f"{paths[j]} and {paths[i]} use the same noise streams (seeds "
                                  f"{', '.join(str(x) for x in sorted(common))}): the pairs would share their noise")
     out = xr.concat(runs, "pair", data_vars="minimal", coords="minimal", compat="override",
                     combine_attrs="override")
@@ -85,15 +86,15 @@ def join_pairs(paths):
     return out
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("pairs", nargs="+")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--along", choices=("g", "pair"), default="g")
-    a = ap.parse_args(argv)
-    (join if a.along == "g" else join_pairs)(a.pairs).to_netcdf(a.out)
+def run(a) -> int:
+    from fvk.io import check_distinct, check_target, encoding, write_dataset
+
+    check_target(a.out, "--out")
+    check_distinct({"--out": a.out, **{f"PAIR ({p})": p for p in a.pairs}})
+    for p in a.pairs:
+        if not os.path.isfile(p):
+            raise PaperError(f"no such file: {p}")
+    out = (join if a.along == "g" else join_pairs)(a.pairs)
+    write_dataset(out, a.out, encoding(out))
+    print(f"fvk paper join: {len(a.pairs)} files joined along {a.along} into {a.out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -2,21 +2,13 @@
 measured S over the SCE's, Γ_SCE/Γ^stat, averaged over the slowest shells (the ones a start below the stationary
 law keeps longest: they relax at 2Γ).
 
-    python benchmarks/start_scale.py [--fits results/paper/gamma.nc] [--shells 3]
+    fvk paper start-scale [--fits results/paper/gamma.nc] [--shells 3]
 
 Prints per g the ratio at each of the slowest ``--shells`` shells with its error (the fits' seed-to-seed error of
 Γ^stat) and their mean, rounded to 3 digits, as the config line to paste (init_scale_by_g).
 """
 
-import argparse
-import os
-import sys
-
 import numpy as np
-import xarray as xr
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
 
 def scales(fits, shells=3):
     """{g: (ratios (shells,), their errors, the mean)}: Γ_SCE/Γ^stat = S/S_SCE at the slowest shells."""
@@ -29,21 +21,16 @@ def scales(fits, shells=3):
     return out
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--fits", default=os.path.join(ROOT, "results", "paper", "gamma.nc"))
-    ap.add_argument("--shells", type=int, default=3)
-    a = ap.parse_args(argv)
-    fits = xr.open_dataset(a.fits)
-    n = fits.n.values[:a.shells]
-    print(f"{a.fits} ({int(fits.attrs.get('seeds', 0))} seeds): S/S_SCE = Γ_SCE/Γstat at |n| = "
-          + ", ".join(f"{x:.3g}" for x in n))
-    res = scales(fits, a.shells)
+def run(a) -> int:
+    from fvk.io import open_input
+    from fvk.paper import FITS
+
+    with open_input(a.fits, "--fits", FITS) as fits:
+        n = fits.n.values[:a.shells]
+        print(f"{a.fits} ({int(fits.attrs.get('seeds', 0))} seeds): S/S_SCE = Γ_SCE/Γstat at |n| = "
+              + ", ".join(f"{x:.3g}" for x in n))
+        res = scales(fits, a.shells)
     for g, (r, e, m) in res.items():
         print(f"  g = {g:g}: " + ", ".join(f"{x:.3f} ± {y:.3f}" for x, y in zip(r, e)) + f"; mean {m:.3f}")
     print("init_scale_by_g: {" + ", ".join(f"{g:g}: {m:.3g}" for g, (_, _, m) in res.items()) + "}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,7 +1,7 @@
-"""The K ladder of the paper's experiment (README, "The K ladder"): its tables and figures from the
+"""The K ladder of the paper's experiment (docs/results/k-ladder.md): its tables and figures from the
 published fits of each lattice.
 
-    python benchmarks/k_ladder.py [--fits F.nc ...] [--figures results/ladder/figures]     (seconds)
+    fvk paper ladder [--fits F.nc ...] [--figures results/ladder/figures]     (seconds)
 
 Inputs: one ``gamma.nc`` per K (``fvk publish`` of each ladder sweep; K = 20 is the paper's own,
 results/paper/gamma.nc); a missing file is named and left out.  Printed, per g and K: the seeds, the
@@ -15,7 +15,6 @@ and the fitted A, C and κ against n_max.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -23,8 +22,8 @@ import sys
 import numpy as np
 import xarray as xr
 
-DEFAULT_FITS = ["results/ladder/k10/gamma.nc", "results/ladder/k14/gamma.nc", "results/paper/gamma.nc",
-                "results/ladder/k28/gamma.nc", "results/ladder/disk_k10/gamma.nc", "results/ladder/disk_k14/gamma.nc"]
+from fvk.paper import PaperError
+
 #: the fixed shells of the C-free test (on every lattice of the ladder)
 FIXED_N = (1.0, 2.0, 3.0, 5.0)
 
@@ -34,7 +33,7 @@ def load(paths):
     out = {}
     for p in paths:
         if not os.path.exists(p):
-            print(f"k_ladder: {p} not found, left out", file=sys.stderr)
+            print(f"fvk paper ladder: {p} not found, left out", file=sys.stderr)
             continue
         d = xr.load_dataset(p)
         out[(d.attrs.get("cutoff", "square"), int(d.attrs["K"]))] = d
@@ -206,14 +205,10 @@ def figures(fits, outdir):
     _fits_figure(fits, outdir, plt)
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--fits", nargs="+", default=DEFAULT_FITS, help="gamma.nc per K")
-    p.add_argument("--figures", default="results/ladder/figures", help="folder for the figures ('' : none)")
-    a = p.parse_args(argv)
+def run(a) -> int:
     fits = load(a.fits)
     if not fits:
-        sys.exit("k_ladder: no fits found")
+        raise PaperError("no fits found: " + ", ".join(a.fits))
     print(fit_table(fits))
     print()
     print(fixed_n_table(fits))
@@ -221,7 +216,5 @@ def main(argv=None):
     print(estimator_table(fits))
     if a.figures:
         figures(fits, a.figures)
-
-
-if __name__ == "__main__":
-    main()
+        print(f"fvk paper ladder: figures written to {a.figures}", file=sys.stderr)
+    return 0

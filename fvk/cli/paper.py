@@ -1,0 +1,146 @@
+"""``fvk paper ...``: the analysis of the paper's experiment, from committed data (fvk.paper).
+
+Each subcommand prints what the documentation's results pages quote; ``fvk paper embed`` re-makes those
+tables in place (``--check``: says which differ, exit 1).  The parsers live here, the computation in
+:mod:`fvk.paper` (imported when a subcommand runs, so that the command line starts without numpy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from fvk.cli import _fail
+
+STUDIES = "results/studies"
+
+
+def _table(p):
+    p.add_argument("--fits", default="results/paper/gamma.nc", help="the published fits (gamma.nc)")
+    p.add_argument("--headline", action="store_true", help="only README's headline table (the rates at dt -> 0)")
+
+
+def _ladder(p):
+    from fvk.paper import LADDER_FITS
+
+    p.add_argument("--fits", nargs="+", default=LADDER_FITS, help="one gamma.nc per lattice")
+    p.add_argument("--figures", default="", help="folder to write the ladder's figures into ('': none)")
+
+
+def _budget(p):
+    p.add_argument("--config", default="config/paper.yaml", help="the sweep config whose error and cost are projected")
+    p.add_argument("--measured", default="results/cv_production",
+                   help="folder of `fvk paper cv --save` files, one per g (g0.1.nc, ...)")
+    p.add_argument("--studies", default=STUDIES, help="folder with error_vs_runtime.nc (time-step bias)")
+    p.add_argument("--dt-order", default=f"{STUDIES}/dt_order_k20.nc",
+                   help="three-level coupled etd2 ladders at K = 20: the order that scales the pair's bias to other "
+                        "dt, and its error in a correction ('': order 2)")
+    p.add_argument("--paper-bias", default=f"{STUDIES}/dt_pair_eem.nc",
+                   help="coupled eem pair at the paper's dt = 1e-6, K = 20 (fvk study dtpair): the paper's own bias "
+                        "per g it holds ('': the study's ladder)")
+    p.add_argument("--dt-bias", default=f"{STUDIES}/dt_pair.nc",
+                   help="coupled etd2 dt pair at K = 20: the configuration's time-step bias per g it holds "
+                        "('': the study's ladder)")
+    p.add_argument("--start-bias", default=None,
+                   help="coupled starts at K = 20 (fvk study startbias): the start bias of the configuration's S(0) "
+                        "('': the plain burn-in model; default: start_bias.nc for the SCE start, "
+                        "start_bias_scaled.nc for a scaled one)")
+    p.add_argument("--lag-zero", choices=("own", "all"), default="own",
+                   help="the lag control's zero lags: over each lag's own t0 (run files with S_plain_zero) or all t0")
+    p.add_argument("--pool-variance", action=argparse.BooleanOptionalAction, default=True,
+                   help="pool S(0)'s variance constants with the start-bias study's stationary runs")
+    p.add_argument("--cores", type=int, default=2, help="cores the sweep runs on")
+    p.add_argument("--steps", type=int, default=256, help="steps per timing repeat of the step cost")
+    p.add_argument("--derive", action="store_true", help="also derive the shortest runs that meet the paper's error")
+
+
+def _compare(p):
+    p.add_argument("--short", required=True, help="the fits (gamma.nc) of the shorter sweep")
+    p.add_argument("--long", default="results/paper/gamma.nc", help="the fits of the longer sweep")
+    p.add_argument("--config", help="the shorter sweep's config: its budget's statistical errors beside the measured")
+    p.add_argument("--measured", default="results/cv_production", help="`fvk paper cv --save` files, one per g")
+    p.add_argument("--long-config", default="config/paper_long.yaml",
+                   help="the longer sweep's config (with --config: the start biases the budget predicts for both)")
+    p.add_argument("--start-bias", default=f"{STUDIES}/start_bias.nc",
+                   help="fvk study startbias of the SCE start: the measured start bias of S(0)")
+    p.add_argument("--start-bias-scaled", default=f"{STUDIES}/start_bias_scaled.nc",
+                   help="fvk study startbias of the scaled start, for a sweep that starts so")
+
+
+def _cv(p):
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--runs", help="glob of run files of one g")
+    src.add_argument("--from", dest="compact", nargs="+",
+                     help="compact files written by --save; several of one configuration and disjoint seeds are "
+                          "taken as one set, S(0) cross-fitted over all of them")
+    p.add_argument("--save", help="write the per-seed, per-mode values (compact NetCDF) here")
+    p.add_argument("--out", help="write the tables (Markdown) here as well")
+
+
+def _join(p):
+    p.add_argument("pairs", nargs="+", help="dt pairs (fvk study dtpair) or start-bias studies (fvk study startbias)")
+    p.add_argument("--out", required=True, help="the joined file")
+    p.add_argument("--along", choices=("g", "pair"), default="g",
+                   help="g: dt pairs of other g; pair: start-bias studies of one g with other seeds")
+
+
+def _startbias(p):
+    p.add_argument("--file", default=f"{STUDIES}/start_bias.nc", help="a start-bias study (fvk study startbias)")
+    p.add_argument("--measured", default="results/cv_production", help="`fvk paper cv --save` files, one per g")
+    p.add_argument("--seed", type=int, help="only the pairs of this seed (a file joined along the pairs)")
+
+
+def _startscale(p):
+    p.add_argument("--fits", default="results/paper/gamma.nc", help="a sweep's fits (gamma.nc)")
+    p.add_argument("--shells", type=int, default=3, help="the slowest shells averaged")
+
+
+def _embed(p):
+    p.add_argument("pages", nargs="*", help="Markdown pages (default: README.md and docs/**/*.md)")
+    p.add_argument("--check", action="store_true", help="change nothing; exit 1 naming each table that differs")
+
+
+#: subcommand: (the module whose run(args) it calls, one line of help, the parser's arguments)
+COMMANDS = {
+    "table": ("fvk.paper.table", "the paper's result per g: quasi-linearity, C, κ, at dt -> 0 (results/paper.md)",
+              _table),
+    "ladder": ("fvk.paper.ladder", "the K ladder's tables and figures from each lattice's fits (results/k-ladder.md)",
+               _ladder),
+    "budget": ("fvk.paper.budget", "error and cost of a configuration against the paper's own budget "
+               "(results/budget.md)", _budget),
+    "compare": ("fvk.paper.compare", "two sweeps of one lattice against each other, shell by shell", _compare),
+    "cv": ("fvk.paper.cv", "variance of the estimators of S(0) and Γ^dyn on production runs "
+           "(methods/control-variates.md)", _cv),
+    "join": ("fvk.paper.pairs", "join dt pairs along g, or start-bias studies along their pairs", _join),
+    "startbias": ("fvk.paper.startbias", "the start's bias of S(0) by coupled starts beside the burn-in model",
+                  _startbias),
+    "start-scale": ("fvk.paper.startscale", "the start's variance scale per g (init_scale_by_g) from a sweep's fits",
+                    _startscale),
+    "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",
+              _embed),
+}
+
+
+def _runner(module):
+    def run(args):
+        from fvk.io import NoSpace, PathError
+
+        mod = importlib.import_module(module)
+        try:
+            return mod.run(args) or 0
+        except NoSpace as e:
+            return _fail(f"paper {args.paper_command}", f"{e.strerror} (ENOSPC)", 5)
+        except (PathError, ValueError, OSError, KeyError) as e:
+            return _fail(f"paper {args.paper_command}", str(e).strip("'\""))
+    return run
+
+
+def add_commands(sub):
+    p = sub.add_parser("paper", help="the paper's analysis from committed data (tables, budget, ladder)",
+                       description=__doc__.split("\n\n")[0])
+    group = p.add_subparsers(dest="paper_command", required=True, parser_class=type(p), metavar="COMMAND")
+    for name, (module, help_, arguments) in COMMANDS.items():
+        q = group.add_parser(name, help=help_, description=help_,
+                             formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        arguments(q)
+        q.set_defaults(func=_runner(module))

@@ -1,0 +1,175 @@
+"""``fvk paper ...``: the paper's analysis as commands, on committed and synthetic data.
+
+The committed tables in README.md and docs/ equal what the commands print from the committed data
+(``fvk paper embed --check``); each command's arithmetic is checked on synthetic fits where the answer is known."""
+
+import argparse
+import contextlib
+import io
+import math
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from fvk.cli import main
+from fvk.cli import embed
+from fvk.paper import PaperError, ladder, pairs, startscale, table
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_fvk(*argv):
+    """(exit code, stdout, stderr) of ``fvk argv`` in this process, from the checkout's root."""
+    out, err = io.StringIO(), io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(list(argv))
+    finally:
+        os.chdir(cwd)
+    return rc, out.getvalue(), err.getvalue()
+
+
+def test_the_committed_tables_are_what_the_commands_print():
+    rc, out, _ = run_fvk("paper", "embed", "--check")
+    assert rc == 0, out
+    blocks = int(out.split("fvk paper embed: ")[1].split()[0])
+    assert blocks >= 3                      # README's headline, the paper's result, the K ladder
+
+
+def test_embed_re_makes_a_stale_block(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("text\n<!-- fvk paper table --headline --fits results/paper/gamma.nc -->\n| stale |\n<!-- end -->\n")
+    fits = os.path.join(REPO, "results", "paper", "gamma.nc")
+    text, changed = embed.refresh(page.read_text().replace("results/paper/gamma.nc", fits))
+    assert changed and "| stale |" not in text
+    assert text.splitlines()[2].startswith("| g | Γ^stat/Γ^dyn")
+    again, changed = embed.refresh(text)
+    assert again == text and not changed
+
+
+def fits(K=20, seeds=10, gs=(0.0, 1.0), cutoff="square", scale=1.0):
+    """Synthetic fits of the shape fvk fit writes: Γ^dyn = scale n^4, Γ^stat = Γ^dyn (1 - 0.02 g-free), errors 1 %."""
+    n = np.array([1.0, np.sqrt(2), 2.0, 3.0, 5.0])
+    G = len(gs)
+    gd = scale * np.tile(n ** 4, (G, 1))
+    one = np.ones(G)
+    ds = xr.Dataset({"gamma_dyn": (("g", "n"), gd), "gamma_dyn_err": (("g", "n"), 0.01 * gd),
+                     "gamma_dyn_syst": (("g", "n"), 0.0 * gd), "gamma_stat": (("g", "n"), 0.98 * gd),
+                     "gamma_stat_err": (("g", "n"), 0.01 * gd), "gamma_sce": (("g", "n"), 1.3 * gd),
+                     "qlin_ratio_dt0": ("g", 0.98 * one), "qlin_ratio_dt0_err": ("g", 0.001 * one),
+                     "qlin_ratio_dt0_syst": ("g", 0.002 * one), "sce_scale_dt0": ("g", 0.75 * one),
+                     "sce_scale_dt0_err": ("g", 0.0003 * one), "C_dt0": ("g", 1.25 * one),
+                     "C_dt0_err": ("g", 0.0004 * one), "A_paper": ("g", 0.137 * one)},
+                    coords={"g": list(gs), "n": n})
+    ds.attrs.update(K=K, n_max=K * math.sqrt(2), seeds=seeds, cutoff=cutoff)
+    return ds
+
+
+def test_headline_table_prints_each_g_at_dt0():
+    rows = table.headline(fits()).splitlines()
+    assert len(rows) == 4
+    assert rows[3] == "| 1 | 0.9800 ± 0.0010 ± 0.0020 | 0.7500 ± 0.0003 | 1.2500 ± 0.0004 |"
+    with pytest.raises(PaperError, match="dt -> 0"):
+        table.headline(fits().drop_vars("C_dt0"))
+
+
+def test_ladder_fixed_n_ratio_and_its_error():
+    """Γ^dyn(K)/Γ^dyn(K_ref) at fixed n: 1.1 when the lattice's rates are 1.1 x, its error both lattices' 1 % in
+    quadrature (1.1 x 0.01 x √2), and the paper's C-free ratio from the series A."""
+    f = {("square", 14): fits(K=14, scale=1.1), ("square", 20): fits(K=20)}
+    text = ladder.fixed_n_table(f)
+    row = next(line for line in text.splitlines() if line.startswith("| 0 | 2 |"))
+    measured, paper, sce = row.split("|")[3].split(" / ")
+    q, e = (float(x) for x in measured.split(" ± "))
+    assert q == pytest.approx(1.1, abs=5e-5) and e == pytest.approx(1.1 * 0.01 * math.sqrt(2), abs=5e-5)
+    A = 0.137
+    want = math.sqrt((A - math.log(2 / (14 * math.sqrt(2)))) / (A - math.log(2 / (20 * math.sqrt(2)))))
+    assert float(paper) == pytest.approx(want, abs=5e-5) and float(sce) == pytest.approx(1.1, abs=5e-5)
+
+
+def test_start_scale_is_the_slow_shells_sce_over_stat():
+    res = startscale.scales(fits(), shells=3)
+    r, e, m = res[0.0]
+    np.testing.assert_allclose(r, 1.3 / 0.98)
+    np.testing.assert_allclose(e, r * 0.01 / 0.98)
+    assert m == pytest.approx(1.3 / 0.98)
+
+
+def pair(tmp_path, name, gs, **attrs):
+    d = xr.Dataset({"S0_bias": ("g", np.arange(len(gs), dtype=float))}, coords={"g": list(gs)})
+    d.attrs.update({"K": 20, "dt": 2.25e-6, "integrator": "etd2", "order": 2, "levels": 2, "realisations": 4,
+                    "seed": 1, "t_total": 0.2, "t_burn": 0.1, "init": "sce", "init_scale": 1.0, **attrs})
+    p = tmp_path / name
+    d.to_netcdf(p)
+    return str(p)
+
+
+def test_join_pairs_along_g_keeps_each_ones_facts_and_refuses_a_mismatch(tmp_path):
+    a, b = pair(tmp_path, "a.nc", [0.1], realisations=6), pair(tmp_path, "b.nc", [0.0, 1.0])
+    out = pairs.join([a, b])
+    assert list(out.g.values) == [0.0, 0.1, 1.0]
+    assert out.attrs["realisations"] == 4 and out.attrs["realisations_by_g"] == "0.1: 6, 0: 4, 1: 4"
+    with pytest.raises(PaperError, match="a g appears twice"):
+        pairs.join([a, a])
+    with pytest.raises(PaperError, match="dt"):
+        pairs.join([a, pair(tmp_path, "c.nc", [0.5], dt=1e-6)])
+
+
+def test_join_command_writes_and_refuses_an_output_among_its_inputs(tmp_path):
+    a, b = pair(tmp_path, "a.nc", [0.1]), pair(tmp_path, "b.nc", [1.0])
+    out = tmp_path / "joined.nc"
+    rc, text, _ = run_fvk("paper", "join", a, b, "--out", str(out))
+    assert rc == 0 and str(out) in text and xr.open_dataset(out).sizes["g"] == 2
+    rc, _, err = run_fvk("paper", "join", a, b, "--out", a)
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_budget_projects_the_committed_configuration_with_a_given_step_cost(monkeypatch):
+    """The budget on the committed inputs with the step's cost fixed: the error ratios the docs quote (they depend on
+    the data alone) and the cost ratio = the configuration's steps x cost over the paper's (10 seeds x 1e7 steps
+    per g at 3 x the cost)."""
+    from fvk.paper import budget
+
+    monkeypatch.setattr(budget, "step_costs", lambda cfgs, steps, repeats: {"config": 1e-4, "paper": 3e-4,
+                                                                             "plain": 0.8e-4})
+    rc, out, err = run_fvk("paper", "budget")
+    assert rc == 0, err
+    assert "Γstat: 0.64 (with +2σ bias: 0.95)" in out and "Γdyn: 0.72 (with +2σ bias: 0.85)" in out
+    from fvk import RunConfig
+    from fvk.run.config import read_yaml
+
+    run = RunConfig.of_sweep(read_yaml(os.path.join(REPO, "config", "paper.yaml")), g=0.0)
+    want = (run.t_total / run.dt * 1e-4) / (10.0 / 1e-6 * 3e-4)
+    last = out.strip().splitlines()[-1]
+    assert f"({want:.3f} of the paper's budget)" in last
+
+
+def test_compare_a_sweep_with_itself_is_z_zero():
+    rc, out, err = run_fvk("paper", "compare", "--short", "results/paper/gamma.nc", "--long", "results/paper/gamma.nc")
+    assert rc == 0, err
+    assert "all: chi2 0.0 / 192" in out
+
+
+def test_a_missing_input_is_one_line_and_exit_2():
+    rc, _, err = run_fvk("paper", "table", "--fits", "no/such.nc")
+    assert rc == 2 and err.strip() == "fvk paper table: error: --fits: no such file: no/such.nc"
+    rc, _, err = run_fvk("paper", "ladder", "--fits", "no/such.nc")
+    assert rc == 2 and "no fits found" in err.splitlines()[-1]
+
+
+def test_every_paper_command_has_help():
+    from fvk.cli import build_parser
+    from fvk.cli.paper import COMMANDS
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    paper = sub.choices["paper"]
+    group = next(a for a in paper._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(group.choices) == set(COMMANDS)
+    for name, p in group.choices.items():
+        assert p.description, name
+        for act in p._actions:
+            assert act.help, f"fvk paper {name} {act.option_strings or act.dest}: no help"
