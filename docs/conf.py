@@ -26,8 +26,8 @@ html_static_path = []
 
 
 def _variables_table(path):
-    """The run files' estimator fields as a Markdown table, from the registry (fvk.io.RUN_VARIABLES)."""
-    from fvk.io import RUN_VARIABLES
+    """The run files' estimator fields as a Markdown table, from the registry (fvk.estimators.RUN_VARIABLES)."""
+    from fvk.estimators import RUN_VARIABLES
 
     rows = ["| name | meaning | lags | slim |", "| --- | --- | --- | --- |"]
     for v in RUN_VARIABLES:

@@ -10,8 +10,8 @@ fvk.run.run               run an ensemble and write its NetCDF file (MPI-aware)
 fvk.theory.sce            self-consistent expansion theory on the lattice
 REGISTRY                  registered integrators (fvk.numerics.integrators)
 
-Layers (imports point one way): fvk.numerics ← fvk.theory ← fvk.run (+ fvk.io) ← fvk.sweep,
-fvk.studies ← fvk.cli.  docs/contributing/layout.md and docs/methods/model.md describe them.
+Layers (imports point one way): fvk.numerics ← fvk.theory ← fvk.run (+ fvk.io, fvk.estimators) ← fvk.sweep,
+fvk.studies ← fvk.paper ← fvk.cli.  docs/contributing/layout.md and docs/methods/model.md describe them.
 """
 
 __version__ = "0.4.0"

@@ -1,8 +1,8 @@
 """The I/O layer: every file fvk writes goes through here.
 
-* Datasets of the lower layers are built here from their plain arrays: the run file
-  (:func:`run_dataset`, from the driver's arrays) and the theory file (:func:`theory_dataset`,
-  from :func:`fvk.theory.tables.solution`); the numerics and the theory never build datasets.
+* The theory file is built here from its plain arrays (:func:`theory_dataset`, from
+  :func:`fvk.theory.tables.solution`), the run file by :func:`fvk.estimators.run_dataset` (beside the
+  registry of its fields); the numerics and the theory never build datasets.
   The sweep (merge, fits) and the studies work on labelled data by nature and build their own
   datasets, but write them only through :func:`write_dataset` with :func:`encoding` and
   :func:`provenance` from here.
@@ -23,17 +23,14 @@ import datetime as _dt
 import errno
 import functools
 import hashlib
-import json
 import os
 import stat
 import subprocess
 import sys
 import tempfile
-from typing import NamedTuple
 
-import numpy as np
 
-__all__ = ["run_dataset", "theory_dataset", "write_dataset", "write_text", "provenance", "check_target",
+__all__ = ["theory_dataset", "attr_value", "write_dataset", "write_text", "provenance", "check_target",
            "check_distinct", "OutputLock", "folder_lock", "atomic_write", "encoding", "open_input", "remove_stale_temps", "PathError", "NoSpace", "git_commit"]
 
 
@@ -67,7 +64,7 @@ def provenance(command: str | None = None) -> dict:
             "history": f"{now} fvk {__version__} ({git_commit()}): {cmd}"}
 
 
-def _attr(v):
+def attr_value(v):
     """netCDF attributes cannot be None or bool."""
     if v is None:
         return "none"
@@ -355,36 +352,6 @@ def encoding(ds, level: int = 4) -> dict:
 
 
 
-class RunVariable(NamedTuple):
-    """An estimator field a run writes beside S: the shell average ``name`` and the per-mode ``name_mode``."""
-    name: str
-    long_name: str
-    lags: bool = True           # over t (S_n(t)); False: static, S_n(0) only
-    merged: bool = True         # fvk merge carries its shell average over (g, seed)
-    slim: str = "kept"          # its per-mode field in a slim run file (fvk slim): "kept" (float32, the
-                                # ny >= 0 half), "remade" (dropped, fvk.sweep.fit.expand_run re-makes it),
-                                # "dropped" (its shell average stays), "full" (kept as it is)
-
-
-#: every estimator field of a run with a control variate, in the order run files carry them: the one
-#: list that io (writing), merge, slim/expand and publish iterate over.  A run writes those of them that
-#: its estimators produce (S_cross, S_plain_zero, S_cross_zero and S_internal: dynamic runs only).
-RUN_VARIABLES = (
-    RunVariable("S_plain", "plain estimate Re<xi_n(t0) xi_-n(t0+t)> (no control variate)"),
-    RunVariable("S_shadow", "measured S of the shadow OU process zeta (same noise, rate shadow_rate)", slim="dropped"),
-    RunVariable("S_shadow_exact", "exact S of the shadow: |n|^2/(2 shadow_rate) exp(-shadow_rate t)", slim="remade"),
-    RunVariable("S_cross", "cross correlation Re<xi_n(t0) conj zeta_n(t0+t)> of the simulation and the shadow"),
-    RunVariable("S_plain_zero", "zero lag <|xi_n(t0)|^2> over the lag's own t0 (those whose pairs S_plain(t) sums)"),
-    RunVariable("S_cross_zero", "equal-time Re<xi_n(t0) conj zeta_n(t0)> over the lag's own t0"),
-    RunVariable("S_internal", "internal control-variate estimate S_plain - (S_cross - e S_cross_zero) + e (S_poisson - "
-                              "S_plain_zero), e = exp(-shadow_rate t)", slim="remade"),
-    RunVariable("S_poisson", "Poisson-equation estimate of S(0) (internal control variate at c = 1/(1 - "
-                             "exp(-2 shadow_rate dt)))", lags=False, slim="full"),
-    RunVariable("S_poisson_control", "the Poisson estimator's mean-zero control D: S_poisson = S_plain(0) + D over "
-                                     "its samples", lags=False, slim="full"),
-)
-
-
 def theory_dataset(sol: dict):
     """(dataset, encoding) of ``fvk theory`` from :func:`fvk.theory.tables.solution`: gamma(nx, ny),
     the shell averages, the asymptotic curves with the paper's and the fitted (A, B), the axis and
@@ -418,96 +385,3 @@ def theory_dataset(sol: dict):
                                          "A_fit_err", "B_fit_err", "fit_rms_residual", "fit_max_residual",
                                          "paper_rms_deviation")})
     return ds, encoding(ds)
-
-
-def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None = None):
-    """Dataset of one run.
-
-    Parameters
-    ----------
-    lat : Lattice
-    t : ndarray, shape (Q,)           lag times, t[0] = 0
-    S_compact : ndarray, shape (Q, 2K+1, K+1)   S_n(t), compact layout
-    counts : ndarray, shape (Q,)      samples (t0 values) per realisation behind each lag
-    cfg : RunConfig
-    meta : dict                       run facts (steps, wall time, ranks, ...)
-    extra : dict, optional            with a control variate: the compact fields of :data:`RUN_VARIABLES`
-                                      the run has ((Q, 2K+1, K+1), static ones (2K+1, K+1)) and
-                                      shadow_rate (2K+1, K+1); ``S_compact`` is then the best estimate
-
-    Names (the same in run and merged files): ``S`` is the shell average S(n, t), ``S_mode`` the
-    per-mode S_n(t) on (nx, ny); likewise ``S_plain``/``S_plain_mode`` and the shadow's fields.
-    """
-    import xarray as xr
-
-    K = lat.K
-    r = lat.centred_coords()
-    def per_mode(compact):
-        """(centred (..., 2K+1, 2K+1) with NaN off the lattice, shell average (..., n_sh)) of a compact field."""
-        c = np.where(lat.mask, compact, np.nan)
-        full = lat.to_centred(c, hermitian=False)
-        full[..., K, K] = np.nan
-        return full, lat.shell_average(np.nan_to_num(c))
-
-    S_full, S_shell = per_mode(S_compact)                    # (Q, 2K+1, 2K+1), (Q, n_sh)
-    n, _, n_modes = lat.shells()
-    S_name = "dynamic structure factor Re<xi_n(t0) xi_-n(t0+t)>"
-    ds = xr.Dataset(
-        {
-            "S": (("n", "t"), S_shell.T, {"long_name": "shell average over modes of equal |n| of the " + S_name,
-                                           "units": "1", "comment": "t = 0 is the static structure factor"}),
-            "S_mode": (("nx", "ny", "t"), np.moveaxis(S_full, 0, -1),
-                       {"long_name": "per-mode " + S_name, "units": "1",
-                        "comment": "t = 0 is the static structure factor S_n(0); NaN off the lattice"}),
-            "n_modes": (("n",), n_modes, {"long_name": "lattice modes in the shell (both of each +-n pair)",
-                                          "units": "1"}),
-            "n_samples": (("t",), np.asarray(counts, np.int64),
-                          {"long_name": "time origins t0 averaged per realisation at this lag", "units": "1"}),
-        },
-        coords={
-            "nx": ("nx", r, {"long_name": "wavevector component n_x", "units": "1"}),
-            "ny": ("ny", r, {"long_name": "wavevector component n_y", "units": "1"}),
-            "t": ("t", np.asarray(t, float), {"long_name": "lag time", "units": "1",
-                                               "comment": "dimensionless time of docs/methods/model.md"}),
-            "n": ("n", n, {"long_name": "wavevector magnitude |n|", "units": "1"}),
-        },
-    )
-    if extra:
-        _add_estimator_fields(ds, extra, per_mode)
-    ds.attrs.update(_run_attrs(cfg, lat, meta))
-    return ds, encoding(ds)
-
-
-def _add_estimator_fields(ds, extra, per_mode):
-    """The fields of :data:`RUN_VARIABLES` that ``extra`` holds (shell average and per mode) and the shadow's
-    rate; S's long name says which estimate it is."""
-    cv = (", internal control-variate estimate S_internal (dynamic runs; S_poisson at t = 0)" if "S_internal" in extra
-          else ", Poisson estimate S_poisson")
-    ds["S"].attrs["long_name"] += cv
-    ds["S_mode"].attrs["long_name"] += cv
-    for v in RUN_VARIABLES:
-        if v.name not in extra:           # S_cross, S_internal: dynamic runs only
-            continue
-        full, shell = per_mode(extra[v.name])
-        if v.lags:
-            shell, full, dims = shell.T, np.moveaxis(full, 0, -1), ("t",)
-        else:
-            dims = ()
-        ds[v.name] = (("n",) + dims, shell, {"long_name": "shell average of the " + v.long_name, "units": "1"})
-        ds[v.name + "_mode"] = (("nx", "ny") + dims, full, {"long_name": "per-mode " + v.long_name, "units": "1"})
-    rate = per_mode(extra["shadow_rate"])[0]
-    ds["shadow_rate"] = (("nx", "ny"), rate, {"long_name": "decay rate of the shadow OU process", "units": "1"})
-
-
-def _run_attrs(cfg, lat, meta):
-    """A run file's attributes: provenance, the configuration (as JSON and every recorded option under its
-    own name, with the values the lattice resolved: n_max its radius, K*sqrt(2) for the square; grid_M the
-    grid used) and the run facts ``meta``."""
-    attrs = provenance()
-    attrs["title"] = "fvk run: dynamic structure factor of a randomly driven thin sheet"
-    attrs["config"] = json.dumps(cfg.as_dict(), sort_keys=True)
-    for k, v in {**cfg.as_dict(), "n_max": float(lat.n_max), "grid_M": int(lat.M)}.items():
-        attrs[k] = _attr(v)
-    for k, v in meta.items():
-        attrs[k] = _attr(v)
-    return attrs

@@ -177,7 +177,8 @@ def test_slim_run_file_round_trip(tmp_path):
     import subprocess
     import sys
 
-    from fvk.sweep.fit import expand_run, merge_runs
+    from fvk.estimators import expand_run
+    from fvk.sweep.fit import merge_runs
 
     fvk = [sys.executable, "-m", "fvk.cli"]
     base = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "1.0", "--t-burn", "0.1", "--realisations", "1",

@@ -1,4 +1,4 @@
-"""The folders are layers and imports point one way: numerics <- theory <- run (+ io) <- sweep,
+"""The folders are layers and imports point one way: numerics <- theory <- run (+ io, estimators) <- sweep,
 studies <- paper <- cli.  Read from the source (every import, also those inside functions)."""
 
 import ast
@@ -12,11 +12,12 @@ ALLOWED = {
     "numerics": set(),
     "theory": {"numerics"},
     "io": set(),
-    "run": {"numerics", "theory", "io"},
-    "sweep": {"numerics", "theory", "io", "run"},
-    "studies": {"numerics", "theory", "io", "run", "sweep"},
-    "paper": {"numerics", "theory", "io", "run", "sweep", "studies"},
-    "cli": {"numerics", "theory", "io", "run", "sweep", "studies", "paper"},
+    "estimators": {"numerics", "io"},
+    "run": {"numerics", "theory", "io", "estimators"},
+    "sweep": {"numerics", "theory", "io", "estimators", "run"},
+    "studies": {"numerics", "theory", "io", "estimators", "run", "sweep"},
+    "paper": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies"},
+    "cli": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies", "paper"},
 }
 
 
@@ -58,30 +59,31 @@ def test_negative_control_would_be_caught(tmp_path):
 
 
 def test_a_new_run_variable_is_one_registry_entry(tmp_path, monkeypatch):
-    """Adding an estimator field is one entry of fvk.io.RUN_VARIABLES: a dummy entry, written by run_dataset
+    """Adding an estimator field is one entry of fvk.estimators.RUN_VARIABLES: a dummy entry, written by run_dataset
     from the run's pieces, reaches the run file (shell and per mode), the slim file (kept per mode) and the
     merged file (g, seed, n, t) with no other change; without the entry it reaches none of them."""
     import numpy as np
 
-    from fvk import RunConfig, io
+    from fvk import RunConfig, estimators, io
     from fvk.numerics.lattice import Lattice
-    from fvk.sweep.fit import merge_runs, slim_run
+    from fvk.estimators import slim_run
+    from fvk.sweep.fit import merge_runs
 
     lat = Lattice(3)
     t = np.linspace(0, 0.1, 5)
     rng = np.random.default_rng(0)
     comp = lambda *lead: rng.random(lead + lat.shape) + 0.5          # noqa: E731
     paths = {}
-    base = io.RUN_VARIABLES
+    base = estimators.RUN_VARIABLES
     for with_entry in (True, False):
-        reg = base + ((io.RunVariable("S_dummy", "a test field"),) if with_entry else ())
-        monkeypatch.setattr(io, "RUN_VARIABLES", reg)
+        reg = base + ((estimators.RunVariable("S_dummy", "a test field"),) if with_entry else ())
+        monkeypatch.setattr(estimators, "RUN_VARIABLES", reg)
         for seed in (0, 1):
             cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.2, t_burn=0.05, realisations=1, seed=seed)
-            extra = {v.name: comp(len(t)) if v.lags else comp() for v in io.RUN_VARIABLES}
+            extra = {v.name: comp(len(t)) if v.lags else comp() for v in estimators.RUN_VARIABLES}
             extra["S_dummy"] = comp(len(t))
             extra["shadow_rate"] = comp()
-            ds, enc = io.run_dataset(lat, t, comp(len(t)), np.full(len(t), 10), cfg,
+            ds, enc = estimators.run_dataset(lat, t, comp(len(t)), np.full(len(t), 10), cfg,
                                      {"steps": 200, "wall_time_s": 1.0, "ranks": 1}, extra)
             p = tmp_path / f"{with_entry}_s{seed}.nc"
             io.write_dataset(ds, str(p), enc)

@@ -371,7 +371,7 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
             d = ds.load().drop_vars(["S_plain_zero", "S_plain_zero_mode", "S_cross_zero", "S_cross_zero_mode"])
         old.append(str(tmp_path / f"old{seed}.nc"))
         d.to_netcdf(old[-1])
-    from fvk.sweep.fit import expand_run
+    from fvk.estimators import expand_run
 
     with xr.open_dataset(new[0]) as ds:
         assert "S_plain_zero_mode" in ds
@@ -390,7 +390,7 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
         assert r.returncode == 0, r.stderr
         with xr.open_dataset(f) as fits:
             assert fits.attrs["lag_zero"] == tag
-    from fvk.sweep.fit import slim_run
+    from fvk.estimators import slim_run
 
     with xr.open_dataset(new[0]) as ds:                  # a slim file keeps the zero lags and re-makes S from them
         full = ds.load()

@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 
 from fvk.sweep import analysis
-from fvk.sweep.fit import expand_run
+from fvk.estimators import expand_run
 
 
 def measure(g):

@@ -47,7 +47,7 @@ def cmd_merge(args):
 
 def cmd_slim(args):
     from fvk.io import open_input, write_dataset
-    from fvk.sweep.fit import slim_run
+    from fvk.estimators import slim_run
 
     def body():
         _outputs({"--run": args.run}, {"--out": args.out})
@@ -201,7 +201,7 @@ def cmd_publish(args):
     import shutil
 
     from fvk.io import atomic_write, encoding, open_input, write_dataset, write_text
-    from fvk.sweep.fit import merged_fields
+    from fvk.estimators import merged_fields
 
     def body():
         src = args.results

@@ -21,7 +21,7 @@ from fvk.run import checkpoint as ckpt
 from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.io import NoSpace
-from fvk.numerics.correlator import internal_estimate
+from fvk.estimators import form_estimates
 from fvk.numerics.noise import DEFAULT_CHUNK
 
 __all__ = ["run", "ensemble_dataset", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
@@ -177,7 +177,8 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
     written) or :class:`fvk.run.checkpoint.CheckpointError`.
     """
-    from fvk.io import run_dataset, write_dataset
+    from fvk.estimators import run_dataset
+    from fvk.io import write_dataset
 
     comm = comm or SerialComm()
     rank, size = comm.Get_rank(), comm.Get_size()
@@ -324,7 +325,7 @@ def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log):
 def ensemble_dataset(cfg: RunConfig, ens: Ensemble, wall: float = 0.0):
     """(dataset, encoding) of the run file of a serial ensemble that the caller advanced itself (an investigation
     that wraps the step): the estimates formed from its sums as :func:`run` forms them."""
-    from fvk.io import run_dataset
+    from fvk.estimators import run_dataset
 
     t, S, counts, extra, wall = _reduce(cfg, ens, SerialComm(), wall)
     return run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, 1, wall, None), extra=extra)
@@ -332,8 +333,9 @@ def ensemble_dataset(cfg: RunConfig, ens: Ensemble, wall: float = 0.0):
 
 def _reduce(cfg, ens, comm, wall):
     """Sum every rank's correlator (and Poisson) sums in realisation order (rank-independent) and form the
-    estimates: on rank 0 (t, S, counts, extra, slowest rank's wall time), None elsewhere.  ``S`` is the
-    run's best estimate (compact layout), ``extra`` the estimator fields of fvk.io.RUN_VARIABLES."""
+    estimates (:func:`fvk.estimators.form_estimates`): on rank 0 (t, S, counts, extra, slowest rank's wall
+    time), None elsewhere.  ``S`` is the run's best estimate (compact layout), ``extra`` the estimator fields of
+    fvk.estimators.RUN_VARIABLES."""
     lags, sums, counts = ens.result()
     gathered = comm.gather(sums, root=0)
     walls = comm.gather(wall, root=0)
@@ -356,30 +358,11 @@ def _reduce(cfg, ens, comm, wall):
 
     if not ens.cv:
         return t, compact(S_sel), counts, {}, float(max(walls))
-    cols = ens.columns
-    S_plain = compact(S_sel[:, cols["plain"]])
-    S_exact = ens.shadow_exact(t)
-    extra = {"S_plain": S_plain, "S_shadow_exact": S_exact, "shadow_rate": ens.shadow_rate}
-    if "shadow" in cols:
-        # the external control with beta = 1: S = S^xi - (S^zeta - E S^zeta), E S^zeta exact for any dt
-        extra["S_shadow"] = S_shadow = compact(S_sel[:, cols["shadow"]])
-        S = (S_plain - S_shadow) + S_exact      # difference of the correlated estimates first
-    else:
-        S = S_plain.copy()
-    # the Poisson estimate of S(0): (A + D)/n summed in realisation order (rank-independent)
+    # the Poisson sums of S(0) in realisation order (rank-independent)
     A = np.concatenate([a for a, _ in pgathered], axis=0).sum(axis=0)
     D = np.concatenate([d for _, d in pgathered], axis=0).sum(axis=0)
-    npois = cfg.realisations * ens.poisson.n
-    P_ctrl, P_est = compact((D / npois)[None])[0], compact(((A + D) / npois)[None])[0]
-    S[0] = P_est                                # t = 0: the Poisson estimate (the better of the two)
-    extra.update({"S_poisson": P_est, "S_poisson_control": P_ctrl})
-    if "cross" in cols:                         # dynamic: the internal (lag) control
-        X = compact(S_sel[:, cols["cross"]])    # Re<ξ(t0) conj ζ(t0 + t)>
-        decay = np.exp(-ens.shadow_rate[None] * t[:, None, None])
-        P0, X0 = compact(S_sel[:, cols["plain_zero"]]), compact(S_sel[:, cols["cross_zero"]])
-        extra.update({"S_cross": X, "S_plain_zero": P0, "S_cross_zero": X0})
-        extra["S_internal"] = internal_estimate(S_plain, X, P_est, decay, P0, X0)
-        S = extra["S_internal"]                 # the run's best estimate (K = 20: docs/methods/control-variates.md)
+    S, extra = form_estimates(S_sel, ens.columns, compact, ens.shadow_exact(t), ens.shadow_rate, t,
+                              poisson=(A, D, cfg.realisations * ens.poisson.n))
     return t, S, counts, extra, float(max(walls))
 
 

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from fvk.estimators import correlator_bytes, result_columns, shadow_exact
 from fvk.run.config import RunConfig
 from fvk.numerics.backend import as_backend, mul_pair, pair
 from fvk.numerics.correlator import MultiTau, Poisson, StaticAccumulator, levels_for
@@ -68,15 +69,9 @@ def memory_estimate(cfg: RunConfig, ranks: int = 1) -> tuple[float, float | None
     fft = c * (3 * M * (K + 1) + 2 * 3 * M * Mh + 2 * M * Mh + M * (K + 1)) + f * (3 * M * M * 2 + 3 * M * M)
     compact = (2 * K + 1) * (K + 1)
     cv = cfg.shadow != "none"
-    autos = 2 if cv and cfg.controls == "all" else 1                 # the shadow's auto-correlations too
-    if cfg.observables == "dynamic":
-        p = cfg.lags_per_level
-        L = levels_for(cfg.max_lag_samples, p)
-        history = 2 * compact * (2 if cv else 1)                     # real values per sample, f bytes each
-        sums = 2 * compact * (autos + (3 if cv else 0))              # per lag (+ the cross and own-t0 sums)
-        corr = f * history * sum(p + max(1, 64 >> k) for k in range(L)) + 8 * sums * L * p
-    else:
-        corr = 16 * 2 * compact * autos
+    p = cfg.lags_per_level
+    L = levels_for(cfg.max_lag_samples, p) if cfg.observables == "dynamic" else 0
+    corr = correlator_bytes(compact, cv, cv and cfg.controls == "all", cfg.observables == "dynamic", L, p, f)
     per = fft + 6 * c * compact + 64 * 16 * compact + corr
     need = float(R * per + ranks * 150e6)                 # + interpreter and libraries per rank
     have = None
@@ -241,14 +236,7 @@ class Ensemble:
             width = nauto * n
             self.estimator = StaticAccumulator(R, width)
         #: the result columns (of the m independent modes each, :meth:`result`): plain, shadow, cross
-        autos = nauto * m
-        self.columns = {"plain": slice(0, m)}
-        if external:
-            self.columns["shadow"] = slice(m, 2 * m)
-        if cv and cfg.observables == "dynamic":
-            self.columns["cross"] = slice(autos, autos + m)
-            self.columns["plain_zero"] = slice(autos + m, autos + 2 * m)
-            self.columns["cross_zero"] = slice(autos + 2 * m, autos + 3 * m)
+        self.columns = result_columns(m, external, cv and cfg.observables == "dynamic")
         self._sample_buf = np.empty((R, width), np.result_type(self._sample_real, np.complex64))
         #: Poisson-equation control variate of S(0) at the shadow's rate (docs/methods/model.md §13)
         self.poisson = None
@@ -290,7 +278,7 @@ class Ensemble:
     def shadow_exact(self, t) -> np.ndarray:
         """Exact S of the shadow at lag times ``t``: |n|²/(2Γ_n) e^{−Γ_n t}, compact (Q, 2K+1, K+1)."""
         rate = self.shadow_rate
-        return stationary_amplitude(self.lat, rate)[None] ** 2 * np.exp(-rate[None] * np.asarray(t)[:, None, None])
+        return shadow_exact(stationary_amplitude(self.lat, rate) ** 2, rate, t)
 
     # ------------------------------------------------------------------ stepping
     def _sampling(self, step: int) -> bool:

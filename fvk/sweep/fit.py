@@ -8,89 +8,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fvk.numerics.correlator import internal_estimate
+from fvk.estimators import ZERO_LAGS, expand_run, merged_fields
 from fvk.sweep import analysis
 from fvk.theory import sce
 from fvk.io import encoding, provenance
 from fvk.run.config import RunConfig
 
-__all__ = ["merge_runs", "fit_sweep", "slim_run", "expand_run", "xfit_modes", "merged_fields"]
+__all__ = ["merge_runs", "fit_sweep", "xfit_modes"]
 
 #: run attributes that may differ between the runs of one sweep (the FFTW wisdom's hash too: it changes the
 #: FFTs' round-off, not the run; a sweep resumed on another checkout plans from new wisdom)
 PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit", "config", "slim",
            "fftw_wisdom_sha256", "init_scale")        # init_scale: per g (a sweep's init_scale_by_g)
-
-
-#: each lag's zero lags over its own t0, per mode (runs made before them lack them: the zero lag over all t0)
-ZERO_LAGS = ("S_plain_zero_mode", "S_cross_zero_mode")
-
-
-def merged_fields():
-    """Shell-averaged estimator fields that the merge carries beside S (fvk.io.RUN_VARIABLES, same names)."""
-    from fvk.io import RUN_VARIABLES
-
-    return tuple(v.name for v in RUN_VARIABLES if v.merged)
-
-
-def _slim_modes(kind):
-    """Per-mode fields of fvk.io.RUN_VARIABLES whose slim-file treatment is ``kind``."""
-    from fvk.io import RUN_VARIABLES
-
-    return tuple(v.name + "_mode" for v in RUN_VARIABLES if v.slim == kind)
-
-
-def slim_run(ds):
-    """The run file ``ds`` without what can be re-made: its shells and static fields as they are; with the
-    internal controls S_plain_mode and S_cross_mode in float32 on the ny >= 0 half (S is even in n) and the
-    other per-mode fields dropped (S_shadow_mode included); without them S_mode alone, the same way.  ~1/10 of the full file at K = 20: small enough to commit per run, so that a sweep
-    longer than one session accumulates from what is committed.  Returns (dataset, encoding)."""
-    from fvk.io import encoding
-
-    internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
-    keep = tuple(v for v in _slim_modes("kept") if v in ds) if internal else ("S_mode",)   # (older runs: fewer)
-    drop = ("S_mode",) + _slim_modes("remade") + _slim_modes("dropped")
-    out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
-    half = out["ny"] >= 0
-    for v in keep:
-        out[v] = out[v].where(half)
-    out.attrs = {**ds.attrs, "slim": 1}
-    enc = encoding(out)
-    for v in keep + tuple(x for x in out.data_vars if x.startswith("S") and "nx" not in out[x].dims):
-        enc[v] = {**enc[v], "dtype": "float32"}
-    return out, enc
-
-
-def expand_run(ds):
-    """A slim run file with the per-mode fields the merge and fits use re-made: the ny < 0 half by
-    S_{−n} = S_n; S_shadow_exact_mode = |n|²/(2Γ) e^{−Γt} from shadow_rate; S_mode = S_internal_mode by the
-    run's own formula (fvk.run.driver; S_poisson at t = 0).  A full run file is returned unchanged."""
-    if not int(ds.attrs.get("slim", 0)):
-        return ds
-    ds = ds.copy()
-    for v in (_slim_modes("kept") if "S_cross_mode" in ds else ("S_mode",)):
-        if v not in ds:                            # a run file of an older fvk (no S_plain_zero)
-            continue
-        a = ds[v].values.astype(float)
-        flip = a[::-1, ::-1]                       # (nx, ny) -> (-nx, -ny) on the centred grid
-        ds[v] = (ds[v].dims, np.where(np.isnan(a), flip, a), ds[v].attrs)
-    if "S_cross_mode" not in ds:
-        return ds
-    t = ds.t.values
-    rate = ds.shadow_rate.values
-    k2 = ds.nx.values[:, None] ** 2 + ds.ny.values[None, :] ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        exact = (k2 / (2 * rate))[..., None] * np.exp(-rate[..., None] * t)
-    lags_first = lambda a: np.moveaxis(a, -1, 0)
-    zero = [lags_first(ds[v].values) if v in ds else None for v in ZERO_LAGS]
-    S = np.moveaxis(internal_estimate(lags_first(ds["S_plain_mode"].values), lags_first(ds["S_cross_mode"].values),
-                                      ds["S_poisson_mode"].values, lags_first(np.exp(-rate[..., None] * t)), *zero),
-                    0, -1)
-    dims = ds["S_plain_mode"].dims
-    ds["S_shadow_exact_mode"] = (dims, exact, {"units": "1", "long_name": "per-mode exact S of the shadow (re-made)"})
-    ds["S_mode"] = (dims, S, {"units": "1", "long_name": "per-mode S_internal (re-made from the slim run file)"})
-    ds["S_internal_mode"] = ds["S_mode"]
-    return ds
 
 
 def _one_sweep(paths, runs):
