@@ -12,7 +12,7 @@
   per mode, with the run's configuration and facts as attributes.
 
 The cross-fitted estimate ``S_xfit`` of a merged sweep (its controls tuned to the other seeds) is
-:func:`fvk.sweep.fit.xfit_modes`; the formulas are docs/methods/model.md §13.  A new output variable is one
+:func:`fvk.sweep.merge.xfit_modes`; the formulas are docs/methods/model.md §13.  A new output variable is one
 :class:`RunVariable` here plus where :func:`form_estimates` makes it.
 """
 

@@ -178,7 +178,7 @@ def test_slim_run_file_round_trip(tmp_path):
     import sys
 
     from fvk.estimators import expand_run
-    from fvk.sweep.fit import merge_runs
+    from fvk.sweep.merge import merge_runs
 
     fvk = [sys.executable, "-m", "fvk.cli"]
     base = ["--K", "4", "--g", "0.1", "--dt", "5e-4", "--t-total", "1.0", "--t-burn", "0.1", "--realisations", "1",
@@ -217,7 +217,7 @@ def test_xfit_of_one_g_does_not_depend_on_the_other_gs(tmp_path):
     first run, g = 0.1 here)."""
     from fvk import RunConfig
     from fvk.run.driver import run
-    from fvk.sweep.fit import merge_runs
+    from fvk.sweep.merge import merge_runs
 
     paths = {}
     for g in (0.1, 1.0):

@@ -224,7 +224,7 @@ def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
 
     from fvk.numerics.lattice import Lattice
     from fvk.sweep import analysis
-    from fvk.sweep.fit import xfit_modes
+    from fvk.sweep.merge import xfit_modes
 
     from oracles import simulate_seeds
 

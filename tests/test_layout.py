@@ -67,7 +67,7 @@ def test_a_new_run_variable_is_one_registry_entry(tmp_path, monkeypatch):
     from fvk import RunConfig, estimators, io
     from fvk.numerics.lattice import Lattice
     from fvk.estimators import slim_run
-    from fvk.sweep.fit import merge_runs
+    from fvk.sweep.merge import merge_runs
 
     lat = Lattice(3)
     t = np.linspace(0, 0.1, 5)

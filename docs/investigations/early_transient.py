@@ -25,7 +25,7 @@ import os
 import numpy as np
 
 from fvk.sweep import analysis
-from fvk.sweep.fit import merge_runs
+from fvk.sweep.merge import merge_runs
 
 STEPS = (1, 2, 5, 10, 20, 50, 200, 1000)
 

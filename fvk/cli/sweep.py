@@ -35,7 +35,7 @@ def _outputs(cmd_inputs: dict, outputs: dict):
 
 def cmd_merge(args):
     from fvk.io import write_dataset
-    from fvk.sweep.fit import merge_runs
+    from fvk.sweep.merge import merge_runs
 
     def body():
         _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out})

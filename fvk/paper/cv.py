@@ -29,7 +29,7 @@ import xarray as xr
 
 from fvk.paper import PaperError
 from fvk.sweep import analysis
-from fvk.sweep.fit import xfit_modes
+from fvk.sweep.merge import xfit_modes
 
 
 def load(paths):
