@@ -60,7 +60,10 @@ def paired_ratios(ensembles: dict, base, steps: int, rounds: int) -> dict:
 def of_config(path, steps, rounds):
     import dataclasses
 
-    from fvk.run.config import ConfigError, read_yaml
+    from fvk.run.config import ConfigError
+
+
+    from fvk.run.configfile import read_yaml
 
     try:
         p = read_yaml(path)

@@ -18,7 +18,9 @@ from fvk.studies.common import interleaved, step_cost
 
 
 def of_config(path, steps, repeat):
-    from fvk.run.config import ConfigError, read_yaml
+    from fvk.run.config import ConfigError
+
+    from fvk.run.configfile import read_yaml
 
     try:
         p = read_yaml(path)

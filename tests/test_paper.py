@@ -140,7 +140,7 @@ def test_budget_projects_the_committed_configuration_with_a_given_step_cost(monk
     assert rc == 0, err
     assert "Γstat: 0.64 (with +2σ bias: 0.95)" in out and "Γdyn: 0.72 (with +2σ bias: 0.85)" in out
     from fvk import RunConfig
-    from fvk.run.config import read_yaml
+    from fvk.run.configfile import read_yaml
 
     run = RunConfig.of_sweep(read_yaml(os.path.join(REPO, "config", "paper.yaml")), g=0.0)
     want = (run.t_total / run.dt * 1e-4) / (10.0 / 1e-6 * 3e-4)

@@ -14,7 +14,10 @@ import warnings
 import numpy as np
 import pytest
 
-from fvk.run.config import CONFIG_MAX_BYTES, ConfigError, numeric_strings, read_yaml
+from fvk.run.config import ConfigError
+
+
+from fvk.run.configfile import CONFIG_MAX_BYTES, numeric_strings, read_yaml
 
 FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "1",

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from fvk import ConfigError, RunConfig
-from fvk.run.config import read_yaml
+from fvk.run.configfile import read_yaml
 from fvk.sweep import schema
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -73,3 +73,22 @@ def test_a_sweep_files_runs_take_every_option_it_sets():
     assert run.g == 0.1 and run.max_lag == p["max_lag"] and RunConfig().max_lag is None    # not the default T/10
     with pytest.raises(ConfigError, match="--dt"):
         RunConfig.of_sweep({**p, "dt": -1.0}, g=0.1)
+
+
+BIG = 2 ** 53 + 1                                  # the first integer a float cannot hold
+
+
+def test_integer_strings_are_read_exactly_above_2_53(tmp_path):
+    """Seeds given as strings (Snakemake's --config, a quoted YAML value, fvk simulate --config) stay exact: through
+    float, 2**53 + 1 would become 2**53 and run another seed than asked."""
+    from fvk.run.config import integer_string
+    from fvk.run.configfile import load_yaml_options, numeric_strings
+
+    sch = read_yaml(COMMITTED, "schema")
+    assert numeric_strings({"seeds": [str(BIG), "4"], "dt": "5e-4"}, sch) == {"seeds": [BIG, 4], "dt": 5e-4}
+    assert numeric_strings({"seeds": str(BIG)}, sch)["seeds"] == BIG
+    f = tmp_path / "run.yaml"
+    f.write_text(f'K: 4\ng: 0.1\ndt: 1.0e-3\nt_total: 1\nt_burn: 0.1\nseed: "{BIG}"\n')
+    assert RunConfig.from_options(load_yaml_options(str(f))).seed == BIG
+    assert integer_string("1e3") == 1000 and integer_string("3.0") == 3
+    assert integer_string("3.5") is None and integer_string("abc") is None and integer_string("inf") is None

@@ -42,7 +42,7 @@ from fvk.numerics.correlator import MultiTau  # noqa: E402
 from fvk.run import driver  # noqa: E402
 from fvk.run.engine import Ensemble  # noqa: E402
 from fvk.sweep import analysis  # noqa: E402
-from fvk.run.config import read_yaml  # noqa: E402
+from fvk.run.configfile import read_yaml  # noqa: E402
 
 MODES = ("drift", "chain")
 

@@ -8,7 +8,10 @@ import sys
 
 from fvk.cli import EXIT_USAGE, _fail
 from fvk.run.checkpoint import CHECKPOINT_EVERY
-from fvk.run.config import ConfigError, RunConfig, load_yaml_options
+from fvk.run.config import ConfigError, RunConfig
+
+
+from fvk.run.configfile import load_yaml_options
 
 
 def add_run_options(p, names=None, required=()):

@@ -140,7 +140,8 @@ def _sweep_grid(cfg: dict):
 
 def cmd_status(args):
     """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
-    from fvk.run.config import ConfigError, load_yaml_options
+    from fvk.run.config import ConfigError
+    from fvk.run.configfile import load_yaml_options
     from fvk.sweep import kept_path, run_paths
 
     try:

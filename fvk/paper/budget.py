@@ -104,7 +104,7 @@ def _opened(path):
 
 def read_inputs(a) -> Inputs:
     """The configuration and every measured input named by the options ``a``; a missing optional input is None."""
-    from fvk.run.config import read_yaml
+    from fvk.run.configfile import read_yaml
 
     p = read_yaml(a.config)
     files = sorted(f for f in os.listdir(a.measured) if f.startswith("g") and f.endswith(".nc")) \

@@ -27,7 +27,7 @@ import xarray as xr
 from fvk.numerics.lattice import Lattice
 from fvk.paper import PaperError
 from fvk.paper import constants as budget
-from fvk.run.config import read_yaml
+from fvk.run.configfile import read_yaml
 
 RATES = (("gamma_stat", "S0", "Γstat"), ("gamma_dyn", "gamma_dyn", "Γdyn"))
 #: the slow shells whose shift is printed

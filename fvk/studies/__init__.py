@@ -47,7 +47,9 @@ def study_function(kind: str):
 def load_config(path: str) -> dict:
     """A studies config, checked against :data:`SCHEMA`; ValueError (one line) when it is not readable or
     does not conform."""
-    from fvk.run.config import ConfigError, read_yaml
+    from fvk.run.config import ConfigError
+
+    from fvk.run.configfile import read_yaml
 
     try:
         spec = read_yaml(path, "--config")

@@ -12,7 +12,8 @@ ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
-from fvk.run.config import ConfigError, RunConfig, numeric_strings, read_yaml  # noqa: E402
+from fvk.run.config import ConfigError, RunConfig  # noqa: E402
+from fvk.run.configfile import numeric_strings, read_yaml  # noqa: E402
 from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
 from fvk.sweep.layout import init_scales  # noqa: E402
 
