@@ -173,3 +173,22 @@ def test_every_paper_command_has_help():
         assert p.description, name
         for act in p._actions:
             assert act.help, f"fvk paper {name} {act.option_strings or act.dest}: no help"
+
+
+def test_dt_extrapolation_combines_runs_by_their_realisations(tmp_path):
+    """Two independent runs of the same ladder: each bias their realisation-weighted mean, its error from both (a run
+    combined with an equal copy keeps its bias and its error falls by √2); the committed runs combine (exit 0)."""
+    from fvk.paper.dtextrap import BIASES, combine
+
+    f = os.path.join(REPO, "docs", "investigations", "dt_extrapolation_seed0.nc")
+    one = combine([f])[0]
+    two = combine([f, f])[0]
+    assert two.attrs["realisations"] == 2 * one.attrs["realisations"]
+    for v, e in BIASES:
+        if v in one:
+            np.testing.assert_allclose(two[v].values, one[v].values)
+            np.testing.assert_allclose(two[e].values, one[e].values / math.sqrt(2))
+    rc, out, err = run_fvk("paper", "dt-extrapolation", "--combine", "docs/investigations/dt_extrapolation_seed0.nc",
+                           "docs/investigations/dt_extrapolation_seed1.nc")
+    assert rc == 0, err
+    assert "production window mean less the bias's" in out

@@ -65,6 +65,7 @@ def _compare(p):
                    help="fvk study startbias of the SCE start: the measured start bias of S(0)")
     p.add_argument("--start-bias-scaled", default=f"{STUDIES}/start_bias_scaled.nc",
                    help="fvk study startbias of the scaled start, for a sweep that starts so")
+    p.add_argument("--table", action="store_true", help="only the per-g table of χ², max |z| and errors")
 
 
 def _cv(p):
@@ -95,6 +96,24 @@ def _startscale(p):
     p.add_argument("--shells", type=int, default=3, help="the slowest shells averaged")
 
 
+def _dtextrap(p):
+    p.add_argument("--K", type=int, default=20, help="lattice half-width")
+    p.add_argument("--g", type=float, nargs="+", default=[0.0, 1.0], help="the g values, one ladder each")
+    p.add_argument("--R", type=int, default=10, help="realisations per ladder (each its own seeded stream)")
+    p.add_argument("--t-total", type=float, default=0.4, help="run length per realisation")
+    p.add_argument("--t-burn", type=float, default=0.1, help="burn-in per realisation")
+    p.add_argument("--dt0", type=float, default=1.125e-6, help="the finest time step (level 0); level j is dt0 2^j")
+    p.add_argument("--levels", type=int, default=2,
+                   help="levels of the ladder; 3 also observes the order (4 x the production dt is etd2's stability "
+                        "limit at g = 0 and diverged from the SCE start at K = 20)")
+    p.add_argument("--seed", type=int, default=0, help="the realisations' noise seed")
+    p.add_argument("--fits", default="results/paper/gamma.nc", help="the production fits corrected ('': none)")
+    p.add_argument("--combine", nargs="+", metavar="RUN.nc",
+                   help="combine these outputs (independent runs) instead of running: per g and shell, the biases "
+                        "weighted by realisations, and the production ratio at dt -> 0 from them")
+    p.add_argument("--out", default="", help="write the ladder (or the combination) here ('': nowhere)")
+
+
 def _embed(p):
     p.add_argument("pages", nargs="*", help="Markdown pages (default: README.md and docs/**/*.md)")
     p.add_argument("--check", action="store_true", help="change nothing; exit 1 naming each table that differs")
@@ -116,6 +135,10 @@ COMMANDS = {
                   _startbias),
     "start-scale": ("fvk.paper.startscale", "the start's variance scale per g (init_scale_by_g) from a sweep's fits",
                     _startscale),
+    "dt-extrapolation": ("fvk.paper.dtextrap", "Γ^stat/Γ^dyn and the rates as dt -> 0 from coupled time-step "
+                         "ladders (investigations/dt_extrapolation.md)", _dtextrap),
+    "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
+            lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",
               _embed),
 }

@@ -33,6 +33,19 @@ def _outputs(cmd_inputs: dict, outputs: dict):
     check_distinct({**outputs, **cmd_inputs})
 
 
+def _open_merged(path, option):
+    """A sweep's merged file (one-line errors); a published shells file (fvk publish: only the fits' estimate per
+    seed) is refused, also one published before it had its own title."""
+    from fvk.io import PathError, open_input
+
+    ds = open_input(path, option, "sweep: merged")
+    if "dropped_by_publish" in ds.attrs:
+        ds.close()
+        raise PathError(f"{option}: {path} is a published file (fvk publish dropped "
+                        f"{ds.attrs['dropped_by_publish']}): give the sweep's own merged file")
+    return ds
+
+
 def cmd_merge(args):
     from fvk.io import write_dataset
     from fvk.sweep.merge import merge_runs
@@ -87,7 +100,7 @@ def cmd_fit(args):
                 if g in theory:
                     raise ValueError(f"--theory: {p} and {paths[g]} are both for g = {g:g}")
                 theory[g], paths[g] = th.load(), p
-        with open_input(args.merged, "--merged", "sweep: merged") as m:
+        with _open_merged(args.merged, "--merged") as m:
             merged = m.load()
         check_theory_matches(merged, theory, paths)
         pair = None
@@ -112,7 +125,7 @@ def cmd_plot(args):
         except OSError as e:
             raise PathError(f"--outdir: cannot make {args.outdir}: {e.strerror}") from None
         _outputs({"--merged": args.merged, "--fits": args.fits}, {"--summary": args.summary})
-        with open_input(args.merged, "--merged", "sweep: merged") as m, \
+        with _open_merged(args.merged, "--merged") as m, \
                 open_input(args.fits, "--fits", "sweep: decay-rate fits") as f:
             merged, fits = m.load(), f.load()
         if int(merged.attrs["K"]) != int(fits.attrs["K"]) or \
@@ -197,65 +210,32 @@ def cmd_status(args):
 
 
 def cmd_publish(args):
-    """The compact outputs of a finished sweep: fits, shell-averaged S (no per-mode field), figures,
-    summary and a README with the wall times, into ``--out`` (for committing: every file under 5 MB at K = 20 with 10 seeds x 4 g)."""
+    """The compact outputs of a finished sweep into ``--out`` (fvk.sweep.publish), every path checked first."""
     import shutil
 
     from fvk.io import atomic_write, encoding, open_input, write_dataset, write_text
-    from fvk.estimators import merged_fields
+    from fvk.sweep.publish import check_publish, published_shells, readme
 
     def body():
-        src = args.results
-        paths = sweep_paths(src)
-        with open_input(paths["merged"], "--results", "sweep: merged") as m:
+        paths = sweep_paths(args.results)
+        with _open_merged(paths["merged"], "--results") as m:
             merged = m.load()
         with open_input(paths["fits"], "--results", "sweep: decay-rate fits") as f:
             fits = f.load()
-        os.makedirs(args.out, exist_ok=True)
-        shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
-        shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
-        if "S_shadow_exact" in shells:      # exact, so the same for every seed: kept once
-            X = shells["S_shadow_exact"]
-            if all(np.array_equal(X.isel(seed=0).values, X.isel(seed=i).values, equal_nan=True)
-                   for i in range(X.sizes["seed"])):
-                shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
+        figures = check_publish(args.results, args.out, paths)
         head = fits.attrs.get("estimator", "S")
-        estimates = ("S", "S_xfit", "S_xfit_loo") + merged_fields()
-        # per seed only the estimate the fits use (float32 at 10 seeds x 4 g at K = 20: 3.8 MB); the other
-        # per-seed shells are re-made from the run files by fvk merge
-        dropped = [v for v in estimates
-                   if v != head and v in shells and "seed" in shells[v].dims and "t" in shells[v].dims]
-        shells = shells.drop_vars(dropped)
-        shells.attrs["dropped_by_publish"] = ", ".join(dropped)
-        enc = encoding(shells, 6)
-        for v in estimates:                            # float32: 6e-8 relative, far below the
-            if v in shells:                            # statistical errors; keeps the file small
-                enc[v] = {**enc.get(v, {}), "dtype": "float32"}
+        shells, enc, dropped = published_shells(merged, head)
+        summary = open(paths["summary"]).read() if os.path.exists(paths["summary"]) else ""
+        text = readme(merged, head, shells, dropped, summary)
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
-        figs = paths["figures"]
-        os.makedirs(os.path.join(args.out, "figures"), exist_ok=True)
-        for name in sorted(os.listdir(figs)):
-            if name.endswith(".png"):
-                atomic_write(os.path.join(args.out, "figures", name),
-                             lambda tmp, src=os.path.join(figs, name): shutil.copyfile(src, tmp))
-        summary = open(paths["summary"]).read() if os.path.exists(paths["summary"]) \
-            else ""
-        wall = merged["wall_time_s"].values
-        a = merged.attrs
-        text = (f"# fvk sweep outputs: K = {a.get('K')}, {len(merged.g)} g x {len(merged.seed)} seeds\n\n"
-                f"integrator {a.get('integrator')}, dt = {a.get('dt')}, t_total = {a.get('t_total')}, "
-                f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
-                f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
-                f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
-                f"(one core each)\n\nFiles: S.nc (the merged shells in float32: {head}(g, seed, n, t), the estimate the fits "
-                f"use{'; S_shadow_exact once' if 'S_shadow_exact' in shells else ''}; "
-                f"{'the other per-seed shells (' + ', '.join(dropped) + ') are re-made from the run files by fvk merge' if dropped else 'no other per-seed shells'}), "
-                f"gamma.nc (fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
+        for name in figures:
+            atomic_write(os.path.join(args.out, "figures", name),
+                         lambda tmp, src=os.path.join(paths["figures"], name): shutil.copyfile(src, tmp))
         write_text(os.path.join(args.out, "README.md"), text)
         print(text)
+        print(f"fvk publish: wrote {args.out} (S.nc, gamma.nc, README.md, {len(figures)} figures)")
         return 0
-    import numpy as np
     return _guard("publish", body)
 
 

@@ -25,6 +25,17 @@ from fvk.numerics.lattice import Lattice
 __all__ = ["CubicTerm", "PerRealisation", "make_cubic_term", "nonlinear_term", "stretching_energy"]
 
 
+def _chi_kernels(M: int, f8) -> np.ndarray:
+    """χ's derivative kernels (−qx², −qy², 2 qx qy)/|q|⁴ on the r2c grid of q, with the forward 1/M² folded in; the
+    −2 of the ξ_xy χ_xy term is folded into the third kernel; 0 at q = 0."""
+    qx = np.fft.fftfreq(M, 1.0 / M).round()[:, None]
+    qy = np.arange(M // 2 + 1, dtype=f8)[None, :]
+    q4 = (qx**2 + qy**2) ** 2
+    with np.errstate(divide="ignore"):
+        inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
+    return np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv, 2.0 * qx * qy * inv)).astype(f8)
+
+
 class CubicTerm:
     """Batched evaluator of N[ξ] with preallocated buffers and FFT plans.
 
@@ -87,15 +98,7 @@ class CubicTerm:
         self._p6 = plan(self._nmid[:, :, :K + 1], self._nout, axes=(1,), kind="c2c_f")
         self._tmp = be.empty((R, M, M), f8)
 
-        # kernels on the grid of q, with the forward 1/M² folded in; the −2 of the
-        # ξ_xy χ_xy term is folded into the third kernel
-        qx = np.fft.fftfreq(M, 1.0 / M).round()[:, None]
-        qy = np.arange(Mh, dtype=f8)[None, :]
-        q4 = (qx**2 + qy**2) ** 2
-        with np.errstate(divide="ignore"):
-            inv = np.where(q4 > 0, 1.0 / np.where(q4 > 0, q4, 1.0), 0.0) / M**2
-        self._ckern = be.asarray(pair(np.stack(np.broadcast_arrays(-qx**2 * inv, -qy**2 * inv,
-                                                                   2.0 * qx * qy * inv)).astype(f8)))
+        self._ckern = be.asarray(pair(_chi_kernels(M, f8)))
         self._pscale = 1.0 / M**2
         # output scaling and lattice mask (disk cutoff), compact layout
         self._nscale = be.asarray(pair((lat.mask / M**2).astype(f8)))

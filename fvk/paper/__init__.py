@@ -8,6 +8,8 @@ fvk.paper.cv          the estimators' variances measured on production runs (the
 fvk.paper.pairs       dt pairs joined along g, start-bias studies along their pairs
 fvk.paper.startbias   the start's bias of S(0) from coupled starts beside the plain burn-in model
 fvk.paper.startscale  the start's variance scale per g from a sweep's fits
+fvk.paper.dtextrap    Γ^stat/Γ^dyn and the rates as dt -> 0 from coupled time-step ladders
+fvk.paper.sce         the lattice SCE's fitted A(g), B(g) against the paper's series
 
 ``fvk paper embed`` (fvk.cli.embed) re-makes the docs' tables in place from these commands.
 Every function takes datasets or paths and returns text or datasets; printing is left to ``run(args)``.

@@ -34,9 +34,10 @@ RATES = (("gamma_stat", "S0", "Γstat"), ("gamma_dyn", "gamma_dyn", "Γdyn"))
 SLOW = 4
 
 
-def compare(short, long, window, syst=False):
-    """Per g both have: {rate: (z per shell in the window, relative error of short, of long)}; ``syst``: the z with
-    both fits' window systematics (``{rate}_syst``, where the files have them) added in quadrature to their errors."""
+def compare(short, long, window):
+    """Per g both have: {rate: (z per shell in the window, relative error of short, of long)}.  z uses the seeds'
+    statistical errors alone: the fit-window systematic is common to both sweeps (one window rule on one lattice)
+    and cancels in their difference, so adding it to both would hide real differences."""
     out = {}
     for g in short.g.values:
         if not np.any(np.isclose(long.g.values, g)):
@@ -47,10 +48,7 @@ def compare(short, long, window, syst=False):
         for v, _, _ in RATES:
             a, b = s[v].values[w], lg[v].values[w]
             ea, eb = s[f"{v}_err"].values[w], lg[f"{v}_err"].values[w]
-            za, zb = ea, eb
-            if syst:
-                za, zb = (np.hypot(e, d[f"{v}_syst"].values[w]) if f"{v}_syst" in d else e for e, d in ((ea, s), (eb, lg)))
-            res[v] = ((a - b) / np.hypot(za, zb), ea / np.abs(a), eb / np.abs(b))
+            res[v] = ((a - b) / np.hypot(ea, eb), ea / np.abs(a), eb / np.abs(b))
         out[float(g)] = (s.n.values[w], res)
     return out
 
@@ -122,18 +120,30 @@ def _rate_lines(short, long, g, n, r, pred, shift, window):
     return allz
 
 
-def _totals(short, long, window, allz):
+def _totals(short, long, allz):
     from scipy.stats import t as student
 
-    with_syst = np.asarray([z for _, (_, r) in compare(short, long, window, syst=True).items() for v in r
-                            for z in r[v][0] if np.isfinite(z)])
-    print(f"with both fits' window systematics (gamma_*_syst) added to their errors: chi2 {np.sum(with_syst ** 2):.1f} / "
-          f"{len(with_syst)}, |z| > 2: {int(np.sum(np.abs(with_syst) > 2))}, |z| > 3: {int(np.sum(np.abs(with_syst) > 3))}")
     allz = np.asarray(allz)
     dof = min(int(short.attrs["seeds"]), int(long.attrs["seeds"])) - 1      # the fewer seeds' jackknife
     print(f"all: chi2 {np.sum(allz ** 2):.1f} / {len(allz)}, |z| > 2: {int(np.sum(np.abs(allz) > 2))}, "
           f"|z| > 3: {int(np.sum(np.abs(allz) > 3))} (expected for independent shells, Student's t with {dof} dof at "
           f"most: {2 * student.sf(2, dof) * len(allz):.1f} and {2 * student.sf(3, dof) * len(allz):.1f})")
+
+
+def table(res) -> str:
+    """Per g: χ² of z over the window's shells and the largest |z| for Γ^stat and Γ^dyn (statistical errors), and
+    the short sweep's median relative errors."""
+    rows = ["| g | Γ^stat: χ² over the shells, max \\|z\\| | Γ^dyn: χ² over the shells, max \\|z\\| | "
+            "relative error of the short sweep, median (Γ^stat, Γ^dyn) |", "| --- | --- | --- | --- |"]
+    for g, (n, r) in res.items():
+        cells, med = [], []
+        for v, _, _ in RATES:
+            z, es, _ = r[v]
+            ok = np.isfinite(z)
+            cells.append(f"{np.sum(z[ok] ** 2):.1f} over {ok.sum()}, {np.max(np.abs(z[ok])):.2f}")
+            med.append(f"{100 * np.median(es):.3f} %")
+        rows.append(f"| {g:g} | {cells[0]} | {cells[1]} | {', '.join(med)} |")
+    return "\n".join(rows)
 
 
 def run(a) -> int:
@@ -153,6 +163,9 @@ def run(a) -> int:
         opened = lambda f: xr.open_dataset(f) if f and os.path.exists(f) else None          # noqa: E731
         starts = tuple(opened(a.start_bias_scaled if any(v != 1 for v in budget.start_scales(
             q, list(short.g.values)).values()) else a.start_bias) for q in (p, pl))
+    if a.table:
+        print(table(compare(short, long, window)))
+        return 0
     own = tuple(d.attrs.get("lag_zero", "all t0") == "own t0" for d in (short, long))
     print(f"{a.short} ({int(short.attrs['seeds'])} seeds) against {a.long} ({int(long.attrs['seeds'])} seeds), "
           f"shells n <= n_max/4; the lags' zero lags over " + " and ".join("their own t0" if o else "all t0" for o in own))
@@ -160,5 +173,5 @@ def run(a) -> int:
     for g, (n, r) in compare(short, long, window).items():
         pred, shift = _predictions(a, p, pl, starts, g, n, n_max, own)
         allz += _rate_lines(short, long, g, n, r, pred, shift, window)
-    _totals(short, long, window, allz)
+    _totals(short, long, allz)
     return 0

@@ -192,7 +192,7 @@ def start_term(is_s, sb, b0, gamma, t_lag, mis=None):
 
 
 def observed_order(orders, q):
-    """(order, error) of ``q``'s bias observed by three-level ladders (docs/investigations/dt_extrapolation.py
+    """(order, error) of ``q``'s bias observed by three-level ladders (fvk paper dt-extrapolation
     --combine of --levels 3 runs: ``order_S0``, ``order_gamma_dyn_cw``), weighted over their g; or None."""
     v = "order_S0" if q == "S0" else "order_gamma_dyn_cw"
     if orders is None or v not in orders:

@@ -81,6 +81,47 @@ def _load_progress(path, sig):
         return done, f["state"].copy(), out
 
 
+def _stationary_states(base, t_eq, seed, init, init_scale, progress, label):
+    """R trajectories relaxed for t_eq from the start ``init``, on noise no pair uses (seed): the pairs' B states."""
+    t0 = time.monotonic()
+    eq = RunConfig(**base, t_total=t_eq, seed=seed, init=init, init_scale=init_scale,
+                   control_variate="none").validate()
+    R, dt = eq.realisations, eq.dt
+    ens = Ensemble(eq, range(R))
+    chunk, last = max(1, eq.n_steps // 20), time.monotonic()
+    while ens.step < eq.n_steps:                 # in chunks, with progress (minutes at K = 20)
+        ens.advance(min(chunk, eq.n_steps - ens.step))
+        ens.check()
+        if progress and (time.monotonic() - last > 30 or ens.step == eq.n_steps):
+            last, el = time.monotonic(), time.monotonic() - t0
+            print(f"  {label}: stationary states, t = {ens.step * dt:.3g} of {t_eq:g} "
+                  f"({ens.step * R / el:.0f} realisation-steps/s, ETA {(eq.n_steps - ens.step) * el / ens.step:.0f} s)",
+                  file=sys.stderr, flush=True)
+    if progress:
+        print(f"  {label}: {R} stationary states after t_eq = {t_eq:g} ({time.monotonic() - t0:.0f} s)",
+              file=sys.stderr, flush=True)
+    return ens.be.to_host(ens.xi).copy()
+
+
+def _one_round(A, B, W, blocks, per_block, tick):
+    """One round's block means of the pair (A from the start, B from the stationary states), projected on the
+    shells by ``W``: {P_A, P_B, D_A, D_B: (R, block, shell)}; ``tick(block, steps)`` reports progress."""
+    prev = {"A": None, "B": None}
+    for e, key in ((A, "A"), (B, "B")):
+        e.advance(0)
+        _, prev[key] = _block_means(e, None)
+    rows = {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
+    for b in range(blocks):
+        for e, key in ((A, "A"), (B, "B")):
+            e.advance(per_block)
+            e.check()
+            (P, D), prev[key] = _block_means(e, prev[key])
+            rows[f"P_{key}"].append(P @ W.T)
+            rows[f"D_{key}"].append(D @ W.T)
+        tick(b, 2 * per_block)
+    return {k: np.moveaxis(np.array(v), 1, 0) for k, v in rows.items()}      # (block, R, n) -> pairs
+
+
 def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, init="sce", scene="full",
                    progress=True, resume=None, init_scale=1.0):
     """Rounds of R coupled pairs (start ``init`` against stationary, one noise) at K, g, dt: a dict of
@@ -97,66 +138,38 @@ def coupled_starts(K, g, dt, integrator, t_max, block, R, rounds, t_eq, seed=0, 
                 scene=scene)
     sig = repr((K, g, dt, integrator, per_block, blocks, R, rounds, t_eq, seed, init, scene)
                + ((float(init_scale),) if init_scale != 1 else ()))
+    label = f"start bias K={K} g={g:g}"
     t0 = time.monotonic()
     got = _load_progress(resume, sig)
     if got is not None:
         first, state, out = got
         if progress:
-            print(f"  start bias K={K} g={g:g}: {first} of {rounds} rounds done, from {resume}", file=sys.stderr,
-                  flush=True)
+            print(f"  {label}: {first} of {rounds} rounds done, from {resume}", file=sys.stderr, flush=True)
     else:
-        # the stationary states: R trajectories relaxed for t_eq from the start, on noise no pair uses
-        eq = RunConfig(**base, t_total=t_eq, seed=seed + rounds, init=init, init_scale=init_scale,
-                       control_variate="none").validate()
-        ens = Ensemble(eq, range(R))
-        chunk, last = max(1, eq.n_steps // 20), time.monotonic()
-        while ens.step < eq.n_steps:                 # in chunks, with progress (minutes at K = 20)
-            ens.advance(min(chunk, eq.n_steps - ens.step))
-            ens.check()
-            if progress and (time.monotonic() - last > 30 or ens.step == eq.n_steps):
-                last, el = time.monotonic(), time.monotonic() - t0
-                print(f"  start bias K={K} g={g:g}: stationary states, t = {ens.step * dt:.3g} of {t_eq:g} "
-                      f"({ens.step * R / el:.0f} realisation-steps/s, ETA {(eq.n_steps - ens.step) * el / ens.step:.0f} s)",
-                      file=sys.stderr, flush=True)
-        state = ens.be.to_host(ens.xi).copy()
+        state = _stationary_states(base, t_eq, seed + rounds, init, init_scale, progress, label)
         first, out = 0, {k: [] for k in ("P_A", "P_B", "D_A", "D_B")}
         if resume:
             _save_progress(resume, sig, 0, state, out)
-        if progress:
-            print(f"  start bias K={K} g={g:g}: {R} stationary states after t_eq = {t_eq:g} "
-                  f"({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
     round_cfg = lambda j: RunConfig(**base, t_total=blocks * per_block * dt, seed=seed + j, init=init,  # noqa: E731
                                     init_scale=init_scale, control_variate="sce", controls="internal").validate()
     W = n = S_sce = None
-    steps_total, done, t_run = 2 * (rounds - first) * blocks * per_block, 0, time.monotonic()
+    steps_total, done, t_run = 2 * (rounds - first) * blocks * per_block, [0], time.monotonic()
     for j in range(first, rounds):
+        def tick(b, steps):
+            done[0] += steps
+            if progress and ((b + 1) % 10 == 0 or b + 1 == blocks):
+                rate = done[0] / (time.monotonic() - t_run)
+                print(f"  {label}: round {j + 1}/{rounds}, block {b + 1}/{blocks} "
+                      f"(t = {(b + 1) * per_block * dt:.3g} of {blocks * per_block * dt:.3g}), "
+                      f"{rate * R:.0f} realisation-steps/s, ETA {(steps_total - done[0]) / rate:.0f} s",
+                      file=sys.stderr, flush=True)
         cfg = round_cfg(j)
         A, B = Ensemble(cfg, range(R)), Ensemble(cfg, range(R))
         B.xi[...] = B.be.asarray(state)
         if W is None:
             W, n, S_sce = _shells(A)
-        prev = {"A": None, "B": None}
-        for e, key in ((A, "A"), (B, "B")):
-            e.advance(0)
-            _, prev[key] = _block_means(e, None)
-        rows = {k: [] for k in out}
-        for b in range(blocks):
-            for e, key in ((A, "A"), (B, "B")):
-                e.advance(per_block)
-                e.check()
-                (P, D), prev[key] = _block_means(e, prev[key])
-                rows[f"P_{key}"].append(P @ W.T)
-                rows[f"D_{key}"].append(D @ W.T)
-                done += per_block
-            if progress and ((b + 1) % 10 == 0 or b + 1 == blocks):
-                el = time.monotonic() - t_run
-                rate = done / el
-                print(f"  start bias K={K} g={g:g}: round {j + 1}/{rounds}, block {b + 1}/{blocks} "
-                      f"(t = {(b + 1) * per_block * dt:.3g} of {blocks * per_block * dt:.3g}), "
-                      f"{rate * R:.0f} realisation-steps/s, ETA {(steps_total - done) / rate:.0f} s",
-                      file=sys.stderr, flush=True)
-        for k in out:                               # (block, R, n) -> pairs of this round
-            out[k].append(np.moveaxis(np.array(rows[k]), 1, 0))
+        for k, v in _one_round(A, B, W, blocks, per_block, tick).items():
+            out[k].append(v)
         state = B.be.to_host(B.xi).copy()
         if resume:
             _save_progress(resume, sig, j + 1, state, out)

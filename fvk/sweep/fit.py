@@ -4,11 +4,12 @@ paper's form and κ = Γ^dyn/Γ^SCE, compared with the SCE theory; optionally co
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from fvk.sweep import analysis
+from fvk.sweep.dtcorrect import add_dt_correction, check_dt_bias
+from fvk.sweep.rates import fit_with_syst, form_fits, rates, sce_scale_fits, window_mean
 from fvk.theory import sce
 from fvk.io import encoding, provenance
 
@@ -29,7 +30,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     merged : xarray.Dataset from :func:`merge_runs`
     theory : {g: xarray.Dataset from ``fvk theory``} at the sweep's K and cutoff
     dt_bias : xarray.Dataset from ``fvk study dtpair`` for the sweep's K, dt and integrator, or None: the rates,
-        the ratio, C and κ also corrected to dt → 0 (:func:`_add_dt_correction`)
+        the ratio, C and κ also corrected to dt → 0 (:func:`fvk.sweep.dtcorrect.add_dt_correction`)
     """
     pair_g = check_dt_bias(merged, dt_bias) if dt_bias is not None else None     # before any work
     estimator = "S_xfit" if "S_xfit" in merged else "S"
@@ -37,7 +38,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     n = merged["n"].values
     order = ("g", "seed", "n", "t")
     loo = merged["S_xfit_loo"].transpose(*order).values if estimator == "S_xfit" and "S_xfit_loo" in merged else None
-    r = _rates(t, n, merged[estimator].transpose(*order).values, loo)
+    r = rates(t, n, merged[estimator].transpose(*order).values, loo)
     nseed = r.n_seeds
     gs = merged["g"].values
     K = int(merged.attrs["K"])
@@ -45,32 +46,23 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     gsce = _sce_shells(theory, gs, n)
     n_upper = n_max * analysis.PAPER_WINDOW
     in_window = n <= n_upper * (1 + 1e-12)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = r.stat / r.dyn
-        ratio_reps = r.stat_reps / r.dyn_reps
-        ratio_syst = np.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
-        dyn_sce = r.dyn / gsce
-    ratio_err = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
-    qlin = _window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window)
+    ratio, ratio_reps, ratio_syst, dyn_sce, ratio_err = _ratios(r, gsce)
+    qlin = window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window)
     t68, t95 = analysis.t_quantile(nseed), analysis.t_quantile(nseed, 0.95)
     jack = (f"jackknife standard error over the {nseed} seeds (leave one seed out, same window and weights): "
             f"{nseed - 1} degrees of freedom, 68 % interval +- t68 x err, 95 % +- t95 x err (dataset attributes)")
     ds = _rate_dataset(merged, r, gsce, (ratio, ratio_err, ratio_syst, dyn_sce), estimator, jack)
     _add_qlin(ds, qlin, n_upper, jack)
-    _add_form_fits(ds, _form_fits(r, n, gs, n_max, n_upper), n_upper, jack)
-    _put_fit(ds, "sce_scale", _sce_scale_fits(r, gsce, in_window), "kappa of Gamma_dyn = kappa Gamma_SCE (lattice)",
+    _add_form_fits(ds, form_fits(r, n, gs, n_max, n_upper), n_upper, jack)
+    _put_fit(ds, "sce_scale", sce_scale_fits(r, gsce, in_window), "kappa of Gamma_dyn = kappa Gamma_SCE (lattice)",
              {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "one scale times the lattice SCE Gamma's "
               "shell averages (its shape, the lattice anisotropy included); weights 1/gamma_dyn_err^2"}, jack)
     if dt_bias is not None:
-        _add_dt_correction(ds, merged, r, dt_bias, pair_g, gsce, n, in_window, n_max, n_upper)
+        add_dt_correction(ds, merged, r, dt_bias, pair_g, gsce, n, in_window, n_max, n_upper)
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
     if estimator != "S":
-        run = _rates(t, n, merged["S"].transpose("g", "seed", "n", "t").values)
-        for name, v, what in (("gamma_dyn_run", run.dyn, "gamma_dyn"), ("gamma_stat_run", run.stat, "gamma_stat"),
-                              ("gamma_dyn_run_err", run.dyn_err, "statistical error of gamma_dyn"),
-                              ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
-            ds[name] = (("g", "n"), v, {"units": "1", "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
+        _add_run_rates(ds, merged, t, n)
     if "S_mode" in merged:
         _add_directional(ds, merged, theory, t, n_upper, jack)
     ds.attrs.update(provenance())
@@ -81,6 +73,25 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
                      "t68": t68, "t95": t95})
     enc = encoding(ds)
     return ds, enc
+
+
+def _ratios(r, gsce):
+    """Γ^stat/Γ^dyn per (g, n) with its jackknife replicas, window systematic and error, and Γ^dyn/Γ^SCE."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = r.stat / r.dyn
+        ratio_reps = r.stat_reps / r.dyn_reps
+        ratio_syst = np.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
+        dyn_sce = r.dyn / gsce
+    return ratio, ratio_reps, ratio_syst, dyn_sce, analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
+
+
+def _add_run_rates(ds, merged, t, n):
+    """Γ^dyn and Γ^stat from each run's own estimate S (beside the headline ones from S_xfit), with errors."""
+    run = rates(t, n, merged["S"].transpose("g", "seed", "n", "t").values)
+    for name, v, what in (("gamma_dyn_run", run.dyn, "gamma_dyn"), ("gamma_stat_run", run.stat, "gamma_stat"),
+                          ("gamma_dyn_run_err", run.dyn_err, "statistical error of gamma_dyn"),
+                          ("gamma_stat_run_err", run.stat_err, "statistical error of gamma_stat")):
+        ds[name] = (("g", "n"), v, {"units": "1", "long_name": f"{what} from S (each run's own estimate, beta = 1)"})
 
 
 def _rate_dataset(merged, r, gsce, ratios, estimator, jack):
@@ -140,114 +151,8 @@ def _sce_shells(theory, gs, n):
     return gsce
 
 
-def check_dt_bias(merged, pair, path="--dt-bias"):
-    """The pair must be for the sweep's lattice (K, square cutoff), dt and integrator and hold every g of it;
-    ValueError (one line) otherwise.  Returns the index in the pair of each of the sweep's g."""
-    a, m = pair.attrs, merged.attrs
-    want = {"K": int(m["K"]), "integrator": str(m["integrator"])}
-    got = {"K": int(a.get("K", -1)), "integrator": str(a.get("integrator"))}
-    if got != want or not math.isclose(float(a.get("dt", math.nan)), float(m["dt"]), rel_tol=1e-9):
-        raise ValueError(f"{path}: the pair is for K = {got['K']}, {got['integrator']} at dt = {a.get('dt')}; the "
-                         f"sweep has K = {want['K']}, {want['integrator']} at dt = {float(m['dt']):.6g}")
-    if str(m.get("cutoff", "square")) != "square":
-        raise ValueError(f"{path}: the pair's lattice is square, the sweep's cutoff is {m.get('cutoff')}")
-    at = [np.flatnonzero(np.isclose(pair["g"].values, g, rtol=0, atol=1e-12)) for g in merged["g"].values]
-    missing = [float(g) for g, i in zip(merged["g"].values, at) if not len(i)]
-    if missing:
-        raise ValueError(f"{path}: the pair has no g = {', '.join(f'{g:g}' for g in missing)}")
-    for v in ("S0_bias", "S0_bias_err", "gamma_dyn_bias", "gamma_dyn_bias_err"):
-        if v not in pair:
-            raise ValueError(f"{path}: not an fvk dt pair (no {v}; fvk study dtpair writes one)")
-    if not np.allclose(pair["n"].values, merged["n"].values, rtol=1e-9, atol=0):
-        raise ValueError(f"{path}: the pair's shells are not the sweep's")
-    return [int(i[0]) for i in at]
-
-
-#: redraws of the pair's biases that carry their error into C and κ
-_DT_DRAWS = 200
-
-
-def _add_dt_correction(ds, merged, r, pair, idx, gsce, n, in_window, n_max, n_upper):
-    """The rates at dt → 0: Γ^dyn/(1 + b_D), Γ^stat (1 + b_S) with the pair's relative biases b (fvk study
-    dtpair; Γ^stat = n²/(2 S(0)) and S(0) is biased by b_S), every seed replica alike, so the seeds' jackknife
-    error is kept; the pair's own error is added in quadrature per shell (to the ratio as if b_S and b_D were
-    independent) and carried into C and κ by redrawing the biases (shells independent).  ``idx``: each g's
-    index in the pair (:func:`check_dt_bias`)."""
-    gs = merged["g"].values
-    get = lambda v: pair[v].values[idx]                                  # noqa: E731  (g, n)
-    bS, eS, bD, eD = get("S0_bias"), get("S0_bias_err"), get("gamma_dyn_bias"), get("gamma_dyn_bias_err")
-    fS, fD = 1 + bS, 1 / (1 + bD)
-    r0 = r._replace(dyn=r.dyn * fD, dyn_reps=r.dyn_reps * fD[:, None], by_floor=r.by_floor * fD[:, None],
-                    dyn_err=r.dyn_err * fD, stat=r.stat * fS, stat_reps=r.stat_reps * fS[:, None],
-                    stat_err=r.stat_err * fS)
-    dyn_e = np.hypot(r0.dyn_err, r0.dyn * eD / (1 + bD))
-    stat_e = np.hypot(r0.stat_err, r.stat * eS)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = r0.stat / r0.dyn
-        ratio_reps = r0.stat_reps / r0.dyn_reps
-        ratio_seed = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
-        rel_pair = np.hypot(eS / fS, eD / (1 + bD))                      # the pair's relative error of the ratio
-        ratio_e = np.hypot(ratio_seed, ratio * rel_pair)
-        syst = np.nanmax(np.abs(r0.stat[:, None] / r0.by_floor - ratio[:, None]), axis=1)
-    u = {"units": "1"}
-    how = (f"corrected to dt -> 0 with the coupled dt pair ({pair.attrs.get('realisations', '?')} realisations, "
-           f"order {pair.attrs.get('order', '?')}): error the seeds' jackknife and the pair's in quadrature")
-    for key, v, e, what in (("gamma_dyn_dt0", r0.dyn, dyn_e, "gamma_dyn"), ("gamma_stat_dt0", r0.stat, stat_e,
-                                                                             "gamma_stat"),
-                            ("ratio_stat_dyn_dt0", ratio, ratio_e, "ratio_stat_dyn")):
-        ds[key] = (("g", "n"), v, {**u, "long_name": f"{what} at dt -> 0", "comment": how})
-        ds[key + "_err"] = (("g", "n"), e, {**u, "long_name": f"error of {key}", "comment": how})
-    q = _window_mean(ratio, ratio_reps, syst, ratio_e, in_window)
-    # the window mean's error: the seeds' jackknife (q[1], with the same weights) and the pair's (shells independent)
-    pair_q = np.full(len(gs), np.nan)
-    for i in range(len(gs)):
-        ok = in_window & np.isfinite(ratio[i]) & (ratio_e[i] > 0)
-        w = 1 / ratio_e[i, ok] ** 2
-        pair_q[i] = math.sqrt(np.sum((w * ratio[i, ok] * rel_pair[i, ok]) ** 2)) / w.sum()
-    ds["qlin_ratio_dt0"] = (("g",), q[0], {**u, "long_name": "qlin_ratio at dt -> 0", "comment": how})
-    ds["qlin_ratio_dt0_err"] = (("g",), np.hypot(q[1], pair_q), {**u, "long_name": "error of qlin_ratio_dt0"})
-    ds["qlin_ratio_dt0_syst"] = (("g",), q[2], {**u, "long_name": "fit-window systematic of qlin_ratio_dt0"})
-    # C and κ as the fit makes them (seed jackknife errors), and the spread of C alone (n_ref = 0: no χ² reference)
-    # over redraws of the pair's Γ^dyn biases
-    rng = np.random.default_rng(0)
-    forms = [f for f, _ in _form_fits(r0, n, gs, n_max, n_upper)["C"]]
-    kappa = [f for f, _ in _sce_scale_fits(r0, gsce, in_window)]
-    spread = np.zeros((2, len(gs)))
-    for i, g in enumerate(gs):
-        A = sce.A_series(float(g))
-        c_of = lambda y: (analysis.fit_paper_form(n, y, r0.dyn_err[i], n_max, A=A, n_upper=n_upper, n_ref=0).C,  # noqa: E731
-                          analysis.fit_scale(y[in_window], r0.dyn_err[i, in_window], gsce[i, in_window], n_ref=0).C)
-        draws = np.array([c_of(r.dyn[i] / (1 + bD[i] + eD[i] * rng.standard_normal(len(n))))
-                          for _ in range(_DT_DRAWS)])
-        spread[:, i] = np.std(draws, axis=0)
-    for key, fits, sp, what in (("C_dt0", forms, spread[0], "C"), ("sce_scale_dt0", kappa, spread[1], "sce_scale")):
-        ds[key] = (("g",), np.array([f.C for f in fits]), {**u, "long_name": f"{what} at dt -> 0", "comment": how})
-        ds[key + "_err"] = (("g",), np.hypot([f.C_err for f in fits], sp),
-                            {**u, "long_name": f"error of {key}: the seeds' jackknife and the pair's (redrawn)"})
-
-
-def _fit_with_syst(fit, gamma, err, by_floor, reps):
-    """(``fit(gamma, err, reps=reps)``, its window systematic: the largest move of C with Γ^dyn at the other
-    floors ``by_floor`` (floor, shell), those fits of C alone, without the χ² reference)."""
-    full = fit(gamma, err, reps=reps)
-    alt = [fit(b, err, n_ref=0).C for b in by_floor]
-    return full, np.nanmax(np.abs(np.array(alt) - full.C))
-
-
-def _form_fits(r, n, gs, n_max, n_upper):
-    """{C, C_all, C_freeA: [(FormFit, window systematic) per g]} from the rates ``r``."""
-    forms = {key: [] for key in ("C", "C_all", "C_freeA")}
-    for i, g in enumerate(gs):
-        A = sce.A_series(float(g))
-        for key, kw in (("C", dict(A=A, n_upper=n_upper)), ("C_all", dict(A=A)),
-                        ("C_freeA", dict(A=None, n_upper=n_upper))):
-            fit = lambda y, e, kw=kw, **o: analysis.fit_paper_form(n, y, e, n_max, **kw, **o)     # noqa: E731
-            forms[key].append(_fit_with_syst(fit, r.dyn[i], r.dyn_err[i], r.by_floor[i], r.dyn_reps[i]))
-    return forms
-
-
 def _add_qlin(ds, qlin, n_upper, jack):
-    """The quasi-linearity summary per g (:func:`_window_mean`'s five rows)."""
+    """The quasi-linearity summary per g (:func:`window_mean`'s five rows)."""
     u = {"units": "1"}
     key = "qlin_ratio"
     mean, err, syst, z, nout = qlin
@@ -260,57 +165,6 @@ def _add_qlin(ds, qlin, n_upper, jack):
     ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})
     ds[key + "_outliers"] = (("g",), nout, {**u, "long_name": "shells of the window with |ratio - 1| > 2 "
                                                               "(err^2 + syst^2)^(1/2)"})
-
-
-class _Rates(NamedTuple):
-    dyn: np.ndarray             # (g, n)
-    dyn_err: np.ndarray
-    dyn_reps: np.ndarray        # (g, seed, n)
-    dyn_syst: np.ndarray
-    by_floor: np.ndarray        # (g, floor, n)
-    t_end: np.ndarray
-    reached: np.ndarray
-    stat: np.ndarray
-    stat_err: np.ndarray
-    stat_reps: np.ndarray       # (g, seed, n)
-    n_seeds: int
-
-
-def _rates(t, radius, S, loo=None) -> _Rates:
-    """Γ^dyn (:func:`analysis.fit_decay_seeds`) and Γ^stat of the seed mean of per-seed S (g, seed, shell, t),
-    with their leave-one-seed-out replicas (the means of the other seeds, or ``loo`` (g, seed, shell, t)) and
-    jackknife errors."""
-    fits = [analysis.fit_decay_seeds(t, s, loo=None if loo is None else loo[i]) for i, s in enumerate(S)]
-    N = S.shape[1]
-    mean0 = S[..., 0].mean(axis=1)
-    if loo is not None:
-        loo0 = loo[..., 0]
-    else:
-        loo0 = (N * mean0[:, None] - S[..., 0]) / (N - 1) if N > 1 else np.full(S.shape[:-1], np.nan)
-    stat_reps = analysis.gamma_stat(radius, loo0)
-    stack = lambda name: np.array([getattr(f, name) for f in fits])          # noqa: E731
-    return _Rates(stack("gamma"), stack("err"), stack("reps"), stack("syst"), stack("by_floor"), stack("t_end"),
-                  stack("reached"), analysis.gamma_stat(radius, mean0),
-                  analysis.jackknife_error(np.moveaxis(stat_reps, 1, 0)), stat_reps, N)
-
-
-def _window_mean(ratio, reps, syst, err, use):
-    """Per g: the error-weighted mean of ``ratio`` (g, n) over the shells ``use``, its jackknife error (the
-    replicas (g, seed, n) averaged with the same weights), its window systematic, z = (mean − 1)/err and the
-    count of shells more than 2 (err² + syst²)^½ from 1."""
-    G = ratio.shape[0]
-    out = np.full((5, G), np.nan)
-    for i in range(G):
-        ok = use & np.isfinite(ratio[i]) & np.isfinite(err[i]) & (err[i] > 0)
-        if not ok.any():
-            continue
-        w = 1 / err[i, ok] ** 2
-        mean = float(np.sum(w * ratio[i, ok]) / w.sum())
-        e = float(analysis.jackknife_error(reps[i][:, ok] @ w / w.sum()))
-        s = float(np.sum(w * syst[i, ok]) / w.sum())
-        tot = np.sqrt(err[i, ok] ** 2 + np.nan_to_num(syst[i, ok]) ** 2)
-        out[:, i] = mean, e, s, (mean - 1) / e, np.count_nonzero(np.abs(ratio[i, ok] - 1) > 2 * tot)
-    return out
 
 
 def _add_form_fits(ds, forms, n_upper, jack):
@@ -347,14 +201,6 @@ def _put_fit(ds, key, fits, long_name, attrs, jack):
     ds[key + "_p"] = (("g",), col("p_value"), {**u, "long_name": f"p-value of {key}_chi2 against that law"})
 
 
-def _sce_scale_fits(r, gsce, use):
-    """[(FormFit, window systematic) per g] of Γ^dyn = κ Γ_SCE (the lattice SCE's shape, its anisotropy
-    included) over the shells ``use``."""
-    return [_fit_with_syst(lambda y, e, i=i, **o: analysis.fit_scale(y, e, gsce[i, use], **o),
-                           r.dyn[i, use], r.dyn_err[i, use], r.by_floor[i][:, use], r.dyn_reps[i][:, use])
-            for i in range(r.dyn.shape[0])]
-
-
 def _add_cv_fits(ds, merged, t, n):
     """With a control variate: the plain estimator's fits and, from 3 seeds, the estimates with β fitted across
     seeds, jackknife errors (leave one seed out, β re-estimated each time): the shadow's (controls "all") and
@@ -362,7 +208,7 @@ def _add_cv_fits(ds, merged, t, n):
     u = {"units": "1"}
     order = ("g", "seed", "n", "t")
     P = merged["S_plain"].transpose(*order).values
-    pr = _rates(t, n, P)
+    pr = rates(t, n, P)
     dyn, dyn_err, stat, stat_err = pr.dyn, pr.dyn_err, pr.stat, pr.stat_err
     for what, v, err in (("dyn", dyn, dyn_err), ("stat", stat, stat_err)):
         ds[f"gamma_{what}_plain"] = (("g", "n"), v, {**u, "long_name": f"gamma_{what} from the plain estimate S_plain"})
@@ -434,7 +280,7 @@ def _add_directional(ds, merged, theory, t, n_upper, jack):
                       .assign_coords(k=k) for sx in (1, -1) for sy in (1, -1)], "dir").mean("dir")
     u = {"units": "1"}
     for name, S, radius in (("axis", axis, k.astype(float)), ("diag", diag, k * math.sqrt(2.0))):
-        rr = _rates(t, radius, S.transpose("g", "seed", "k", "t").values)
+        rr = rates(t, radius, S.transpose("g", "seed", "k", "t").values)
         dim = f"n_{name}"
         where = "along the axes (k, 0), (0, k)" if name == "axis" else "along the diagonals (k, k)"
         for what, v, err in (("dyn", rr.dyn, rr.dyn_err), ("stat", rr.stat, rr.stat_err)):
@@ -446,7 +292,7 @@ def _add_directional(ds, merged, theory, t, n_upper, jack):
                           for g in ds["g"].values])
         ds[f"gamma_sce_{name}"] = (("g", dim), sce_v, {**u, "long_name": f"lattice SCE Gamma {where}"})
         ds.coords[dim] = (dim, radius, {"long_name": f"|n| {where}", "units": "1"})
-        fits = [_fit_with_syst(lambda y, e, A=sce.A_series(float(g)), **o:
+        fits = [fit_with_syst(lambda y, e, A=sce.A_series(float(g)), **o:
                                analysis.fit_paper_form(radius, y, e, n_max, A=A, n_upper=n_upper, **o),
                                rr.dyn[i], rr.dyn_err[i], rr.by_floor[i], rr.dyn_reps[i])
                 for i, g in enumerate(ds["g"].values)]

@@ -1,9 +1,12 @@
 """Quasi-linearity as dt -> 0 (issue 20 item 3): the time-step bias of Gamma_stat/Gamma_dyn per shell at the
 production dt, from coupled runs on one Brownian path, and the production ratio extrapolated with it.
 
-    python docs/investigations/dt_extrapolation.py [--K 20] [--g 0 1] [--R 10] [--t-total 0.4] [--t-burn 0.1]
+    fvk paper dt-extrapolation [--K 20] [--g 0 1] [--R 10] [--t-total 0.4] [--t-burn 0.1]
         [--dt0 1.125e-6] [--levels 2] [--seed 0] [--fits results/paper/gamma.nc] [--out FILE.nc]
-    python docs/investigations/dt_extrapolation.py --combine RUN.nc [RUN.nc ...] [--out FILE.nc]
+    fvk paper dt-extrapolation --combine RUN.nc [RUN.nc ...] [--out FILE.nc]
+
+(docs/investigations/dt_extrapolation.md; the combined three-level ladders are results/studies/dt_order_k20.nc,
+the order ``fvk paper budget --dt-order`` reads.)
 
 For each g: R independent realisations (each its own seeded stream) run at dt0 * 2^j, j = 0..levels-1, the
 coarse steps' noise built exactly from the fine ones (fvk.studies.ladder, plain estimator, etd2, start in the
@@ -20,7 +23,6 @@ time-step biases of S(0) and Gamma_dyn themselves (``S0_bias``, ``gamma_dyn_bias
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -28,6 +30,7 @@ import sys
 import numpy as np
 import xarray as xr
 
+from fvk.paper import PaperError
 from fvk.studies.common import jackknife
 from fvk.studies.dtpair import level_differences, richardson_factor, window_order
 from fvk.studies.ladder import RICHARDSON_ORDERS, ladder
@@ -41,7 +44,7 @@ def ratio_ladder(K, g, dt0, levels, t_total, t_burn, R, progress=True, seed=0):
     res = ladder(K, g, "etd2", dt0, levels, t_total, t_burn, R, progress=progress, init="sce", seed=seed)
     reps = res["reps"]
     if reps[0] is None or reps[1] is None:
-        raise SystemExit(f"g = {g}: dt0 or 2 dt0 diverged ({res['diverged']})")
+        raise PaperError(f"g = {g}: dt0 or 2 dt0 diverged ({res['diverged']})")
     keep = [j for j, r in enumerate(reps) if r is not None]
     if len(keep) < levels:
         print(f"g = {g}: levels {[j for j in range(levels) if j not in keep]} diverged: dropped, order taken as 2",
@@ -175,7 +178,7 @@ def combine(paths):
         R = np.array([float(r.attrs["realisations"]) for r in have])
         n = have[0].n.values
         if any(not np.array_equal(r.n.values, n) for r in have):
-            raise SystemExit(f"g = {g:g}: the runs have other shells (another K?)")
+            raise PaperError(f"g = {g:g}: the runs have other shells (another K?)")
         ds = xr.Dataset(coords={"n": n, "g": g})
         for v, e in BIASES:
             if all(v in r for r in have):
@@ -232,60 +235,59 @@ def _from_levels(ds, have, R):
                   f"{m2:+.5f} ± {e2:.5f}: order {float(ds[f'order_{name}']):.2f} ± {float(ds[f'order_{name}_err']):.2f}")
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--K", type=int, default=20)
-    ap.add_argument("--g", type=float, nargs="+", default=[0.0, 1.0])
-    ap.add_argument("--R", type=int, default=10)
-    ap.add_argument("--t-total", type=float, default=0.4)
-    ap.add_argument("--t-burn", type=float, default=0.1)
-    ap.add_argument("--dt0", type=float, default=PRODUCTION_DT / 2)
-    ap.add_argument("--levels", type=int, default=2, help="3 also observes the order (4 x the production dt "
-                    "is etd2's stability limit at g = 0 and diverged from the SCE start at K = 20)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--fits", default="results/paper/gamma.nc", help="production fits ('' : none)")
-    ap.add_argument("--combine", nargs="+", metavar="RUN.nc", help="combine these outputs (independent runs) "
-                    "instead of running: per g and shell, the biases weighted by realisations, and the production "
-                    "ratio at dt -> 0 from them")
-    ap.add_argument("--out", default="")
-    a = ap.parse_args(argv)
+def _combined(a, prod):
+    """--combine: per g the runs' biases weighted by realisations, summarised; written to --out."""
+    out = []
+    for ds in combine(a.combine):
+        print(f"g = {float(ds.g):g}: {ds.attrs['realisations']} realisations ({ds.attrs['per_run']}) of "
+              f"{ds.attrs['runs']}; shells n <= n_max/4:")
+        out.append(summarise(ds, a.K, prod))
+    if a.out:
+        from fvk.io import encoding, write_dataset
+
+        res = xr.concat([d.expand_dims("g") for d in out], "g")
+        write_dataset(res, a.out, encoding(res))
+    return 0
+
+
+def _level_dataset(g, n, dt, val, err, bias, bias_err, p, rel):
+    """One g's ladder as a dataset: the ratio per level, its bias at dt_1 and the rates' relative biases."""
+    ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
+                     "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
+                    coords={"dt": dt, "n": n, "g": g})
+    for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn"), ("gamma_dyn_cw", "Gamma_dyn (common window)")):
+        ds[f"{name}_bias"] = ("n", rel[name][0], {"long_name": f"relative time-step bias of {what} at dt_1 "
+                                                  "against dt -> 0 (X(dt_1)/X(dt_0) - 1 times 2^p/(2^p - 1))"})
+        ds[f"{name}_bias_err"] = ("n", rel[name][1], {"long_name": f"paired jackknife error of {name}_bias"})
+        ds[f"{name}_diff"] = (("dt", "n"), rel[name][2], {"long_name": f"{what}(dt)/{what}(dt0) - 1 (paired)"})
+        ds[f"{name}_diff_err"] = (("dt", "n"), rel[name][3], {"long_name": f"paired jackknife error of {name}_diff"})
+    tc, S_c = rel["S_t"]
+    ds = ds.assign_coords(t=tc)
+    ds["S_t"] = (("dt", "realisation", "t", "n"), S_c, {"long_name": "each realisation's S(t) at the lag times "
+                                                        "every level has"})
+    return ds
+
+
+def run(a) -> int:
+    if a.out:
+        from fvk.io import check_target
+
+        check_target(a.out, "--out")
     prod = xr.load_dataset(a.fits) if a.fits and os.path.exists(a.fits) else None
     if a.combine:
-        out = []
-        for ds in combine(a.combine):
-            print(f"g = {float(ds.g):g}: {ds.attrs['realisations']} realisations ({ds.attrs['per_run']}) of "
-                  f"{ds.attrs['runs']}; shells n <= n_max/4:")
-            out.append(summarise(ds, a.K, prod))
-        if a.out:
-            xr.concat([d.expand_dims("g") for d in out], "g").to_netcdf(a.out)
-        return 0
+        return _combined(a, prod)
     out = []
     for g in a.g:
         n, dt, val, err, bias, bias_err, p, rel = ratio_ladder(a.K, g, a.dt0, a.levels, a.t_total, a.t_burn, a.R,
                                                               seed=a.seed)
         print(f"g = {g:g}, K = {a.K}, dt = {', '.join(f'{x:.3g}' for x in dt)}, {a.R} realisations x "
               f"T = {a.t_total} (burn {a.t_burn}), order p = {np.median(p):.2f} (median); shells n <= n_max/4:")
-        ds = xr.Dataset({"ratio": (("dt", "n"), val), "ratio_err": (("dt", "n"), err),
-                         "bias": (("n",), bias), "bias_err": (("n",), bias_err), "order": (("n",), p)},
-                        coords={"dt": dt, "n": n, "g": g})
-        for name, what in (("S0", "S(0)"), ("gamma_dyn", "Gamma_dyn"), ("gamma_dyn_cw", "Gamma_dyn (common window)")):
-            ds[f"{name}_bias"] = ("n", rel[name][0], {"long_name": f"relative time-step bias of {what} at dt_1 "
-                                                      "against dt -> 0 (X(dt_1)/X(dt_0) - 1 times 2^p/(2^p - 1))"})
-            ds[f"{name}_bias_err"] = ("n", rel[name][1], {"long_name": f"paired jackknife error of {name}_bias"})
-            ds[f"{name}_diff"] = (("dt", "n"), rel[name][2], {"long_name": f"{what}(dt)/{what}(dt0) - 1 (paired)"})
-            ds[f"{name}_diff_err"] = (("dt", "n"), rel[name][3], {"long_name": f"paired jackknife error of {name}_diff"})
-        tc, S_c = rel["S_t"]
-        ds = ds.assign_coords(t=tc)
-        ds["S_t"] = (("dt", "realisation", "t", "n"), S_c, {"long_name": "each realisation's S(t) at the lag times "
-                                                            "every level has"})
-        out.append(summarise(ds, a.K, prod).expand_dims("g"))
+        out.append(summarise(_level_dataset(g, n, dt, val, err, bias, bias_err, p, rel), a.K, prod).expand_dims("g"))
     if a.out:
+        from fvk.io import encoding, write_dataset
+
         res = xr.concat(out, "g")
         res.attrs.update(K=a.K, realisations=a.R, seed=a.seed, t_total=a.t_total, t_burn=a.t_burn, integrator="etd2",
                          init="sce", estimator="plain")
-        res.to_netcdf(a.out)
+        write_dataset(res, a.out, encoding(res))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

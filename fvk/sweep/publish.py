@@ -1,0 +1,84 @@
+"""``fvk publish``: a finished sweep's compact outputs for committing (fits, shell-averaged S of the estimate the fits
+use, figures, summary, a README with the run options and wall times), every file under 5 MB at K = 20 with
+10 seeds x 4 g.  Every path is checked before anything is written."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from fvk.estimators import merged_fields
+from fvk.io import PathError, check_target
+
+#: the kind (title) of a published shells file: fvk fit and fvk plot refuse it as a merged file
+PUBLISHED_TITLE = "fvk published: merged shells of one estimate (fvk merge re-makes the others from the runs)"
+FILES = ("S.nc", "gamma.nc", "README.md")
+
+
+def _inside(a: str, b: str) -> bool:
+    """Whether path ``a`` is ``b`` or lies inside it (both resolved)."""
+    a, b = os.path.realpath(a), os.path.realpath(b)
+    return a == b or os.path.commonpath([a, b]) == b
+
+
+def check_publish(results: str, out: str, paths: dict) -> list[str]:
+    """Refuse an ``out`` that is, holds or lies inside ``results`` (publishing would replace its inputs), a file
+    where a folder is wanted, a results folder without figures, or an output that cannot be written; returns the
+    figures to copy.  Nothing is written."""
+    if _inside(out, results) or _inside(results, out):
+        raise PathError(f"--out: {out} and --results {results} overlap: publishing would replace the sweep's own "
+                        "files; give a folder outside it")
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise PathError(f"--out: {out} exists and is not a folder")
+    figs = paths["figures"]
+    if not os.path.isdir(figs):
+        raise PathError(f"--results: {results} has no figures folder {figs} (the sweep's plots rule makes it)")
+    names = sorted(n for n in os.listdir(figs) if n.endswith(".png"))
+    for name in FILES:
+        check_target(os.path.join(out, name), "--out")
+    for name in names:
+        check_target(os.path.join(out, "figures", name), "--out")
+    return names
+
+
+def published_shells(merged, head: str):
+    """(dataset, encoding, dropped): the merged shells without per-mode fields, per seed only the estimate ``head``
+    the fits use (float32), S_shadow_exact once where it is the same for every seed (it is exact)."""
+    from fvk.io import encoding
+
+    shells = merged.drop_vars([v for v in merged.data_vars if "nx" in merged[v].dims or "ny" in merged[v].dims])
+    shells = shells.drop_dims([d for d in ("nx", "ny") if d in shells.dims])
+    if "S_shadow_exact" in shells:
+        X = shells["S_shadow_exact"]
+        if all(np.array_equal(X.isel(seed=0).values, X.isel(seed=i).values, equal_nan=True)
+               for i in range(X.sizes["seed"])):
+            shells["S_shadow_exact"] = X.isel(seed=0, drop=True)
+    estimates = ("S", "S_xfit", "S_xfit_loo") + merged_fields()
+    # per seed only the estimate the fits use (float32 at 10 seeds x 4 g at K = 20: 3.8 MB); the other
+    # per-seed shells are re-made from the run files by fvk merge
+    dropped = [v for v in estimates if v != head and v in shells and "seed" in shells[v].dims and "t" in shells[v].dims]
+    shells = shells.drop_vars(dropped)
+    shells.attrs["dropped_by_publish"] = ", ".join(dropped)
+    shells.attrs["title"] = PUBLISHED_TITLE
+    enc = encoding(shells, 6)
+    for v in estimates:                            # float32: 6e-8 relative, far below the
+        if v in shells:                            # statistical errors; keeps the file small
+            enc[v] = {**enc.get(v, {}), "dtype": "float32"}
+    return shells, enc, dropped
+
+
+def readme(merged, head: str, shells, dropped: list, summary: str) -> str:
+    """The published folder's README: the run options, the wall times, what each file holds, the summary."""
+    wall = merged["wall_time_s"].values
+    a = merged.attrs
+    others = ("the other per-seed shells (" + ", ".join(dropped) + ") are re-made from the run files by fvk merge"
+              if dropped else "no other per-seed shells")
+    return (f"# fvk sweep outputs: K = {a.get('K')}, {len(merged.g)} g x {len(merged.seed)} seeds\n\n"
+            f"integrator {a.get('integrator')}, dt = {a.get('dt')}, t_total = {a.get('t_total')}, "
+            f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
+            f"precision {a.get('precision')}, fft_planning {a.get('fft_planning')}\n\n"
+            f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
+            f"(one core each)\n\nFiles: S.nc (the merged shells in float32: {head}(g, seed, n, t), the estimate the fits "
+            f"use{'; S_shadow_exact once' if 'S_shadow_exact' in shells else ''}; {others}), "
+            f"gamma.nc (fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")

@@ -1,0 +1,102 @@
+"""``fvk publish``: every path checked before anything is written; a published file is its own kind, which
+fit and plot refuse as a merged file (issue 38 items 2 and 9)."""
+
+import contextlib
+import io
+import os
+
+import pytest
+import xarray as xr
+
+from fvk.cli import main
+
+
+def fvk(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main([str(a) for a in argv])
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """A finished two-seed sweep folder (runs, merged, theory, fits, a figure, summary) at K = 3."""
+    from fvk import RunConfig
+    from fvk.run import run
+    from fvk.sweep.layout import sweep_paths
+
+    root = tmp_path_factory.mktemp("sweep")
+    paths = sweep_paths(str(root))
+    runs = []
+    for seed in (0, 1):
+        p = root / "runs" / f"seed{seed}.nc"
+        p.parent.mkdir(exist_ok=True)
+        run(RunConfig(K=3, g=0.1, dt=2e-3, t_total=1.0, t_burn=0.1, seed=seed), out=str(p), progress=False)
+        runs.append(p)
+    os.makedirs(os.path.dirname(paths["merged"]), exist_ok=True)
+    assert fvk("merge", *runs, "--out", paths["merged"])[0] == 0
+    th = root / "theory.nc"
+    assert fvk("theory", "--K", 3, "--g", 0.1, "--out", th)[0] == 0
+    os.makedirs(os.path.dirname(paths["fits"]), exist_ok=True)
+    rc, _, err = fvk("fit", "--merged", paths["merged"], "--theory", th, "--out", paths["fits"])
+    assert rc == 0, err
+    os.makedirs(paths["figures"], exist_ok=True)
+    with open(os.path.join(paths["figures"], "fig1.png"), "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n")
+    with open(paths["summary"], "w") as f:
+        f.write("summary\n")
+    return root, paths, th
+
+
+def snapshot(folder):
+    """{path: bytes} of every file under ``folder``."""
+    out = {}
+    for d, _, files in os.walk(folder):
+        for f in files:
+            with open(os.path.join(d, f), "rb") as fh:
+                out[os.path.join(d, f)] = fh.read()
+    return out
+
+
+def test_publish_into_its_own_results_is_refused_and_nothing_changes(sweep):
+    root, paths, _ = sweep
+    before = snapshot(root)
+    for out in (os.path.dirname(paths["merged"]), root, root / "published"):
+        rc, _, err = fvk("publish", "--results", root, "--out", out)
+        assert rc == 2 and "overlap" in err and len(err.strip().splitlines()) == 1, err
+    assert snapshot(root) == before
+
+
+def test_publish_to_a_file_or_without_figures_writes_nothing(sweep, tmp_path):
+    root, paths, _ = sweep
+    target = tmp_path / "taken"
+    target.write_text("x")
+    rc, _, err = fvk("publish", "--results", root, "--out", target)
+    assert rc == 2 and "not a folder" in err and target.read_text() == "x"
+    bare = tmp_path / "bare"
+    os.makedirs(bare / "merged")
+    for k in ("merged", "fits"):
+        os.makedirs(os.path.dirname(paths[k].replace(str(root), str(bare))), exist_ok=True)
+        with open(paths[k], "rb") as src, open(paths[k].replace(str(root), str(bare)), "wb") as dst:
+            dst.write(src.read())
+    out = tmp_path / "out"
+    rc, _, err = fvk("publish", "--results", bare, "--out", out)
+    assert rc == 2 and "no figures folder" in err and not (out / "S.nc").exists() and not (out / "gamma.nc").exists()
+
+
+def test_a_published_file_is_its_own_kind(sweep, tmp_path):
+    root, paths, th = sweep
+    out = tmp_path / "pub"
+    rc, text, err = fvk("publish", "--results", root, "--out", out)
+    assert rc == 0, err
+    assert f"fvk publish: wrote {out}" in text
+    with xr.open_dataset(out / "S.nc") as s:
+        assert s.attrs["title"].startswith("fvk published") and "S_xfit" in s
+    rc, _, err = fvk("fit", "--merged", out / "S.nc", "--theory", th, "--out", tmp_path / "g.nc")
+    assert rc == 2 and "not an fvk sweep: merged file" in err and not (tmp_path / "g.nc").exists()
+    # one published before it had its own title is refused by what publish dropped
+    old = tmp_path / "old.nc"
+    with xr.open_dataset(out / "S.nc") as s:
+        s.load().assign_attrs(title="fvk sweep: merged S(g, seed, n, t)").to_netcdf(old)
+    rc, _, err = fvk("fit", "--merged", old, "--theory", th, "--out", tmp_path / "g.nc")
+    assert rc == 2 and "is a published file" in err
