@@ -192,3 +192,76 @@ def test_dt_extrapolation_combines_runs_by_their_realisations(tmp_path):
                            "docs/investigations/dt_extrapolation_seed1.nc")
     assert rc == 0, err
     assert "production window mean less the bias's" in out
+
+
+def ladder_fits(limit, slope=-0.2, err=0.002, seeds=None, small=None):
+    """Synthetic square-ladder fits whose Γ^stat/Γ^dyn at every shell is limit + slope/K exactly (errors ``err``,
+    no window systematic); ``small``: (K, shell index) whose error is 1e-6 (a few-seed fluke)."""
+    out = {}
+    n = np.array([1.0, math.sqrt(2), 2.0, math.sqrt(5), 3.0, 4.0, 5.0, 6.0])
+    for K in (10, 14, 20, 28):
+        e = np.full((1, len(n)), err)
+        if small and small[0] == K:
+            e[0, small[1]] = 1e-6
+        r = np.full((1, len(n)), limit + slope / K)
+        ds = xr.Dataset({"ratio_stat_dyn": (("g", "n"), r), "ratio_stat_dyn_err": (("g", "n"), e),
+                         "ratio_stat_dyn_syst": (("g", "n"), 0 * e),
+                         "sce_scale": ("g", [0.77 + 0.1 / K]), "sce_scale_err": ("g", [0.001]),
+                         "C": ("g", [1.0 + 0.1 / K]), "C_err": ("g", [0.001])}, coords={"g": [0.0], "n": n})
+        ds.attrs.update(K=K, seeds=(seeds or {}).get(K, 10), cutoff="square")
+        out[K] = ds
+    return out
+
+
+def test_line_fit_is_weighted_least_squares():
+    """Against numpy's weighted polyfit with the unscaled covariance (the errors as given)."""
+    from fvk.paper.continuum import line_fit
+
+    rng = np.random.default_rng(3)
+    x = 1 / np.array([10.0, 14, 20, 28])
+    e = np.array([0.004, 0.003, 0.002, 0.005])
+    y = 0.99 - 0.3 * x + e * rng.standard_normal(4)
+    c, ce, a, chi2, dof = line_fit(x, y, e)
+    p, cov = np.polyfit(x, y, 1, w=1 / e, cov="unscaled")
+    assert c == pytest.approx(p[1], rel=1e-10) and a == pytest.approx(p[0], rel=1e-10)
+    assert ce == pytest.approx(math.sqrt(cov[1, 1]), rel=1e-8)
+    assert chi2 == pytest.approx(float(np.sum(((y - np.polyval(p, x)) / e) ** 2)), rel=1e-8) and dof == 2
+    c0, ce0, _, _, dof0 = line_fit(np.zeros(4), y, e)                 # the constant form: the weighted mean
+    assert c0 == pytest.approx(np.sum(y / e ** 2) / np.sum(1 / e ** 2)) and dof0 == 3
+    assert ce0 == pytest.approx(1 / math.sqrt(np.sum(1 / e ** 2)))
+
+
+def test_the_continuum_limit_and_its_verdict():
+    """A ladder converging as 1/K to 1 extrapolates to 1 exactly (χ² 0) with verdict → 1; one converging to 0.98 is
+    < 1 at > 2σ; the constant form, blind to the trend, calls the first < 1 (why more than one form is shown)."""
+    from fvk.paper.continuum import extrapolate, ladder_values, verdict
+
+    to_one = extrapolate(ladder_values(ladder_fits(1.0), 0.0, "ratio_stat_dyn", 2.0))
+    c, ce, chi2, dof, _ = to_one["1/K"]
+    assert c == pytest.approx(1.0, abs=1e-12) and chi2 == pytest.approx(0, abs=1e-12) and verdict(c, ce) == "→ 1"
+    assert verdict(*to_one["const"][:2]) == "< 1"
+    below = extrapolate(ladder_values(ladder_fits(0.98), 0.0, "ratio_stat_dyn", 2.0))["1/K"]
+    assert below[0] == pytest.approx(0.98, abs=1e-12) and verdict(*below[:2]) == "< 1"
+
+
+def test_few_seed_errors_take_student_t_and_are_pooled_across_shells():
+    """K = 28 of 3 seeds: its error is t_68(2 dof) = 1.32 x the jackknife error (not 1 x); a shell whose 3-seed error
+    is a fluke (1e-6) is raised to the reference lattice's error there times the median error ratio (here 1)."""
+    from scipy import stats
+
+    from fvk.paper.continuum import ladder_values
+
+    t2, t9 = stats.t.ppf(0.5 + 0.6826894921370859 / 2, 2), stats.t.ppf(0.5 + 0.6826894921370859 / 2, 9)
+    vals = dict((K, e) for K, _, e in ladder_values(ladder_fits(1.0, seeds={28: 3}), 0.0, "ratio_stat_dyn", 3.0))
+    assert vals[28] == pytest.approx(0.002 * t2) and vals[20] == pytest.approx(0.002 * t9)
+    fluke = ladder_fits(1.0, seeds={28: 3}, small=(28, 4))            # shell index 4: |n| = 3
+    vals = dict((K, e) for K, _, e in ladder_values(fluke, 0.0, "ratio_stat_dyn", 3.0))
+    assert vals[28] == pytest.approx(0.002 * t2)
+    assert dict((K, e) for K, _, e in ladder_values(ladder_fits(1.0, small=(28, 4)), 0.0, "ratio_stat_dyn",
+                                                    3.0))[28] == pytest.approx(1e-6 * t9)   # 10 seeds: kept
+
+
+def test_continuum_command_on_the_committed_ladder():
+    rc, out, err = run_fvk("paper", "continuum")
+    assert rc == 0, err
+    assert "K = 28" in out and "the fixed shells together" in out

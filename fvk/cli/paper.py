@@ -114,6 +114,13 @@ def _dtextrap(p):
     p.add_argument("--out", default="", help="write the ladder (or the combination) here ('': nowhere)")
 
 
+def _continuum(p):
+    from fvk.paper import LADDER_FITS
+
+    p.add_argument("--fits", nargs="+", default=[f for f in LADDER_FITS if "disk" not in f],
+                   help="one gamma.nc per square lattice (three or more)")
+
+
 def _embed(p):
     p.add_argument("pages", nargs="*", help="Markdown pages (default: README.md and docs/**/*.md)")
     p.add_argument("--check", action="store_true", help="change nothing; exit 1 naming each table that differs")
@@ -137,6 +144,8 @@ COMMANDS = {
                     _startscale),
     "dt-extrapolation": ("fvk.paper.dtextrap", "Γ^stat/Γ^dyn and the rates as dt -> 0 from coupled time-step "
                          "ladders (investigations/dt_extrapolation.md)", _dtextrap),
+    "continuum": ("fvk.paper.continuum", "Γ^stat/Γ^dyn at fixed shells, κ and C extrapolated in K -> ∞ with "
+                  "Student-t errors (results/k-ladder.md)", _continuum),
     "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
             lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",
