@@ -117,7 +117,7 @@ def test_tiny_sweep_end_to_end(workdir):
 
 def test_sweep_killed_and_resumed(workdir):
     args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "checkpoint_every=0.5",
-            "seeds=1"]
+            "seeds=2", "g_values=[0.1]"]
     res = workdir / "results" / "tiny"
     p = subprocess.Popen([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory", str(workdir), *args],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env(), start_new_session=True)
@@ -141,7 +141,7 @@ def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
     """A real SIGINT to snakemake alone (not its jobs) while a simulation runs: Snakemake waits for the job,
     which writes its run file, and records it as incomplete; the same command again goes on (common.smk drops
     the marker of a complete run file) instead of stopping with IncompleteFilesException."""
-    args = ["--cores", "1", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "seeds=1",
+    args = ["--cores", "1", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "seeds=2",
             "g_values=[0.1]"]
     res = workdir / "results" / "tiny"
     p = subprocess.Popen([SNAKEMAKE, "-s", os.path.join(REPO, "Snakefile"), "--directory", str(workdir), *args],
@@ -240,11 +240,12 @@ def test_studies_target_end_to_end_tiny(workdir):
 
 
 def test_config_override_of_g_and_values_checked_before_any_job(workdir):
-    r = smk(workdir, "-n", "-p", "--cores", "2", "--config", "g_values=[0.5, 2]", "seeds=1")
+    r = smk(workdir, "-n", "-p", "--cores", "2", "--config", "g_values=[0.5, 2]", "seeds=2")
     assert r.returncode == 0, r.stderr
     out = r.stdout + r.stderr
     assert "--g 0.5" in out and "--g 2" in out and "--g 0.1" not in out
     for override, words in (("integrator=rk4", ("['integrator']", "rk4")),          # the schema's enum
+                            ("seeds=1", ("config seeds: 1 seed", "at least 2")),
                             ("sample_every=100000000", ("config sample_every",)),
                             ("results=/proc/fvk", ("config results",))):
         r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", "--config", override)
@@ -253,7 +254,7 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
 
 
 def test_corrupt_or_deleted_run_file_is_remade(workdir):
-    args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=1", "g_values=[0.1]"]
+    args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=2", "g_values=[0.1]"]
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]
     res = workdir / "results" / "tiny"
@@ -275,7 +276,7 @@ def test_init_scale_by_g_reaches_each_gs_jobs(workdir):
     """init_scale_by_g gives each g's simulate jobs their own --init-scale (YAML mapping, or 'G:SCALE,...' on the
     command line; g the sweep lacks are not used); a g without a scale, a scale <= 0 or not a number are refused,
     before any job (nothing written)."""
-    base = ["-n", "-p", "--cores", "1", "--config", "Kmax=3", "seeds=1", "g_values=[0, 0.1]", "init=sce"]
+    base = ["-n", "-p", "--cores", "1", "--config", "Kmax=3", "seeds=2", "g_values=[0, 0.1]", "init=sce"]
     for bad, words in (("0:1.44", "no scale for g = 0.1"), ("0:1.44,0.1:0", "finite number > 0"),
                        ("0:1.44,0.1:x", "not a number")):
         r = smk(workdir, *base, f"init_scale_by_g={bad}")
@@ -288,4 +289,4 @@ def test_init_scale_by_g_reaches_each_gs_jobs(workdir):
     assert r.returncode == 0, r.stderr
     cmds = [ln for ln in r.stdout.splitlines() if " simulate " in ln]
     assert any("--init-scale 1.44 --g 0 " in c for c in cmds) and any("--init-scale 1.38 --g 0.1 " in c for c in cmds)
-    assert len(cmds) == 2
+    assert len(cmds) == 4

@@ -32,6 +32,9 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     dt_bias : xarray.Dataset from ``fvk study dtpair`` for the sweep's K, dt and integrator, or None: the rates,
         the ratio, C and κ also corrected to dt → 0 (:func:`fvk.sweep.dtcorrect.add_dt_correction`)
     """
+    if merged.sizes["seed"] < 2:
+        raise ValueError(f"--merged: {merged.sizes['seed']} seed; the fits' errors are a jackknife over seeds and need "
+                         "at least 2")
     pair_g = check_dt_bias(merged, dt_bias) if dt_bias is not None else None     # before any work
     estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values

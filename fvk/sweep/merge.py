@@ -21,6 +21,34 @@ PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit"
            "fftw_wisdom_sha256", "init_scale")        # init_scale: per g (a sweep's init_scale_by_g)
 
 
+def _check_finite(paths, runs):
+    """Refuse non-finite estimates, naming the file and the variable: a shell average (over n) must be finite
+    everywhere, a per-mode field (nx, ny[, t]) everywhere on the lattice (NaN marks the modes off it)."""
+    from fvk.numerics.lattice import Lattice
+
+    fields = [v for v in ["S", "S_mode"] + list(merged_fields()) + [f + "_mode" for f in merged_fields()]
+              if v in runs[0]]
+    a0 = runs[0].attrs
+    lat = Lattice(int(a0["K"]), cutoff=a0["cutoff"], n_max=float(a0["n_max"]) if a0["cutoff"] == "disk" else None)
+    on = np.isfinite(lat.to_centred(np.where(lat.mask, 1.0, np.nan), hermitian=False))
+    on[lat.K, lat.K] = False                     # n = 0: not a mode
+    for p, ds in zip(paths, runs):
+        for v in fields:
+            if v not in ds:
+                continue
+            a = ds[v].values
+            if "nx" not in ds[v].dims:
+                bad = ~np.isfinite(a)
+            else:                                # (nx, ny[, t]): NaN only off the lattice
+                mask = on.reshape(on.shape + (1,) * (a.ndim - 2))
+                bad = np.isinf(a) | (np.isnan(a) & mask)
+            if bad.any():
+                where = np.argwhere(bad)[0]
+                at = ", ".join(f"{d} = {ds[v][d].values[i]:g}" for d, i in zip(ds[v].dims, where) if d in ds[v].coords)
+                raise ValueError(f"{p}: {v} holds {int(bad.sum())} non-finite values (first at {at}): the run is "
+                                 "damaged; make it again (a NaN would reach the fits)")
+
+
 def _one_sweep(paths, runs):
     """Check that the runs are one sweep (every setting but g and seed alike, the same lattice and lags, the
     (g, seed) grid filled); returns (the shared attributes, sorted g, sorted seeds)."""
@@ -39,6 +67,13 @@ def _one_sweep(paths, runs):
         for k in ("n_modes", "n_samples"):        # kept once, over (n) and (t)
             if not np.array_equal(ds[k].values, runs[0][k].values):
                 raise ValueError(f"{p} differs from {paths[0]} in {k}: not one sweep")
+    seen = {}
+    for p, ds in zip(paths, runs):
+        key = (float(ds.attrs["g"]), int(ds.attrs["seed"]))
+        if key in seen:
+            raise ValueError(f"{p} and {seen[key]} are both the run of g = {key[0]:g}, seed {key[1]}: give each once")
+        seen[key] = p
+    _check_finite(paths, runs)
     gs = sorted({float(ds.attrs["g"]) for ds in runs})
     seeds = sorted({int(ds.attrs["seed"]) for ds in runs})
     if len(runs) != len(gs) * len(seeds):

@@ -46,6 +46,8 @@ G = [g_name(g) for g in config["g"]]
 SEEDS = list(range(config["seeds"])) if isinstance(config["seeds"], int) else [int(s) for s in config["seeds"]]
 if len(set(G)) != len(G):
     raise ValueError(f"config g: repeated values {config['g']}")
+if len(SEEDS) < 2:
+    raise ValueError(f"config seeds: {len(SEEDS)} seed; the fits' errors are a jackknife over seeds and need at least 2")
 config.setdefault("ranks", 1)
 
 

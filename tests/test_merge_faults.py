@@ -1,0 +1,79 @@
+"""fvk merge refuses what would reach the fits wrongly, one line naming the file (issue 38 items 5 and 12): a real NaN
+written into a run file with netCDF4 (a shell average, a per-mode field on the lattice), one (g, seed) given twice.
+A disk lattice's NaN off the lattice is not a fault."""
+
+import contextlib
+import io
+import shutil
+
+import netCDF4
+import numpy as np
+import pytest
+
+from fvk.cli import main
+
+
+def fvk(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main([str(a) for a in argv])
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    from fvk import RunConfig
+    from fvk.run import run
+
+    root = tmp_path_factory.mktemp("runs")
+    out = {}
+    for cutoff in ("square", "disk"):
+        for seed in (0, 1):
+            p = root / f"{cutoff}{seed}.nc"
+            run(RunConfig(K=3, g=0.1, dt=2e-3, t_total=0.6, t_burn=0.1, seed=seed, cutoff=cutoff), out=str(p),
+                progress=False)
+            out[(cutoff, seed)] = p
+    return out
+
+
+def damaged(runs, tmp_path, var, index):
+    """A copy of the square seed-1 run with ``var`` set to NaN at ``index``, written with netCDF4 itself."""
+    p = tmp_path / "damaged.nc"
+    shutil.copyfile(runs[("square", 1)], p)
+    with netCDF4.Dataset(p, "r+") as nc:
+        a = nc[var][:]
+        a[index] = np.nan
+        nc[var][:] = a
+    return p
+
+
+def test_clean_runs_merge_also_on_a_disk(runs, tmp_path):
+    for cutoff in ("square", "disk"):
+        rc, _, err = fvk("merge", runs[(cutoff, 0)], runs[(cutoff, 1)], "--out", tmp_path / f"{cutoff}.nc")
+        assert rc == 0, err
+
+
+@pytest.mark.parametrize("var,index", [("S", (3, 5)), ("S_plain_mode", (2, 4, 1)), ("S_poisson", (2,))])
+def test_a_nan_in_a_run_file_is_refused_naming_file_and_variable(runs, tmp_path, var, index):
+    bad = damaged(runs, tmp_path, var, index)
+    out = tmp_path / "m.nc"
+    rc, _, err = fvk("merge", runs[("square", 0)], bad, "--out", out)
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert str(bad) in err and f"{var} holds 1 non-finite" in err
+    assert not out.exists()
+
+
+def test_one_run_given_twice_is_named(runs, tmp_path):
+    copy = tmp_path / "copy.nc"
+    shutil.copyfile(runs[("square", 1)], copy)
+    rc, _, err = fvk("merge", runs[("square", 0)], runs[("square", 1)], copy, "--out", tmp_path / "m.nc")
+    assert rc == 2 and "are both the run of g = 0.1, seed 1" in err and str(copy) in err
+
+
+def test_a_sweep_of_one_seed_is_refused_by_fit(runs, tmp_path):
+    """One seed gives no jackknife: fvk fit says so in one line instead of writing NaN errors (issue 38 item 7)."""
+    m, th = tmp_path / "m.nc", tmp_path / "th.nc"
+    assert fvk("merge", runs[("square", 0)], "--out", m)[0] == 0
+    assert fvk("theory", "--K", 3, "--g", 0.1, "--out", th)[0] == 0
+    rc, _, err = fvk("fit", "--merged", m, "--theory", th, "--out", tmp_path / "g.nc")
+    assert rc == 2 and "1 seed" in err and "at least 2" in err and not (tmp_path / "g.nc").exists()
