@@ -238,6 +238,28 @@ def test_second_run_on_the_same_output_refused(tmp_path):
     assert out.exists() and not lock.exists()
 
 
+def test_two_runs_on_one_checkpoint_refused(tmp_path):
+    """Two real processes with other seeds and outputs but one --checkpoint: the second is refused in one line naming
+    the first's pid, before it writes anything (before: both ran, the file held one run's state and the other resumed
+    from step 0).  The first, stopped by SIGTERM, keeps its checkpoint."""
+    ck = tmp_path / "shared.ckpt.h5"
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    first = subprocess.Popen(FVK + ["simulate", *LONG, "--seed", "1", "--checkpoint", str(ck), "--out", str(a)],
+                             stderr=subprocess.PIPE)
+    lock = tmp_path / ".shared.ckpt.h5.lock"
+    t0 = time.monotonic()
+    while not lock.exists() and time.monotonic() - t0 < 60:
+        time.sleep(0.01)
+    assert lock.exists() and _handler_installed(first.pid)
+    one_line(fvk("simulate", *LONG, "--seed", "2", "--checkpoint", str(ck), "--out", str(b)), 2, "--checkpoint",
+             "another fvk process", f"pid {first.pid}")
+    assert not b.exists()
+    first.send_signal(signal.SIGTERM)
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 3, err
+    assert ck.exists() and not lock.exists()
+
+
 def test_runs_started_together_share_one_new_wisdom(tmp_path):
     """Four real processes started at once on one --fft-wisdom file that does not exist yet (a sweep's first
     jobs) plan from one wisdom: every run file records the same hash, the one the file holds.  Without the

@@ -404,3 +404,25 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
                        text=True, timeout=60)
     assert r.returncode == 2 and not (tmp_path / "mix.nc").exists()
     one_error_line(r, "S_plain_zero", "not one sweep")
+
+
+def test_a_checkpoint_that_cannot_be_removed_is_a_warning(tmp_path):
+    """A resumed run whose checkpoint is immutable (chattr +i, as root): the output is complete, the left-behind
+    checkpoint one warning, the run a success (in a sweep Snakemake would otherwise delete the finished output)."""
+    import shutil
+    import subprocess
+
+    if os.geteuid() != 0 or shutil.which("chattr") is None:
+        pytest.skip("needs root and chattr to make a file immutable")
+    out, cfg, ck = _interrupted_checkpoint(tmp_path)
+    if subprocess.run(["chattr", "+i", ck], capture_output=True).returncode != 0:
+        pytest.skip("this filesystem does not support immutable files")
+    try:
+        said = []
+        ds = runmod.run(cfg, out=out, progress=False, checkpoint_every=1e9, log=said.append)
+        assert ds is not None and os.path.exists(out) and os.path.exists(ck)
+        warn = [m for m in said if "warning" in m]
+        assert len(warn) == 1 and "could not be removed" in warn[0] and ck in warn[0]
+        assert any("resumed" in m for m in said)
+    finally:
+        subprocess.run(["chattr", "-i", ck], capture_output=True)

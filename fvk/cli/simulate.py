@@ -123,9 +123,14 @@ def cmd_simulate(args) -> int:
             if have is not None and need > 0.8 * have:
                 raise PathError(f"--realisations/--K/--grid-M/--lags-per-level: this run needs about {need / 2**30:.3g} "
                                 f"GiB of memory per node, {have / 2**30:.3g} GiB are available")
-            lock = OutputLock(args.out, "--out")     # two runs on one --out: the second is refused
+            lock = [OutputLock(args.out, "--out")]   # two runs on one --out: the second is refused
+            if ckpt_path:                            # nor may two runs share one checkpoint
+                lock.append(OutputLock(ckpt_path, "--checkpoint"))
         except PathError as e:
             err = str(e)
+            for held in lock or ():
+                held.release()
+            lock = None
     if size > 1:
         err = comm.bcast(err, root=0)
     if err:
@@ -133,8 +138,8 @@ def cmd_simulate(args) -> int:
     try:
         return _simulate(args, cfg, comm, ckpt_path, every, fail)
     finally:
-        if lock is not None:
-            lock.release()
+        for held in lock or ():
+            held.release()
 
 
 def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:

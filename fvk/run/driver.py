@@ -202,7 +202,11 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     if out:
         write_dataset(ds, out, enc)
         if checkpoint and os.path.exists(checkpoint):
-            os.unlink(checkpoint)
+            try:
+                os.unlink(checkpoint)
+            except OSError as e:             # the output is complete: a checkpoint left behind is no failure
+                log(f"fvk: warning: {out} is complete, but its checkpoint {checkpoint} could not be removed "
+                    f"({e.strerror}); remove it by hand")
     return ds
 
 
