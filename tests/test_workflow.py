@@ -290,3 +290,22 @@ def test_init_scale_by_g_reaches_each_gs_jobs(workdir):
     cmds = [ln for ln in r.stdout.splitlines() if " simulate " in ln]
     assert any("--init-scale 1.44 --g 0 " in c for c in cmds) and any("--init-scale 1.38 --g 0.1 " in c for c in cmds)
     assert len(cmds) == 4
+
+
+def test_a_results_folder_with_a_space_a_quote_and_a_semicolon(workdir):
+    """Every path reaches the jobs' shell commands quoted (issue 38 item 1): the tiny sweep, one g, into a results
+    folder named "thesis runs;'$HOME" beside a decoy file "thesis" that an unquoted '> {log}' would truncate and a
+    ';' would end the command at: the sweep completes there and the decoy is untouched."""
+    (workdir / "x").mkdir()
+    decoy = workdir / "x" / "thesis"
+    decoy.write_text("my thesis\n")
+    odd = "x/thesis runs;'$HOME"
+    r = smk(workdir, "--cores", "2", "--configfile", "config/tiny.yaml", "--config", f"results={odd}",
+            "g_values=[0.1]")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert decoy.read_text() == "my thesis\n"
+    assert (workdir / odd / "merged" / "S.nc").exists() and (workdir / odd / "fits" / "gamma.nc").exists()
+    assert not (workdir / "x" / "thesis runs").exists() and not (workdir / "$HOME").exists()
+    (workdir / "nl.yaml").write_text('results: "a\\nb"\n')        # what no shell command can pass: refused
+    r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", str(workdir / "nl.yaml"))
+    assert r.returncode != 0 and "newline or NUL" in r.stdout + r.stderr, r.stdout + r.stderr

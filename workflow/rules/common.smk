@@ -1,13 +1,14 @@
 # Config validation, the sweep's grid, and the targets of rule all.
 import os
 import re
+import shlex
 import sys
 
 from snakemake.utils import validate
 
 #: how rules call the package: this checkout's fvk with the environment's python
 _ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
-FVK = f"PYTHONPATH={_ROOT} python -m fvk.cli"
+FVK = f"PYTHONPATH={shlex.quote(_ROOT)} python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
@@ -38,6 +39,10 @@ if any(not (g >= 0 and g == g) for g in config["g"]):
     raise ValueError(f"config g: values must be >= 0, got {config['g']}")
 
 RESULTS = config.get("results", "results")
+# paths reach the jobs' shell commands quoted ({...:q}, shlex.quote); a newline or NUL cannot be passed so
+for _key in ("results", "keep_runs", "dt_bias"):
+    if isinstance(config.get(_key), str) and any(c in config[_key] for c in "\n\r\0"):
+        raise ValueError(f"config {_key}: {config[_key]!r} holds a newline or NUL, which no shell command can pass")
 #: the files the sweep makes from its runs (fvk.sweep.layout, the one place)
 PATHS = sweep_paths(RESULTS)
 
@@ -81,7 +86,7 @@ if config.get("init_scale_by_g") is not None:
 
 def per_g_options(g):
     """The run options that differ by g: --init-scale from init_scale_by_g ("" without it)."""
-    return f"--init-scale {INIT_SCALES[g]!r}" if INIT_SCALES else ""
+    return f"--init-scale {shlex.quote(repr(INIT_SCALES[g]))}" if INIT_SCALES else ""
 
 
 def _check_runs():
@@ -112,7 +117,7 @@ def fvk_launch(ranks, mpi):
     """The fvk command, under the MPI launcher when there is more than one rank."""
     if ranks <= 1:
         return FVK
-    return f"PYTHONPATH={_ROOT} {mpi} -n {ranks} python -m fvk.cli"
+    return f"PYTHONPATH={shlex.quote(_ROOT)} {mpi} -n {ranks} python -m fvk.cli"
 
 
 def run_file(g, seed):
@@ -147,9 +152,9 @@ def all_targets():
 
 def simulate_options():
     """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
-    opts = " ".join(f"{RunConfig.flag(k)} {config[k]}" for k in SIM_KEYS if config[k] is not None)
+    opts = " ".join(f"{RunConfig.flag(k)} {shlex.quote(str(config[k]))}" for k in SIM_KEYS if config[k] is not None)
     if run_option("fft_planning") == "measure":          # one wisdom file: every job plans alike
-        opts += f" --fft-wisdom {PATHS['wisdom']}"
+        opts += f" --fft-wisdom {shlex.quote(PATHS['wisdom'])}"
     return opts
 
 
@@ -181,7 +186,7 @@ def theory_options():
     lattice (K, cutoff and n_max alike)."""
     from fvk.cli.simulate import THEORY_OPTIONS
 
-    return " ".join(f"{RunConfig.flag(k)} {run_option(k)}" for k in THEORY_OPTIONS
+    return " ".join(f"{RunConfig.flag(k)} {shlex.quote(str(run_option(k)))}" for k in THEORY_OPTIONS
                     if k != "g" and run_option(k) is not None)
 
 

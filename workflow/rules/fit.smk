@@ -12,11 +12,11 @@ rule fit:
         PATHS["log_fit"],
     params:
         fvk=FVK,
-        dt_bias=lambda wc, input: f"--dt-bias {input.dt_bias}" if input.dt_bias else "",
+        dt_bias=lambda wc, input: f"--dt-bias {shlex.quote(input.dt_bias[0])}" if input.dt_bias else "",
     resources:
         mem_mb=2000,
         runtime=10,
     conda:
         ENV
     shell:
-        "{params.fvk} fit --merged {input.merged} --theory {input.theory} {params.dt_bias} --out {output} > {log} 2>&1"
+        "{params.fvk} fit --merged {input.merged:q} --theory {input.theory:q} {params.dt_bias} --out {output:q} > {log:q} 2>&1"

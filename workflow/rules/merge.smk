@@ -16,4 +16,4 @@ rule merge:
     conda:
         ENV
     shell:
-        "{params.fvk} merge {input} --out {output} > {log} 2>&1"
+        "{params.fvk} merge {input:q} --out {output:q} > {log:q} 2>&1"

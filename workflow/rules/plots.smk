@@ -21,5 +21,5 @@ rule plots:
     conda:
         ENV
     shell:
-        "{params.fvk} plot --merged {input.merged} --fits {input.fits} --outdir {params.outdir} "
-        "--summary {output.summary} > {log} 2>&1"
+        "{params.fvk} plot --merged {input.merged:q} --fits {input.fits:q} --outdir {params.outdir:q} "
+        "--summary {output.summary:q} > {log:q} 2>&1"

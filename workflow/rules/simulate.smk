@@ -28,8 +28,8 @@ rule simulate:
         ENV
     shell:
         "{params.fvk} simulate {params.options} {params.per_g} --g {wildcards.g} --seed {wildcards.seed} "
-        "--checkpoint {params.checkpoint} --checkpoint-every {params.every} --progress-every 30 "
-        "--out {output.run} > {log} 2>&1"
+        "--checkpoint {params.checkpoint:q} --checkpoint-every {params.every} --progress-every 30 "
+        "--out {output.run:q} > {log:q} 2>&1"
 
 
 rule slim:
@@ -48,4 +48,4 @@ rule slim:
     conda:
         ENV
     shell:
-        "{params.fvk} slim --run {input} --out {output} > {log} 2>&1"
+        "{params.fvk} slim --run {input:q} --out {output:q} > {log:q} 2>&1"

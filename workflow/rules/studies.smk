@@ -32,7 +32,7 @@ rule study:
     conda:
         ENV
     shell:
-        "PYTHONPATH={params.root} python -m fvk.cli study {params.kind} --config {input} --out {output} > {log} 2>&1"
+        "PYTHONPATH={params.root:q} python -m fvk.cli study {params.kind} --config {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule studies:
@@ -55,6 +55,6 @@ rule studies:
     conda:
         ENV
     shell:
-        "PYTHONPATH={params.root} python -m fvk.cli study report --error {input.error} --linear {input.linear} "
-        "--statistics {input.statistics} --stability {input.stability} --precision {input.precision} --cv {input.cv} "
-        "--out {params.outdir} > {log} 2>&1"
+        "PYTHONPATH={params.root:q} python -m fvk.cli study report --error {input.error:q} --linear {input.linear:q} "
+        "--statistics {input.statistics:q} --stability {input.stability:q} --precision {input.precision:q} --cv {input.cv:q} "
+        "--out {params.outdir:q} > {log:q} 2>&1"

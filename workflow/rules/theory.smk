@@ -15,4 +15,4 @@ rule theory:
     conda:
         ENV
     shell:
-        "{params.fvk} theory {params.options} --g {wildcards.g} --out {output} > {log} 2>&1"
+        "{params.fvk} theory {params.options} --g {wildcards.g} --out {output:q} > {log:q} 2>&1"
