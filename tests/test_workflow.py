@@ -270,6 +270,15 @@ def test_corrupt_or_deleted_run_file_is_remade(workdir):
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]
     assert run.exists() and (res / "merged" / "S.nc").exists()
+    # the same folder asked for another dt: its runs are stale, refused before any job (issue 38 item 4), also
+    # with Snakemake's own records gone (a fresh checkout of kept runs, a copied folder)
+    shutil.rmtree(workdir / ".snakemake")
+    before = run.read_bytes()
+    r = smk(workdir, "-n", *args, "dt=4e-4")
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "made with other options than this sweep's" in out, out[-2000:]
+    assert "dt = 0.0005 (the sweep: 0.0004)" in out and "(and 1 more run)" in out
+    assert run.read_bytes() == before
 
 
 def test_init_scale_by_g_reaches_each_gs_jobs(workdir):

@@ -1,4 +1,5 @@
 # Config validation, the sweep's grid, and the targets of rule all.
+import math
 import os
 import re
 import shlex
@@ -200,6 +201,57 @@ def _readable_run(path):
         return False
 
 
+def _recorded_config(path):
+    """The run options a run file records (its ``config`` attribute), or None where it has none."""
+    import json
+
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        return json.loads(nc.getncattr("config")) if "config" in nc.ncattrs() else None
+
+
+def _stale(path, g, seed):
+    """The options in which the run file ``path`` differs from what this sweep asks of (g, seed): [(key, file's,
+    sweep's)].  An option the file does not record (made before fvk had it) counts where the sweep sets it to
+    other than its default."""
+    rec = _recorded_config(path)
+    if rec is None:
+        return []
+    per_g = {"init_scale": INIT_SCALES[g]} if INIT_SCALES else {}
+    want = RunConfig.of_sweep(config, g=float(g), seed=int(seed), **per_g).as_dict()
+    declared = RunConfig.declared()
+    diff = []
+    for k, v in want.items():
+        if k in rec:
+            if str(rec[k]) != str(v) and not (isinstance(v, float) and isinstance(rec[k], (int, float))
+                                                and math.isclose(rec[k], v, rel_tol=1e-12)):
+                diff.append((k, rec[k], v))
+        elif str(v) != str(declared[k].default):
+            diff.append((k, "(not recorded)", v))
+    return diff
+
+
+def _check_stale():
+    """Refuse runs made with other options than this sweep's (a copied results folder run again with another dt,
+    committed kept runs under a changed config): one line naming the first and the options, before any job."""
+    stale = []
+    for g in G:
+        for s in SEEDS:
+            for path in (kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),):
+                if os.path.exists(path) and _readable_run(path):
+                    d = _stale(path, g, s)
+                    if d:
+                        stale.append((path, d))
+    if stale:
+        path, d = stale[0]
+        what = ", ".join(f"{k} = {a} (the sweep: {b})" for k, a, b in d[:4])
+        n = len(stale) - 1
+        more = f" (and {n} more run{'s' if n > 1 else ''})" if n else ""
+        raise ValueError(f"config: {path}{more} made with other options than this sweep's: {what}; "
+                         "give another results folder, or remove the stale runs to make them again")
+
+
 def _repair_runs():
     """In the main process: a run file (or kept slim run) that cannot be read is moved aside (and so
     re-made); a missing one with the merged file present removes the merged file (derived, cheap), so
@@ -229,3 +281,4 @@ def _repair_runs():
 
 
 _repair_runs()
+_check_stale()
