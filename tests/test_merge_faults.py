@@ -77,3 +77,18 @@ def test_a_sweep_of_one_seed_is_refused_by_fit(runs, tmp_path):
     assert fvk("theory", "--K", 3, "--g", 0.1, "--out", th)[0] == 0
     rc, _, err = fvk("fit", "--merged", m, "--theory", th, "--out", tmp_path / "g.nc")
     assert rc == 2 and "1 seed" in err and "at least 2" in err and not (tmp_path / "g.nc").exists()
+
+
+@pytest.mark.parametrize("text,words", [("seeds: 3.0", "not an integer: 3.0"), ("seeds: abc", "not an integer: 'abc'"),
+                                        ("g: zero", "config g: not a list of numbers"),
+                                        ("seeds: [1, -2]", "must be >= 0")])
+def test_status_with_a_bad_config_value_is_one_line(tmp_path, text, words):
+    """fvk status reads the sweep's grid as the workflow does (fvk.sweep.layout): one line, exit 2 (issue 38 item
+    11; before: TypeError/ValueError tracebacks)."""
+    f = tmp_path / "c.yaml"
+    key = text.split(":")[0]
+    base = {"g": "[0, 0.1]", "seeds": "2"}
+    f.write_text("".join(f"{k}: {v}\n" for k, v in base.items() if k != key) + text + "\n")
+    rc, out, err = fvk("status", "--configfile", f, "--results", tmp_path / "r")
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and words in err, err
+    assert not (tmp_path / "r").exists()

@@ -100,3 +100,27 @@ def test_a_published_file_is_its_own_kind(sweep, tmp_path):
         s.load().assign_attrs(title="fvk sweep: merged S(g, seed, n, t)").to_netcdf(old)
     rc, _, err = fvk("fit", "--merged", old, "--theory", th, "--out", tmp_path / "g.nc")
     assert rc == 2 and "is a published file" in err
+
+
+def test_plot_checks_inputs_before_it_makes_its_folder_and_refuses_an_unwritable_one(sweep, tmp_path):
+    """fvk plot: a missing input is refused before --outdir is made; an immutable --outdir (chattr +i, as root) is one
+    line, exit 2, nothing written (issue 38 item 9; before: a PermissionError traceback)."""
+    import shutil
+    import subprocess
+
+    root, paths, _ = sweep
+    new = tmp_path / "figs"
+    rc, _, err = fvk("plot", "--merged", tmp_path / "none.nc", "--fits", paths["fits"], "--outdir", new)
+    assert rc == 2 and "no such file" in err and not new.exists()
+    if os.geteuid() != 0 or shutil.which("chattr") is None:
+        pytest.skip("needs root and chattr for an unwritable folder")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    if subprocess.run(["chattr", "+i", str(locked)], capture_output=True).returncode != 0:
+        pytest.skip("this filesystem does not support immutable folders")
+    try:
+        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", locked)
+        assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot write" in err, err
+        assert os.listdir(locked) == []
+    finally:
+        subprocess.run(["chattr", "-i", str(locked)], capture_output=True)

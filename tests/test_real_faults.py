@@ -310,6 +310,9 @@ def test_real_full_disk_one_line(tmp_path):
         assert os.listdir(full) == []
         one_line(fvk(*run), 5, "no space left")
         assert os.listdir(full) == []
+        # fvk theory too: exit 5 like every other command (it said 2), nothing left behind
+        one_line(fvk("theory", "--K", "96", "--g", "0.1", "--out", str(full / "theory.nc")), 5, "no space left")
+        assert os.listdir(full) == []
     finally:
         subprocess.run(["umount", str(full)])
 

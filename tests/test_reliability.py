@@ -426,3 +426,17 @@ def test_a_checkpoint_that_cannot_be_removed_is_a_warning(tmp_path):
         assert any("resumed" in m for m in said)
     finally:
         subprocess.run(["chattr", "-i", ck], capture_output=True)
+
+
+def test_resume_with_another_option_names_the_checkpoints_default(tmp_path):
+    """A checkpoint made at the default controls ('all', which the record leaves out) resumed with --controls internal:
+    the refusal names 'all', not None (issue 38 item 12)."""
+    import dataclasses
+
+    from fvk.run import checkpoint as ckpt
+
+    out, cfg, ck = _interrupted_checkpoint(tmp_path)
+    other = dataclasses.replace(cfg, controls="internal")
+    with pytest.raises(ckpt.CheckpointError) as e:
+        ckpt.load(ck, other)
+    assert "controls: checkpoint 'all', now 'internal'" in str(e.value) and "None" not in str(e.value)

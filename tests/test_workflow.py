@@ -246,6 +246,7 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
     assert "--g 0.5" in out and "--g 2" in out and "--g 0.1" not in out
     for override, words in (("integrator=rk4", ("['integrator']", "rk4")),          # the schema's enum
                             ("seeds=1", ("config seeds: 1 seed", "at least 2")),
+                            ("seeds=3.0", ("config seeds", "not an integer: 3.0")),
                             ("sample_every=100000000", ("config sample_every",)),
                             ("results=/proc/fvk", ("config results",))):
         r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", "--config", override)

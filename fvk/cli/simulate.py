@@ -212,8 +212,11 @@ def cmd_theory(args) -> int:
         check_target(args.out, "--out")
         ds, enc = theory_dataset(solution(lattice_of(cfg), cfg.g))
         write_dataset(ds, args.out, enc)
-    except (PathError, NoSpace) as e:
-        return _fail("theory", str(e) if isinstance(e, PathError) else f"{e.strerror} (ENOSPC)")
+    except NoSpace as e:                # exit 5, as every other command on a full disk
+        return _fail("theory", f"{e.strerror} (ENOSPC)", 5)
+    except PathError as e:
+        return _fail("theory", str(e))
+    print(f"fvk theory: wrote {args.out}")
     return 0
 
 

@@ -115,16 +115,9 @@ def cmd_fit(args):
 
 def cmd_plot(args):
     from fvk.io import PathError, open_input, write_text
-    from fvk.sweep.plots import make_figures, summary
+    from fvk.sweep.plots import FIGURES, make_figures, summary
 
     def body():
-        if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
-            raise PathError(f"--outdir: {args.outdir} exists and is not a folder")
-        try:
-            os.makedirs(args.outdir, exist_ok=True)
-        except OSError as e:
-            raise PathError(f"--outdir: cannot make {args.outdir}: {e.strerror}") from None
-        _outputs({"--merged": args.merged, "--fits": args.fits}, {"--summary": args.summary})
         with _open_merged(args.merged, "--merged") as m, \
                 open_input(args.fits, "--fits", "sweep: decay-rate fits") as f:
             merged, fits = m.load(), f.load()
@@ -132,6 +125,12 @@ def cmd_plot(args):
                 list(merged.g.values) != list(fits.g.values):
             raise ValueError(f"--fits: {args.fits} (K = {fits.attrs['K']}, g = {list(fits.g.values)}) does not "
                              f"belong to --merged {args.merged} (K = {merged.attrs['K']}, g = {list(merged.g.values)})")
+        if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
+            raise PathError(f"--outdir: {args.outdir} exists and is not a folder")
+        # the inputs are sound: now the outputs, each checked (the folder made and probed) before any is written
+        _outputs({"--merged": args.merged, "--fits": args.fits},
+                 {"--summary": args.summary, **{f"--outdir ({name})": os.path.join(args.outdir, name + ".png")
+                                                for name in FIGURES}})
         make_figures(merged, fits, args.outdir)
         text = summary(fits)
         print(text)
@@ -144,11 +143,10 @@ def cmd_plot(args):
 def _sweep_grid(cfg: dict):
     from fvk.sweep import g_name
 
-    gs = cfg.get("g_values", cfg.get("g", []))
-    gs = gs if isinstance(gs, list) else [gs]
-    seeds = cfg.get("seeds", 1)
-    seeds = list(range(seeds)) if isinstance(seeds, int) else [int(x) for x in seeds]
-    return [g_name(g) for g in gs], seeds, cfg.get("results", "results")
+    from fvk.sweep.layout import sweep_g, sweep_seeds
+
+    gs = sweep_g(cfg.get("g_values", cfg.get("g", [])))
+    return [g_name(g) for g in gs], sweep_seeds(cfg.get("seeds", 1)), cfg.get("results", "results")
 
 
 def cmd_status(args):
@@ -165,7 +163,10 @@ def cmd_status(args):
         return _fail("status", str(e))
     if args.results:
         cfg["results"] = args.results
-    gs, seeds, results = _sweep_grid(cfg)
+    try:
+        gs, seeds, results = _sweep_grid(cfg)
+    except ValueError as e:
+        return _fail("status", str(e))
     if os.path.exists(results) and not os.path.isdir(results):
         return _fail("status", f"--results: {results} is not a folder (a sweep's results folder holds runs/, "
                                "merged/, fits/, ...)")

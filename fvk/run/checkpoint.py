@@ -89,8 +89,14 @@ def save(path: str, payload: dict, cfg) -> None:
 
 
 def _differences(stored: dict, current: dict) -> str:
-    diffs = [f"{k}: checkpoint {stored.get(k)!r}, now {current.get(k)!r}"
-             for k in sorted(set(stored) | set(current)) if stored.get(k) != current.get(k)]
+    """The options in which two recorded configurations differ; an option a record leaves out (RunConfig.as_dict
+    omits some at their default) is named with that default, not as None."""
+    from fvk.run.config import RunConfig
+
+    default = {k: f.default for k, f in RunConfig.declared().items()}
+    value = lambda d, k: d.get(k, default.get(k))           # noqa: E731
+    diffs = [f"{k}: checkpoint {value(stored, k)!r}, now {value(current, k)!r}"
+             for k in sorted(set(stored) | set(current)) if value(stored, k) != value(current, k)]
     return "; ".join(diffs) or "the configuration hash differs"
 
 

@@ -67,3 +67,45 @@ def init_scales(value, gs) -> dict:
     if missing:
         raise ValueError(f"config init_scale_by_g: no scale for g = {', '.join(missing)}")
     return {g: out[g] for g in names}
+
+
+def _integer(v, what):
+    """``v`` as an exact integer (an int, or a string of one), else ValueError naming ``what``."""
+    from fvk.run.config import integer_string
+
+    if isinstance(v, bool) or not isinstance(v, (int, str)):
+        raise ValueError(f"{what}: not an integer: {v!r}")
+    if isinstance(v, str):
+        iv = integer_string(v)
+        if iv is None or not v.strip().lstrip("+-").isdigit():
+            raise ValueError(f"{what}: not an integer: {v!r}")
+        return iv
+    return v
+
+
+def sweep_seeds(seeds) -> list[int]:
+    """A sweep's seeds from its config: a count N (seeds 0..N-1) or a list of seeds, each an exact integer; a float
+    such as 3.0, a word or a negative value is refused (one line)."""
+    if isinstance(seeds, list):
+        out = [_integer(s, "config seeds") for s in seeds]
+        if any(s < 0 for s in out):
+            raise ValueError(f"config seeds: seeds must be >= 0, got {seeds}")
+        return out
+    n = _integer(seeds, "config seeds (a count or a list of seeds)")
+    if n < 0:
+        raise ValueError(f"config seeds: a count must be >= 0, got {n}")
+    return list(range(n))
+
+
+def sweep_g(values) -> list[float]:
+    """A sweep's g values: a number or a list of numbers (numeric strings read as numbers), each >= 0."""
+    import math
+
+    values = values if isinstance(values, list) else [values]
+    try:
+        out = [float(g) for g in values if not isinstance(g, bool)]
+    except (TypeError, ValueError):
+        raise ValueError(f"config g: not a list of numbers: {values}") from None
+    if len(out) != len(values) or any(not (math.isfinite(g) and g >= 0) for g in out):
+        raise ValueError(f"config g: values must be numbers >= 0, got {values}")
+    return out

@@ -17,7 +17,7 @@ from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import ConfigError, RunConfig  # noqa: E402
 from fvk.run.configfile import numeric_strings, read_yaml  # noqa: E402
 from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
-from fvk.sweep.layout import init_scales  # noqa: E402
+from fvk.sweep.layout import init_scales, sweep_g, sweep_seeds  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
@@ -30,14 +30,7 @@ ALIASES = {"Kmax": "K", "g_values": "g"}
 for _alias, _key in ALIASES.items():
     if _alias in config:
         config[_key] = config.pop(_alias)
-if not isinstance(config["g"], list):
-    config["g"] = [config["g"]]
-try:                                     # --config values arrive as strings
-    config["g"] = [float(g) for g in config["g"]]
-except (TypeError, ValueError):
-    raise ValueError(f"config g: not a list of numbers: {config['g']}") from None
-if any(not (g >= 0 and g == g) for g in config["g"]):
-    raise ValueError(f"config g: values must be >= 0, got {config['g']}")
+config["g"] = sweep_g(config["g"])       # --config values arrive as strings
 
 RESULTS = config.get("results", "results")
 # paths reach the jobs' shell commands quoted ({...:q}, shlex.quote); a newline or NUL cannot be passed so
@@ -49,7 +42,7 @@ PATHS = sweep_paths(RESULTS)
 
 
 G = [g_name(g) for g in config["g"]]
-SEEDS = list(range(config["seeds"])) if isinstance(config["seeds"], int) else [int(s) for s in config["seeds"]]
+SEEDS = sweep_seeds(config["seeds"])
 if len(set(G)) != len(G):
     raise ValueError(f"config g: repeated values {config['g']}")
 if len(SEEDS) < 2:
