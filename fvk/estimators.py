@@ -245,7 +245,15 @@ def run_dataset(lat, t, S_compact, counts, cfg, meta: dict, extra: dict | None =
     if extra:
         _add_estimator_fields(ds, extra, per_mode)
     ds.attrs.update(_run_attrs(cfg, lat, meta))
-    return ds, encoding(ds)
+    return _label(ds, cfg), encoding(ds)
+
+
+def _label(ds, cfg):
+    """g and seed as scalar coordinates (beside the attributes), so that a run file says which run it is to xarray:
+    ``xr.open_mfdataset(paths, preprocess=lambda d: d.expand_dims(["g", "seed"]))`` labels S(g, seed, n, t)."""
+    meta = cfg.declared()                        # the run's own declaration (RunConfig)
+    return ds.assign_coords({k: ((), v, {"long_name": meta[k].metadata["long_name"], "units": meta[k].metadata["units"]})
+                             for k, v in (("g", float(cfg.g)), ("seed", int(cfg.seed)))})
 
 
 def _add_estimator_fields(ds, extra, per_mode):

@@ -92,3 +92,18 @@ def test_status_with_a_bad_config_value_is_one_line(tmp_path, text, words):
     rc, out, err = fvk("status", "--configfile", f, "--results", tmp_path / "r")
     assert rc == 2 and len(err.strip().splitlines()) == 1 and words in err, err
     assert not (tmp_path / "r").exists()
+
+
+def test_run_files_combine_with_xarray_alone(runs):
+    """Each run file carries g and seed as scalar coordinates (CF units and long names), so xarray labels a set of
+    run files by itself: open_mfdataset with the runs' labels made dimensions gives S(g, seed, n, t), equal to each
+    file's own S (issue 37 item 6)."""
+    import xarray as xr
+
+    paths = [str(runs[("square", s)]) for s in (0, 1)]
+    with xr.open_dataset(paths[1]) as one:
+        assert float(one.g) == 0.1 and int(one.seed) == 1 and one.seed.attrs["units"] == "1"
+        S1 = one.S.values
+    with xr.open_mfdataset(paths, combine="by_coords", preprocess=lambda d: d.expand_dims(["g", "seed"])) as m:
+        assert m.S.dims == ("g", "seed", "n", "t") and list(m.seed.values) == [0, 1]
+        np.testing.assert_array_equal(m.S.sel(g=0.1, seed=1).values, S1)

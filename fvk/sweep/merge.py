@@ -101,7 +101,7 @@ def merge_runs(paths):
     cv = [v for v in merged_fields() if v in runs[0]]
     pieces = []
     for ds in runs:
-        d = ds[["S", "S_mode"] + cv]
+        d = ds[["S", "S_mode"] + cv].drop_vars(["g", "seed"], errors="ignore")    # scalar labels: the new dims
         d = d.expand_dims(g=[float(ds.attrs["g"])], seed=[int(ds.attrs["seed"])])
         for k in ("wall_time_s", "steps", "ranks"):
             d[k] = (("g", "seed"), np.array([[ds.attrs[k]]]))
