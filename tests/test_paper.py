@@ -265,3 +265,44 @@ def test_continuum_command_on_the_committed_ladder():
     rc, out, err = run_fvk("paper", "continuum")
     assert rc == 0, err
     assert "K = 28" in out and "the fixed shells together" in out
+
+
+def test_local_rate_and_late_fits_on_known_decays():
+    """A pure exponential has one local rate and the same fitted rate from every start; a sum of two exponentials
+    starts at the weighted mean rate and settles to the slower one, and the fits from later starts approach it."""
+    from fvk.paper.localrate import fit_from, local_rates
+
+    t = np.concatenate([[0.0], np.geomspace(1e-6, 2.0, 120)])
+    one = np.exp(-3.0 * t)[None, :]
+    _, rate = local_rates(t, one)
+    np.testing.assert_allclose(rate[0][np.isfinite(rate[0])], 3.0, rtol=1e-9)
+    rng = np.random.default_rng(0)
+    S = np.stack([np.stack([np.exp(-3.0 * t), np.exp(-5.0 * t)]) * (1 + 1e-3 * rng.standard_normal((2, 1)))
+                  for _ in range(6)])                                    # (seed, shell, t): a factor per seed
+    for t0 in (0.0, 1e-4, 1e-3):
+        gamma, reps = fit_from(t, S, t0)
+        np.testing.assert_allclose(gamma, [3.0, 5.0], rtol=1e-9)
+        assert reps.shape == (6, 2)
+    two = (0.5 * np.exp(-1.0 * t) + 0.5 * np.exp(-10.0 * t))[None, :]
+    mid, rate = local_rates(t, two)
+    assert rate[0, 0] == pytest.approx(5.5, rel=1e-3)                  # the weighted mean at t -> 0
+    late = rate[0][(mid > 1.0) & np.isfinite(rate[0])]
+    assert late.size and np.all(np.abs(late - 1.0) < 0.02)             # the slower rate once the fast one is gone
+    g0 = fit_from(t, np.stack([np.stack([two[0]])] * 3), 0.0)[0][0]
+    g3 = fit_from(t, np.stack([np.stack([two[0]])] * 3), 1e-1)[0][0]
+    assert g0 > g3 > 1.0                                               # later starts fit the slower decay
+
+
+def test_local_rate_command_reproduces_the_headline_window_mean():
+    """From t = 0 the command's window mean is the fits' own qlin_ratio (same rule, same weights), the published
+    0.9814 at g = 0; from 10⁻³ it is higher."""
+    import xarray as xr
+
+    rc, out, err = run_fvk("paper", "local-rate")
+    assert rc == 0, err
+    row = next(ln for ln in out.splitlines() if ln.startswith("| 0 |"))
+    cells = [c.strip() for c in row.split("|")[2:5]]
+    t0, t3 = (float(c.split(" ± ")[0]) for c in (cells[0], cells[2]))
+    with xr.open_dataset(os.path.join(REPO, "results", "paper", "gamma.nc")) as f:
+        assert t0 == pytest.approx(float(f.qlin_ratio.sel(g=0)), abs=5e-5)
+    assert t3 > t0

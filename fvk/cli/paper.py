@@ -121,6 +121,11 @@ def _continuum(p):
                    help="one gamma.nc per square lattice (three or more)")
 
 
+def _localrate(p):
+    p.add_argument("--shells", default="results/paper/S.nc", help="a published shells file (S_xfit per seed)")
+    p.add_argument("--fits", default="results/paper/gamma.nc", help="its fits (n_max, the sweep's lattice)")
+
+
 def _embed(p):
     p.add_argument("pages", nargs="*", help="Markdown pages (default: README.md and docs/**/*.md)")
     p.add_argument("--check", action="store_true", help="change nothing; exit 1 naming each table that differs")
@@ -146,6 +151,8 @@ COMMANDS = {
                          "ladders (investigations/dt_extrapolation.md)", _dtextrap),
     "continuum": ("fvk.paper.continuum", "Γ^stat/Γ^dyn at fixed shells, κ and C extrapolated in K -> ∞ with "
                   "Student-t errors (results/k-ladder.md)", _continuum),
+    "local-rate": ("fvk.paper.localrate", "the local decay rate -d ln S/dt against t, and Γ^dyn fitted from t = 0, "
+                   "1e-4 and 1e-3 (results/paper.md)", _localrate),
     "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
             lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",

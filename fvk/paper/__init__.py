@@ -10,6 +10,8 @@ fvk.paper.startbias   the start's bias of S(0) from coupled starts beside the pl
 fvk.paper.startscale  the start's variance scale per g from a sweep's fits
 fvk.paper.dtextrap    Γ^stat/Γ^dyn and the rates as dt -> 0 from coupled time-step ladders
 fvk.paper.sce         the lattice SCE's fitted A(g), B(g) against the paper's series
+fvk.paper.continuum   the fixed-shell K -> ∞ limits of the K ladder
+fvk.paper.localrate   the local decay rate against t and Γ^dyn fitted from later starts
 
 ``fvk paper embed`` (fvk.cli.embed) re-makes the docs' tables in place from these commands.
 Every function takes datasets or paths and returns text or datasets; printing is left to ``run(args)``.
