@@ -25,9 +25,10 @@ BLOCK = re.compile(r"(<!-- (fvk [^\n]*?) -->\n)(.*?)(<!-- end -->)", re.S)
 
 
 def default_pages(root=""):
-    """README.md and every Markdown page under docs/ (the build folder left out)."""
+    """README.md, every Markdown page under docs/ (the build folder left out) and the published results' READMEs."""
     pages = [os.path.join(root, "README.md")] + sorted(glob.glob(os.path.join(root, "docs", "**", "*.md"),
-                                                                 recursive=True))
+                                                                 recursive=True)) \
+        + sorted(glob.glob(os.path.join(root, "results", "**", "README.md"), recursive=True))
     return [p for p in pages if os.path.exists(p) and "_build" not in p.split(os.sep)]
 
 

@@ -126,6 +126,10 @@ def _localrate(p):
     p.add_argument("--fits", default="results/paper/gamma.nc", help="its fits (n_max, the sweep's lattice)")
 
 
+def _summary(p):
+    p.add_argument("--fits", required=True, help="a sweep's fits (gamma.nc)")
+
+
 def _embed(p):
     p.add_argument("pages", nargs="*", help="Markdown pages (default: README.md and docs/**/*.md)")
     p.add_argument("--check", action="store_true", help="change nothing; exit 1 naming each table that differs")
@@ -153,6 +157,7 @@ COMMANDS = {
                   "Student-t errors (results/k-ladder.md)", _continuum),
     "local-rate": ("fvk.paper.localrate", "the local decay rate -d ln S/dt against t, and Γ^dyn fitted from t = 0, "
                    "1e-4 and 1e-3 (results/paper.md)", _localrate),
+    "summary": ("fvk.paper.summary", "a published result's summary from its fits (results/*/README.md)", _summary),
     "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
             lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",

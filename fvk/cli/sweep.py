@@ -227,7 +227,7 @@ def cmd_publish(args):
         head = fits.attrs.get("estimator", "S")
         shells, enc, dropped = published_shells(merged, head)
         summary = open(paths["summary"]).read() if os.path.exists(paths["summary"]) else ""
-        text = readme(merged, head, shells, dropped, summary)
+        text = readme(merged, head, shells, dropped, summary, os.path.join(args.out, "gamma.nc"))
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
         for name in figures:

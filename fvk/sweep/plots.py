@@ -267,9 +267,10 @@ def summary(fits, n_frac=0.5) -> str:
         for i, g in enumerate(fits["g"].values):
             q = {k: float(fits[k].values[i]) for k in ("qlin_ratio", "qlin_ratio_err", "qlin_ratio_syst",
                                                         "qlin_ratio_z", "qlin_ratio_outliers")}
+            z = (q["qlin_ratio"] - 1) / math.hypot(q["qlin_ratio_err"], q["qlin_ratio_syst"])
             lines.append(f"  g = {g:<5g} {q['qlin_ratio']:.4f} +- {q['qlin_ratio_err']:.4f} +- "
-                         f"{q['qlin_ratio_syst']:.4f}   (z = {q['qlin_ratio_z']:+.1f}; {q['qlin_ratio_outliers']:.0f} "
-                         "shells off)")
+                         f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both errors, {q['qlin_ratio_z']:+.1f} with "
+                         f"the statistical alone; {q['qlin_ratio_outliers']:.0f} shells off)")
     if "gamma_dyn_window_reached" in fits:
         sel4 = n <= 0.25 * n_max * (1 + 1e-12)
         short = [f"{g:g}: {int(np.sum(fits['gamma_dyn_window_reached'].values[i][sel4] > 0.2))}"

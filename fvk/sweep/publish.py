@@ -68,8 +68,9 @@ def published_shells(merged, head: str):
     return shells, enc, dropped
 
 
-def readme(merged, head: str, shells, dropped: list, summary: str) -> str:
-    """The published folder's README: the run options, the wall times, what each file holds, the summary."""
+def readme(merged, head: str, shells, dropped: list, summary: str, fits_path: str = "gamma.nc") -> str:
+    """The published folder's README: the run options, the wall times, what each file holds, the summary (between
+    markers, so that ``fvk paper embed`` re-makes it from ``fits_path`` when the summary's wording changes)."""
     wall = merged["wall_time_s"].values
     a = merged.attrs
     others = ("the other per-seed shells (" + ", ".join(dropped) + ") are re-made from the run files by fvk merge"
@@ -81,4 +82,5 @@ def readme(merged, head: str, shells, dropped: list, summary: str) -> str:
             f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
             f"(one core each)\n\nFiles: S.nc (the merged shells in float32: {head}(g, seed, n, t), the estimate the fits "
             f"use{'; S_shadow_exact once' if 'S_shadow_exact' in shells else ''}; {others}), "
-            f"gamma.nc (fits), figures/, summary below.\n\n```\n{summary.strip()}\n```\n")
+            f"gamma.nc (fits), figures/, summary below.\n\n<!-- fvk paper summary --fits {fits_path} -->\n"
+            f"```\n{summary.strip()}\n```\n<!-- end -->\n")
