@@ -306,3 +306,22 @@ def test_local_rate_command_reproduces_the_headline_window_mean():
     with xr.open_dataset(os.path.join(REPO, "results", "paper", "gamma.nc")) as f:
         assert t0 == pytest.approx(float(f.qlin_ratio.sel(g=0)), abs=5e-5)
     assert t3 > t0
+
+
+def test_fits_at_a_bound_or_nan_are_warned_about():
+    """A free A at its search's bound and a NaN C are named in fit_warnings and in the summary's Warnings (issue 37
+    item 7: the summary printed A = 999 +- 4.9e+02 and chi2/dof nan without a word); the committed fits have none."""
+    import xarray as xr
+
+    from fvk.sweep.fit import fit_warnings
+    from fvk.sweep.plots import summary
+
+    with xr.open_dataset(os.path.join(REPO, "results", "ladder", "k10", "gamma.nc")) as f:
+        fits = f.load()
+    assert fit_warnings(fits) == [] and "Warnings:" not in summary(fits)
+    fits["A_freeA"][0] = 999.4
+    fits["C"][1] = np.nan
+    warn = fit_warnings(fits)
+    assert any("g = 0:" in w and "bound of its search" in w for w in warn)
+    assert any("g = 0.01:" in w and "C of the paper's form is NaN" in w for w in warn)
+    assert "Warnings:" in summary(fits)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 
 from fvk.cli import _fail
 from fvk.sweep.layout import sweep_paths
@@ -86,7 +87,7 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 
 def cmd_fit(args):
     from fvk.io import open_input, write_dataset
-    from fvk.sweep.fit import fit_sweep
+    from fvk.sweep.fit import fit_sweep, fit_warnings
 
     def body():
         ins = {"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}
@@ -109,6 +110,9 @@ def cmd_fit(args):
                 pair = f.load()
         ds, enc = fit_sweep(merged, theory, dt_bias=pair)
         write_dataset(ds, args.out, enc)
+        for w in fit_warnings(ds):
+            print(f"fvk fit: warning: {w}", file=sys.stderr)
+        print(f"fvk fit: wrote {args.out}")
         return 0
     return _guard("fit", body)
 

@@ -13,7 +13,7 @@ from fvk.sweep.rates import fit_with_syst, form_fits, rates, sce_scale_fits, win
 from fvk.theory import sce
 from fvk.io import encoding, provenance
 
-__all__ = ["fit_sweep", "check_dt_bias"]
+__all__ = ["fit_sweep", "check_dt_bias", "fit_warnings"]
 
 def fit_sweep(merged, theory: dict, dt_bias=None):
     """Decay rates per (g, n) with seed-to-seed errors, SCE Γ, fits of the paper's form and ratios.
@@ -76,6 +76,28 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
                      "t68": t68, "t95": t95})
     enc = encoding(ds)
     return ds, enc
+
+
+#: a free A this far above the largest ln(n/n_max) of its fit is its search's upper bound (fvk.sweep.analysis._form_fit)
+A_BOUND = 900.0
+
+
+def fit_warnings(fits) -> list[str]:
+    """What a reader of the fits must not take at face value, one line per g and fit: a free A at the bound of its
+    search (the data do not determine it), and a C, κ or quasi-linearity mean that came out NaN (too few shells or
+    seeds), or a χ² with no degree of freedom."""
+    out = []
+    for i, g in enumerate(fits["g"].values):
+        v = lambda k: float(fits[k].values[i]) if k in fits else math.nan          # noqa: E731
+        if "A_freeA" in fits and np.isfinite(v("A_freeA")) and v("A_freeA") > A_BOUND:
+            out.append(f"g = {g:g}: the free-A fit sits at the bound of its search (A = {v('A_freeA'):.4g}): A is "
+                       "not determined by these shells; C_freeA with it means little")
+        for k, what in (("C", "C of the paper's form"), ("sce_scale", "kappa"), ("qlin_ratio", "the quasi-linearity mean")):
+            if k in fits and not np.isfinite(v(k)):
+                out.append(f"g = {g:g}: {what} is NaN (too few shells with finite rates and errors)")
+        if "C_chi2" in fits and np.isfinite(v("C")) and not np.isfinite(v("C_chi2")):
+            out.append(f"g = {g:g}: C's chi2/dof is NaN (no degree of freedom: as many shells as parameters)")
+    return out
 
 
 def _ratios(r, gsce):

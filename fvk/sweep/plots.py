@@ -300,6 +300,11 @@ def summary(fits, n_frac=0.5) -> str:
                     cells.append(np.nanmean(r[x <= n_frac * n_max]))
             lines.append(f"  g = {g:<5g} Gamma_dyn {cells[0]:.3f} | {cells[1]:.3f}   Gamma_stat {cells[2]:.3f} | "
                          f"{cells[3]:.3f}")
+    from fvk.sweep.fit import fit_warnings
+
+    warn = fit_warnings(fits)
+    if warn:
+        lines += ["Warnings:"] + [f"  {w}" for w in warn]
     return "\n".join(lines)
 
 
