@@ -36,6 +36,10 @@ def load(paths):
             print(f"fvk paper ladder: {p} not found, left out", file=sys.stderr)
             continue
         d = xr.load_dataset(p)
+        shells = os.path.join(os.path.dirname(p), "S.nc")       # the published shells carry the run options
+        if "integrator" not in d.attrs and os.path.exists(shells):
+            with xr.open_dataset(shells) as s:
+                d.attrs.update({k: s.attrs[k] for k in ("integrator", "dt") if k in s.attrs})
         out[(d.attrs.get("cutoff", "square"), int(d.attrs["K"]))] = d
     return dict(sorted(out.items(), key=lambda kv: (kv[0][0] != "square", kv[0][1])))
 
@@ -131,6 +135,13 @@ def fixed_n_table(fits) -> str:
     return "\n\n".join(blocks)
 
 
+def _provenance(fits) -> str:
+    """The lattices, their seeds and the integrator, for a figure's title."""
+    parts = [f"{c} K = {K}: {f.attrs['seeds']} seeds" for (c, K), f in fits.items()]
+    integ = sorted({str(f.attrs["integrator"]) for f in fits.values() if "integrator" in f.attrs})
+    return "; ".join(parts) + (f"; integrator {', '.join(integ)}" if integ else "")
+
+
 def _gamma_figure(fits, cut, outdir, plt):
     sub = {K: f for (c, K), f in fits.items() if c == cut}
     gs = sorted({float(g) for f in sub.values() for g in f.g.values})
@@ -154,7 +165,8 @@ def _gamma_figure(fits, cut, outdir, plt):
         ax.legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("|n|")
-    fig.suptitle(f"Γ^dyn/n⁴ on the K ladder, {cut} cutoff (errors: jackknife over seeds ⊕ fit window)")
+    fig.suptitle(f"Γ^dyn/n⁴ on the K ladder, {cut} cutoff (errors: jackknife over seeds ⊕ fit window)\n"
+                 + _provenance({k: f for k, f in fits.items() if k[0] == cut}), fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, f"k_ladder_gamma_{cut}.png"), dpi=110)
     plt.close(fig)
@@ -164,10 +176,10 @@ def _fits_figure(fits, outdir, plt):
     gs = sorted({float(g) for f in fits.values() for g in f.g.values})
     gcol = dict(zip(gs, plt.cm.tab10(np.arange(len(gs)))))
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    panels = (("A_freeA", "A fitted with C (dotted: the paper's series)"),
-              ("C", "C, A from the series"),
-              ("C_axis", "C along the axes (filled) and the diagonals (crossed)"),
-              ("sce_scale", "κ: Γ^dyn = κ Γ^SCE (lattice)"))
+    panels = (("A_freeA", "A fitted with C (dotted: the paper's series)", "A"),
+              ("C", "C, A from the series", "C"),
+              ("C_axis", "C along the axes (filled) and the diagonals (crossed)", "C (axes, diagonals)"),
+              ("sce_scale", "κ: Γ^dyn = κ Γ^SCE (lattice)", "κ = Γ^dyn / Γ^SCE"))
     for cut, mfc in (("square", None), ("disk", "none")):
         for g in gs:
             Ks = [K for (c, K), f in fits.items() if c == cut and g in f.g.values]
@@ -177,7 +189,7 @@ def _fits_figure(fits, outdir, plt):
             col = lambda key: np.array([_v(fits[(cut, K)].sel(g=g), key) for K in Ks])     # noqa: E731
             tot = lambda key: np.hypot(col(key + "_err"), np.nan_to_num(col(key + "_syst")))   # noqa: E731
             kw = dict(color=gcol[g], mfc=mfc, ls="-" if cut == "square" else "--")
-            for ax, (key, title) in zip(axes.flat, panels):
+            for ax, (key, title, ylabel) in zip(axes.flat, panels):
                 err = col(key + "_err") if key == "A_freeA" else tot(key)
                 ax.errorbar(nm, col(key), err, marker="o", label=f"g = {g:g}, {cut}", **kw)
                 if key == "C_axis":
@@ -185,9 +197,11 @@ def _fits_figure(fits, outdir, plt):
                 if key == "A_freeA" and cut == "square":
                     ax.axhline(col("A_paper")[0], ls=":", lw=0.8, color=gcol[g])
                 ax.set_title(title)
+                ax.set_ylabel(ylabel)
     for ax in axes.flat:
         ax.set_xlabel("n_max (square: K√2; disk: K)")
         ax.legend(fontsize=6, ncol=2)
+    fig.suptitle(_provenance(fits), fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "k_ladder_fits.png"), dpi=110)
     plt.close(fig)
