@@ -319,3 +319,15 @@ def test_a_results_folder_with_a_space_a_quote_and_a_semicolon(workdir):
     (workdir / "nl.yaml").write_text('results: "a\\nb"\n')        # what no shell command can pass: refused
     r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", str(workdir / "nl.yaml"))
     assert r.returncode != 0 and "newline or NUL" in r.stdout + r.stderr, r.stdout + r.stderr
+
+
+def test_cores_bound_the_mpi_ranks(workdir):
+    """--cores 1 scales a 2-rank simulate job (config/tiny.yaml: ranks 2) to one process, as Snakemake says it scales
+    threads; --cores 2 runs it under mpiexec -n 2 (issue 37 item 2: every job started 2 ranks whatever --cores)."""
+    for cores, want, unwanted in (("1", "python -m fvk.cli simulate", "-n 2"), ("2", "mpiexec -n 2 python -m fvk.cli "
+                                                                                   "simulate", None)):
+        r = smk(workdir, "-n", "-p", "--cores", cores, "--configfile", "config/tiny.yaml")
+        assert r.returncode == 0, r.stderr[-2000:]
+        cmds = [ln for ln in r.stdout.splitlines() if "fvk.cli simulate" in ln]
+        assert cmds and all(want in c for c in cmds), cmds[:1]
+        assert unwanted is None or not any(unwanted in c for c in cmds)

@@ -108,10 +108,12 @@ _check_runs()
 
 
 def fvk_launch(ranks, mpi):
-    """The fvk command, under the MPI launcher when there is more than one rank."""
+    """The fvk command, under the MPI launcher when there is more than one rank.  ``ranks`` is the job's threads as
+    Snakemake gives them (``--cores 1`` scales a 2-rank job to 1: it then runs serially, with the same results, which
+    do not depend on the number of ranks); a job of several ranks without a launcher resource gets mpiexec."""
     if ranks <= 1:
         return FVK
-    return f"PYTHONPATH={shlex.quote(_ROOT)} {mpi} -n {ranks} python -m fvk.cli"
+    return f"PYTHONPATH={shlex.quote(_ROOT)} {mpi or 'mpiexec'} -n {ranks} python -m fvk.cli"
 
 
 def run_file(g, seed):

@@ -15,7 +15,7 @@ rule simulate:
         per_g=lambda wc: per_g_options(wc.g),
         checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
         every=config.get("checkpoint_every", CHECKPOINT_EVERY),
-        fvk=lambda wc, resources: fvk_launch(resources.tasks, resources.mpi),
+        fvk=lambda wc, threads, resources: fvk_launch(threads, resources.mpi),
     threads: config["ranks"]
     resources:
         # tasks: MPI ranks; mpi: the launcher (workflow/profiles/slurm replaces it by srun)
