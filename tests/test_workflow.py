@@ -244,7 +244,9 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
     assert r.returncode == 0, r.stderr
     out = r.stdout + r.stderr
     assert "--g 0.5" in out and "--g 2" in out and "--g 0.1" not in out
-    for override, words in (("integrator=rk4", ("['integrator']", "rk4")),          # the schema's enum
+    for override, words in (("integrator=rk4", ("config integrator", "rk4")),        # the schema's enum
+                            ("seedz=3", ("config seedz: not a known key", "did you mean 'seeds'?")),
+                            ("K_max=3", ("config K_max", "did you mean 'Kmax'?")),
                             ("seeds=1", ("config seeds: 1 seed", "at least 2")),
                             ("seeds=3.0", ("config seeds", "not an integer: 3.0")),
                             ("sample_every=100000000", ("config sample_every",)),
@@ -252,6 +254,7 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
         r = smk(workdir, "-n", "--cores", "1", "--configfile", "config/tiny.yaml", "--config", override)
         assert r.returncode != 0
         assert all(w in r.stdout + r.stderr for w in words), r.stderr[-1500:]
+        assert len((r.stdout + r.stderr).strip().splitlines()) <= 6, r.stdout + r.stderr      # not the schema
 
 
 def test_corrupt_or_deleted_run_file_is_remade(workdir):

@@ -21,8 +21,33 @@ from fvk.sweep.layout import init_scales, sweep_g, sweep_seeds  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
-config.update(numeric_strings(config, read_yaml(_SCHEMA, "schema")))
-validate(config, schema="../schemas/config.schema.yaml")
+_SCHEMA_DICT = read_yaml(_SCHEMA, "schema")
+config.update(numeric_strings(config, _SCHEMA_DICT))
+
+
+def _config_errors(cfg, schema):
+    """One line for the first thing wrong in the config, as fvk simulate --config words it: an unknown key with the
+    nearest known one, else the schema's most relevant error at its key (not the schema itself)."""
+    import difflib
+
+    import jsonschema
+
+    known = sorted(schema.get("properties", {}))
+    for k in cfg:
+        if k not in known:
+            near = difflib.get_close_matches(str(k), known, n=1)
+            return f"config {k}: not a known key" + (f"; did you mean {near[0]!r}?" if near else "")
+    err = jsonschema.exceptions.best_match(jsonschema.Draft7Validator(schema).iter_errors(cfg))
+    if err is None:
+        return None
+    where = ".".join(str(p) for p in err.absolute_path) or "(the config)"
+    return f"config {where}: {err.message}"
+
+
+_bad = _config_errors(config, _SCHEMA_DICT)
+if _bad:
+    raise ValueError(_bad)
+validate(config, schema="../schemas/config.schema.yaml")     # (also fills the schema's defaults)
 
 # `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two
 # characters), so K can also be given as Kmax and g as g_values, which win when both are set
