@@ -39,6 +39,15 @@ def test_lint_clean(workdir):
     assert "Lints for" not in r.stdout + r.stderr
 
 
+def test_rules_are_snakefmt_clean():
+    """The Snakemake catalog's formatting standard (issue 37 item 4): snakefmt --check changes nothing."""
+    fmt = shutil.which("snakefmt", path=os.path.dirname(sys.executable)) or shutil.which("snakefmt")
+    assert fmt, "snakefmt is in the test extra"
+    r = subprocess.run([fmt, "--check", "Snakefile", "workflow/rules"], cwd=REPO, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
 def test_default_dry_run_has_40_simulations(workdir):
     r = smk(workdir, "-n", "--cores", "2")
     assert r.returncode == 0, r.stderr

@@ -8,7 +8,11 @@ import sys
 from snakemake.utils import validate
 
 #: how rules call the package: this checkout's fvk with the environment's python
-_ROOT = workflow.basedir if os.path.exists(os.path.join(workflow.basedir, "fvk")) else os.path.dirname(workflow.basedir)
+_ROOT = (
+    workflow.basedir
+    if os.path.exists(os.path.join(workflow.basedir, "fvk"))
+    else os.path.dirname(workflow.basedir)
+)
 FVK = f"PYTHONPATH={shlex.quote(_ROOT)} python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
@@ -27,7 +31,8 @@ config.update(numeric_strings(config, _SCHEMA_DICT))
 
 def _config_errors(cfg, schema):
     """One line for the first thing wrong in the config, as fvk simulate --config words it: an unknown key with the
-    nearest known one, else the schema's most relevant error at its key (not the schema itself)."""
+    nearest known one, else the schema's most relevant error at its key (not the schema itself).
+    """
     import difflib
 
     import jsonschema
@@ -36,8 +41,12 @@ def _config_errors(cfg, schema):
     for k in cfg:
         if k not in known:
             near = difflib.get_close_matches(str(k), known, n=1)
-            return f"config {k}: not a known key" + (f"; did you mean {near[0]!r}?" if near else "")
-    err = jsonschema.exceptions.best_match(jsonschema.Draft7Validator(schema).iter_errors(cfg))
+            return f"config {k}: not a known key" + (
+                f"; did you mean {near[0]!r}?" if near else ""
+            )
+    err = jsonschema.exceptions.best_match(
+        jsonschema.Draft7Validator(schema).iter_errors(cfg)
+    )
     if err is None:
         return None
     where = ".".join(str(p) for p in err.absolute_path) or "(the config)"
@@ -47,7 +56,9 @@ def _config_errors(cfg, schema):
 _bad = _config_errors(config, _SCHEMA_DICT)
 if _bad:
     raise ValueError(_bad)
-validate(config, schema="../schemas/config.schema.yaml")     # (also fills the schema's defaults)
+validate(
+    config, schema="../schemas/config.schema.yaml"
+)  # (also fills the schema's defaults)
 
 # `snakemake --config K=8` / `g=[0,1]` are refused by snakemake's own parser (keys need two
 # characters), so K can also be given as Kmax and g as g_values, which win when both are set
@@ -55,13 +66,15 @@ ALIASES = {"Kmax": "K", "g_values": "g"}
 for _alias, _key in ALIASES.items():
     if _alias in config:
         config[_key] = config.pop(_alias)
-config["g"] = sweep_g(config["g"])       # --config values arrive as strings
+config["g"] = sweep_g(config["g"])  # --config values arrive as strings
 
 RESULTS = config.get("results", "results")
 # paths reach the jobs' shell commands quoted ({...:q}, shlex.quote); a newline or NUL cannot be passed so
 for _key in ("results", "keep_runs", "dt_bias"):
     if isinstance(config.get(_key), str) and any(c in config[_key] for c in "\n\r\0"):
-        raise ValueError(f"config {_key}: {config[_key]!r} holds a newline or NUL, which no shell command can pass")
+        raise ValueError(
+            f"config {_key}: {config[_key]!r} holds a newline or NUL, which no shell command can pass"
+        )
 #: the files the sweep makes from its runs (fvk.sweep.layout, the one place)
 PATHS = sweep_paths(RESULTS)
 
@@ -71,7 +84,9 @@ SEEDS = sweep_seeds(config["seeds"])
 if len(set(G)) != len(G):
     raise ValueError(f"config g: repeated values {config['g']}")
 if len(SEEDS) < 2:
-    raise ValueError(f"config seeds: {len(SEEDS)} seed; the fits' errors are a jackknife over seeds and need at least 2")
+    raise ValueError(
+        f"config seeds: {len(SEEDS)} seed; the fits' errors are a jackknife over seeds and need at least 2"
+    )
 config.setdefault("ranks", 1)
 
 
@@ -82,13 +97,14 @@ def run_option(name):
 
 
 if config["ranks"] > run_option("realisations"):
-    raise ValueError(f"config ranks = {config['ranks']} exceeds realisations = {run_option('realisations')}")
+    raise ValueError(
+        f"config ranks = {config['ranks']} exceeds realisations = {run_option('realisations')}"
+    )
 
 
 wildcard_constraints:
     g="|".join(re.escape(g) for g in G),
     seed="|".join(str(s) for s in SEEDS),
-
 
 
 #: the run options of the sweep: every RunConfig field the config sets (g and seed come per job)
@@ -99,7 +115,9 @@ SIM_KEYS = RunConfig.sweep_keys(config)
 INIT_SCALES = {}
 if config.get("init_scale_by_g") is not None:
     if "init_scale" in config:
-        raise ValueError("config init_scale_by_g and init_scale: set one (init_scale is the same for every g)")
+        raise ValueError(
+            "config init_scale_by_g and init_scale: set one (init_scale is the same for every g)"
+        )
     INIT_SCALES = init_scales(config["init_scale_by_g"], config["g"])
 
 
@@ -126,7 +144,9 @@ def _check_runs():
             os.close(fd)
             os.unlink(tmp)
         except OSError as e:
-            raise ValueError(f"config results: cannot write under {RESULTS}: {e.strerror or e}") from None
+            raise ValueError(
+                f"config results: cannot write under {RESULTS}: {e.strerror or e}"
+            ) from None
 
 
 _check_runs()
@@ -135,7 +155,8 @@ _check_runs()
 def fvk_launch(ranks, mpi):
     """The fvk command, under the MPI launcher when there is more than one rank.  ``ranks`` is the job's threads as
     Snakemake gives them (``--cores 1`` scales a 2-rank job to 1: it then runs serially, with the same results, which
-    do not depend on the number of ranks); a job of several ranks without a launcher resource gets mpiexec."""
+    do not depend on the number of ranks); a job of several ranks without a launcher resource gets mpiexec.
+    """
     if ranks <= 1:
         return FVK
     return f"PYTHONPATH={shlex.quote(_ROOT)} {mpi or 'mpiexec'} -n {ranks} python -m fvk.cli"
@@ -173,8 +194,14 @@ def all_targets():
 
 def simulate_options():
     """The run's options, the same for every (g, seed): every RunConfig field the config sets."""
-    opts = " ".join(f"{RunConfig.flag(k)} {shlex.quote(str(config[k]))}" for k in SIM_KEYS if config[k] is not None)
-    if run_option("fft_planning") == "measure":          # one wisdom file: every job plans alike
+    opts = " ".join(
+        f"{RunConfig.flag(k)} {shlex.quote(str(config[k]))}"
+        for k in SIM_KEYS
+        if config[k] is not None
+    )
+    if (
+        run_option("fft_planning") == "measure"
+    ):  # one wisdom file: every job plans alike
         opts += f" --fft-wisdom {shlex.quote(PATHS['wisdom'])}"
     return opts
 
@@ -194,11 +221,14 @@ def _mark_complete(path):
         limit = os.pathconf(top, "PC_NAME_MAX") if os.path.isdir(top) else 255
     except OSError:
         limit = 255
-    parts = [b64[i:i + limit - 1] for i in range(0, len(b64), limit - 1)]
+    parts = [b64[i : i + limit - 1] for i in range(0, len(b64), limit - 1)]
     marker = os.path.join(top, *[f"@{q}" for q in parts[:-1]], parts[-1])
     if os.path.isfile(marker):
         os.unlink(marker)
-        print(f"fvk: {path} was finished by its job after snakemake stopped: kept as complete", file=sys.stderr)
+        print(
+            f"fvk: {path} was finished by its job after snakemake stopped: kept as complete",
+            file=sys.stderr,
+        )
 
 
 def theory_options():
@@ -207,8 +237,11 @@ def theory_options():
     lattice (K, cutoff and n_max alike)."""
     from fvk.cli.simulate import THEORY_OPTIONS
 
-    return " ".join(f"{RunConfig.flag(k)} {shlex.quote(str(run_option(k)))}" for k in THEORY_OPTIONS
-                    if k != "g" and run_option(k) is not None)
+    return " ".join(
+        f"{RunConfig.flag(k)} {shlex.quote(str(run_option(k)))}"
+        for k in THEORY_OPTIONS
+        if k != "g" and run_option(k) is not None
+    )
 
 
 def _readable_run(path):
@@ -216,7 +249,9 @@ def _readable_run(path):
         import netCDF4
 
         with netCDF4.Dataset(path) as nc:
-            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
+            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith(
+                "fvk run"
+            )
     except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
         return False
 
@@ -244,8 +279,11 @@ def _stale(path, g, seed):
     diff = []
     for k, v in want.items():
         if k in rec:
-            if str(rec[k]) != str(v) and not (isinstance(v, float) and isinstance(rec[k], (int, float))
-                                                and math.isclose(rec[k], v, rel_tol=1e-12)):
+            if str(rec[k]) != str(v) and not (
+                isinstance(v, float)
+                and isinstance(rec[k], (int, float))
+                and math.isclose(rec[k], v, rel_tol=1e-12)
+            ):
                 diff.append((k, rec[k], v))
         elif str(v) != str(declared[k].default):
             diff.append((k, "(not recorded)", v))
@@ -254,11 +292,14 @@ def _stale(path, g, seed):
 
 def _check_stale():
     """Refuse runs made with other options than this sweep's (a copied results folder run again with another dt,
-    committed kept runs under a changed config): one line naming the first and the options, before any job."""
+    committed kept runs under a changed config): one line naming the first and the options, before any job.
+    """
     stale = []
     for g in G:
         for s in SEEDS:
-            for path in (kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),):
+            for path in (
+                (kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),)
+            ):
                 if os.path.exists(path) and _readable_run(path):
                     d = _stale(path, g, s)
                     if d:
@@ -268,8 +309,10 @@ def _check_stale():
         what = ", ".join(f"{k} = {a} (the sweep: {b})" for k, a, b in d[:4])
         n = len(stale) - 1
         more = f" (and {n} more run{'s' if n > 1 else ''})" if n else ""
-        raise ValueError(f"config: {path}{more} made with other options than this sweep's: {what}; "
-                         "give another results folder, or remove the stale runs to make them again")
+        raise ValueError(
+            f"config: {path}{more} made with other options than this sweep's: {what}; "
+            "give another results folder, or remove the stale runs to make them again"
+        )
 
 
 def _repair_runs():
@@ -287,8 +330,10 @@ def _repair_runs():
                     continue
                 if not _readable_run(path):
                     os.replace(path, f"{path}.corrupt")
-                    print(f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
-                          file=sys.stderr)
+                    print(
+                        f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
+                        file=sys.stderr,
+                    )
                 elif path == full:
                     _mark_complete(path)
             if not os.path.exists(kept_file(g, s) if KEEP else full):
@@ -296,8 +341,11 @@ def _repair_runs():
     merged = PATHS["merged"]
     if missing and os.path.exists(merged):
         os.unlink(merged)
-        print(f"fvk: run files are missing: removed {merged}, the missing runs and everything after them will "
-              "be re-made", file=sys.stderr)
+        print(
+            f"fvk: run files are missing: removed {merged}, the missing runs and everything after them will "
+            "be re-made",
+            file=sys.stderr,
+        )
 
 
 _repair_runs()

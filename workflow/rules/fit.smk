@@ -10,13 +10,15 @@ rule fit:
         PATHS["fits"],
     log:
         PATHS["log_fit"],
-    params:
-        fvk=FVK,
-        dt_bias=lambda wc, input: f"--dt-bias {shlex.quote(input.dt_bias[0])}" if input.dt_bias else "",
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        ENV
+    params:
+        fvk=FVK,
+        dt_bias=lambda wc, input: (
+            f"--dt-bias {shlex.quote(input.dt_bias[0])}" if input.dt_bias else ""
+        ),
     shell:
         "{params.fvk} fit --merged {input.merged:q} --theory {input.theory:q} {params.dt_bias} --out {output:q} > {log:q} 2>&1"

@@ -8,12 +8,12 @@ rule merge:
         PATHS["merged"],
     log:
         PATHS["log_merge"],
-    params:
-        fvk=FVK,
+    conda:
+        ENV
     resources:
         mem_mb=4000,
         runtime=10,
-    conda:
-        ENV
+    params:
+        fvk=FVK,
     shell:
         "{params.fvk} merge {input:q} --out {output:q} > {log:q} 2>&1"

@@ -7,19 +7,25 @@ rule plots:
         fits=PATHS["fits"],
     output:
         # one output per declared figure (fvk.sweep.plots.FIGURES), caption report/figN.rst
-        **{name.split("_")[0]: report(f"{PATHS['figures']}/{name}.png", caption=f"../report/{name.split('_')[0]}.rst",
-                                      category="Figures") for name in FIGURES},
+        **{
+            name.split("_")[0]: report(
+                f"{PATHS['figures']}/{name}.png",
+                caption=f"../report/{name.split('_')[0]}.rst",
+                category="Figures",
+            )
+            for name in FIGURES
+        },
         summary=PATHS["summary"],
     log:
         PATHS["log_plots"],
-    params:
-        fvk=FVK,
-        outdir=lambda wc, output: os.path.dirname(output.fig1),
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        ENV
+    params:
+        fvk=FVK,
+        outdir=lambda wc, output: os.path.dirname(output.fig1),
     shell:
         "{params.fvk} plot --merged {input.merged:q} --fits {input.fits:q} --outdir {params.outdir:q} "
         "--summary {output.summary:q} > {log:q} 2>&1"

@@ -10,12 +10,8 @@ rule simulate:
         run=run_paths(RESULTS, "{g}", "{seed}")["run"],
     log:
         run_paths(RESULTS, "{g}", "{seed}")["log"],
-    params:
-        options=simulate_options(),
-        per_g=lambda wc: per_g_options(wc.g),
-        checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
-        every=config.get("checkpoint_every", CHECKPOINT_EVERY),
-        fvk=lambda wc, threads, resources: fvk_launch(threads, resources.mpi),
+    conda:
+        ENV
     threads: config["ranks"]
     resources:
         # tasks: MPI ranks; mpi: the launcher (workflow/profiles/slurm replaces it by srun)
@@ -24,8 +20,12 @@ rule simulate:
         cpus_per_task=1,
         mem_mb=2000,
         runtime=60,
-    conda:
-        ENV
+    params:
+        options=simulate_options(),
+        per_g=lambda wc: per_g_options(wc.g),
+        checkpoint=lambda wc: run_paths(RESULTS, wc.g, wc.seed)["checkpoint"],
+        every=config.get("checkpoint_every", CHECKPOINT_EVERY),
+        fvk=lambda wc, threads, resources: fvk_launch(threads, resources.mpi),
     shell:
         "{params.fvk} simulate {params.options} {params.per_g} --g {wildcards.g} --seed {wildcards.seed} "
         "--checkpoint {params.checkpoint:q} --checkpoint-every {params.every} --progress-every 30 "
@@ -40,12 +40,12 @@ rule slim:
         kept_path(str(KEEP), "{g}", "{seed}"),
     log:
         PATHS["log_slim"],
-    params:
-        fvk=FVK,
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=5,
-    conda:
-        ENV
+    params:
+        fvk=FVK,
     shell:
         "{params.fvk} slim --run {input:q} --out {output:q} > {log:q} 2>&1"

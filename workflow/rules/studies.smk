@@ -2,16 +2,26 @@
 # Parameters: config/studies.yaml (its own file; the sweep's config is not involved).
 STUDIES = f"{RESULTS}/studies"
 STUDY_CONFIG = config.get("studies_config", "config/studies.yaml")
-STUDY_FILES = {"error": "error_vs_runtime", "linear": "linear_scene", "statistics": "stat_error_vs_T",
-               "precision": "precision", "stability": "stability", "cv": "control_variate", "burnin": "burnin",
-               "dtpair": "dt_pair", "startbias": "start_bias"}
+STUDY_FILES = {
+    "error": "error_vs_runtime",
+    "linear": "linear_scene",
+    "statistics": "stat_error_vs_T",
+    "precision": "precision",
+    "stability": "stability",
+    "cv": "control_variate",
+    "burnin": "burnin",
+    "dtpair": "dt_pair",
+    "startbias": "start_bias",
+}
 REPORTED = ("error", "linear", "statistics", "stability", "precision")
 from snakemake.exceptions import WorkflowError  # noqa: E402
 
 from fvk.studies import STUDIES as _KINDS  # noqa: E402
 
 if set(STUDY_FILES) != set(_KINDS):
-    raise WorkflowError(f"studies.smk names {sorted(STUDY_FILES)}, fvk.studies has {sorted(_KINDS)}")
+    raise WorkflowError(
+        f"studies.smk names {sorted(STUDY_FILES)}, fvk.studies has {sorted(_KINDS)}"
+    )
 
 
 rule study:
@@ -23,14 +33,14 @@ rule study:
         f"{STUDIES}/logs/{{study}}.log",
     wildcard_constraints:
         study="|".join(STUDY_FILES.values()),
-    params:
-        kind=lambda wc: next(k for k, v in STUDY_FILES.items() if v == wc.study),
-        root=_ROOT,
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=120,
-    conda:
-        ENV
+    params:
+        kind=lambda wc: next(k for k, v in STUDY_FILES.items() if v == wc.study),
+        root=_ROOT,
     shell:
         "PYTHONPATH={params.root:q} python -m fvk.cli study {params.kind} --config {input:q} --out {output:q} > {log:q} 2>&1"
 
@@ -39,21 +49,37 @@ rule studies:
     input:
         **{k: f"{STUDIES}/{STUDY_FILES[k]}.nc" for k in REPORTED + ("cv", "burnin")},
     output:
-        report(f"{STUDIES}/work_precision.png", caption="../report/studies.rst", category="Studies"),
-        report(f"{STUDIES}/stability_map.png", caption="../report/studies.rst", category="Studies"),
-        report(f"{STUDIES}/stat_error_vs_T.png", caption="../report/studies.rst", category="Studies"),
-        report(f"{STUDIES}/control_variate.png", caption="../report/studies.rst", category="Studies"),
+        report(
+            f"{STUDIES}/work_precision.png",
+            caption="../report/studies.rst",
+            category="Studies",
+        ),
+        report(
+            f"{STUDIES}/stability_map.png",
+            caption="../report/studies.rst",
+            category="Studies",
+        ),
+        report(
+            f"{STUDIES}/stat_error_vs_T.png",
+            caption="../report/studies.rst",
+            category="Studies",
+        ),
+        report(
+            f"{STUDIES}/control_variate.png",
+            caption="../report/studies.rst",
+            category="Studies",
+        ),
         summary=f"{STUDIES}/summary.md",
     log:
         f"{STUDIES}/logs/report.log",
-    params:
-        root=_ROOT,
-        outdir=lambda wc, output: os.path.dirname(output.summary),
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        ENV
+    params:
+        root=_ROOT,
+        outdir=lambda wc, output: os.path.dirname(output.summary),
     shell:
         "PYTHONPATH={params.root:q} python -m fvk.cli study report --error {input.error:q} --linear {input.linear:q} "
         "--statistics {input.statistics:q} --stability {input.stability:q} --precision {input.precision:q} --cv {input.cv:q} "

@@ -6,13 +6,13 @@ rule theory:
         PATHS["theory"],
     log:
         PATHS["log_theory"],
-    params:
-        fvk=FVK,
-        options=theory_options(),
+    conda:
+        ENV
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        ENV
+    params:
+        fvk=FVK,
+        options=theory_options(),
     shell:
         "{params.fvk} theory {params.options} --g {wildcards.g} --out {output:q} > {log:q} 2>&1"
