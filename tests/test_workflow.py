@@ -343,3 +343,22 @@ def test_cores_bound_the_mpi_ranks(workdir):
         cmds = [ln for ln in r.stdout.splitlines() if "fvk.cli simulate" in ln]
         assert cmds and all(want in c for c in cmds), cmds[:1]
         assert unwanted is None or not any(unwanted in c for c in cmds)
+
+
+def test_the_rules_conda_env_lists_every_runtime_dependency():
+    """workflow/envs/fvk.yaml holds pyproject's runtime dependencies with the same lower bounds (conda names;
+    issue 37 item 4: it pinned nothing and lacked jsonschema, which fvk imports)."""
+    import re
+    import tomllib
+
+    import yaml
+
+    deps = tomllib.load(open(os.path.join(REPO, "pyproject.toml"), "rb"))["project"]["dependencies"]
+    conda = {"netCDF4": "netcdf4", "matplotlib": "matplotlib-base"}
+    env = yaml.safe_load(open(os.path.join(REPO, "workflow", "envs", "fvk.yaml")))["dependencies"]
+    have = dict(re.match(r"([A-Za-z0-9_.-]+)\s*(.*)", d).groups() for d in env)
+    for d in deps:
+        name, bound = re.match(r"([A-Za-z0-9_.-]+)\s*(.*)", d).groups()
+        name = conda.get(name, name)
+        assert name in have, f"{name} missing from workflow/envs/fvk.yaml"
+        assert have[name].replace(" ", "") == bound.replace(" ", ""), (name, have[name], bound)

@@ -1,16 +1,18 @@
-# Software of every rule (used with --use-conda; a venv from the README works without it).
+# Software of every rule (used with --use-conda; a venv from the README works without it): the package's runtime
+# dependencies with pyproject.toml's lower bounds (tests/test_workflow.py checks that the two lists agree).
 # The rules run `python -m fvk.cli` with PYTHONPATH pointing at this checkout.
 channels:
   - conda-forge
 dependencies:
   - python >=3.11
-  - numpy
-  - scipy
-  - pyfftw
-  - mpi4py
+  - numpy >=1.26
+  - scipy >=1.11
+  - pyfftw >=0.13
+  - mpi4py >=3.1
   - mpich
-  - h5py
-  - netcdf4
-  - xarray
-  - pyyaml
-  - matplotlib
+  - h5py >=3.8
+  - netcdf4 >=1.6
+  - xarray >=2023.6
+  - pyyaml >=6
+  - jsonschema >=4
+  - matplotlib-base >=3.7
