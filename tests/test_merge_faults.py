@@ -2,22 +2,17 @@
 written into a run file with netCDF4 (a shell average, a per-mode field on the lattice), one (g, seed) given twice.
 A disk lattice's NaN off the lattice is not a fault."""
 
-import contextlib
-import io
 import shutil
 
 import netCDF4
 import numpy as np
 import pytest
 
-from fvk.cli import main
+from inprocess import run_fvk
 
 
 def fvk(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
+    return run_fvk(*argv)
 
 
 @pytest.fixture(scope="module")

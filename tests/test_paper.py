@@ -4,8 +4,6 @@ The committed tables in README.md and docs/ equal what the commands print from t
 (``fvk paper embed --check``); each command's arithmetic is checked on synthetic fits where the answer is known."""
 
 import argparse
-import contextlib
-import io
 import math
 import os
 
@@ -13,7 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fvk.cli import main
+from inprocess import run_fvk as fvk_in_process
 from fvk.cli import embed
 from fvk.paper import PaperError, ladder, pairs, startscale, table
 
@@ -21,16 +19,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run_fvk(*argv):
-    """(exit code, stdout, stderr) of ``fvk argv`` in this process, from the checkout's root."""
-    out, err = io.StringIO(), io.StringIO()
-    cwd = os.getcwd()
-    os.chdir(REPO)
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            rc = main(list(argv))
-    finally:
-        os.chdir(cwd)
-    return rc, out.getvalue(), err.getvalue()
+    """``fvk argv`` in this process, from the checkout's root (the commands' defaults are the committed data)."""
+    return fvk_in_process(*argv, cwd=REPO)
 
 
 def test_the_committed_tables_are_what_the_commands_print():

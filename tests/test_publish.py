@@ -1,21 +1,16 @@
 """``fvk publish``: every path checked before anything is written; a published file is its own kind, which
 fit and plot refuse as a merged file (issue 38 items 2 and 9)."""
 
-import contextlib
-import io
 import os
 
 import pytest
 import xarray as xr
 
-from fvk.cli import main
+from inprocess import run_fvk
 
 
 def fvk(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
+    return run_fvk(*argv)
 
 
 @pytest.fixture(scope="module")
