@@ -294,6 +294,8 @@ def _check_stale():
     """Refuse runs made with other options than this sweep's (a copied results folder run again with another dt,
     committed kept runs under a changed config): one line naming the first and the options, before any job.
     """
+    if not workflow.is_main_process:
+        return
     stale = []
     for g in G:
         for s in SEEDS:
