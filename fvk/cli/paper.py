@@ -181,7 +181,8 @@ def _runner(module):
 
 def add_commands(sub):
     p = sub.add_parser("paper", help="the paper's analysis from committed data (tables, budget, ladder)",
-                       description=__doc__.split("\n\n")[0])
+                       description="The analysis of the paper's experiment from the committed data: every table the "
+                                   "documentation quotes, each printed by one of these commands.")
     group = p.add_subparsers(dest="paper_command", required=True, parser_class=type(p), metavar="COMMAND")
     for name, (module, help_, arguments) in COMMANDS.items():
         q = group.add_parser(name, help=help_, description=help_,
