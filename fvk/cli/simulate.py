@@ -81,7 +81,7 @@ def _restartable(path: str) -> bool:
 
 def cmd_simulate(args) -> int:
     from fvk.run.engine import memory_estimate
-    from fvk.io import OutputLock, PathError, check_distinct, check_target
+    from fvk.io import PathError, check_distinct, check_target
     from fvk.run.driver import default_checkpoint, progress_every_default, world
 
     try:
@@ -123,14 +123,9 @@ def cmd_simulate(args) -> int:
             if have is not None and need > 0.8 * have:
                 raise PathError(f"--realisations/--K/--grid-M/--lags-per-level: this run needs about {need / 2**30:.3g} "
                                 f"GiB of memory per node, {have / 2**30:.3g} GiB are available")
-            lock = [OutputLock(args.out, "--out")]   # two runs on one --out: the second is refused
-            if ckpt_path:                            # nor may two runs share one checkpoint
-                lock.append(OutputLock(ckpt_path, "--checkpoint"))
+            lock = _locks(args.out, ckpt_path)
         except PathError as e:
             err = str(e)
-            for held in lock or ():
-                held.release()
-            lock = None
     if size > 1:
         err = comm.bcast(err, root=0)
     if err:
@@ -140,6 +135,21 @@ def cmd_simulate(args) -> int:
     finally:
         for held in lock or ():
             held.release()
+
+
+def _locks(out, checkpoint):
+    """The output's lock and the checkpoint's: a second run on either is refused (PathError naming the holder); on a
+    refusal the lock already taken is released."""
+    from fvk.io import OutputLock
+
+    held = [OutputLock(out, "--out")]
+    if checkpoint:
+        try:
+            held.append(OutputLock(checkpoint, "--checkpoint"))
+        except Exception:
+            held[0].release()
+            raise
+    return held
 
 
 def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:

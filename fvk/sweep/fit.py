@@ -32,10 +32,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     dt_bias : xarray.Dataset from ``fvk study dtpair`` for the sweep's K, dt and integrator, or None: the rates,
         the ratio, C and κ also corrected to dt → 0 (:func:`fvk.sweep.dtcorrect.add_dt_correction`)
     """
-    if merged.sizes["seed"] < 2:
-        raise ValueError(f"--merged: {merged.sizes['seed']} seed; the fits' errors are a jackknife over seeds and need "
-                         "at least 2")
-    pair_g = check_dt_bias(merged, dt_bias) if dt_bias is not None else None     # before any work
+    pair_g = _check_inputs(merged, dt_bias)                                       # before any work
     estimator = "S_xfit" if "S_xfit" in merged else "S"
     t = merged["t"].values
     n = merged["n"].values
@@ -98,6 +95,14 @@ def fit_warnings(fits) -> list[str]:
         if "C_chi2" in fits and np.isfinite(v("C")) and not np.isfinite(v("C_chi2")):
             out.append(f"g = {g:g}: C's chi2/dof is NaN (no degree of freedom: as many shells as parameters)")
     return out
+
+
+def _check_inputs(merged, dt_bias):
+    """Refuse a merged file of one seed (no jackknife); the dt pair's index of each g (:func:`check_dt_bias`)."""
+    if merged.sizes["seed"] < 2:
+        raise ValueError(f"--merged: {merged.sizes['seed']} seed; the fits' errors are a jackknife over seeds and need "
+                         "at least 2")
+    return check_dt_bias(merged, dt_bias) if dt_bias is not None else None
 
 
 def _ratios(r, gsce):
