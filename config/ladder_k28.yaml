@@ -5,7 +5,7 @@
 # time; g in {0, 1} in one session, g in {0.01, 0.1} in the next).  Raise seeds to go on (issue 35: 10 per g;
 # `--config 'g_values=[0]' seeds=10` runs one g): new runs are kept in results/ladder/k28/runs too.  But seeds 0-2 were
 # made before the runs carried each lag's own-t0 zero lags (S_plain_zero, S_cross_zero), so fvk merge refuses to mix
-# them with newer runs: re-run them (move the three old files aside) before merging 10 seeds.  Seeds 5-8 of g = 0
+# them with newer runs: re-run them (move the three old files aside) before merging 10 seeds.  Seeds 3 and 5-9 of g = 0
 # (2026-12-21, 40-60 min each beside other work) are the first of the new format.
 # Figure and table: fvk paper ladder, fvk paper continuum (docs/results/k-ladder.md).
 g: [0, 0.01, 0.1, 1]
