@@ -7,7 +7,7 @@ import os
 import sys
 
 from fvk.cli import _fail
-from fvk.sweep.layout import sweep_paths
+from fvk.sweep.layout import FITS_KIND, sweep_paths
 
 
 def _guard(cmd, body):
@@ -123,7 +123,7 @@ def cmd_plot(args):
 
     def body():
         with _open_merged(args.merged, "--merged") as m, \
-                open_input(args.fits, "--fits", "sweep: decay-rate fits") as f:
+                open_input(args.fits, "--fits", FITS_KIND) as f:
             merged, fits = m.load(), f.load()
         if int(merged.attrs["K"]) != int(fits.attrs["K"]) or \
                 list(merged.g.values) != list(fits.g.values):
@@ -225,7 +225,7 @@ def cmd_publish(args):
         paths = sweep_paths(args.results)
         with _open_merged(paths["merged"], "--results") as m:
             merged = m.load()
-        with open_input(paths["fits"], "--results", "sweep: decay-rate fits") as f:
+        with open_input(paths["fits"], "--results", FITS_KIND) as f:
             fits = f.load()
         figures = check_publish(args.results, args.out, paths)
         head = fits.attrs.get("estimator", "S")

@@ -96,6 +96,7 @@ class Tally:
     need: dict = field(default_factory=lambda: {m: {} for m in DERIVE_MODES})
     need_c: dict = field(default_factory=lambda: {m: {} for m in DERIVE_MODES})
     pair_g: dict = field(default_factory=dict)
+    max_lag: float = math.nan          # the production's max_lag (the derived settings keep it)
 
 
 def _opened(path):
@@ -328,6 +329,7 @@ def project_g(path, inp, a, c, seeds, runs, cost, tally):
           f"{'the coupled eem pair (--paper-bias)' if bias['paper_pair'] else 'the study ladder'}; the "
           f"config's start bias of S(0) from "
           f"{'coupled starts (--start-bias)' if sb[False] is not None else 'the plain burn-in model'}")
+    tally.max_lag = mc["max_lag"]
     ctx = {"inp": inp, "a": a, "c": c, "g": g, "mc": mc, "bias": bias, "b0_s": b0_s, "sb": sb, "seeds": seeds,
            "runs": runs, "cost": cost, "mis": mismatch(mc) if a.lag_zero == "own" else None}
     for q, label in (("S0", "S(0) = Γstat"), ("gamma_dyn", "Γdyn" if bias["pb"][("gamma_dyn", False)] is not None
@@ -375,8 +377,7 @@ def run(a) -> int:
               f"{tally.worst[q]:.2f}" + (f" (with +2σ bias: {tally.worst2[q]:.2f})" if tally.biased.get(q) else ""))
     hours_of = lambda t_total, dt: runs * t_total / dt * costs["config"] / a.cores / 3600      # noqa: E731
     if a.derive:
-        print_derived(tally, c, seeds, measured_constants(inp.files[-1], float(Lattice(K).n_max))["max_lag"],
-                      hours_of, a)
+        print_derived(tally, c, seeds, tally.max_lag, hours_of, a)
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * costs["paper"] / a.cores / 3600
     hours = hours_of(c["t_meas"] + c["t_burn"], c["dt"])
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from fvk.sweep import analysis
+from fvk.sweep.layout import FITS_KIND
 from fvk.sweep.dtcorrect import add_dt_correction, check_dt_bias
 from fvk.sweep.rates import fit_with_syst, form_fits, rates, sce_scale_fits, window_mean
 from fvk.theory import sce
@@ -66,7 +67,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     if "S_mode" in merged:
         _add_directional(ds, merged, theory, t, n_upper, jack)
     ds.attrs.update(provenance())
-    ds.attrs.update({"title": "fvk sweep: decay-rate fits", "K": K, "n_max": n_max, "seeds": nseed,
+    ds.attrs.update({"title": f"fvk {FITS_KIND}", "K": K, "n_max": n_max, "seeds": nseed,
                      "cutoff": merged.attrs.get("cutoff", "square"), "estimator": estimator,
                      # the lag control's zero lags: over each lag's own t0 (S_plain_zero), or over all t0
                      "lag_zero": "own t0" if "S_plain_zero" in merged else "all t0",

@@ -3,6 +3,10 @@
 __all__ = ["g_name", "run_paths", "kept_path", "sweep_paths"]
 
 
+#: the kind of a sweep's fits file: its title is "fvk <kind>" (fvk.sweep.fit), which fvk.io.open_input checks
+FITS_KIND = "sweep: decay-rate fits"
+
+
 def g_name(g) -> str:
     """A g value as it appears in file names: 0, 0.01, 0.1, 1."""
     g = float(g)
