@@ -64,17 +64,17 @@ def refresh(text: str, cache: dict | None = None) -> tuple[str, list[str]]:
 
 def run(a) -> int:
     pages = a.pages or default_pages()
-    stale, cache = [], {}
+    stale, cache, blocks = [], {}, 0
     for page in pages:
         with open(page, encoding="utf-8") as f:
             text = f.read()
+        blocks += len(BLOCK.findall(text))
         new, changed = refresh(text, cache)
         stale += [f"{page}: {c}" for c in changed]
         if changed and not a.check:
             from fvk.io import write_text
 
             write_text(page, new)
-    blocks = sum(len(BLOCK.findall(open(p, encoding="utf-8").read())) for p in pages)
     if a.check:
         for s in stale:
             print(f"differs: {s}")

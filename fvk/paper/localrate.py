@@ -8,7 +8,7 @@ From a published shells file (the headline estimate per seed, ``S_xfit``) and it
 * the local rate between consecutive lags, −Δ ln S̄/Δt of the seed mean, over Γ^stat, at the lags nearest
   t = 10⁻⁵, 10⁻⁴, 10⁻³, 10⁻² and 10⁻¹ (it starts at 1 by the identity dS/dt(0) = −n²/2 for this noise, and where it
   settles is the long-time rate);
-* per start t0 the fit of fvk fit's window rule applied from t0 on (:func:`fvk.sweep.analysis.fit_decay_replicas`:
+* per start t0 the fit of fvk fit's window rule applied from t0 on (:func:`fvk.sweep.analysis.fit_decay_seeds`:
   the window ends where S̄(t)/S̄(t0) first falls below e⁻²), and the error-weighted mean of Γ^stat/Γ^dyn over
   n ≤ n_max/4 (the paper's window) with its jackknife error over seeds.
 
@@ -52,14 +52,14 @@ def loo_means(S):
 
 def fit_from(t, S, t0):
     """Γ^dyn per shell of per-seed S (seed, shell, t) fitted from the first lag >= t0 on: (rates, replicas)."""
-    from fvk.sweep.analysis import fit_decay_replicas
-
     import warnings
+
+    from fvk.sweep.analysis import fit_decay_seeds
 
     i = int(np.searchsorted(t, t0 - 1e-15))
     with warnings.catch_warnings():              # shells decayed before t0 have no window: NaN, said in the doc
         warnings.simplefilter("ignore", RuntimeWarning)
-        fit = fit_decay_replicas(t[i:] - t[i], S.mean(axis=0)[..., i:], loo_means(S)[..., i:])
+        fit = fit_decay_seeds(t[i:] - t[i], S[..., i:])
     return fit.gamma, fit.reps
 
 

@@ -21,15 +21,21 @@ PER_RUN = ("g", "seed", "wall_time_s", "steps", "ranks", "history", "git_commit"
            "fftw_wisdom_sha256", "init_scale")        # init_scale: per g (a sweep's init_scale_by_g)
 
 
+def _lattice(attrs):
+    """The lattice a run file's attributes describe (the disk's radius where it has one)."""
+    from fvk.numerics.lattice import Lattice
+
+    disk = attrs["cutoff"] == "disk"
+    return Lattice(int(attrs["K"]), cutoff=attrs["cutoff"], n_max=float(attrs["n_max"]) if disk else None)
+
+
 def _check_finite(paths, runs):
     """Refuse non-finite estimates, naming the file and the variable: a shell average (over n) must be finite
     everywhere, a per-mode field (nx, ny[, t]) everywhere on the lattice (NaN marks the modes off it)."""
-    from fvk.numerics.lattice import Lattice
-
     fields = [v for v in ["S", "S_mode"] + list(merged_fields()) + [f + "_mode" for f in merged_fields()]
               if v in runs[0]]
     a0 = runs[0].attrs
-    lat = Lattice(int(a0["K"]), cutoff=a0["cutoff"], n_max=float(a0["n_max"]) if a0["cutoff"] == "disk" else None)
+    lat = _lattice(a0)
     on = np.isfinite(lat.to_centred(np.where(lat.mask, 1.0, np.nan), hermitian=False))
     on[lat.K, lat.K] = False                     # n = 0: not a mode
     for p, ds in zip(paths, runs):
@@ -160,11 +166,9 @@ def xfit_modes(runs, modes):
 def _xfit_shells(runs, gs, seeds, leave_out=False):
     """S_xfit (g, seed, n, t): :func:`xfit_modes` on every lattice mode, then the run files' shell average.
     ``leave_out``: instead, per seed s the mean over the other seeds of their S_xfit cross-fitted without s."""
-    from fvk.numerics.lattice import Lattice
-
     r0 = runs[0]
     a = r0.attrs
-    lat = Lattice(int(a["K"]), cutoff=a["cutoff"], n_max=float(a["n_max"]) if a["cutoff"] == "disk" else None)
+    lat = _lattice(a)
     on = np.isfinite(r0.S_plain_mode.values[..., 0])
     by = {(float(r.attrs["g"]), int(r.attrs["seed"])): r for r in runs}
     out = []
