@@ -302,7 +302,8 @@ def _check_stale():
             for path in (
                 (kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),)
             ):
-                if os.path.exists(path) and _readable_run(path):
+                # unreadable runs were moved aside by _repair_runs, which runs first
+                if os.path.exists(path):
                     d = _stale(path, g, s)
                     if d:
                         stale.append((path, d))
