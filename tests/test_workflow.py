@@ -49,8 +49,12 @@ def test_rules_are_snakefmt_clean():
 
 
 def test_default_dry_run_has_40_simulations(workdir):
+    """The default sweep's plan; the dry run changes nothing but Snakemake's own .snakemake/ (issue 37 item 1: no
+    results folder made, nothing probed left behind)."""
+    before = tree(workdir)
     r = smk(workdir, "-n", "--cores", "2")
     assert r.returncode == 0, r.stderr
+    assert tree(workdir) == before
     table = r.stdout + r.stderr
     line = next(ln for ln in table.splitlines() if ln.split()[:1] == ["simulate"])
     assert line.split()[1] == "40"
@@ -147,9 +151,10 @@ def test_sweep_killed_and_resumed(workdir):
 
 
 def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
-    """A real SIGINT to snakemake alone (not its jobs) while a simulation runs: Snakemake waits for the job,
-    which writes its run file, and records it as incomplete; the same command again goes on (common.smk drops
-    the marker of a complete run file) instead of stopping with IncompleteFilesException."""
+    """A real SIGINT to snakemake alone (not its jobs) while a simulation runs: Snakemake waits for the job, which
+    writes its run file, and records it as incomplete.  The workflow does not edit Snakemake's records (issue 37
+    item 1): the plain re-run stops with Snakemake's own message, fvk status counts the run done, and Snakemake's
+    own `--cleanup-metadata FILE` keeps it, so the re-run goes on without simulating it again."""
     args = ["--cores", "1", "--configfile", "config/tiny.yaml", "--config", "t_total=25.0", "seeds=2",
             "g_values=[0.1]"]
     res = workdir / "results" / "tiny"
@@ -163,12 +168,21 @@ def test_sigint_to_snakemake_alone_then_plain_rerun(workdir):
     p.send_signal(signal.SIGINT)
     out, _ = p.communicate(timeout=300)
     assert p.returncode != 0 and "Terminating processes on user request" in out, out[-2000:]
-    assert (res / "runs" / "g0.1" / "seed0.nc").exists()
+    run = res / "runs" / "g0.1" / "seed0.nc"
+    assert run.exists()
+    r = smk(workdir, *args)
+    assert r.returncode != 0 and "IncompleteFilesException" in r.stdout + r.stderr and "--cleanup-metadata" in \
+        r.stdout + r.stderr, r.stderr[-2000:]
+    s = subprocess.run([sys.executable, "-m", "fvk.cli", "status", "--configfile", "config/tiny.yaml", "--results",
+                        str(res), "-v"], cwd=workdir, capture_output=True, text=True, env=env())
+    assert s.returncode == 0 and "runs done" in s.stdout and "g0.1/seed0" not in s.stdout, s.stdout + s.stderr
+    # it drops the incomplete mark, then exits 1 saying the job's metadata "was not present" (the job never
+    # reported back): expected, as its message says
+    smk(workdir, "--cleanup-metadata", str(run.relative_to(workdir)))
+    before = run.stat().st_mtime_ns
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    assert "IncompleteFiles" not in r.stdout + r.stderr
-    assert "kept as complete" in r.stderr
-    assert (res / "merged" / "S.nc").exists()
+    assert run.stat().st_mtime_ns == before and (res / "merged" / "S.nc").exists()
 
 
 def test_kept_runs_carry_a_sweep_over_a_fresh_checkout(workdir):
@@ -266,7 +280,22 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
         assert len((r.stdout + r.stderr).strip().splitlines()) <= 6, r.stdout + r.stderr      # not the schema
 
 
+def tree(root):
+    """Every file under root (but Snakemake's own .snakemake/) with its bytes, and every folder."""
+    out = {}
+    for dirpath, dirs, files in os.walk(root):
+        dirs[:] = [d for d in dirs if d != ".snakemake"]
+        out[os.path.relpath(dirpath, root)] = None
+        for f in files:
+            p = os.path.join(dirpath, f)
+            out[os.path.relpath(p, root)] = open(p, "rb").read()
+    return out
+
+
 def test_corrupt_or_deleted_run_file_is_remade(workdir):
+    """A truncated run file: the sweep refuses to start, in one line naming it, and changes nothing (issue 37 item
+    1: parse time repairs nothing); `fvk status --repair` moves it aside, and the sweep re-makes it bit for bit.  A
+    deleted run file with the merged file present: re-made, and the merge after it (the runs are targets)."""
     args = ["--cores", "2", "--configfile", "config/tiny.yaml", "--config", "seeds=2", "g_values=[0.1]"]
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -275,14 +304,22 @@ def test_corrupt_or_deleted_run_file_is_remade(workdir):
     good = xr.open_dataset(run).S.values
     data = run.read_bytes()
     run.write_bytes(data[: len(data) // 2])                      # truncated by something outside fvk
+    (res / "runs" / "g0.1" / "seed1.nc").unlink()                # and one deleted
+    before = tree(workdir)
+    for extra in (["-n"], []):
+        r = smk(workdir, *extra, *args)
+        out = r.stdout + r.stderr
+        assert r.returncode != 0 and "seed0.nc is not a readable run file" in out and "--repair" in out, out[-2000:]
+        assert "Traceback" not in out and tree(workdir) == before
+    s = subprocess.run([sys.executable, "-m", "fvk.cli", "status", "--configfile", "config/tiny.yaml", "--results",
+                        str(res), "--repair"], cwd=workdir, capture_output=True, text=True, env=env())
+    assert s.returncode == 0 and f"moved to {run}.corrupt" in s.stdout, s.stdout + s.stderr
+    assert (res / "runs" / "g0.1" / "seed0.nc.corrupt").read_bytes() == data[: len(data) // 2]
+    merged = (res / "merged" / "S.nc").stat().st_mtime_ns
     r = smk(workdir, *args)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "moved to" in r.stderr and (res / "runs" / "g0.1" / "seed0.nc.corrupt").exists()
     assert np.array_equal(xr.open_dataset(run).S.values, good, equal_nan=True)   # same seed, same bits
-    run.unlink()                                                  # deleted while the merged file exists
-    r = smk(workdir, *args)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert run.exists() and (res / "merged" / "S.nc").exists()
+    assert (res / "runs" / "g0.1" / "seed1.nc").exists() and (res / "merged" / "S.nc").stat().st_mtime_ns > merged
     # the same folder asked for another dt: its runs are stale, refused before any job (issue 38 item 4), also
     # with Snakemake's own records gone (a fresh checkout of kept runs, a copied folder)
     shutil.rmtree(workdir / ".snakemake")

@@ -154,10 +154,11 @@ def _sweep_grid(cfg: dict):
 
 
 def cmd_status(args):
-    """Runs done / in progress (checkpoint step, last progress line) / not started, of a sweep."""
+    """Runs done / running / stopped / not started of a sweep, the running jobs' steps and the sweep's ETA;
+    ``--repair`` moves unreadable run files aside (the sweep refuses them) so the sweep re-makes them."""
     from fvk.run.config import ConfigError
     from fvk.run.configfile import load_yaml_options
-    from fvk.sweep import kept_path, run_paths
+    from fvk.sweep.status import hms, repair_runs, run_state, sweep_eta, unreadable_runs
 
     try:
         cfg = {}
@@ -174,40 +175,23 @@ def cmd_status(args):
     if os.path.exists(results) and not os.path.isdir(results):
         return _fail("status", f"--results: {results} is not a folder (a sweep's results folder holds runs/, "
                                "merged/, fits/, ...)")
-    done, running, missing = [], [], []
     keep = cfg.get("keep_runs")
-    for g in gs:
-        for s in seeds:
-            name = f"g{g}/seed{s}"
-            paths = run_paths(results, g, s)
-            if os.path.exists(paths["run"]) or (keep and os.path.exists(kept_path(keep, g, s))):
-                done.append(name)
-                continue
-            ck, log = paths["checkpoint"], paths["log"]
-            last = ""
-            if os.path.exists(log):
-                with open(log, errors="replace") as fh:
-                    lines = [ln.strip() for ln in fh if ln.startswith("fvk: step")]
-                last = lines[-1][len("fvk: "):] if lines else ""
-            if os.path.exists(ck) or last:
-                step = ""
-                if os.path.exists(ck):
-                    try:
-                        import h5py
-
-                        with h5py.File(ck, "r") as f:
-                            step = f"checkpoint at step {int(f.attrs['step'])}"
-                    except Exception:  # noqa: BLE001 - being written, or damaged
-                        step = "checkpoint unreadable"
-                running.append((name, step, last))
-            else:
-                missing.append(name)
-    total = len(gs) * len(seeds)
-    print(f"sweep under {results}: {len(done)}/{total} runs done, {len(running)} started, {len(missing)} not started")
-    for name, step, last in running:
-        print(f"  {name}: {'; '.join(x for x in (step, last) if x)}")
-    if missing and args.verbose:
-        print("  not started: " + ", ".join(missing))
+    if args.repair:
+        for path, dest in zip(bad := unreadable_runs(results, keep, gs, seeds), repair_runs(bad)):
+            print(f"fvk status: {path} is not a readable run file: moved to {dest} (the sweep re-makes it)")
+    states = [run_state(results, keep, g, s) for g in gs for s in seeds]
+    count = {k: sum(st.state == k for st in states) for k in ("done", "running", "stopped", "not started")}
+    print(f"sweep under {results}: {count['done']}/{len(states)} runs done, {count['running']} running, "
+          f"{count['stopped']} stopped, {count['not started']} not started")
+    for st in states:
+        if st.state in ("running", "stopped"):
+            print(f"  {st.line()}")
+    if count["not started"] and args.verbose:
+        print("  not started: " + ", ".join(st.name for st in states if st.state == "not started"))
+    eta = sweep_eta(states)
+    if eta is not None:
+        jobs = "1 running job's" if count["running"] == 1 else f"{count['running']} running jobs'"
+        print(f"sweep ETA {hms(eta)} (the steps left, at the {jobs} rate)")
     paths = sweep_paths(results)
     print(f"merged: {'yes' if os.path.exists(paths['merged']) else 'no'}; fits: "
           f"{'yes' if os.path.exists(paths['fits']) else 'no'}")
@@ -254,6 +238,9 @@ def add_commands(sub):
                    help="the sweep's config file(s), as given to snakemake (later ones override)")
     p.add_argument("--results", help="results folder (default: the config's)")
     p.add_argument("-v", "--verbose", action="store_true", help="also list the runs not started")
+    p.add_argument("--repair", action="store_true",
+                   help="move run files that cannot be read aside (to <run>.corrupt), so the sweep re-makes them "
+                        "(the sweep refuses to start while one is there)")
     p.set_defaults(func=cmd_status)
     p = sub.add_parser("slim", help="a run file without what can be re-made (~1/10 the size; fvk merge takes it)")
     p.add_argument("--run", required=True, metavar="RUN.nc")

@@ -31,6 +31,9 @@ class ConfigError(ValueError):
 #: the largest lattice half-width the engine (and the SCE solver) is built for
 K_LIMIT = 512
 
+#: the run options `fvk theory` takes (the lattice and g): the workflow's theory jobs get these of the sweep's
+THEORY_OPTIONS = ("K", "g", "cutoff", "n_max")
+
 
 def _one_of(choices) -> str:
     q = [repr(c) for c in choices]

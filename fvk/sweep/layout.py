@@ -1,6 +1,6 @@
 """Where a sweep keeps its files (one source for the Snakemake rules and ``fvk status``)."""
 
-__all__ = ["g_name", "run_paths", "kept_path", "sweep_paths"]
+__all__ = ["g_name", "run_paths", "kept_path", "sweep_paths", "readable_run"]
 
 
 #: the kind of a sweep's fits file: its title is "fvk <kind>" (fvk.sweep.fit), which fvk.io.open_input checks
@@ -23,6 +23,19 @@ def run_paths(results: str, g: str, seed) -> dict:
 def kept_path(keep: str, g: str, seed) -> str:
     """Where a sweep with ``keep_runs: KEEP`` keeps a run as a slim run file (fvk slim)."""
     return f"{keep}/g{g}/seed{seed}.nc"
+
+
+def readable_run(path: str) -> bool:
+    """Whether ``path`` is a run file (full or slim) that can be read: NetCDF, an ``S`` variable, an fvk run's
+    title.  False for a truncated or foreign file (the sweep refuses those; ``fvk status --repair`` moves them
+    aside)."""
+    try:
+        import netCDF4
+
+        with netCDF4.Dataset(path) as nc:
+            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
+    except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
+        return False
 
 
 def sweep_paths(results: str) -> dict:

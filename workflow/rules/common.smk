@@ -18,9 +18,15 @@ ENV = "../envs/fvk.yaml"
 
 sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
-from fvk.run.config import ConfigError, RunConfig  # noqa: E402
+from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig  # noqa: E402
 from fvk.run.configfile import numeric_strings, read_yaml  # noqa: E402
-from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
+from fvk.sweep import (
+    g_name,
+    kept_path,
+    readable_run,
+    run_paths,
+    sweep_paths,
+)  # noqa: E402
 from fvk.sweep.layout import init_scales, sweep_g, sweep_seeds  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
@@ -136,17 +142,28 @@ def _check_runs():
             opt = e.option.lstrip("-").replace("-", "_")
             raise ValueError(f"config {opt}: {e.reason} (g = {g})") from None
     if workflow.is_main_process:
-        import tempfile
+        _check_writable(RESULTS)
 
-        try:
-            os.makedirs(RESULTS, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=RESULTS, prefix=".fvk-probe-")
-            os.close(fd)
-            os.unlink(tmp)
-        except OSError as e:
-            raise ValueError(
-                f"config results: cannot write under {RESULTS}: {e.strerror or e}"
-            ) from None
+
+def _check_writable(folder):
+    """The results folder can be made and written, checked without changing the tree: a probe file in the
+    nearest folder that exists, removed at once (a dry run leaves everything as it was).
+    """
+    import tempfile
+
+    top = os.path.abspath(folder)
+    while not os.path.exists(top):
+        top = os.path.dirname(top)
+    try:
+        if not os.path.isdir(top):
+            raise NotADirectoryError(0, "not a folder")
+        fd, tmp = tempfile.mkstemp(dir=top, prefix=".fvk-probe-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise ValueError(
+            f"config results: cannot write under {folder} ({top}: {e.strerror or e})"
+        ) from None
 
 
 _check_runs()
@@ -185,7 +202,10 @@ from fvk.sweep.plots import FIGURES  # noqa: E402  (the one list of figures)
 
 
 def all_targets():
-    t = [PATHS["merged"]]
+    """The runs (so a run deleted while the merged file exists is re-made, and everything after it: Snakemake
+    re-runs what reads an output it makes again), the merged file, and for dynamic runs fits, summary, figures.
+    """
+    t = all_runs() + [PATHS["merged"]]
     if run_option("observables") == "dynamic":
         t += [PATHS["fits"], PATHS["summary"]]
         t += [f"{PATHS['figures']}/{f}.png" for f in FIGURES]
@@ -206,54 +226,15 @@ def simulate_options():
     return opts
 
 
-def _mark_complete(path):
-    """A run file that exists is complete (fvk writes it by an atomic rename), yet Snakemake marks it
-    incomplete when snakemake itself was interrupted while the job ran on to its end (Snakemake waits for
-    running local jobs, then records their outputs as incomplete): drop that marker, so the plain re-run
-    goes on instead of stopping with IncompleteFilesException.  The marker is Snakemake's record
-    .snakemake/incomplete/<urlsafe base64 of the path> (split into folders past the name limit); if
-    Snakemake changes that layout, nothing is found and its own message stands."""
-    import base64
-
-    b64 = base64.urlsafe_b64encode(path.encode()).decode()
-    top = os.path.join(".snakemake", "incomplete")
-    try:
-        limit = os.pathconf(top, "PC_NAME_MAX") if os.path.isdir(top) else 255
-    except OSError:
-        limit = 255
-    parts = [b64[i : i + limit - 1] for i in range(0, len(b64), limit - 1)]
-    marker = os.path.join(top, *[f"@{q}" for q in parts[:-1]], parts[-1])
-    if os.path.isfile(marker):
-        os.unlink(marker)
-        print(
-            f"fvk: {path} was finished by its job after snakemake stopped: kept as complete",
-            file=sys.stderr,
-        )
-
-
 def theory_options():
-    """The theory's options: every field of ``fvk theory`` (fvk.cli.simulate.THEORY_OPTIONS) as the runs have
+    """The theory's options: every field of ``fvk theory`` (fvk.run.config.THEORY_OPTIONS) as the runs have
     it (the config's or RunConfig's default), except g (per job), so the theory is built on the simulations'
     lattice (K, cutoff and n_max alike)."""
-    from fvk.cli.simulate import THEORY_OPTIONS
-
     return " ".join(
         f"{RunConfig.flag(k)} {shlex.quote(str(run_option(k)))}"
         for k in THEORY_OPTIONS
         if k != "g" and run_option(k) is not None
     )
-
-
-def _readable_run(path):
-    try:
-        import netCDF4
-
-        with netCDF4.Dataset(path) as nc:
-            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith(
-                "fvk run"
-            )
-    except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
-        return False
 
 
 def _recorded_config(path):
@@ -302,7 +283,7 @@ def _check_stale():
             for path in (
                 (kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),)
             ):
-                # unreadable runs were moved aside by _repair_runs, which runs first
+                # unreadable runs were refused by _check_readable, which runs first
                 if os.path.exists(path):
                     d = _stale(path, g, s)
                     if d:
@@ -318,38 +299,27 @@ def _check_stale():
         )
 
 
-def _repair_runs():
-    """In the main process: a run file (or kept slim run) that cannot be read is moved aside (and so
-    re-made); a missing one with the merged file present removes the merged file (derived, cheap), so
-    that Snakemake re-makes the run instead of keeping the stale merge."""
+def _check_readable():
+    """Refuse run files (or kept slim runs) that cannot be read, before any job, naming the first: parse time
+    changes nothing (``fvk status --repair`` moves them aside, and the sweep then re-makes them).
+    """
     if not workflow.is_main_process:
         return
-    missing = False
-    for g in G:
-        for s in SEEDS:
-            full = run_file(g, s)
-            for path in (kept_file(g, s), full) if KEEP else (full,):
-                if not os.path.exists(path):
-                    continue
-                if not _readable_run(path):
-                    os.replace(path, f"{path}.corrupt")
-                    print(
-                        f"fvk: {path} is not a readable run file: moved to {path}.corrupt, it will be re-made",
-                        file=sys.stderr,
-                    )
-                elif path == full:
-                    _mark_complete(path)
-            if not os.path.exists(kept_file(g, s) if KEEP else full):
-                missing = True
-    merged = PATHS["merged"]
-    if missing and os.path.exists(merged):
-        os.unlink(merged)
-        print(
-            f"fvk: run files are missing: removed {merged}, the missing runs and everything after them will "
-            "be re-made",
-            file=sys.stderr,
+    bad = [
+        path
+        for g in G
+        for s in SEEDS
+        for path in ((kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),))
+        if os.path.exists(path) and not readable_run(path)
+    ]
+    if bad:
+        n = len(bad) - 1
+        more = f" (and {n} more)" if n else ""
+        raise ValueError(
+            f"config: {bad[0]}{more} is not a readable run file: move it aside (`fvk status --repair` with this "
+            "sweep's --configfile and --results does so for every such run) and the sweep re-makes it"
         )
 
 
-_repair_runs()
+_check_readable()
 _check_stale()

@@ -1,8 +1,8 @@
 # One simulation per (g, seed); an MPI job over config["ranks"] ranks.  A job cut off
 # mid-run leaves its checkpoint (not an output, so Snakemake keeps it); re-running the
 # same command resumes it.  A job that ran on to its end after snakemake itself was
-# interrupted wrote a complete run file (atomic rename): common.smk drops Snakemake's
-# "incomplete" marker of it, so the plain re-run goes on.
+# interrupted wrote a complete run file (atomic rename) that Snakemake marks incomplete:
+# `snakemake --cleanup-metadata FILE` keeps it (docs/guide/sweep.md).
 
 
 rule simulate:
