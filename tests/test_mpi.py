@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 import xarray as xr
+from procs import wait_for_line
 
 BIN = os.path.dirname(sys.executable)
 MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
@@ -96,16 +97,9 @@ def _wait_for(path, proc, timeout=60, rewritten=False):
         time.sleep(0.02)
 
 
-def _wait_for_progress(proc, timeout=60):
+def _wait_for_progress(proc):
     """Read the run's stderr until its first progress line (the step loop is running); returns what was read."""
-    t0 = time.time()
-    seen = []
-    for line in proc.stderr:
-        seen.append(line)
-        if "steps/s" in line:
-            return "".join(seen)
-        assert time.time() - t0 < timeout, "no progress line"
-    raise AssertionError("run ended before a progress line: " + "".join(seen))
+    return wait_for_line(proc, "steps/s")
 
 
 @slow

@@ -18,6 +18,7 @@ from fvk.run.config import ConfigError
 
 
 from fvk.run.configfile import CONFIG_MAX_BYTES, numeric_strings, read_yaml
+from procs import wait_for_line
 
 FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "1",
@@ -209,17 +210,66 @@ def _handler_installed(pid, sig=signal.SIGTERM, timeout=30.0):
     return False
 
 
+def _stepping(args):
+    """A real ``fvk simulate`` started with progress lines and read until the first one: it is stepping."""
+    p = subprocess.Popen(FVK + ["simulate", *[a for a in args if a != "--quiet"], "--progress-every", "0.05"],
+                         stderr=subprocess.PIPE, text=True)
+    return p, wait_for_line(p, "steps/s")
+
+
 @pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs /proc")
 def test_sigterm_during_start_up_exits_3(tmp_path):
-    """The first moment the process catches SIGTERM — before numpy, FFTW, the SCE solve — a real SIGTERM
-    stops it at its first synchronisation point with a checkpoint and exit 3; the same command resumes."""
+    """The first moment the process catches SIGTERM — before numpy, FFTW, the SCE solve — a real SIGTERM stops it at
+    once with exit 3 and one line: no step was taken, nothing is written (no checkpoint, no output, no lock)."""
     out = tmp_path / "run.nc"
     p = subprocess.Popen(FVK + ["simulate", *LONG, "--out", str(out)], stderr=subprocess.PIPE)
     assert _handler_installed(p.pid)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=120)
-    assert p.returncode == 3, err
-    assert b"checkpoint written" in err and os.path.exists(str(out) + ".ckpt.h5") and not out.exists()
+    assert p.returncode == 3 and b"Traceback" not in err, err
+    assert b"during start-up, before any step: nothing to save" in err
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+#: a lattice where every phase is long beside the 10 s bound on this kind of machine: the SCE solve of
+#: start-up takes 10-15 s, one step 0.4 s, forming the run file took 50 s before it was one pass (lattice.py)
+BIG = ["--K", "256", "--g", "1", "--dt", "1e-10", "--t-burn", "0", "--realisations", "1", "--max-lag", "4e-10",
+       "--progress-every", "0.05"]
+
+
+def _signalled(tmp_path, phase, t_total):
+    """(exit code, stderr, seconds from SIGTERM to exit) of a K = 256 run sent SIGTERM once it printed ``phase``."""
+    out = tmp_path / "big.nc"
+    p = subprocess.Popen(FVK + ["simulate", *BIG, "--t-total", t_total, "--out", str(out)], stderr=subprocess.PIPE,
+                         text=True)
+    head = wait_for_line(p, phase, timeout=600)
+    t0 = time.monotonic()
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    return p.returncode, head + err, time.monotonic() - t0, out
+
+
+@pytest.mark.slow
+def test_sigterm_honoured_within_seconds_in_every_phase(tmp_path):
+    """Issue 38 item 8: SIGTERM at K = 256 in start-up (the SCE solve), stepping (blocks sized to about half a
+    second, not 64 steps) and writing: each exits well within 10 s, with nothing lost — start-up writes nothing,
+    stepping keeps a checkpoint the same command resumes from, writing completes the output."""
+    code, err, took, out = _signalled(tmp_path, "fvk: start-up:", "1e-7")
+    assert code == 3 and "before any step: nothing to save" in err and "Traceback" not in err, err
+    assert took < 10 and not out.exists() and not os.path.exists(f"{out}.ckpt.h5"), (took, err)
+
+    code, err, took, out = _signalled(tmp_path, "steps/s", "1e-7")           # 1000 steps: minutes
+    assert code == 3 and "checkpoint written" in err and "Traceback" not in err, err
+    assert took < 10 and not out.exists() and os.path.exists(f"{out}.ckpt.h5"), (took, err)
+    os.unlink(f"{out}.ckpt.h5")
+
+    code, err, took, out = _signalled(tmp_path, "fvk: writing", "4e-10")      # 4 steps, then the run file
+    assert code == 0 and "wrote" in err and "Traceback" not in err, err
+    assert took < 10 and out.exists() and not os.path.exists(f"{out}.ckpt.h5"), (took, err)
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:
+        assert int(ds.attrs["steps"]) == 4 and np.isfinite(ds["S"].values).all()
 
 
 def test_second_run_on_the_same_output_refused(tmp_path):
@@ -244,13 +294,9 @@ def test_two_runs_on_one_checkpoint_refused(tmp_path):
     from step 0).  The first, stopped by SIGTERM, keeps its checkpoint."""
     ck = tmp_path / "shared.ckpt.h5"
     a, b = tmp_path / "a.nc", tmp_path / "b.nc"
-    first = subprocess.Popen(FVK + ["simulate", *LONG, "--seed", "1", "--checkpoint", str(ck), "--out", str(a)],
-                             stderr=subprocess.PIPE)
+    first, _ = _stepping([*LONG, "--seed", "1", "--checkpoint", str(ck), "--out", str(a)])
     lock = tmp_path / ".shared.ckpt.h5.lock"
-    t0 = time.monotonic()
-    while not lock.exists() and time.monotonic() - t0 < 60:
-        time.sleep(0.01)
-    assert lock.exists() and _handler_installed(first.pid)
+    assert lock.exists()
     one_line(fvk("simulate", *LONG, "--seed", "2", "--checkpoint", str(ck), "--out", str(b)), 2, "--checkpoint",
              "another fvk process", f"pid {first.pid}")
     assert not b.exists()
@@ -329,10 +375,10 @@ def test_real_full_disk_keeps_the_checkpoint(tmp_path):
     work.mkdir()
     out = work / "o.nc"
     args = ["simulate", *LONG, "--out"]
-    p = subprocess.Popen(FVK + args + [str(out)], stderr=subprocess.PIPE)
-    assert _handler_installed(p.pid)
+    p, _ = _stepping(args[1:] + [str(out)])
     p.send_signal(signal.SIGTERM)
-    assert p.wait(timeout=120) == 3
+    p.communicate(timeout=120)
+    assert p.returncode == 3
     ck = str(out) + ".ckpt.h5"
     size = os.path.getsize(ck)
     full = tmp_path / "full"

@@ -133,7 +133,8 @@ def test_sigterm_in_the_last_block_keeps_the_work(tmp_path, monkeypatch):
     """A signal that arrives when every step is done: the output is written (nothing lost)."""
     monkeypatch.setattr(runmod, "_Signals", _CaughtAtOnce)
     out = str(tmp_path / "o.nc")
-    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.05, t_burn=0.0, realisations=1).validate()   # 50 steps < 64
+    # one step: the signal seen at the first block's end is seen in the last block
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=1e-3, t_burn=0.0, realisations=1).validate()
     runmod.run(cfg, out=out, progress=False)
     assert os.path.exists(out) and not os.path.exists(out + ".ckpt.h5")
     # and a longer run stops at the first block with a checkpoint that exists
@@ -336,6 +337,9 @@ def test_orphan_temporary_files_are_cleaned(tmp_path):
 
 
 def test_sweep_status(tmp_path):
+    """fvk status: a run done, one running (a real second process holds its output's lock, as fvk simulate does),
+    one stopped (a checkpoint, nobody writing), one not started; the running job's steps, rate and ETA from its
+    progress line, and the sweep's ETA: steps left (360 + 680 + 1000) over its rate, 20 steps/s."""
     import h5py
 
     res = tmp_path / "res"
@@ -347,12 +351,26 @@ def test_sweep_status(tmp_path):
     (res / "logs" / "simulate").mkdir(parents=True)
     (res / "logs" / "simulate" / "g0.1_seed1.log").write_text(
         "fvk: step 640/1000 ( 64.0%)  t = 0.64/1  900 steps/s  ETA 00:00:01\n")
-    cfg = tmp_path / "c.yaml"
-    cfg.write_text(f"g: [0.1]\nseeds: 3\nresults: {res}\n")
-    r = subprocess.run(FVK + ["status", "--configfile", str(cfg), "-v"], capture_output=True, text=True, timeout=60)
+    (res / "logs" / "simulate" / "g0.1_seed2.log").write_text(
+        "fvk: step 320/1000 ( 32.0%)  t = 0.32/1  20 steps/s  ETA 00:00:34\n")
+    holder = subprocess.Popen([sys.executable, "-c", "import sys; from fvk.io import OutputLock; "
+                               f"lock = OutputLock({str(res / 'runs' / 'g0.1' / 'seed2.nc')!r}); print('held', "
+                               "flush=True); sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"          # the state: the lock is held
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(f"g: [0.1]\nseeds: 4\nresults: {res}\n")
+        r = subprocess.run(FVK + ["status", "--configfile", str(cfg), "-v"], capture_output=True, text=True,
+                           timeout=60)
+    finally:
+        holder.communicate("", timeout=30)
     assert r.returncode == 0, r.stderr
-    assert "1/3 runs done, 1 started, 1 not started" in r.stdout
-    assert "g0.1/seed1: checkpoint at step 640; step 640/1000" in r.stdout and "g0.1/seed2" in r.stdout
+    assert "1/4 runs done, 1 running, 1 stopped, 1 not started" in r.stdout, r.stdout
+    assert f"g0.1/seed2: running (pid {holder.pid}), step 320/1000 (32.0%), 20 steps/s, ETA 00:00:34" in r.stdout
+    assert "g0.1/seed1: stopped, step 640/1000 (64.0%), 900 steps/s, checkpoint at step 640" in r.stdout
+    assert "not started: g0.1/seed3" in r.stdout
+    assert "sweep ETA 00:01:42 (the steps left, at the 1 running job's rate)" in r.stdout      # 2040 / 20 s
 
 
 @pytest.mark.slow

@@ -58,16 +58,34 @@ def build_parser():
 
 #: SIGTERM/SIGINT received before a command's own handling starts (fvk.run.driver takes them over)
 EARLY_SIGNALS: list[int] = []
+#: while True, a signal stops start-up at once (:class:`StartUpInterrupted`); the step loop turns it off
+_RAISE_EARLY = [True]
+
+
+class StartUpInterrupted(KeyboardInterrupt):
+    """SIGTERM/SIGINT during ``fvk simulate``'s start-up (imports, checks, the SCE solve, FFT planning):
+    no step has been taken, so nothing is lost by stopping at once (a checkpoint being resumed is untouched)."""
 
 
 def _early(signum, frame):
     EARLY_SIGNALS.append(signum)
+    if _RAISE_EARLY[0]:
+        _RAISE_EARLY[0] = False
+        raise StartUpInterrupted(signum)
+
+
+def end_start_up() -> list[int]:
+    """Called as stepping begins: a signal from now on is a flag the step loop honours at its next block
+    (so that a checkpoint is written), no longer an exception; returns the signals received so far."""
+    _RAISE_EARLY[0] = False
+    return list(EARLY_SIGNALS)
 
 
 def _install_early_handlers():
-    """Record SIGTERM/SIGINT from the first moment on: a signal during start-up (imports, planning,
-    the SCE solve) then stops ``fvk simulate`` at its first synchronisation point with a checkpoint
-    and exit code 3, instead of killing it before its handler exists."""
+    """Catch SIGTERM/SIGINT from the first moment on: a signal during start-up (imports, planning,
+    the SCE solve) stops ``fvk simulate`` within a Python instruction with exit code 3 (no step was
+    taken: nothing to save), instead of waiting for the first block; once stepping, the driver's own
+    handler turns it into a checkpoint at the next block (about a second)."""
     import signal
 
     for s in (signal.SIGTERM, signal.SIGINT):
@@ -87,9 +105,20 @@ def _restore_handlers():
             pass
 
 
+def _interrupted_early(command, e) -> int:
+    rank = _mpi_rank()
+    print(f"fvk {command}: interrupted by signal {e.args[0]} during start-up, before any step: nothing to save"
+          + (f" (rank {rank})" if rank else ""), file=sys.stderr, flush=True)
+    return 3 if command == "simulate" else 130     # 3: fvk.run.driver.EXIT_INTERRUPTED (not imported here)
+
+
 def main(argv=None) -> int:
     _install_early_handlers()
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except StartUpInterrupted as e:         # during the imports the parser needs
+        words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
+        return _interrupted_early(words[0] if words else "", e)
     if args.command != "simulate":          # only simulate checkpoints; the others stop as usual
         _restore_handlers()
         if EARLY_SIGNALS:
@@ -97,6 +126,8 @@ def main(argv=None) -> int:
             return 130
     try:
         return args.func(args)
+    except StartUpInterrupted as e:
+        return _interrupted_early(args.command, e)
     except KeyboardInterrupt:
         print(f"fvk {args.command}: interrupted", file=sys.stderr)
         return 130

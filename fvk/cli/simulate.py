@@ -6,9 +6,9 @@ import math
 import os
 import sys
 
-from fvk.cli import EXIT_USAGE, _fail
+from fvk.cli import EXIT_USAGE, _fail, _interrupted_early
 from fvk.run.checkpoint import CHECKPOINT_EVERY
-from fvk.run.config import ConfigError, RunConfig
+from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig
 
 
 from fvk.run.configfile import load_yaml_options
@@ -158,9 +158,13 @@ def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:
     from fvk.run.engine import Divergence, dt_warning
     from fvk.io import NoSpace
     from fvk.run.driver import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, run
+    from fvk.cli import StartUpInterrupted
 
     rank, size = comm.Get_rank(), comm.Get_size()
     if rank == 0:
+        if not args.quiet:
+            print(f"fvk: start-up: the lattice SCE theory at K = {cfg.K} (for the predicted stability limit)",
+                  file=sys.stderr, flush=True)
         try:
             warning = dt_warning(cfg)
         except Exception:                   # an estimate that fails never stops a run
@@ -186,6 +190,10 @@ def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:
                 "resume") if checkpoint and os.path.exists(checkpoint) else \
             "no checkpoint had been written: free space and run the same command again"
         return fail(f"{e.strerror} (ENOSPC); {kept}", EXIT_NOSPACE)
+    except StartUpInterrupted as e:
+        if size > 1:                  # a rank may wait in a collective the others left: stop them all, now
+            comm.Abort(_interrupted_early("simulate", e))
+        raise
     except BaseException:
         if size > 1:                  # never leave the other ranks waiting in a collective
             import traceback
@@ -195,9 +203,6 @@ def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:
     if rank == 0 and not args.quiet:
         print(f"fvk simulate: wrote {args.out}", file=sys.stderr, flush=True)
     return 0
-
-
-THEORY_OPTIONS = ("K", "g", "cutoff", "n_max")
 
 
 def _add_theory(sub):

@@ -232,16 +232,18 @@ class Lattice:
         return np.sqrt(vals.astype(float)), index, n_modes
 
     def shell_average(self, values: np.ndarray) -> np.ndarray:
-        """Mode-count weighted shell average of (…, 2K+1, K+1) -> (…, n_sh)."""
+        """Mode-count weighted shell average of (…, 2K+1, K+1) -> (…, n_sh).
+
+        One pass over the modes sorted by shell (``np.add.reduceat``): O(modes) at any K (a loop over
+        the ≈ K²/2 shells, each scanning every mode, took 4 s per field at K = 256 and O(K⁴))."""
         n, index, n_modes = self.shells()
         w = self.weight
         on = w > 0
-        v = np.asarray(values)[..., on] * w[on]
-        out = np.zeros(v.shape[:-1] + (len(n),))
         idx = index[on]
-        for s in range(len(n)):             # S is small (≈ K²/2); vectorised over leading dims
-            out[..., s] = v[..., idx == s].sum(axis=-1)
-        return out / n_modes
+        order = np.argsort(idx, kind="stable")
+        starts = np.searchsorted(idx[order], np.arange(len(n)))      # every shell holds a mode
+        v = (np.asarray(values)[..., on] * w[on]).astype(np.float64, copy=False)[..., order]
+        return np.add.reduceat(v, starts, axis=-1) / n_modes
 
     def shell_average_centred(self, values: np.ndarray) -> np.ndarray:
         """Shell average of an even field on the centred layout (…, 2K+1, 2K+1) -> (…, n_sh); entries

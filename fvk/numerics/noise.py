@@ -52,8 +52,10 @@ class NoiseSource:
         # realisation-major, so each generator fills one contiguous block in place
         self._buf = np.empty((len(self.indices), self.chunk) + lattice.shape, np.complex128)
         self._pos = self.chunk          # buffer empty
+        self._before = None             # the generators' states before the buffer's chunk was drawn
 
     def _refill(self):
+        self._before = [g.bit_generator.state for g in self.gens]
         for r, g in enumerate(self.gens):
             g.standard_normal(out=self._buf[r].view(np.float64))      # (re, im) interleaved
         self._buf *= np.sqrt(0.5)
@@ -74,14 +76,23 @@ class NoiseSource:
         return self._pos == self.chunk
 
     def get_state(self) -> list[dict]:
-        """Per-realisation generator states; valid at a chunk boundary only."""
-        if not self.at_chunk_boundary:
-            raise RuntimeError("noise state can only be saved at a chunk boundary")
-        return [g.bit_generator.state for g in self.gens]
+        """Per-realisation generator states, at any step: inside a chunk, the state the chunk was drawn from with
+        the position in it (``fvk_chunk_pos``; :meth:`set_state` draws the chunk again), so a run can stop and
+        resume at any step with the same noise."""
+        if self.at_chunk_boundary:
+            return [g.bit_generator.state for g in self.gens]
+        return [{**st, "fvk_chunk_pos": self._pos} for st in self._before]
 
     def set_state(self, states: list[dict]) -> None:
         if len(states) != len(self.gens):
             raise ValueError("wrong number of generator states")
+        pos = {int(s.get("fvk_chunk_pos", self.chunk)) for s in states}
+        if len(pos) != 1 or not 0 < min(pos) <= self.chunk:
+            raise ValueError(f"generator states at different or impossible chunk positions {sorted(pos)}")
         for g, s in zip(self.gens, states):
-            g.bit_generator.state = s
+            g.bit_generator.state = {k: v for k, v in s.items() if k != "fvk_chunk_pos"}
         self._pos = self.chunk
+        p = pos.pop()
+        if p < self.chunk:
+            self._refill()
+            self._pos = p

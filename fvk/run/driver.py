@@ -1,9 +1,10 @@
 """Drive a run: ensembles over MPI ranks, progress, divergence guard, checkpoints, output.
 
 Realisations 0..R−1 are split into contiguous blocks over the ranks; each rank batches
-its block.  All ranks advance in blocks of :data:`BLOCK` steps (one noise chunk) and meet
-in an ``allreduce`` after each, where they agree on stopping, checkpointing and
-divergence.  Results are gathered to rank 0 *per realisation* and summed in realisation
+its block.  All ranks advance in blocks of at most :data:`BLOCK` steps and about
+:data:`BLOCK_SECONDS` of wall time (one step at first; rank 0 sizes each next block from the last one's
+rate) and meet in an ``allreduce`` after each, where they agree on stopping, checkpointing,
+divergence and the next block's length: a signal is honoured within about a second at any lattice.  Results are gathered to rank 0 *per realisation* and summed in realisation
 order, so the output is bit-for-bit the same for any number of ranks.
 """
 
@@ -26,9 +27,10 @@ from fvk.numerics.noise import DEFAULT_CHUNK
 
 __all__ = ["run", "ensemble_dataset", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
 
-#: steps between synchronisation points (== the noise chunk, so checkpoints fall on
-#: chunk boundaries)
+#: the most steps between synchronisation points (the noise chunk; a checkpoint can fall anywhere in a chunk)
 BLOCK = DEFAULT_CHUNK
+#: the wall time of a block, about: the ranks meet (a signal, a due checkpoint, divergence) this often
+BLOCK_SECONDS = 0.5
 #: exit code after SIGTERM/SIGINT with a checkpoint written
 EXIT_INTERRUPTED = 3
 #: exit code after a divergence
@@ -142,9 +144,11 @@ class _Signals:
                 self._old[s] = signal.signal(s, self._handler)
             except ValueError:          # not the main thread
                 pass
-        early = sys.modules.get("fvk.cli")          # a signal that came during start-up (fvk.cli.main)
-        if early is not None and getattr(early, "EARLY_SIGNALS", None):
-            self.caught = early.EARLY_SIGNALS[0]
+        early = sys.modules.get("fvk.cli")          # fvk.cli.main: signals stop raising; one that came already
+        if early is not None and hasattr(early, "end_start_up"):
+            got = early.end_start_up()
+            if got:
+                self.caught = got[0]
         return self
 
     def _handler(self, signum, frame):
@@ -194,6 +198,8 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     wall0 = time.monotonic()
     _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log)
     prog(ens.step, force=True)
+    if out and progress and rank == 0:      # a signal from here on is recorded only: the output is completed
+        log(f"fvk: writing {out}")
     reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
     if rank != 0:
         return None
@@ -284,28 +290,38 @@ def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom):
         raise failed
 
 
+def _next_block(n, seconds):
+    """The steps of the next block: about BLOCK_SECONDS at the rate of the last (``n`` steps in ``seconds``)."""
+    return int(min(BLOCK, max(1, BLOCK_SECONDS * n / max(seconds, 1e-9))))
+
+
 def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log):
     """Advance to the end in blocks; after each block every rank agrees (one Allreduce) on divergence,
-    a signal and a due checkpoint.  Raises Divergence/_Remote or Interrupted (checkpoint written)."""
+    a signal, a due checkpoint and the next block's steps (rank 0's).  Raises Divergence/_Remote or
+    Interrupted (checkpoint written)."""
     rank, size = comm.Get_rank(), comm.Get_size()
     last_ckpt = time.monotonic()
     op = _max(comm)
+    block = 1
     with _Signals() as sig:
         while ens.step < cfg.n_steps:
-            n = min(BLOCK - ens.step % BLOCK, cfg.n_steps - ens.step)
+            n = min(block, cfg.n_steps - ens.step)
             diverged = 0
+            t0 = time.monotonic()
             try:                    # advance() checks every GUARD_EVERY steps; check() the block's end
                 ens.advance(n)
                 ens.check()
             except Divergence as e:  # caught here so that every rank still meets the Allreduce
                 diverged, div_msg = 1, e
             due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
-            flags = (diverged, 1 if sig.caught else 0, due)
+            flags = (diverged, 1 if sig.caught else 0, due, _next_block(n, time.monotonic() - t0) if rank == 0
+                     else 0)
             if size > 1:
                 send = np.array(flags, np.int64)
                 recv = np.empty_like(send)
                 comm.Allreduce(send, recv, op=op)
                 flags = tuple(int(v) for v in recv)
+            block = flags[3]
             if flags[0]:
                 msgs = comm.gather(str(div_msg) if diverged else None, root=0)
                 if diverged and size == 1:
