@@ -290,6 +290,10 @@ def atomic_write(path: str, write) -> None:
         # the space left while the temporary file still holds what it took
         full = _is_enospc(e) or (isinstance(e, Exception) and _disk_full(d))
         if os.path.exists(tmp):
+            try:                # a library that failed to close it (HDF5 on a full disk) keeps the space of an
+                os.truncate(tmp, 0)     # unlinked file for the process's life: free the blocks first
+            except OSError:
+                pass
             os.unlink(tmp)
         if full:
             raise NoSpace(path) from None

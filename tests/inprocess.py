@@ -15,7 +15,20 @@ def run_fvk(*argv, cwd=None):
         os.chdir(cwd)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            rc = main([str(a) for a in argv])
+            try:
+                rc = main([str(a) for a in argv])
+            except SystemExit as e:                 # argparse: a usage error (2), --help (0)
+                rc = e.code if isinstance(e.code, int) else 1
     finally:
         os.chdir(here)
     return rc, out.getvalue(), err.getvalue()
+
+
+def fvk_done(*argv, cwd=None):
+    """:func:`run_fvk` as a ``subprocess.CompletedProcess`` (returncode, stdout, stderr as text): a drop-in for
+    ``subprocess.run(FVK + argv, capture_output=True, text=True)`` where the behaviour is not the process's own
+    (signals, exit of other MPI ranks, a fresh interpreter's start-up)."""
+    import subprocess
+
+    rc, out, err = run_fvk(*argv, cwd=cwd)
+    return subprocess.CompletedProcess(["fvk", *map(str, argv)], rc, out, err)

@@ -3,11 +3,9 @@
 A *guarded* backend — numpy underneath, but its arrays refuse to meet a plain host array in any ufunc,
 as device arrays refuse host ones — runs a whole control-variate ensemble (cubic term, etd2, shadow,
 Poisson estimator, sampling, divergence guard, checkpoint state): any host array left in the step raises.
-It must give bit for bit what numpy (with numpy's FFT, the guarded backend's transforms) gives.  Every other
-registered backend whose library is installed is compared with numpy to round-off.
+It must give bit for bit what numpy (with numpy's FFT, the guarded backend's transforms) gives.  A backend is
+registered by name (fvk.numerics.backend.register); only numpy is, here.
 """
-
-import importlib
 
 import numpy as np
 import pytest
@@ -106,25 +104,18 @@ def test_the_guard_catches_a_host_array():
         ens.advance(1)
 
 
-def _installed(name):
-    mod = {"cupy": "cupy"}.get(name)
-    if mod is None:
-        return True
-    try:
-        importlib.import_module(mod)
-        return True
-    except ImportError:
-        return False
-
-
-@pytest.mark.parametrize("name", sorted(n for n in bk.BACKENDS if n != "numpy"))
-def test_every_installed_backend_agrees_with_numpy(name):      # pragma: no cover - only numpy is registered here
-    if not _installed(name):
-        pytest.skip(f"{name} is not installed")
-    _, a = _run(bk.BACKENDS[name](None))
-    _, b = _run(bk.NumpyBackend(None))
+def test_a_backend_is_registered_by_name_once(monkeypatch):
+    """A new backend is one registered factory: selectable by name from fvk.numerics.backend.BACKENDS, refused if
+    the name is taken, and (here the guarded one) a run through it is numpy's bit for bit.  A real device backend
+    (CuPy) would be compared with numpy to round-off the same way before any production run."""
+    monkeypatch.setattr(bk, "BACKENDS", dict(bk.BACKENDS))
+    bk.register("guarded", lambda fft_name: GuardedBackend())
+    with pytest.raises(ValueError, match="registered already"):
+        bk.register("guarded", lambda fft_name: GuardedBackend())
+    _, a = _run(bk.BACKENDS["guarded"](None), steps=64)
+    _, b = _run(bk.NumpyBackend("numpy"), steps=64)
     for i in b["realisations"]:
-        np.testing.assert_allclose(a["realisations"][i]["xi"], b["realisations"][i]["xi"], rtol=1e-9, atol=1e-12)
+        assert np.array_equal(a["realisations"][i]["xi"], b["realisations"][i]["xi"])
 
 
 def test_as_backend():

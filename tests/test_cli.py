@@ -8,13 +8,18 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
+from inprocess import fvk_done
 
 FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.5", "--t-burn", "0.1", "--realisations", "2"]
 
 
 def fvk(*args, **kw):
-    return subprocess.run(FVK + list(args), capture_output=True, text=True, timeout=120, **kw)
+    """The command's behaviour, in this process (its messages and files); with ``kw`` (an environment, a cwd of
+    its own) in a process of its own."""
+    if kw:
+        return subprocess.run(FVK + list(args), capture_output=True, text=True, timeout=120, **kw)
+    return fvk_done(*args)
 
 
 @pytest.mark.parametrize("bad, option", [
@@ -109,16 +114,22 @@ def test_integrators_listed():
 
 
 def test_warning_for_long_runs_close_to_the_limit(tmp_path):
-    """Above 0.7 x the predicted limit a run of more than 1e4 steps is warned about before it starts."""
+    """Above 0.7 x the predicted limit a run of more than 1e4 steps is warned about (a shorter one is not), above
+    the limit every run; fvk simulate prints the warning before it starts."""
     from fvk import RunConfig
-    from fvk.run.engine import predicted_dt_max
+    from fvk.run.engine import LONG_RUN_STEPS, dt_warning, predicted_dt_max
 
-    dt = 0.75 * predicted_dt_max(RunConfig(K=4, g=0.1, dt=1.0, t_total=2.0, t_burn=0.0))
-    r = fvk("simulate", "--K", "4", "--g", "0.1", "--dt", f"{dt:.6g}", "--t-total", f"{12000 * dt:.6g}",
+    limit = predicted_dt_max(RunConfig(K=4, g=0.1, dt=1.0, t_total=2.0, t_burn=0.0))
+    run = dict(K=4, g=0.1, t_burn=0.0, realisations=1, observables="static")
+    dt = 0.75 * limit
+    assert "above 0.7 x the predicted stability limit" in dt_warning(RunConfig(dt=dt, t_total=1.2 * LONG_RUN_STEPS * dt,
+                                                                               **run))
+    assert dt_warning(RunConfig(dt=dt, t_total=0.5 * LONG_RUN_STEPS * dt, **run)) is None
+    r = fvk("simulate", "--K", "4", "--g", "0.1", "--dt", f"{1.2 * limit:.6g}", "--t-total", f"{10 * limit:.6g}",
             "--t-burn", "0", "--realisations", "1", "--observables", "static", "--no-checkpoint", "--quiet",
             "--out", str(tmp_path / "r.nc"))
-    assert r.returncode == 0, r.stderr
-    assert "above 0.7 x the predicted stability limit" in r.stderr
+    assert r.returncode in (0, 4), r.stderr          # 8 steps above the limit: it may diverge, and says so
+    assert "exceeds the predicted stability limit" in r.stderr.splitlines()[0]
 
 
 def test_every_declared_option_is_a_flag_and_a_yaml_key(tmp_path):

@@ -18,6 +18,7 @@ from fvk.run.config import ConfigError
 
 
 from fvk.run.configfile import CONFIG_MAX_BYTES, numeric_strings, read_yaml
+from inprocess import fvk_done
 from procs import wait_for_line
 
 FVK = [sys.executable, "-m", "fvk.cli"]
@@ -25,8 +26,12 @@ TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn"
         "--seed", "1", "--quiet"]
 
 
-def fvk(*args, **kw):
-    return subprocess.run(FVK + [*args], capture_output=True, timeout=120, **kw)
+def fvk(*args, proc=False, **kw):
+    """``fvk args``: in this process (the fault is in the file, the name, the disk), or with ``proc`` in a process
+    of its own (what a fresh interpreter shows: its warnings, a FIFO that must not block it)."""
+    if proc or kw:
+        return subprocess.run(FVK + [*args], capture_output=True, timeout=120, **kw)
+    return fvk_done(*args)
 
 
 def one_line(r, code, *words, errors_only=False):
@@ -67,7 +72,7 @@ def test_bad_config_files_one_line(tmp_path, case):
     make, words = BAD_CONFIGS[case]
     path = make(tmp_path / f"{case}.yaml")
     out = tmp_path / "x.nc"
-    r = fvk("simulate", *TINY, "--config", path, "--out", str(out))
+    r = fvk("simulate", *TINY, "--config", path, "--out", str(out), proc=case == "fifo")
     one_line(r, 2, "--config", words)
     assert not out.exists()
 
@@ -127,7 +132,7 @@ def test_extreme_step_counts_one_short_line(tmp_path, args, option):
 
 
 def test_huge_g_no_numpy_warning(tmp_path):
-    r = fvk("simulate", *TINY, "--g", "1e30", "--out", str(tmp_path / "x.nc"))
+    r = fvk("simulate", *TINY, "--g", "1e30", "--out", str(tmp_path / "x.nc"), proc=True)
     assert r.returncode == 0, r.stderr
     assert b"RuntimeWarning" not in r.stderr
     from fvk.numerics.integrators import phi1, phi2
@@ -145,7 +150,8 @@ def test_the_built_in_defaults_run(tmp_path):
     d = RunConfig()
     assert d.dt <= SAFE_FRACTION * predicted_dt_max(d)
     empty = _write(tmp_path / "empty.yaml", b"")
-    r = fvk("simulate", "--t-total", "0.05", "--t-burn", "0.01", "--config", empty, "--out", str(tmp_path / "d.nc"))
+    r = fvk("simulate", "--t-total", "0.05", "--t-burn", "0.01", "--config", empty, "--out", str(tmp_path / "d.nc"),
+            proc=True)
     assert r.returncode == 0, r.stderr
     assert b"warning" not in r.stderr
 
@@ -273,19 +279,17 @@ def test_sigterm_honoured_within_seconds_in_every_phase(tmp_path):
 
 
 def test_second_run_on_the_same_output_refused(tmp_path):
-    """A real second process on the same --out is refused in one line while the first holds it; the first
-    finishes normally and the lock file is gone afterwards."""
+    """A real second process on the same --out is refused in one line while the first holds it (stepping); the
+    first, stopped by SIGTERM, keeps its checkpoint, and its lock file is gone afterwards."""
     out = tmp_path / "run.nc"
-    first = subprocess.Popen(FVK + ["simulate", *LONG, "--out", str(out)], stderr=subprocess.PIPE)
+    first, _ = _stepping([*LONG, "--out", str(out)])
     lock = tmp_path / ".run.nc.lock"
-    t0 = time.monotonic()
-    while not lock.exists() and time.monotonic() - t0 < 60:
-        time.sleep(0.01)
     assert lock.exists()
-    one_line(fvk("simulate", *LONG, "--out", str(out)), 2, "--out", "another fvk process")
-    _, err = first.communicate(timeout=300)
-    assert first.returncode == 0, err
-    assert out.exists() and not lock.exists()
+    one_line(fvk("simulate", *LONG, "--out", str(out)), 2, "--out", "another fvk process", f"pid {first.pid}")
+    first.send_signal(signal.SIGTERM)
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 3, err
+    assert os.path.exists(f"{out}.ckpt.h5") and not out.exists() and not lock.exists()
 
 
 def test_two_runs_on_one_checkpoint_refused(tmp_path):
@@ -350,17 +354,17 @@ def test_real_full_disk_one_line(tmp_path):
     if not _tmpfs(full, "64k"):
         pytest.skip("mount -t tmpfs failed here")
     try:
-        run = ["simulate", "--K", "10", "--g", "0.1", "--dt", "2e-5", "--t-total", "0.02", "--t-burn", "0.002",
+        run = ["simulate", "--K", "10", "--g", "0.1", "--dt", "2e-5", "--t-total", "0.004", "--t-burn", "0.0004",
                "--realisations", "1", "--seed", "1", "--quiet", "--out", str(full / "o.nc")]
         one_line(fvk(*run, "--no-checkpoint"), 5, "no space left", "o.nc", "no checkpoint had been written")
         assert os.listdir(full) == []
         one_line(fvk(*run), 5, "no space left")
         assert os.listdir(full) == []
         # fvk theory too: exit 5 like every other command (it said 2), nothing left behind
-        one_line(fvk("theory", "--K", "96", "--g", "0.1", "--out", str(full / "theory.nc")), 5, "no space left")
+        one_line(fvk("theory", "--K", "40", "--g", "0.1", "--out", str(full / "theory.nc")), 5, "no space left")
         assert os.listdir(full) == []
     finally:
-        subprocess.run(["umount", str(full)])
+        subprocess.run(["umount", "--lazy", str(full)])      # an fd HDF5 failed to close may hold it
 
 
 @pytest.mark.slow
@@ -392,10 +396,10 @@ def test_real_full_disk_keeps_the_checkpoint(tmp_path):
         assert sorted(os.listdir(full)) == ["o.nc.ckpt.h5"]
         shutil.move(str(full / "o.nc.ckpt.h5"), ck)          # room again: the same command resumes
         r = fvk(*args, str(out))
-        assert r.returncode == 0 and b"resumed from" in r.stderr, r.stderr
+        assert r.returncode == 0 and "resumed from" in r.stderr, r.stderr
         assert out.exists() and not os.path.exists(ck)
     finally:
-        subprocess.run(["umount", str(full)])
+        subprocess.run(["umount", "--lazy", str(full)])      # an fd HDF5 failed to close may hold it
 
 
 def test_reader_gone_no_traceback(tmp_path):
@@ -427,4 +431,4 @@ def test_real_full_disk_study_keeps_its_rounds(tmp_path):
         one_line(r, 5, "no space left")
         assert os.listdir(full) == ["sb.nc.progress.g0.1.npz"], os.listdir(full)
     finally:
-        subprocess.run(["umount", str(full)])
+        subprocess.run(["umount", "--lazy", str(full)])      # an fd HDF5 failed to close may hold it

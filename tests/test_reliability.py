@@ -13,6 +13,7 @@ import xarray as xr
 
 from fvk import RunConfig, cli, io
 from fvk.run import driver as runmod
+from inprocess import fvk_done
 
 BIN = os.path.dirname(sys.executable)
 MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
@@ -22,7 +23,9 @@ TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn"
 
 
 def sim(*args, **kw):
-    return subprocess.run(FVK + ["simulate", *TINY, *args], capture_output=True, text=True, timeout=120, **kw)
+    if kw:                              # an environment of its own: a process of its own
+        return subprocess.run(FVK + ["simulate", *TINY, *args], capture_output=True, text=True, timeout=120, **kw)
+    return fvk_done("simulate", *TINY, *args)
 
 
 def one_error_line(r, *words):
@@ -221,23 +224,21 @@ def sweep_files(tmp_path_factory):
         assert sim("--seed", str(seed), "--out", str(p)).returncode == 0
         runs.append(str(p))
     for K in (3, 4):
-        assert subprocess.run(FVK + ["theory", "--K", str(K), "--g", "0.1", "--out", str(d / f"th{K}.nc")],
-                              timeout=120).returncode == 0
+        assert fvk_done("theory", "--K", str(K), "--g", "0.1", "--out", str(d / f"th{K}.nc")).returncode == 0
     return d, runs
 
 
 def test_merge_refuses_its_own_input_and_bad_inputs(sweep_files, tmp_path):
     d, runs = sweep_files
     before = open(runs[0], "rb").read()
-    r = subprocess.run(FVK + ["merge", *runs, "--out", runs[0]], capture_output=True, text=True, timeout=60)
+    r = fvk_done("merge", *runs, "--out", runs[0])
     assert r.returncode == 2 and open(runs[0], "rb").read() == before
     one_error_line(r, "same file")
     junk = tmp_path / "junk.nc"
     junk.write_text("not netcdf")
     for bad, word in ((str(tmp_path), "directory"), (str(junk), "not a readable NetCDF"),
                       (str(d / "th3.nc"), "not an fvk run")):
-        r = subprocess.run(FVK + ["merge", runs[0], bad, "--out", str(tmp_path / "m.nc")], capture_output=True,
-                           text=True, timeout=60)
+        r = fvk_done("merge", runs[0], bad, "--out", str(tmp_path / "m.nc"))
         assert r.returncode == 2
         one_error_line(r, word)
     assert not (tmp_path / "m.nc").exists()
@@ -258,12 +259,11 @@ def test_merge_takes_runs_planned_from_other_wisdom(sweep_files, tmp_path):
         with netCDF4.Dataset(dst, "a") as nc:
             nc.fftw_wisdom_sha256 = h
     m = tmp_path / "m.nc"
-    r = subprocess.run(FVK + ["merge", *copies, "--out", str(m)], capture_output=True, text=True, timeout=60)
+    r = fvk_done("merge", *copies, "--out", str(m))
     assert r.returncode == 0, r.stderr
     with netCDF4.Dataset(copies[1], "a") as nc:
         nc.dt = float(nc.dt) * 2
-    r = subprocess.run(FVK + ["merge", *copies, "--out", str(tmp_path / "m2.nc")], capture_output=True, text=True,
-                       timeout=60)
+    r = fvk_done("merge", *copies, "--out", str(tmp_path / "m2.nc"))
     assert r.returncode == 2 and not (tmp_path / "m2.nc").exists()
     one_error_line(r, "dt", "not one sweep")
 
@@ -271,18 +271,18 @@ def test_merge_takes_runs_planned_from_other_wisdom(sweep_files, tmp_path):
 def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
     d, runs = sweep_files
     m = tmp_path / "m.nc"
-    assert subprocess.run(FVK + ["merge", *runs, "--out", str(m)], timeout=60).returncode == 0
-    r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(d / "th4.nc"), "--out",
-                              str(tmp_path / "f.nc")], capture_output=True, text=True, timeout=60)
+    assert fvk_done("merge", *runs, "--out", str(m)).returncode == 0
+    r = fvk_done("fit", "--merged", str(m), "--theory", str(d / "th4.nc"), "--out",
+                              str(tmp_path / "f.nc"))
     assert r.returncode == 2 and not (tmp_path / "f.nc").exists()
     one_error_line(r, "K = 4", "K = 3")
-    r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(d / "th3.nc"), "--out",
-                              str(tmp_path / "f.nc")], capture_output=True, text=True, timeout=60)
+    r = fvk_done("fit", "--merged", str(m), "--theory", str(d / "th3.nc"), "--out",
+                              str(tmp_path / "f.nc"))
     assert r.returncode == 0, r.stderr
     f = xr.open_dataset(tmp_path / "f.nc")
     assert np.isfinite(f.gamma_sce.values).any()
-    r = subprocess.run(FVK + ["plot", "--merged", str(m), "--fits", str(tmp_path / "f.nc"), "--outdir",
-                              str(tmp_path / "figs"), "--summary", str(m)], capture_output=True, text=True, timeout=120)
+    r = fvk_done("plot", "--merged", str(m), "--fits", str(tmp_path / "f.nc"), "--outdir",
+                              str(tmp_path / "figs"), "--summary", str(m))
     assert r.returncode == 2
     one_error_line(r, "same file")
 
@@ -361,8 +361,7 @@ def test_sweep_status(tmp_path):
         assert holder.stdout.readline().strip() == "held"          # the state: the lock is held
         cfg = tmp_path / "c.yaml"
         cfg.write_text(f"g: [0.1]\nseeds: 4\nresults: {res}\n")
-        r = subprocess.run(FVK + ["status", "--configfile", str(cfg), "-v"], capture_output=True, text=True,
-                           timeout=60)
+        r = fvk_done("status", "--configfile", str(cfg), "-v")
     finally:
         holder.communicate("", timeout=30)
     assert r.returncode == 0, r.stderr
@@ -398,13 +397,11 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
         assert not np.allclose(ds.S_plain_zero.values[:, -1], ds.S_plain.values[:, 0])
     for runs, tag in ((new, "own t0"), (old, "all t0")):
         m, f = tmp_path / f"m_{tag[:3]}.nc", tmp_path / f"f_{tag[:3]}.nc"
-        r = subprocess.run(FVK + ["merge", *runs, "--out", str(m)], capture_output=True, text=True, timeout=60)
+        r = fvk_done("merge", *runs, "--out", str(m))
         assert r.returncode == 0, r.stderr
-        r = subprocess.run(FVK + ["theory", "--K", "3", "--g", "0.1", "--out", str(tmp_path / "th.nc")],
-                           capture_output=True, text=True, timeout=120)
+        r = fvk_done("theory", "--K", "3", "--g", "0.1", "--out", str(tmp_path / "th.nc"))
         assert r.returncode == 0, r.stderr
-        r = subprocess.run(FVK + ["fit", "--merged", str(m), "--theory", str(tmp_path / "th.nc"), "--out", str(f)],
-                           capture_output=True, text=True, timeout=120)
+        r = fvk_done("fit", "--merged", str(m), "--theory", str(tmp_path / "th.nc"), "--out", str(f))
         assert r.returncode == 0, r.stderr
         with xr.open_dataset(f) as fits:
             assert fits.attrs["lag_zero"] == tag
@@ -418,8 +415,7 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
     slim_old, _ = slim_run(full.drop_vars(["S_plain_zero_mode", "S_cross_zero_mode"]))
     assert not np.allclose(expand_run(slim_old).S_mode.values, full.S_mode.values, rtol=1e-6, atol=1e-9,
                            equal_nan=True)
-    r = subprocess.run(FVK + ["merge", new[0], old[1], "--out", str(tmp_path / "mix.nc")], capture_output=True,
-                       text=True, timeout=60)
+    r = fvk_done("merge", new[0], old[1], "--out", str(tmp_path / "mix.nc"))
     assert r.returncode == 2 and not (tmp_path / "mix.nc").exists()
     one_error_line(r, "S_plain_zero", "not one sweep")
 

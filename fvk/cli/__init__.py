@@ -113,6 +113,17 @@ def _interrupted_early(command, e) -> int:
 
 
 def main(argv=None) -> int:
+    """``fvk argv``: the exit code.  Signal handling is fvk's from the first moment to the return (a caller in
+    the same process, a test, gets the default handlers back)."""
+    try:
+        return _main(argv)
+    finally:
+        _restore_handlers()
+
+
+def _main(argv) -> int:
+    EARLY_SIGNALS.clear()
+    _RAISE_EARLY[0] = True
     _install_early_handlers()
     try:
         args = build_parser().parse_args(argv)

@@ -20,15 +20,25 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # pragma: no cover - depends on the environment
-    import pyfftw
+import importlib.util
 
-    HAVE_FFTW = True
-except ImportError:  # pragma: no cover
-    pyfftw = None
-    HAVE_FFTW = False
+#: pyfftw is installed (imported on first use: it brings scipy.fft and dask, half a second that every
+#: ``fvk`` command, ``--help`` included, paid at start-up)
+HAVE_FFTW = importlib.util.find_spec("pyfftw") is not None
 
-__all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name"]
+__all__ = ["HAVE_FFTW", "empty", "zeros", "Plan", "backend_name", "forget_wisdom"]
+
+
+def _pyfftw():
+    import pyfftw       # noqa: PLC0415 - on first use only
+
+    return pyfftw
+
+
+def forget_wisdom() -> None:
+    """Forget FFTW's accumulated wisdom (nothing without pyfftw)."""
+    if HAVE_FFTW:
+        _pyfftw().forget_wisdom()
 
 #: planning efforts by name
 EFFORTS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE"}
@@ -36,7 +46,7 @@ EFFORTS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE"}
 
 def export_wisdom() -> tuple:
     """FFTW's accumulated wisdom (a tuple of bytes), () without pyfftw."""
-    return tuple(pyfftw.export_wisdom()) if HAVE_FFTW else ()
+    return tuple(_pyfftw().export_wisdom()) if HAVE_FFTW else ()
 
 
 def import_wisdom_only(wisdom) -> None:
@@ -44,8 +54,9 @@ def import_wisdom_only(wisdom) -> None:
     alone: fvk.numerics.backend.NumpyBackend.use_wisdom)."""
     if not HAVE_FFTW:
         return
-    pyfftw.forget_wisdom()
-    pyfftw.import_wisdom(tuple(bytes(w) for w in wisdom))
+    lib = _pyfftw()
+    lib.forget_wisdom()
+    lib.import_wisdom(tuple(bytes(w) for w in wisdom))
 
 
 def backend_name(backend: str | None = None) -> str:
@@ -59,7 +70,7 @@ def backend_name(backend: str | None = None) -> str:
 
 def empty(shape, dtype, backend="numpy"):
     if backend == "fftw":
-        return pyfftw.empty_aligned(shape, dtype)
+        return _pyfftw().empty_aligned(shape, dtype)
     return np.empty(shape, dtype)
 
 
@@ -88,7 +99,7 @@ class Plan:
                 flags.append("FFTW_WISDOM_ONLY")
             if kind == "c2r" and len(self.axes) > 1:
                 flags.append("FFTW_DESTROY_INPUT")
-            self._p = pyfftw.FFTW(src, dst, axes=self.axes, direction=direction,
+            self._p = _pyfftw().FFTW(src, dst, axes=self.axes, direction=direction,
                                   flags=tuple(flags), threads=1)
         else:
             self._p = None

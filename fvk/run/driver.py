@@ -433,7 +433,7 @@ def shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
         from fvk.run.engine import lattice_of
         from fvk.numerics.nonlinear import CubicTerm
 
-        fft.pyfftw.forget_wisdom()
+        fft.forget_wisdom()
         real = np.float32 if cfg.precision == "single" else np.float64
         CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")   # a fresh backend: timed
         return fft.export_wisdom()

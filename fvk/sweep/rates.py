@@ -67,8 +67,9 @@ def fit_with_syst(fit, gamma, err, by_floor, reps):
     """(``fit(gamma, err, reps=reps)``, its window systematic: the largest move of C with Γ^dyn at the other
     floors ``by_floor`` (floor, shell), those fits of C alone, without the χ² reference)."""
     full = fit(gamma, err, reps=reps)
-    alt = [fit(b, err, n_ref=0).C for b in by_floor]
-    return full, np.nanmax(np.abs(np.array(alt) - full.C))
+    moves = np.abs(np.array([fit(b, err, n_ref=0).C for b in by_floor], float) - full.C)
+    finite = moves[np.isfinite(moves)]
+    return full, float(finite.max()) if finite.size else np.nan      # NaN: no other floor could be fitted
 
 
 def form_fits(r, n, gs, n_max, n_upper):
