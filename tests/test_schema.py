@@ -92,3 +92,18 @@ def test_integer_strings_are_read_exactly_above_2_53(tmp_path):
     assert RunConfig.from_options(load_yaml_options(str(f))).seed == BIG
     assert integer_string("1e3") == 1000 and integer_string("3.0") == 3
     assert integer_string("3.5") is None and integer_string("abc") is None and integer_string("inf") is None
+
+
+def test_the_catalog_test_config_is_the_tiny_sweep():
+    """.test/config/config.yaml (the Snakemake catalog's test setup) is config/tiny.yaml but for where results go;
+    config/README.md is what the declarations render."""
+    def read(*p):
+        with open(os.path.join(REPO, *p)) as fh:
+            return yaml.safe_load(fh)
+
+    test, tiny = read(".test", "config", "config.yaml"), read("config", "tiny.yaml")
+    assert test.pop("results") == "results" and tiny.pop("results") == "results/tiny"
+    assert test == tiny
+    with open(os.path.join(REPO, "config", "README.md")) as fh:
+        assert fh.read() == schema.render_readme(os.path.join(REPO, "config")), \
+            "config/README.md is stale: python -m fvk.sweep.schema --readme > config/README.md"

@@ -79,10 +79,13 @@ def test_schema_rejects_bad_config(workdir, override, key):
     assert not (workdir / "results").exists()
 
 
-def test_tiny_sweep_end_to_end(workdir):
-    r = smk(workdir, "--cores", "2", "--configfile", "config/tiny.yaml")
+def test_tiny_sweep_end_to_end(tmp_path):
+    """The catalog's test setup as its CI runs it (`snakemake --directory .test`, here a copy): the whole workflow."""
+    workdir = tmp_path / ".test"
+    shutil.copytree(os.path.join(REPO, ".test"), workdir, ignore=shutil.ignore_patterns("results", ".snakemake"))
+    r = smk(workdir, "--cores", "2")
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    res = workdir / "results" / "tiny"
+    res = workdir / "results"
     m = xr.open_dataset(res / "merged" / "S.nc")
     assert m.S.dims == ("g", "seed", "n", "t") and m.sizes["g"] == 2 and m.sizes["seed"] == 2
     assert m.S_mode.dims == ("g", "seed", "nx", "ny", "t") and m.sizes["nx"] == 9
@@ -107,7 +110,7 @@ def test_tiny_sweep_end_to_end(workdir):
     for name in ("fig1_S_t", "fig2_gamma_dyn", "fig3_gamma_g0", "fig4_ratio", "fig5_sce", "fig6_anisotropy"):
         assert (res / "figures" / f"{name}.png").stat().st_size > 1000
     # the compact outputs for committing: fits, shell S without per-mode fields, figures, README
-    pub = workdir / "pub"
+    pub = tmp_path / "pub"
     r = subprocess.run([sys.executable, "-m", "fvk.cli", "publish", "--results", str(res), "--out", str(pub)],
                        capture_output=True, text=True, timeout=120, env=env())
     assert r.returncode == 0, r.stderr
@@ -119,10 +122,10 @@ def test_tiny_sweep_end_to_end(workdir):
     assert (pub / "gamma.nc").exists() and (pub / "figures" / "fig6_anisotropy.png").exists()
     assert "wall time" in (pub / "README.md").read_text()
     # nothing left to do
-    r = smk(workdir, "-n", "--cores", "2", "--configfile", "config/tiny.yaml")
+    r = smk(workdir, "-n", "--cores", "2")
     assert "Nothing to be done" in r.stdout + r.stderr
     # a self-contained report with the five figures
-    r = smk(workdir, "--configfile", "config/tiny.yaml", "--report", "report.html")
+    r = smk(workdir, "--report", "report.html")
     assert r.returncode == 0, r.stderr[-2000:]
     html = (workdir / "report.html").read_text(errors="replace")
     assert all(f"fig{i}" in html for i in range(1, 7))

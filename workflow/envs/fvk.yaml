@@ -9,7 +9,7 @@ dependencies:
   - scipy >=1.11
   - pyfftw >=0.13
   - mpi4py >=3.1
-  - mpich
+  - mpich                # the `mpi` extra of pyproject.toml (conda-forge: with its mpiexec)
   - h5py >=3.8
   - netcdf4 >=1.6
   - xarray >=2023.6
