@@ -119,3 +119,27 @@ def test_plot_checks_inputs_before_it_makes_its_folder_and_refuses_an_unwritable
         assert os.listdir(locked) == []
     finally:
         subprocess.run(["chattr", "-i", str(locked)], capture_output=True)
+
+
+def test_plot_draws_the_asked_g_in_the_asked_format_and_names_its_data(sweep, tmp_path):
+    """fvk plot --g, --format (issue 37 item 8): a g the sweep lacks is one line before anything is made; SVG files
+    with every figure stating its lattice, seed count, integrator and dt; a one-line success message."""
+    import matplotlib
+
+    from fvk.sweep.plots import FIGURES
+
+    root, paths, _ = sweep
+    out = tmp_path / "figs"
+    rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", out, "--g", "0.5")
+    assert rc == 2 and err.strip() == "fvk plot: error: --g: 0.5 is not a g of this sweep (0.1)", err
+    assert not out.exists()
+    with matplotlib.rc_context({"svg.fonttype": "none"}):        # text as text, so that the test can read it
+        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", out, "--g", "0.1",
+                         "--format", "svg")
+    assert rc == 0, err
+    made = sorted(p.name for p in out.iterdir())
+    assert made and all(p.endswith(".svg") for p in made) and len(made) >= len(FIGURES) - 1   # fig6: per-mode fits
+    assert err.strip().splitlines()[-1] == f"fvk plot: wrote {len(made)} figures to {out}"
+    for name in made:
+        text = (out / name).read_text()
+        assert "fvk: K = 3, 2 seeds, eem, dt = 0.002" in text, name

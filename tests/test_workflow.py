@@ -129,6 +129,7 @@ def test_tiny_sweep_end_to_end(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     html = (workdir / "report.html").read_text(errors="replace")
     assert all(f"fig{i}" in html for i in range(1, 7))
+    assert '"summary.txt"' in html and "sweep: for each bending parameter" in html   # the summary, the description
 
 
 def test_sweep_killed_and_resumed(workdir):

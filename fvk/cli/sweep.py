@@ -119,7 +119,7 @@ def cmd_fit(args):
 
 def cmd_plot(args):
     from fvk.io import PathError, open_input, write_text
-    from fvk.sweep.plots import FIGURES, make_figures, summary
+    from fvk.sweep.plots import FIGURES, make_figures, select_g, summary
 
     def body():
         with _open_merged(args.merged, "--merged") as m, \
@@ -132,14 +132,18 @@ def cmd_plot(args):
         if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
             raise PathError(f"--outdir: {args.outdir} exists and is not a folder")
         # the inputs are sound: now the outputs, each checked (the folder made and probed) before any is written
+        if args.g:
+            select_g(merged, fits, args.g)          # a g the sweep lacks: refused before anything is made
         _outputs({"--merged": args.merged, "--fits": args.fits},
-                 {"--summary": args.summary, **{f"--outdir ({name})": os.path.join(args.outdir, name + ".png")
+                 {"--summary": args.summary, **{f"--outdir ({name})": os.path.join(args.outdir, f"{name}.{args.format}")
                                                 for name in FIGURES}})
-        make_figures(merged, fits, args.outdir)
+        made = make_figures(merged, fits, args.outdir, g=args.g, fmt=args.format)
         text = summary(fits)
         print(text)
         if args.summary:
             write_text(args.summary, text + "\n")
+        print(f"fvk plot: wrote {len(made)} figures to {args.outdir}" + (f" and {args.summary}" if args.summary else ""),
+              file=sys.stderr)
         return 0
     return _guard("plot", body)
 
@@ -257,9 +261,16 @@ def add_commands(sub):
     p.add_argument("--dt-bias", metavar="PAIR.nc", help="also the rates, ratio, C and kappa at dt -> 0, corrected with "
                    "this coupled dt pair (fvk study dtpair at the sweep's K, dt and integrator)")
     p.set_defaults(func=cmd_fit)
-    p = sub.add_parser("plot", help="the paper's figures from merged and fitted data")
-    p.add_argument("--merged", required=True)
-    p.add_argument("--fits", required=True)
-    p.add_argument("--outdir", required=True)
-    p.add_argument("--summary", help="also write the printed summary to this file")
+    p = sub.add_parser("plot", help="the paper's figures from merged and fitted data",
+                       description="Draw the paper's figures (fig1-fig4), simulation against the lattice SCE (fig5) "
+                                   "and the anisotropy (fig6) from a merged file and its fits; print the summary. "
+                                   "Every figure names its lattice, seed count, integrator and dt.")
+    p.add_argument("--merged", required=True, metavar="S.nc", help="merged runs (fvk merge)")
+    p.add_argument("--fits", required=True, metavar="GAMMA.nc", help="their fits (fvk fit)")
+    p.add_argument("--outdir", required=True, metavar="DIR", help="folder for the figures (made if missing)")
+    p.add_argument("--summary", metavar="FILE", help="also write the printed summary to this file")
+    p.add_argument("--g", nargs="+", type=float, metavar="G", help="draw these bending parameters only (each one of "
+                   "the sweep's; default: all, fig1 at the g nearest 0.1, fig2's C fits at 0.1 and 1)")
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
+                   help="file format of the figures (default png)")
     p.set_defaults(func=cmd_plot)

@@ -10,7 +10,7 @@ import numpy as np
 
 from fvk.theory import sce
 
-__all__ = ["FIGURES", "make_figures"]
+__all__ = ["FIGURES", "FORMATS", "make_figures", "select_g", "footer"]
 
 FIGURES = {
     "fig1_S_t": "S_n(t) for the first shells with fits",
@@ -88,25 +88,67 @@ class _Figure(NamedTuple):
     merged: object
     fits: object
     outdir: str
+    fmt: str = "png"
+    fit_gs: tuple = (0.1, 1.0)
 
 
-def make_figures(merged, fits, outdir: str) -> list[str]:
-    """Every figure of :data:`FIGURES` that the data allow (fig6 needs the per-mode fits), one function each."""
+#: file formats of the figures (matplotlib writes each by its extension)
+FORMATS = ("png", "pdf", "svg")
+
+
+def footer(merged) -> str:
+    """What every figure states about its data: lattice, seeds, integrator, dt (from the merged file)."""
+    a = merged.attrs
+    seeds = merged.sizes.get("seed", 0)
+    bits = [f"K = {int(a['K'])}" if "K" in a else None, f"{seeds} seed{'s' * (seeds != 1)}",
+            f"{a['integrator']}" if "integrator" in a else None, f"dt = {float(a['dt']):.3g}" if "dt" in a else None]
+    return "fvk: " + ", ".join(b for b in bits if b)
+
+
+def _save(ctx, fig, name):
+    """Stamp ``fig`` with the data's footer and write it as outdir/name.<fmt>."""
+    fig.text(0.995, 0.005, footer(ctx.merged), ha="right", va="bottom", fontsize=6, color="0.4")
+    return save_figure(fig, ctx.outdir, _png(name)[:-4] + "." + ctx.fmt)
+
+
+def select_g(merged, fits, gs):
+    """(merged, fits) at the bending parameters ``gs`` of the sweep only; ValueError naming the sweep's g for one
+    it does not hold."""
+    have = [float(g) for g in fits["g"].values]
+    idx = []
+    for g in gs:
+        hit = [i for i, h in enumerate(have) if abs(h - g) <= 1e-9 * max(1.0, abs(g))]
+        if not hit:
+            raise ValueError(f"--g: {g:g} is not a g of this sweep ({', '.join(f'{h:g}' for h in have)})")
+        idx += [i for i in hit if i not in idx]
+    return merged.isel(g=idx), fits.isel(g=idx)
+
+
+def make_figures(merged, fits, outdir: str, g=None, fmt: str = "png") -> list[str]:
+    """Every figure of :data:`FIGURES` that the data allow (fig6 needs the per-mode fits), one function each, as
+    ``fmt`` files (png, pdf, svg).  ``g``: the bending parameters to draw (default all; fig1 at the one nearest
+    0.1, fig2's C fits at 0.1 and 1), each of the sweep's."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if fmt not in FORMATS:
+        raise ValueError(f"--format: {fmt!r} is not one of {', '.join(FORMATS)}")
+    fit_gs = (0.1, 1.0)
+    if g:
+        merged, fits = select_g(merged, fits, g)
+        fit_gs = tuple(float(x) for x in fits["g"].values)
     os.makedirs(outdir, exist_ok=True)
     c = _Figure(plt, fits["g"].values, fits["n"].values, float(fits.attrs["n_max"]), merged["t"].values,
-                plt.rcParams["axes.prop_cycle"].by_key()["color"], "osD^vP*X", merged, fits, outdir)
+                plt.rcParams["axes.prop_cycle"].by_key()["color"], "osD^vP*X", merged, fits, outdir, fmt, fit_gs)
     paths = [globals()["_" + name](c) for name in FIGURES]          # _fig1_S_t(c), ...
     return [p for p in paths if p is not None]
 
 
 def _fig1_S_t(ctx):
     """S_n(t) at g ≈ 0.1, first shells, seed-to-seed error bars and the fits over their windows."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     ig = _nearest(gs, 0.1)
     Sg = merged[fits.attrs.get("estimator", "S")].isel(g=ig).transpose("seed", "n", "t")   # what the fits used
     S, Se = Sg.mean("seed").values, _seed_sem(Sg).values
@@ -130,12 +172,12 @@ def _fig1_S_t(ctx):
     ax.set_ylabel(r"$S_{\mathbf{n}}(t)$")
     ax.set_title(rf"$g = {gs[ig]:g}$: $S_{{\mathbf{{n}}}}(t)$, lines: fits of $\log S$")
     ax.legend(fontsize=8)
-    return save_figure(fig, outdir, _png("fig1_S_t"))
+    return _save(ctx, fig, "fig1_S_t")
 
 
 def _fig2_gamma_dyn(ctx):
     """Γ_dyn vs n, and Γ_dyn / n^4, with the paper's fit form in its window."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     nn = np.linspace(n.min(), n.max(), 200)
     for i, g in enumerate(gs):
@@ -144,9 +186,9 @@ def _fig2_gamma_dyn(ctx):
         a1.errorbar(n, y, e, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8, label=rf"$g = {g:g}$")
         a2.errorbar(n, y / n**4, e / n**4, fmt=markers[i % len(markers)], ms=3, color=c, lw=0.8)
         C = float(fits["C"].values[i])
-        if math.isfinite(C) and (abs(g - 0.1) < 1e-12 or abs(g - 1) < 1e-12):
+        if math.isfinite(C) and any(abs(g - h) < 1e-12 for h in ctx.fit_gs):
             f = n_max**4 * C * (nn / n_max) ** 4 * np.sqrt(sce.A_series(g) - np.log(nn / n_max))
-            ls = "-" if abs(g - 0.1) < 1e-12 else ":"
+            ls = "-" if i % 2 == 0 else ":"
             a1.plot(nn, f, ls, color=c, label=rf"fit $g = {g:g}$: $C = {C:.3g}$")
             a2.plot(nn, f / nn**4, ls, color=c)
     fin = np.isfinite(fits["gamma_dyn"].values[:, 0])
@@ -160,12 +202,12 @@ def _fig2_gamma_dyn(ctx):
     a1.legend(fontsize=7)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/n^4$")
-    return save_figure(fig, outdir, _png("fig2_gamma_dyn"))
+    return _save(ctx, fig, "fig2_gamma_dyn")
 
 
 def _fig3_gamma_g0(ctx):
     """Γ_stat and Γ_dyn at g = 0 (nearest)."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     i0 = _nearest(gs, 0.0)
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.errorbar(n, fits["gamma_stat"].values[i0], fits["gamma_stat_err"].values[i0], fmt="+", ms=6, lw=0.8,
@@ -178,12 +220,12 @@ def _fig3_gamma_g0(ctx):
     ax.set_ylabel(r"$\Gamma_n$")
     ax.set_title(rf"$g = {gs[i0]:g}$")
     ax.legend()
-    return save_figure(fig, outdir, _png("fig3_gamma_g0"))
+    return _save(ctx, fig, "fig3_gamma_g0")
 
 
 def _fig4_ratio(ctx):
     """Ratio, every g, the y range from the data."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     lo, hi = 1.0, 1.0
     for i, g in enumerate(gs):
@@ -200,12 +242,12 @@ def _fig4_ratio(ctx):
     ax.set_xlabel(NLABEL)
     ax.set_ylabel(GAMMA_STAT + r"$/$" + GAMMA_DYN)
     ax.legend(fontsize=8)
-    return save_figure(fig, outdir, _png("fig4_ratio"))
+    return _save(ctx, fig, "fig4_ratio")
 
 
 def _fig5_sce(ctx):
     """Simulation vs lattice SCE."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 7.4), sharex=True)
     for i, g in enumerate(gs):
         c = colors[i % len(colors)]
@@ -221,12 +263,12 @@ def _fig5_sce(ctx):
     _window(a2, n_max)
     a2.set_xlabel(NLABEL)
     a2.set_ylabel(GAMMA_DYN + r"$/\Gamma^{\rm SCE}_n$")
-    return save_figure(fig, outdir, _png("fig5_sce"))
+    return _save(ctx, fig, "fig5_sce")
 
 
 def _fig6_anisotropy(ctx):
     """Anisotropy: along the axes against the diagonals, relative to the lattice SCE's own values."""
-    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx
+    plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
     if "gamma_dyn_axis" not in fits:
         return None
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
@@ -246,7 +288,7 @@ def _fig6_anisotropy(ctx):
         ax.set_xlabel(NLABEL)
         ax.set_ylabel(lab + r"$/\Gamma^{\rm SCE}$ (same direction)")
     axes[0].legend(fontsize=6, ncol=2)
-    return save_figure(fig, outdir, _png("fig6_anisotropy"))
+    return _save(ctx, fig, "fig6_anisotropy")
 
 
 def summary(fits, n_frac=0.5) -> str:

@@ -15,7 +15,9 @@ rule plots:
             )
             for name in FIGURES
         },
-        summary=PATHS["summary"],
+        summary=report(
+            PATHS["summary"], caption="../report/summary.rst", category="Summary"
+        ),
     log:
         PATHS["log_plots"],
     conda:
