@@ -206,3 +206,23 @@ def test_max_lag_reaches_the_requested_lag(tmp_path):
         RunConfig(dt=1e-3, t_total=2, t_burn=0.2, max_lag=5.0)
     with pytest.raises(ConfigError, match="--max-lag: only applies to --observables dynamic"):
         RunConfig(observables="static", max_lag=1.0)
+
+
+def test_every_subcommand_has_a_description_and_every_argument_help():
+    """One CLI grammar (issue 37 item 5): `fvk X --help` says what X does and what each argument is."""
+    import argparse
+
+    from fvk.cli import build_parser
+
+    def walk(parser, prefix):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for name, sp in a.choices.items():
+                    yield f"{prefix}{name}", sp
+                    yield from walk(sp, f"{prefix}{name} ")
+
+    for name, sp in walk(build_parser(), ""):
+        assert sp.description, f"fvk {name}: no description"
+        for act in sp._actions:
+            if not isinstance(act, (argparse._HelpAction, argparse._SubParsersAction)):
+                assert act.help, f"fvk {name} {act.option_strings or act.dest}: no help"

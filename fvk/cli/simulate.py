@@ -51,7 +51,7 @@ def _add_simulate(sub):
                    help=f"wall seconds between checkpoints (default {CHECKPOINT_EVERY:g})")
     p.add_argument("--restart", action="store_true", help="discard an existing checkpoint and start over")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.add_argument("--progress-every", type=float, metavar="SECONDS", help="seconds between progress lines")
+    p.add_argument("--progress-every", type=float, metavar="SECONDS", help="seconds between progress lines (default: $FVK_PROGRESS_EVERY, else 10)")
     p.set_defaults(func=cmd_simulate)
     return p
 
@@ -210,7 +210,7 @@ def _add_theory(sub):
                        description="Solve the SCE equation for Gamma_n on the lattice and fit the paper's "
                                    "asymptotic form.")
     add_run_options(p, THEORY_OPTIONS, required=("K", "g"))
-    p.add_argument("--out", required=True, metavar="THEORY.nc")
+    p.add_argument("--out", required=True, metavar="THEORY.nc", help="NetCDF file to write: Γ_n per mode and shell, A(g), B(g)")
     p.set_defaults(func=cmd_theory)
 
 
@@ -236,7 +236,9 @@ def cmd_theory(args) -> int:
 
 
 def _add_integrators(sub):
-    p = sub.add_parser("integrators", help="list the registered integrators")
+    p = sub.add_parser("integrators", help="list the registered integrators",
+                       description="The time integrators fvk simulate --integrator takes: name, cubic-term evaluations per "
+                                   "step, stability constant c (dt_max = c / max rate) and what each is.")
     p.set_defaults(func=cmd_integrators)
 
 

@@ -95,9 +95,11 @@ def add_commands(sub):
                                    "to a NetCDF file, or `fvk study report` the figures and summary from the files.")
     kinds = p.add_subparsers(dest="kind", required=True)
     for kind in STUDIES:
-        q = kinds.add_parser(kind, help=f"the {kind} study")
+        q = kinds.add_parser(kind, help=f"the {kind} study",
+                             description=f"Run the {kind} study of the studies config (its {STUDIES[kind][2]} section) "
+                                         "to a NetCDF file; flags given here replace the section's values.")
         q.add_argument("--config", default="config/studies.yaml", metavar="STUDIES.yaml", help="study parameters")
-        q.add_argument("--out", required=True, metavar="STUDY.nc")
+        q.add_argument("--out", required=True, metavar="STUDY.nc", help="NetCDF file to write (resumable rounds)")
         q.add_argument("--quiet", action="store_true", help="no progress lines")
         if kind in KIND_OPTIONS:              # the sweep's facts, so one config serves every sweep and g
             section = STUDIES[kind][2]
@@ -105,7 +107,8 @@ def add_commands(sub):
             for name, typ, what in KIND_OPTIONS[kind][1:]:
                 q.add_argument(f"--{name.replace('_', '-')}", dest=name, type=typ, help=f"{what} ({section}.{name})")
         q.set_defaults(func=cmd_study)
-    q = kinds.add_parser("report", help="figures and summary.md from the study files")
+    q = kinds.add_parser("report", help="figures and summary.md from the study files",
+                         description="Draw the studies' figures and write summary.md from their NetCDF files.")
     for k in REPORT_INPUTS:
         q.add_argument(f"--{k}", required=True, metavar=f"{k.upper()}.nc", help=f"the {k} study")
     q.add_argument("--cv", metavar="CONTROL_VARIATE.nc", help="the control-variate study (optional)")

@@ -55,6 +55,7 @@ def cmd_merge(args):
         _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out})
         ds, enc = merge_runs(args.runs)
         write_dataset(ds, args.out, enc)
+        print(f"fvk merge: wrote {args.out} ({ds.sizes['g']} g x {ds.sizes['seed']} seeds, {len(args.runs)} runs)")
         return 0
     return _guard("merge", body)
 
@@ -68,6 +69,7 @@ def cmd_slim(args):
         with open_input(args.run, "--run", "run") as ds:
             out, enc = slim_run(ds.load())
         write_dataset(out, args.out, enc)
+        print(f"fvk slim: wrote {args.out}")
         return 0
     return _guard("slim", body)
 
@@ -233,11 +235,18 @@ def cmd_publish(args):
 
 
 def add_commands(sub):
-    p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing")
+    p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing",
+                       description="Copy a finished sweep's compact outputs into a folder to commit: the fits, the "
+                                   "merged shell averages (single precision, no per-mode fields), the figures and a "
+                                   "README with the summary. The published files are their own kind: fit and plot "
+                                   "refuse them as input.")
     p.add_argument("--results", required=True, help="the sweep's results folder")
     p.add_argument("--out", required=True, help="folder to write (e.g. results/paper)")
     p.set_defaults(func=cmd_publish)
-    p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started")
+    p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started",
+                       description="Each run of a sweep: done, running (the pid holding it, step, rate, ETA), stopped "
+                                   "(its checkpoint's step) or not started, and the sweep's ETA; --repair moves "
+                                   "unreadable run files aside so that the sweep re-makes them.")
     p.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
                    help="the sweep's config file(s), as given to snakemake (later ones override)")
     p.add_argument("--results", help="results folder (default: the config's)")
@@ -246,18 +255,29 @@ def add_commands(sub):
                    help="move run files that cannot be read aside (to <run>.corrupt), so the sweep re-makes them "
                         "(the sweep refuses to start while one is there)")
     p.set_defaults(func=cmd_status)
-    p = sub.add_parser("slim", help="a run file without what can be re-made (~1/10 the size; fvk merge takes it)")
-    p.add_argument("--run", required=True, metavar="RUN.nc")
-    p.add_argument("--out", required=True, metavar="SLIM.nc")
+    p = sub.add_parser("slim", help="a run file without what can be re-made (~1/10 the size; fvk merge takes it)",
+                       description="Write a run file without the fields that can be re-made from the others (the "
+                                   "shadow's exact S, the formed estimates): about a tenth of the size, what a sweep "
+                                   "keeps and commits (keep_runs); fvk merge re-forms the estimates from it.")
+    p.add_argument("--run", required=True, metavar="RUN.nc", help="the run file (fvk simulate)")
+    p.add_argument("--out", required=True, metavar="SLIM.nc", help="the slim file to write")
     p.set_defaults(func=cmd_slim)
-    p = sub.add_parser("merge", help="merge per-run files (full or slim) into S(g, seed, n, t)")
-    p.add_argument("runs", nargs="+", metavar="RUN.nc")
-    p.add_argument("--out", required=True)
+    p = sub.add_parser("merge", help="merge per-run files (full or slim) into S(g, seed, n, t)",
+                       description="Merge the run files of one sweep (same lattice and options; full or slim) into one "
+                                   "labelled file S(g, seed, n, t) with the per-mode S_mode(g, seed, nx, ny, t) and "
+                                   "S_xfit, the estimate the fits use. Runs of different sweeps, a (g, seed) given "
+                                   "twice and non-finite values are refused, naming the file.")
+    p.add_argument("runs", nargs="+", metavar="RUN.nc", help="the run files")
+    p.add_argument("--out", required=True, metavar="S.nc", help="the merged file to write")
     p.set_defaults(func=cmd_merge)
-    p = sub.add_parser("fit", help="decay-rate fits of a merged sweep against SCE theory")
-    p.add_argument("--merged", required=True)
-    p.add_argument("--theory", nargs="+", required=True, metavar="THEORY.nc")
-    p.add_argument("--out", required=True)
+    p = sub.add_parser("fit", help="decay-rate fits of a merged sweep against SCE theory",
+                       description="Fit Γ^dyn per g and shell (and along the axes and diagonals), form Γ^stat = "
+                                   "n²/(2 S(0)), their ratio, κ = Γ^dyn/Γ^SCE and the paper's C, with jackknife "
+                                   "errors over the seeds; warn where a fit sits at a bound or is NaN.")
+    p.add_argument("--merged", required=True, metavar="S.nc", help="the merged sweep (fvk merge)")
+    p.add_argument("--theory", nargs="+", required=True, metavar="THEORY.nc",
+                   help="the lattice SCE of each g (fvk theory)")
+    p.add_argument("--out", required=True, metavar="GAMMA.nc", help="the fits file to write")
     p.add_argument("--dt-bias", metavar="PAIR.nc", help="also the rates, ratio, C and kappa at dt -> 0, corrected with "
                    "this coupled dt pair (fvk study dtpair at the sweep's K, dt and integrator)")
     p.set_defaults(func=cmd_fit)
