@@ -315,3 +315,20 @@ def test_fits_at_a_bound_or_nan_are_warned_about():
     assert any("g = 0:" in w and "bound of its search" in w for w in warn)
     assert any("g = 0.01:" in w and "C of the paper's form is NaN" in w for w in warn)
     assert "Warnings:" in summary(fits)
+
+
+def test_timestep_table_shows_each_integrators_order():
+    """fvk paper timestep on the committed error study: one row per ladder entry; at the top shell the S(0) bias
+    of etd2 falls by more than 3 per halving of dt (second order) and that of eem by 1.6-2.6 (first order), so a
+    table with a wrong column, scale or sign fails."""
+    from fvk.paper.timestep import table as timestep
+
+    err = xr.open_dataset(os.path.join(REPO, "results", "studies", "error_vs_runtime.nc"))
+    rows = [r.split("|")[1:-1] for r in timestep(err).splitlines()[2:] if r.startswith("| ")]
+    assert len(rows) == int(np.isfinite(err.dt.values).sum())
+    for K in (10, 20):
+        for name, lo, hi in (("etd2", 3.0, 99.0), ("eem", 1.6, 2.6)):
+            mine = sorted((float(r[2]), abs(float(r[4].split("/")[1].split("±")[0]))) for r in rows
+                          if int(r[0]) == K and r[1].strip() == name)
+            for (dt1, b1), (dt2, b2) in zip(mine, mine[1:]):
+                assert dt2 == pytest.approx(2 * dt1) and lo < b2 / b1 < hi, (K, name, dt1, b1, b2)

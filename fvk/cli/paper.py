@@ -158,6 +158,10 @@ COMMANDS = {
     "local-rate": ("fvk.paper.localrate", "the local decay rate -d ln S/dt against t, and Γ^dyn fitted from t = 0, "
                    "1e-4 and 1e-3 (results/paper.md)", _localrate),
     "summary": ("fvk.paper.summary", "a published result's summary from its fits (results/*/README.md)", _summary),
+    "timestep": ("fvk.paper.timestep", "the time-step bias of S(0) and Γ^dyn per lattice, integrator and dt from the "
+                 "error study (results/studies.md)",
+                 lambda p: p.add_argument("--error", default=f"{STUDIES}/error_vs_runtime.nc",
+                                          help="the error study (fvk study error)")),
     "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
             lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",

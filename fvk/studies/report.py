@@ -91,25 +91,36 @@ def _work_precision_figure(err_ds, outdir, plt):
     save_figure(fig, outdir, "work_precision.png")
 
 
+def bias_rows(err_ds):
+    """Each ladder entry of the error study: (K, integrator, dt, cost, {"S0"|"gamma_dyn": (bias, error) per
+    representative shell low/mid/top, as fractions}), cost in CPU s per unit time per realisation (NaN: diverged)."""
+    for K, name, dj in _entries(err_ds):
+        reps = err_ds.representative.sel(K=K).values
+        cells = {}
+        for o in ("S0", "gamma_dyn"):
+            v = np.abs(dj[o].values[reps])
+            cells[o] = (dj[f"{o}_bias"].values[reps] / v, dj[f"{o}_bias_err"].values[reps] / v)
+        yield K, name, float(dj.dt), float(dj.cost), cells
+
+
+def orders_line(err_ds) -> str:
+    """The observed orders of the top shell's biases, per lattice and integrator."""
+    return "Observed orders (top shell): " + "; ".join(
+        f"K={K} {name}: S(0) {float(err_ds.S0_order.sel(K=K, integrator=name)):.2f}, "
+        f"Γdyn {float(err_ds.gamma_dyn_order.sel(K=K, integrator=name)):.2f}"
+        for K in err_ds.K.values for name in err_ds.integrator.values)
+
+
 def _bias_table(err_ds) -> list[str]:
     """The time-step bias of every ladder entry at the representative shells, and the observed orders."""
     lines = ["## Time-step bias (coupled Brownian paths, Richardson reference)", "",
              "| K | integrator | dt | CPU s / unit time | S(0) bias low/mid/top | Γdyn bias low/mid/top |",
              "|---|---|---|---|---|---|"]
-    for K, name, dj in _entries(err_ds):
-        reps = err_ds.representative.sel(K=K).values
-        cells = []
-        for o in ("S0", "gamma_dyn"):
-            v = np.abs(dj[o].values[reps])
-            b, e = dj[f"{o}_bias"].values[reps] / v, dj[f"{o}_bias_err"].values[reps] / v
-            cells.append(" / ".join(f"{100 * x:+.2f}±{100 * y:.2f}%" for x, y in zip(b, e)))
-        cost = float(dj.cost)
-        lines.append(f"| {K} | {name} | {float(dj.dt):.3g} | "
-                     f"{'diverged' if not np.isfinite(cost) else f'{cost:.3g}'} | {cells[0]} | {cells[1]} |")
-    return lines + ["", "Observed orders (top shell): " + "; ".join(
-        f"K={K} {name}: S(0) {float(err_ds.S0_order.sel(K=K, integrator=name)):.2f}, "
-        f"Γdyn {float(err_ds.gamma_dyn_order.sel(K=K, integrator=name)):.2f}"
-        for K in err_ds.K.values for name in err_ds.integrator.values), ""]
+    for K, name, dt, cost, cells in bias_rows(err_ds):
+        text = [" / ".join(f"{100 * x:+.2f}±{100 * y:.2f}%" for x, y in zip(*cells[o])) for o in ("S0", "gamma_dyn")]
+        lines.append(f"| {K} | {name} | {dt:.3g} | {'diverged' if not np.isfinite(cost) else f'{cost:.3g}'} | "
+                     f"{text[0]} | {text[1]} |")
+    return lines + ["", orders_line(err_ds), ""]
 
 
 def _recommendations(err_ds) -> list[str]:
