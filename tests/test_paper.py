@@ -251,6 +251,22 @@ def test_few_seed_errors_take_student_t_and_are_pooled_across_shells():
                                                     3.0))[28] == pytest.approx(1e-6 * t9)   # 10 seeds: kept
 
 
+def test_each_g_takes_each_lattices_sweep_with_the_most_seeds():
+    """K = 28 as a 3-seed sweep of two g beside a 10-seed one of g = 0: g = 0 takes the 10 seeds (and Student's t for
+    9 dof), g = 0.1 the 3; the header names both counts."""
+    from fvk.paper.continuum import for_g, table
+
+    few = ladder_fits(1.0, seeds={28: 3})
+    many = ladder_fits(0.99, seeds={28: 10})
+    fits = {K: [xr.concat([f, f.assign_coords(g=[0.1])], "g")] for K, f in few.items()}
+    fits[28].append(many[28])
+    assert for_g(fits, 0.0)[28] is many[28] and for_g(fits, 0.1)[28] is fits[28][0]
+    text = table(fits)
+    assert "K = 28 (3/10 seeds)" in text
+    at0 = next(r for r in text.splitlines() if r.startswith("| 0 | Γ^stat/Γ^dyn, \\|n\\| = 2 |"))
+    assert f" {0.99 - 0.2 / 28:.4f} ± " in at0           # K = 28's cell is the 10-seed sweep's (the others: 1 - 0.2/K)
+
+
 def test_continuum_command_on_the_committed_ladder():
     rc, out, err = run_fvk("paper", "continuum")
     assert rc == 0, err

@@ -118,17 +118,34 @@ def _cell(res, form, with_verdict):
     return f"{c:.4f} ± {ce:.4f} ({chi2:.1f}/{dof}, p {p:.2f})" + (f" {verdict(c, ce)}" if with_verdict else "")
 
 
+def for_g(fits, g) -> dict:
+    """{K: the fits of lattice K that hold ``g`` with the most seeds} of ``fits`` ({K: [fits, ...]}): a lattice may
+    have a sweep of every g and a longer one of some (K = 28: 3 seeds of four g, 10 of g = 0)."""
+    out = {}
+    for K, fs in fits.items():
+        have = [f for f in fs if g in f.g.values]
+        if have:
+            out[K] = max(have, key=lambda f: int(f.attrs["seeds"]))
+    return out
+
+
 def table(fits) -> str:
-    """Per g and fixed shell the ratio per lattice and its limit in each form; then κ and C the same way."""
+    """Per g and fixed shell the ratio per lattice and its limit in each form; then κ and C the same way.  ``fits``:
+    {K: [fits, ...]} (:func:`load`); each g takes each lattice's sweep with the most seeds for it."""
     Ks = sorted(fits)
-    rows = ["| g | quantity | " + " | ".join(f"K = {K} ({fits[K].attrs['seeds']} seeds)" for K in Ks)
+    gs = sorted({float(g) for fs in fits.values() for f in fs for g in f.g.values})
+
+    def seeds(K):
+        n = sorted({int(for_g(fits, g)[K].attrs["seeds"]) for g in gs if K in for_g(fits, g)})
+        return "/".join(map(str, n))
+    rows = ["| g | quantity | " + " | ".join(f"K = {K} ({seeds(K)} seeds)" for K in Ks)
             + " | K → ∞, 1/K (χ²/dof, p) | K → ∞, 1/lnK | constant |",
             "| --- | --- | " + " | ".join("---" for _ in Ks) + " | --- | --- | --- |"]
-    gs = sorted({float(g) for f in fits.values() for g in f.g.values})
     for g in gs:
+        per = for_g(fits, g)
         for label, var, n, ver in ([(f"Γ^stat/Γ^dyn, \\|n\\| = {n:.3g}", "ratio_stat_dyn", n, True) for n in SHELLS]
                                    + [("κ = Γ^dyn/Γ^SCE", "sce_scale", None, False), ("C", "C", None, False)]):
-            vals = ladder_values(fits, g, var, n)
+            vals = ladder_values(per, g, var, n)
             if len(vals) < 3:
                 continue
             have = {K: (v, e) for K, v, e in vals}
@@ -137,7 +154,7 @@ def table(fits) -> str:
             rows.append(f"| {g:g} | {label} | " + " | ".join(cells) + " | "
                         + " | ".join(_cell(res, form, ver) for form in FORMS) + " |")
         rows.append(f"| {g:g} | the fixed shells together (weighted mean of the limits) | " + " | ".join("" for _ in Ks)
-                    + " | " + " | ".join(_combined(fits, g, form) for form in FORMS) + " |")
+                    + " | " + " | ".join(_combined(per, g, form) for form in FORMS) + " |")
     return "\n".join(rows)
 
 
@@ -153,14 +170,14 @@ def _combined(fits, g, form):
 
 
 def load(paths):
-    """{K: fits} of the square lattices among ``paths`` (a disk's K is not comparable)."""
+    """{K: [fits, ...]} of the square lattices among ``paths`` (a disk's K is not comparable)."""
     import xarray as xr
 
     out = {}
     for p in paths:
         d = xr.load_dataset(p)
         if d.attrs.get("cutoff", "square") == "square":
-            out[int(d.attrs["K"])] = d
+            out.setdefault(int(d.attrs["K"]), []).append(d)
     if len(out) < 3:
         raise PaperError(f"the continuum limit needs three square lattices or more, got K = {sorted(out)}")
     return out
