@@ -101,6 +101,13 @@ def _is_enospc(e: BaseException) -> bool:
     return (isinstance(e, OSError) and e.errno == errno.ENOSPC) or "No space left" in str(e)
 
 
+def refuse_existing(path: str | None, option: str, force: bool) -> None:
+    """Refuse to replace an existing ``path`` unless ``force`` (a command's ``--force``): a finished result is not
+    overwritten by running a command again by mistake."""
+    if path is not None and not force and os.path.lexists(path):
+        raise PathError(f"{option}: {path} exists; pass --force to replace it")
+
+
 def check_target(path: str, option: str = "--out") -> None:
     """Refuse a path that cannot be an output: empty, a directory, an existing non-regular file
     (device, FIFO, socket), or in a folder that cannot be made or written (probe file)."""

@@ -226,3 +226,21 @@ def test_every_subcommand_has_a_description_and_every_argument_help():
         for act in sp._actions:
             if not isinstance(act, (argparse._HelpAction, argparse._SubParsersAction)):
                 assert act.help, f"fvk {name} {act.option_strings or act.dest}: no help"
+
+
+def test_an_existing_output_is_refused_without_force(tmp_path):
+    """Running a command again by mistake does not replace a finished result (issue 37 item 5): one line naming
+    --force, the file unchanged; with --force it is replaced (simulate, theory; merge/fit/slim/plot share the check)."""
+    out = tmp_path / "th.nc"
+    assert fvk("theory", "--K", "3", "--g", "0.1", "--out", str(out)).returncode == 0
+    before = out.read_bytes()
+    r = fvk("theory", "--K", "3", "--g", "0.2", "--out", str(out))
+    assert r.returncode == 2 and r.stderr.strip() == f"fvk theory: error: --out: {out} exists; pass --force to replace it"
+    assert out.read_bytes() == before
+    assert fvk("theory", "--K", "3", "--g", "0.2", "--out", str(out), "--force").returncode == 0
+    assert out.read_bytes() != before
+    run = ["simulate", *TINY, "--quiet", "--no-checkpoint", "--out", str(tmp_path / "r.nc")]
+    assert fvk(*run).returncode == 0
+    r = fvk(*run)
+    assert r.returncode == 2 and "exists; pass --force" in r.stderr
+    assert fvk(*run, "--force").returncode == 0

@@ -38,6 +38,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n" if _mpi_rank() == 0 else None)
 
 
+def add_force(p) -> None:
+    """The ``--force`` of a command that writes files: without it an existing output is refused, not replaced."""
+    p.add_argument("--force", action="store_true", help="replace outputs that exist (without it they are refused)")
+
+
 def _fail(prog, msg, code=EXIT_USAGE):
     print(f"fvk {prog}: error: {msg}", file=sys.stderr, flush=True)
     return code

@@ -6,7 +6,7 @@ import math
 import os
 import sys
 
-from fvk.cli import EXIT_USAGE, _fail, _interrupted_early
+from fvk.cli import EXIT_USAGE, _fail, _interrupted_early, add_force
 from fvk.run.checkpoint import CHECKPOINT_EVERY
 from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig
 
@@ -50,6 +50,7 @@ def _add_simulate(sub):
     p.add_argument("--checkpoint-every", type=float, default=CHECKPOINT_EVERY, metavar="SECONDS",
                    help=f"wall seconds between checkpoints (default {CHECKPOINT_EVERY:g})")
     p.add_argument("--restart", action="store_true", help="discard an existing checkpoint and start over")
+    add_force(p)
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--progress-every", type=float, metavar="SECONDS", help="seconds between progress lines (default: $FVK_PROGRESS_EVERY, else 10)")
     p.set_defaults(func=cmd_simulate)
@@ -81,7 +82,7 @@ def _restartable(path: str) -> bool:
 
 def cmd_simulate(args) -> int:
     from fvk.run.engine import memory_estimate
-    from fvk.io import PathError, check_distinct, check_target
+    from fvk.io import PathError, check_distinct, check_target, refuse_existing
     from fvk.run.driver import default_checkpoint, progress_every_default, world
 
     try:
@@ -119,6 +120,7 @@ def cmd_simulate(args) -> int:
                 check_target(args.fft_wisdom, "--fft-wisdom")
             check_distinct({"--out": args.out, "--checkpoint": ckpt_path, "--config": args.config,
                             "--fft-wisdom": args.fft_wisdom})
+            refuse_existing(args.out, "--out", args.force)
             need, have = memory_estimate(cfg, size)
             if have is not None and need > 0.8 * have:
                 raise PathError(f"--realisations/--K/--grid-M/--lags-per-level: this run needs about {need / 2**30:.3g} "
@@ -211,11 +213,12 @@ def _add_theory(sub):
                                    "asymptotic form.")
     add_run_options(p, THEORY_OPTIONS, required=("K", "g"))
     p.add_argument("--out", required=True, metavar="THEORY.nc", help="NetCDF file to write: Γ_n per mode and shell, A(g), B(g)")
+    add_force(p)
     p.set_defaults(func=cmd_theory)
 
 
 def cmd_theory(args) -> int:
-    from fvk.io import NoSpace, PathError, check_target, theory_dataset, write_dataset
+    from fvk.io import NoSpace, PathError, check_target, refuse_existing, theory_dataset, write_dataset
     from fvk.run.engine import lattice_of
     from fvk.theory.tables import solution
 
@@ -225,6 +228,7 @@ def cmd_theory(args) -> int:
         return _fail("theory", str(e))
     try:
         check_target(args.out, "--out")
+        refuse_existing(args.out, "--out", args.force)
         ds, enc = theory_dataset(solution(lattice_of(cfg), cfg.g))
         write_dataset(ds, args.out, enc)
     except NoSpace as e:                # exit 5, as every other command on a full disk

@@ -6,7 +6,7 @@ import math
 import os
 import sys
 
-from fvk.cli import _fail
+from fvk.cli import add_force, _fail
 from fvk.sweep.layout import FITS_KIND, sweep_paths
 
 
@@ -24,14 +24,15 @@ def _guard(cmd, body):
         return _fail(cmd, str(e))
 
 
-def _outputs(cmd_inputs: dict, outputs: dict):
-    """Check the outputs can be written and no path names the same file as another."""
-    from fvk.io import check_distinct, check_target
+def _outputs(cmd_inputs: dict, outputs: dict, force: bool = False):
+    """Check the outputs can be written, exist only with ``force``, and no path names the same file as another."""
+    from fvk.io import check_distinct, check_target, refuse_existing
 
+    check_distinct({**outputs, **cmd_inputs})
     for opt, p in outputs.items():
         if p is not None:
             check_target(p, opt)
-    check_distinct({**outputs, **cmd_inputs})
+            refuse_existing(p, opt, force)
 
 
 def _open_merged(path, option):
@@ -52,7 +53,7 @@ def cmd_merge(args):
     from fvk.sweep.merge import merge_runs
 
     def body():
-        _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out})
+        _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out}, args.force)
         ds, enc = merge_runs(args.runs)
         write_dataset(ds, args.out, enc)
         print(f"fvk merge: wrote {args.out} ({ds.sizes['g']} g x {ds.sizes['seed']} seeds, {len(args.runs)} runs)")
@@ -65,7 +66,7 @@ def cmd_slim(args):
     from fvk.estimators import slim_run
 
     def body():
-        _outputs({"--run": args.run}, {"--out": args.out})
+        _outputs({"--run": args.run}, {"--out": args.out}, args.force)
         with open_input(args.run, "--run", "run") as ds:
             out, enc = slim_run(ds.load())
         write_dataset(out, args.out, enc)
@@ -95,7 +96,7 @@ def cmd_fit(args):
         ins = {"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}
         if args.dt_bias:
             ins["--dt-bias"] = args.dt_bias
-        _outputs(ins, {"--out": args.out})
+        _outputs(ins, {"--out": args.out}, args.force)
         theory, paths = {}, {}
         for p in args.theory:
             with open_input(p, "--theory", "theory") as th:
@@ -138,7 +139,7 @@ def cmd_plot(args):
             select_g(merged, fits, args.g)          # a g the sweep lacks: refused before anything is made
         _outputs({"--merged": args.merged, "--fits": args.fits},
                  {"--summary": args.summary, **{f"--outdir ({name})": os.path.join(args.outdir, f"{name}.{args.format}")
-                                                for name in FIGURES}})
+                                                for name in FIGURES}}, args.force)
         made = make_figures(merged, fits, args.outdir, g=args.g, fmt=args.format)
         text = summary(fits)
         print(text)
@@ -261,6 +262,7 @@ def add_commands(sub):
                                    "keeps and commits (keep_runs); fvk merge re-forms the estimates from it.")
     p.add_argument("--run", required=True, metavar="RUN.nc", help="the run file (fvk simulate)")
     p.add_argument("--out", required=True, metavar="SLIM.nc", help="the slim file to write")
+    add_force(p)
     p.set_defaults(func=cmd_slim)
     p = sub.add_parser("merge", help="merge per-run files (full or slim) into S(g, seed, n, t)",
                        description="Merge the run files of one sweep (same lattice and options; full or slim) into one "
@@ -269,6 +271,7 @@ def add_commands(sub):
                                    "twice and non-finite values are refused, naming the file.")
     p.add_argument("runs", nargs="+", metavar="RUN.nc", help="the run files")
     p.add_argument("--out", required=True, metavar="S.nc", help="the merged file to write")
+    add_force(p)
     p.set_defaults(func=cmd_merge)
     p = sub.add_parser("fit", help="decay-rate fits of a merged sweep against SCE theory",
                        description="Fit Γ^dyn per g and shell (and along the axes and diagonals), form Γ^stat = "
@@ -280,6 +283,7 @@ def add_commands(sub):
     p.add_argument("--out", required=True, metavar="GAMMA.nc", help="the fits file to write")
     p.add_argument("--dt-bias", metavar="PAIR.nc", help="also the rates, ratio, C and kappa at dt -> 0, corrected with "
                    "this coupled dt pair (fvk study dtpair at the sweep's K, dt and integrator)")
+    add_force(p)
     p.set_defaults(func=cmd_fit)
     p = sub.add_parser("plot", help="the paper's figures from merged and fitted data",
                        description="Draw the paper's figures (fig1-fig4), simulation against the lattice SCE (fig5) "
@@ -293,4 +297,5 @@ def add_commands(sub):
                    "the sweep's; default: all, fig1 at the g nearest 0.1, fig2's C fits at 0.1 and 1)")
     p.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
                    help="file format of the figures (default png)")
+    add_force(p)
     p.set_defaults(func=cmd_plot)

@@ -21,4 +21,4 @@ rule fit:
             f"--dt-bias {shlex.quote(input.dt_bias[0])}" if input.dt_bias else ""
         ),
     shell:
-        "{params.fvk} fit --merged {input.merged:q} --theory {input.theory:q} {params.dt_bias} --out {output:q} > {log:q} 2>&1"
+        "{params.fvk} fit --merged {input.merged:q} --theory {input.theory:q} {params.dt_bias} --out {output:q} --force > {log:q} 2>&1"

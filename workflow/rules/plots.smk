@@ -30,4 +30,4 @@ rule plots:
         outdir=lambda wc, output: os.path.dirname(output.fig1),
     shell:
         "{params.fvk} plot --merged {input.merged:q} --fits {input.fits:q} --outdir {params.outdir:q} "
-        "--summary {output.summary:q} > {log:q} 2>&1"
+        "--summary {output.summary:q} --force > {log:q} 2>&1"

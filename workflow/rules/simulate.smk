@@ -29,7 +29,7 @@ rule simulate:
     shell:
         "{params.fvk} simulate {params.options} {params.per_g} --g {wildcards.g} --seed {wildcards.seed} "
         "--checkpoint {params.checkpoint:q} --checkpoint-every {params.every} --progress-every 30 "
-        "--out {output.run:q} > {log:q} 2>&1"
+        "--out {output.run:q} --force > {log:q} 2>&1"
 
 
 rule slim:
@@ -48,4 +48,4 @@ rule slim:
     params:
         fvk=FVK,
     shell:
-        "{params.fvk} slim --run {input:q} --out {output:q} > {log:q} 2>&1"
+        "{params.fvk} slim --run {input:q} --out {output:q} --force > {log:q} 2>&1"

@@ -15,4 +15,4 @@ rule theory:
         fvk=FVK,
         options=theory_options(),
     shell:
-        "{params.fvk} theory {params.options} --g {wildcards.g} --out {output:q} > {log:q} 2>&1"
+        "{params.fvk} theory {params.options} --g {wildcards.g} --out {output:q} --force > {log:q} 2>&1"
