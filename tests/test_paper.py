@@ -348,3 +348,16 @@ def test_timestep_table_shows_each_integrators_order():
                           if int(r[0]) == K and r[1].strip() == name)
             for (dt1, b1), (dt2, b2) in zip(mine, mine[1:]):
                 assert dt2 == pytest.approx(2 * dt1) and lo < b2 / b1 < hi, (K, name, dt1, b1, b2)
+
+
+def test_ladder_combines_two_sweeps_of_one_lattice_per_g():
+    """fvk paper ladder with a 3-seed sweep of g = 0, 0.1 and a 10-seed one of g = 0 on the same lattice: g = 0 from
+    the 10 seeds, g = 0.1 from the 3, the counts per g kept and printed."""
+    few = ladder_fits(1.0, seeds={28: 3})[28]
+    few = xr.concat([few, few.assign_coords(g=[0.1])], "g")
+    many = ladder_fits(0.99, seeds={28: 10})[28]
+    both = ladder.combine(few, many)
+    assert list(both.g.values) == [0.0, 0.1] and list(both.seeds.values) == [10, 3]
+    np.testing.assert_array_equal(both.ratio_stat_dyn.sel(g=0.0), many.ratio_stat_dyn.sel(g=0.0))
+    np.testing.assert_array_equal(both.ratio_stat_dyn.sel(g=0.1), few.ratio_stat_dyn.sel(g=0.1))
+    assert ladder.seeds(both) == "3/10" and ladder.seeds(both, 0.0) == "10" and int(both.attrs["seeds"]) == 3

@@ -40,8 +40,35 @@ def load(paths):
         if "integrator" not in d.attrs and os.path.exists(shells):
             with xr.open_dataset(shells) as s:
                 d.attrs.update({k: s.attrs[k] for k in ("integrator", "dt") if k in s.attrs})
-        out[(d.attrs.get("cutoff", "square"), int(d.attrs["K"]))] = d
+        key = (d.attrs.get("cutoff", "square"), int(d.attrs["K"]))
+        out[key] = combine(out[key], d) if key in out else d
     return dict(sorted(out.items(), key=lambda kv: (kv[0][0] != "square", kv[0][1])))
+
+
+def seeds(f, g=None) -> str:
+    """The seeds behind a lattice's fits (at ``g``; without it, each count once: '3/10')."""
+    if "seeds" not in f.data_vars:
+        return str(int(f.attrs["seeds"]))
+    if g is not None:
+        return str(int(f["seeds"].sel(g=g)))
+    return "/".join(str(n) for n in sorted({int(x) for x in f["seeds"].values}))
+
+
+def combine(a, b):
+    """One lattice's fits from two sweeps (K = 28: 3 seeds of four g and 10 of g = 0): per g the sweep with the more
+    seeds, their counts per g in a ``seeds`` variable; attrs["seeds"] the fewest (what a lattice-wide rule may rely
+    on)."""
+    def count(d, g):
+        return int(d["seeds"].sel(g=g)) if "seeds" in d.data_vars else int(d.attrs["seeds"])
+    gs = sorted({float(g) for d in (a, b) for g in d.g.values})
+    parts = []
+    for g in gs:
+        best = max((d for d in (a, b) if g in d.g.values), key=lambda d: count(d, g))
+        parts.append(best.sel(g=[g]).assign(seeds=("g", [count(best, g)])))
+    out = xr.concat(parts, "g", data_vars="all", coords="minimal", compat="override", join="outer",
+                    combine_attrs="override")
+    out.attrs["seeds"] = int(out["seeds"].min())
+    return out
 
 
 def _v(d, key):
@@ -60,7 +87,7 @@ def fit_table(fits) -> str:
             d = f.sel(g=g)
             v = lambda k: _v(d, k)           # noqa: E731
             rows.append(
-                f"| {g:g} | {cut} {K} | {f.attrs['n_max']:.2f} | {f.attrs['seeds']} | {v('C'):.4f} ± {v('C_err'):.4f} ± "
+                f"| {g:g} | {cut} {K} | {f.attrs['n_max']:.2f} | {seeds(f, g)} | {v('C'):.4f} ± {v('C_err'):.4f} ± "
                 f"{v('C_syst'):.4f}, {v('C_chi2'):.0f} ({v('C_chi2_null'):.2f}) | {v('A_freeA'):.3f} ± "
                 f"{v('A_freeA_err'):.3f} ({v('A_paper'):.3f}), {v('C_freeA'):.4f} | {v('C_axis'):.4f} / "
                 f"{v('C_diag'):.4f}, {v('C_axis_chi2'):.1f} / {v('C_diag_chi2'):.1f} | {v('sce_scale'):.4f} ± "
@@ -104,7 +131,7 @@ def fixed_n_table(fits) -> str:
     blocks = []
     for cut in dict.fromkeys(c for c, _ in fits):
         Ks = [K for c, K in fits if c == cut]
-        full = [K for K in Ks if fits[(cut, K)].attrs["seeds"] >= 10]
+        full = [K for K in Ks if int(fits[(cut, K)].attrs["seeds"]) >= 10]
         kref = max(full or Ks)
         others = [K for K in Ks if K != kref]
         if not others:
@@ -137,7 +164,7 @@ def fixed_n_table(fits) -> str:
 
 def _provenance(fits) -> str:
     """The lattices, their seeds and the integrator, for a figure's title."""
-    parts = [f"{c} K = {K}: {f.attrs['seeds']} seeds" for (c, K), f in fits.items()]
+    parts = [f"{c} K = {K}: {seeds(f)} seeds" for (c, K), f in fits.items()]
     integ = sorted({str(f.attrs["integrator"]) for f in fits.values() if "integrator" in f.attrs})
     return "; ".join(parts) + (f"; integrator {', '.join(integ)}" if integ else "")
 
@@ -156,7 +183,7 @@ def _gamma_figure(fits, cut, outdir, plt):
             w = n <= 10.5
             err = np.hypot(d.gamma_dyn_err.values, np.nan_to_num(d.gamma_dyn_syst.values))
             ax.errorbar(n[w], d.gamma_dyn.values[w] / n[w] ** 4, err[w] / n[w] ** 4, fmt="o", ms=3,
-                        color=colors[K], label=f"K = {K} ({f.attrs['seeds']} seeds)")
+                        color=colors[K], label=f"K = {K} ({seeds(f)} seeds)")
             ax.plot(n[w], d.gamma_sce.values[w] / n[w] ** 4, "-", lw=0.8, color=colors[K], alpha=0.6)
             ax.axvline(float(f.attrs["n_max"]) / 4, color=colors[K], ls=":", lw=0.8)
         ax.set_xscale("log")
