@@ -235,27 +235,8 @@ def cmd_publish(args):
     return _guard("publish", body)
 
 
-def add_commands(sub):
-    p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing",
-                       description="Copy a finished sweep's compact outputs into a folder to commit: the fits, the "
-                                   "merged shell averages (single precision, no per-mode fields), the figures and a "
-                                   "README with the summary. The published files are their own kind: fit and plot "
-                                   "refuse them as input.")
-    p.add_argument("--results", required=True, help="the sweep's results folder")
-    p.add_argument("--out", required=True, help="folder to write (e.g. results/paper)")
-    p.set_defaults(func=cmd_publish)
-    p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started",
-                       description="Each run of a sweep: done, running (the pid holding it, step, rate, ETA), stopped "
-                                   "(its checkpoint's step) or not started, and the sweep's ETA; --repair moves "
-                                   "unreadable run files aside so that the sweep re-makes them.")
-    p.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
-                   help="the sweep's config file(s), as given to snakemake (later ones override)")
-    p.add_argument("--results", help="results folder (default: the config's)")
-    p.add_argument("-v", "--verbose", action="store_true", help="also list the runs not started")
-    p.add_argument("--repair", action="store_true",
-                   help="move run files that cannot be read aside (to <run>.corrupt), so the sweep re-makes them "
-                        "(the sweep refuses to start while one is there)")
-    p.set_defaults(func=cmd_status)
+def _add_run_files(sub):
+    """fvk slim, fvk merge, fvk fit: the steps from run files to fits."""
     p = sub.add_parser("slim", help="a run file without what can be re-made (~1/10 the size; fvk merge takes it)",
                        description="Write a run file without the fields that can be re-made from the others (the "
                                    "shadow's exact S, the formed estimates): about a tenth of the size, what a sweep "
@@ -285,6 +266,30 @@ def add_commands(sub):
                    "this coupled dt pair (fvk study dtpair at the sweep's K, dt and integrator)")
     add_force(p)
     p.set_defaults(func=cmd_fit)
+
+
+def add_commands(sub):
+    p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing",
+                       description="Copy a finished sweep's compact outputs into a folder to commit: the fits, the "
+                                   "merged shell averages (single precision, no per-mode fields), the figures and a "
+                                   "README with the summary. The published files are their own kind: fit and plot "
+                                   "refuse them as input.")
+    p.add_argument("--results", required=True, help="the sweep's results folder")
+    p.add_argument("--out", required=True, help="folder to write (e.g. results/paper)")
+    p.set_defaults(func=cmd_publish)
+    p = sub.add_parser("status", help="how far a sweep has got: runs done, in progress, not started",
+                       description="Each run of a sweep: done, running (the pid holding it, step, rate, ETA), stopped "
+                                   "(its checkpoint's step) or not started, and the sweep's ETA; --repair moves "
+                                   "unreadable run files aside so that the sweep re-makes them.")
+    p.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
+                   help="the sweep's config file(s), as given to snakemake (later ones override)")
+    p.add_argument("--results", help="results folder (default: the config's)")
+    p.add_argument("-v", "--verbose", action="store_true", help="also list the runs not started")
+    p.add_argument("--repair", action="store_true",
+                   help="move run files that cannot be read aside (to <run>.corrupt), so the sweep re-makes them "
+                        "(the sweep refuses to start while one is there)")
+    p.set_defaults(func=cmd_status)
+    _add_run_files(sub)
     p = sub.add_parser("plot", help="the paper's figures from merged and fitted data",
                        description="Draw the paper's figures (fig1-fig4), simulation against the lattice SCE (fig5) "
                                    "and the anisotropy (fig6) from a merged file and its fits; print the summary. "
