@@ -395,11 +395,11 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
         assert int(ds.S_plain_zero.sizes["t"]) == int(ds.S.sizes["t"])
         # the run's S is the formula with the own-t0 zero lags, which differ from the zero lag over all t0
         assert not np.allclose(ds.S_plain_zero.values[:, -1], ds.S_plain.values[:, 0])
+    r = fvk_done("theory", "--K", "3", "--g", "0.1", "--out", str(tmp_path / "th.nc"))
+    assert r.returncode == 0, r.stderr
     for runs, tag in ((new, "own t0"), (old, "all t0")):
         m, f = tmp_path / f"m_{tag[:3]}.nc", tmp_path / f"f_{tag[:3]}.nc"
         r = fvk_done("merge", *runs, "--out", str(m))
-        assert r.returncode == 0, r.stderr
-        r = fvk_done("theory", "--K", "3", "--g", "0.1", "--out", str(tmp_path / "th.nc"))
         assert r.returncode == 0, r.stderr
         r = fvk_done("fit", "--merged", str(m), "--theory", str(tmp_path / "th.nc"), "--out", str(f))
         assert r.returncode == 0, r.stderr
