@@ -333,8 +333,38 @@ def write_text(path: str, text: str) -> None:
     atomic_write(path, w)
 
 
+#: a long_name at most this long (xarray's plot labels are made of it); the rest of the text goes to description
+LONG_NAME_MAX = 60
+
+
+def _short(text: str) -> str:
+    """The head of a long name: up to its first ': ', ' (', '; ' or ', ' past the tenth character, or its first words
+    within LONG_NAME_MAX."""
+    for sep in (": ", " (", "; ", ", "):
+        i = text.find(sep, 10)
+        if 0 < i <= LONG_NAME_MAX:
+            return text[:i]
+    return text[:LONG_NAME_MAX].rsplit(" ", 1)[0]
+
+
+def cf_tidy(ds):
+    """CF habits on every variable of ``ds`` (in place; idempotent): an estimate names its errors in
+    ``ancillary_variables`` (``X_err``, ``X_syst``), and a long_name over LONG_NAME_MAX characters is cut to its head,
+    the whole text kept in ``description``."""
+    for name, v in ds.variables.items():
+        anc = [f"{name}{s}" for s in ("_err", "_syst") if f"{name}{s}" in ds.variables]
+        if anc and "ancillary_variables" not in v.attrs:
+            v.attrs["ancillary_variables"] = " ".join(anc)
+        ln = v.attrs.get("long_name")
+        if isinstance(ln, str) and len(ln) > LONG_NAME_MAX:
+            v.attrs.setdefault("description", ln)
+            v.attrs["long_name"] = _short(ln)
+    return ds
+
+
 def write_dataset(ds, path: str, encoding: dict | None = None) -> None:
-    """Write ``ds`` to ``path`` atomically (netCDF4 format)."""
+    """Write ``ds`` to ``path`` atomically (netCDF4 format), CF-tidied (:func:`cf_tidy`)."""
+    cf_tidy(ds)
     atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding or {}))
 
 

@@ -143,3 +143,26 @@ def test_plot_draws_the_asked_g_in_the_asked_format_and_names_its_data(sweep, tm
     for name in made:
         text = (out / name).read_text()
         assert "fvk: K = 3, 2 seeds, eem, dt = 0.002" in text, name
+
+
+def test_outputs_follow_cf_habits_read_by_cf_xarray(sweep):
+    """Issue 37 item 6: every estimate with errors names them in ancillary_variables (what cf_xarray reads), and
+    long_names are short (xarray's plot labels), the whole text in description — run, merged and fits files."""
+    import cf_xarray  # noqa: F401  (registers the .cf accessor)
+
+    assert cf_xarray.__version__
+
+    from fvk.io import LONG_NAME_MAX
+
+    root, paths, _ = sweep
+    with xr.open_dataset(paths["fits"]) as f:
+        assert f.cf.get_associated_variable_names("gamma_dyn")["ancillary_variables"] == ["gamma_dyn_err",
+                                                                                        "gamma_dyn_syst"]
+        assert "ratio_stat_dyn_err" in f.cf.get_associated_variable_names("ratio_stat_dyn")["ancillary_variables"]
+    for p in (paths["fits"], paths["merged"], root / "runs" / "seed0.nc"):
+        with xr.open_dataset(p) as d:
+            for name, v in d.variables.items():
+                ln = v.attrs.get("long_name", "")
+                assert len(ln) <= LONG_NAME_MAX, (p, name, ln)
+                if "description" in v.attrs:
+                    assert v.attrs["description"].startswith(ln), (p, name)
