@@ -361,3 +361,17 @@ def test_ladder_combines_two_sweeps_of_one_lattice_per_g():
     np.testing.assert_array_equal(both.ratio_stat_dyn.sel(g=0.0), many.ratio_stat_dyn.sel(g=0.0))
     np.testing.assert_array_equal(both.ratio_stat_dyn.sel(g=0.1), few.ratio_stat_dyn.sel(g=0.1))
     assert ladder.seeds(both) == "3/10" and ladder.seeds(both, 0.0) == "10" and int(both.attrs["seeds"]) == 3
+
+
+def test_cv_summary_is_the_shell_median_of_each_estimators_ratio():
+    """fvk paper cv --summary on the committed production sets: each cell is the median (and range) over the shells
+    of the per-shell table's column, and the estimators rank as measured: shadow < internal < cross-fitted."""
+    from fvk.paper.cv import summary, table
+
+    sets = [xr.open_dataset(os.path.join(REPO, "results", "cv_production", f"g{g}.nc")) for g in ("0.1", "0")]
+    rows = summary(sets).splitlines()[2:]
+    assert len(rows) == 3
+    meds = [[float(c.split("(")[0].strip(" *")) for c in r.split("|")[2:-1]] for r in rows]
+    for j, (ds, col) in enumerate(((sets[0], 4), (sets[1], 4), (sets[0], 8), (sets[1], 8))):
+        assert meds[2][j] == pytest.approx(np.median([r[col] for r in table(ds)]), abs=0.05)
+        assert meds[0][j] < meds[1][j] < meds[2][j]

@@ -74,6 +74,9 @@ def _cv(p):
     src.add_argument("--from", dest="compact", nargs="+",
                      help="compact files written by --save; several of one configuration and disjoint seeds are "
                           "taken as one set, S(0) cross-fitted over all of them")
+    src.add_argument("--summary", nargs="+", metavar="COMPACT",
+                     help="one compact file per g: the medians (min-max) over the shells per estimator and g "
+                          "(methods/control-variates.md)")
     p.add_argument("--save", help="write the per-seed, per-mode values (compact NetCDF) here")
     p.add_argument("--out", help="write the tables (Markdown) here as well")
 

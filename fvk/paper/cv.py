@@ -213,6 +213,34 @@ def render(rows, ds):
     return head + "\n".join(lines) + "\n"
 
 
+#: the estimators of the methods page's summary: (label, the S(0) column, the Γ^dyn column of :func:`table`'s rows)
+SUMMARY_ROWS = (("shadow, β = 1 (before)", 2, 6), ("internal, β = 1 (the run file's `S`)", 3, 7),
+                ("internal, cross-fitted rate (`S_xfit`)", 4, 8))
+
+
+def summary(sets) -> str:
+    """The methods page's table: per estimator the median (min–max) over the shells n <= n_max/4 of the variance
+    ratio plain / estimator, of S(0) then of Γ^dyn, for each g of ``sets`` (one measured set each, in order)."""
+    per = [(float(ds.attrs["g"]), np.array([r[2:] for r in table(ds)], float)) for ds in sets]
+
+    def edge(x):
+        return f"{x:.1f}" if x < 10 else f"{x:.0f}"
+
+    def cell(col, i, bold):
+        c = col[:, i - 2]
+        c = c[np.isfinite(c)]
+        if not c.size:
+            return "—"
+        med = f"{np.median(c):.1f}"
+        return f"{'**' + med + '**' if bold else med} ({edge(c.min())}–{c.max():.0f})"
+    head = ["| estimator | " + " | ".join(
+        (f"{q}, g = {g:g}: median (min–max)" if j == 0 else f"g = {g:g}") for q in ("S(0) = Γ^stat", "Γ^dyn")
+        for j, (g, _) in enumerate(per)) + " |", "| --- |" + " --- |" * (2 * len(per))]
+    rows = [f"| {label} | " + " | ".join(cell(col, i, k == len(SUMMARY_ROWS) - 1) for i in (i_s, i_d) for _, col in per)
+            + " |" for k, (label, i_s, i_d) in enumerate(SUMMARY_ROWS)]
+    return "\n".join(head + rows)
+
+
 def run(args) -> int:
     from fvk.io import check_distinct, check_target, encoding, write_dataset, write_text
 
@@ -220,6 +248,9 @@ def run(args) -> int:
         if getattr(args, opt):
             check_target(getattr(args, opt), f"--{opt}")
     check_distinct({"--save": args.save, "--out": args.out, **{f"--from ({f})": f for f in args.compact or ()}})
+    if args.summary:
+        print(summary([xr.open_dataset(f) for f in args.summary]))
+        return 0
     if args.runs:
         paths = sorted(glob.glob(args.runs))
         if len(paths) < 2:
