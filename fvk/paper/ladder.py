@@ -234,6 +234,45 @@ def _fits_figure(fits, outdir, plt):
     plt.close(fig)
 
 
+def _ratio_figure(fits, outdir, plt):
+    """Γ^stat/Γ^dyn of every square lattice against |n| (left) and against n/n_max (right), one row per g: a cutoff
+    effect lines the lattices up on the right, a property of the dynamics on the left (issue 35 item 3)."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    sub = {K: f for (c, K), f in fits.items() if c == "square"}
+    gs = sorted({float(g) for f in sub.values() for g in f.g.values})
+    colors = dict(zip(sub, plt.cm.viridis(np.linspace(0, 0.9, len(sub)))))
+    fig, axes = plt.subplots(len(gs), 2, figsize=(10, 2.6 * len(gs) + 1), sharey="row", squeeze=False)
+    for row, g in zip(axes, gs):
+        for K, f in sub.items():
+            if g not in f.g.values:
+                continue
+            d = f.sel(g=g)
+            n, nm = d.n.values, float(f.attrs["n_max"])
+            w = n <= nm / 2
+            err = np.hypot(d.ratio_stat_dyn_err.values, np.nan_to_num(d.ratio_stat_dyn_syst.values)
+                           if "ratio_stat_dyn_syst" in d else 0.0)
+            for ax, x in ((row[0], n), (row[1], n / nm)):
+                ax.errorbar(x[w], d.ratio_stat_dyn.values[w], err[w], fmt="o", ms=2.5, lw=0.6, color=colors[K],
+                            label=f"K = {K} ({seeds(f, g)} seeds)")
+        for ax, xl in ((row[0], "|n|"), (row[1], "n / n_max")):
+            ax.axhline(1, color="k", lw=0.8)
+            ax.set_xscale("log")
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.set_xlabel(xl)
+            ax.set_title(f"g = {g:g}", fontsize=9)
+        row[1].axvline(0.25, color="0.5", ls="--", lw=0.8)
+        row[0].set_ylabel("Γ^stat / Γ^dyn")
+        row[0].legend(fontsize=6)
+    fig.suptitle("Γ^stat/Γ^dyn on the square K ladder against n and n/n_max, n ≤ n_max/2 (errors: jackknife over "
+                 "seeds ⊕ fit window; dashed: n_max/4)\n" + _provenance({k: f for k, f in fits.items()
+                                                                         if k[0] == "square"}), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "k_ladder_ratio.png"), dpi=110)
+    plt.close(fig)
+
+
 def figures(fits, outdir):
     import matplotlib
 
@@ -244,6 +283,7 @@ def figures(fits, outdir):
     for cut in dict.fromkeys(c for c, _ in fits):
         _gamma_figure(fits, cut, outdir, plt)
     _fits_figure(fits, outdir, plt)
+    _ratio_figure(fits, outdir, plt)
 
 
 def run(a) -> int:
