@@ -375,3 +375,24 @@ def test_cv_summary_is_the_shell_median_of_each_estimators_ratio():
     for j, (ds, col) in enumerate(((sets[0], 4), (sets[1], 4), (sets[0], 8), (sets[1], 8))):
         assert meds[2][j] == pytest.approx(np.median([r[col] for r in table(ds)]), abs=0.05)
         assert meds[0][j] < meds[1][j] < meds[2][j]
+
+
+def test_ladder_figures_are_drawn_from_synthetic_fits(tmp_path):
+    """fvk paper ladder's figures from synthetic square-ladder fits holding what each figure reads: every figure file is
+    written (the ratio figure among them)."""
+    from fvk.paper import ladder as lad
+
+    fits = {}
+    for K, f in ladder_fits(1.0, seeds={28: 3}).items():
+        n = f.n.values
+        one = ("g", "n"), np.ones((1, len(n)))
+        f = f.assign(gamma_dyn=(one[0], n[None, :] ** 4), gamma_dyn_err=(one[0], 0.01 * n[None, :] ** 4),
+                     gamma_dyn_syst=one, gamma_sce=(one[0], n[None, :] ** 4), A_freeA=("g", [0.1]),
+                     A_freeA_err=("g", [0.01]), A_paper=("g", [0.137]), C_syst=("g", [0.001]),
+                     C_axis=("g", [1.0]), C_axis_err=("g", [0.01]), C_diag=("g", [1.0]), C_diag_err=("g", [0.01]),
+                     sce_scale_syst=("g", [0.0]))
+        f.attrs.update(n_max=K * math.sqrt(2), integrator="etd2")
+        fits[("square", K)] = f
+    lad.figures(fits, str(tmp_path))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k_ladder_fits.png", "k_ladder_gamma_square.png",
+                                                         "k_ladder_ratio.png"]
