@@ -3,6 +3,7 @@ fit and plot refuse as a merged file (issue 38 items 2 and 9)."""
 
 import os
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -15,7 +16,7 @@ def fvk(*argv):
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
-    """A finished two-seed sweep folder (runs, merged, theory, fits, a figure, summary) at K = 3."""
+    """A finished three-seed sweep folder (runs, merged, theory, fits, a figure, summary) at K = 3."""
     from fvk import RunConfig
     from fvk.run import run
     from fvk.sweep.layout import sweep_paths
@@ -23,7 +24,7 @@ def sweep(tmp_path_factory):
     root = tmp_path_factory.mktemp("sweep")
     paths = sweep_paths(str(root))
     runs = []
-    for seed in (0, 1):
+    for seed in (0, 1, 2):
         p = root / "runs" / f"seed{seed}.nc"
         p.parent.mkdir(exist_ok=True)
         run(RunConfig(K=3, g=0.1, dt=2e-3, t_total=1.0, t_burn=0.1, seed=seed), out=str(p), progress=False)
@@ -142,7 +143,7 @@ def test_plot_draws_the_asked_g_in_the_asked_format_and_names_its_data(sweep, tm
     assert err.strip().splitlines()[-1] == f"fvk plot: wrote {len(made)} figures to {out}"
     for name in made:
         text = (out / name).read_text()
-        assert "fvk: K = 3, 2 seeds, eem, dt = 0.002" in text, name
+        assert "fvk: K = 3, 3 seeds, eem, dt = 0.002" in text, name
 
 
 def test_outputs_follow_cf_habits_read_by_cf_xarray(sweep):
@@ -166,3 +167,23 @@ def test_outputs_follow_cf_habits_read_by_cf_xarray(sweep):
                 assert len(ln) <= LONG_NAME_MAX, (p, name, ln)
                 if "description" in v.attrs:
                     assert v.attrs["description"].startswith(ln), (p, name)
+
+
+def test_published_replicas_rebuild_the_published_errors(sweep, tmp_path):
+    """Issue 35 item 6: a published folder holds S_xfit_loo.nc, and fvk fit's errors of Γ^dyn are re-made from the
+    published S_xfit and those replicas alone (to float32's precision)."""
+    from fvk.sweep.analysis import fit_decay_seeds
+
+    root, paths, _ = sweep
+    out = tmp_path / "pub"
+    rc, _, err = fvk("publish", "--results", root, "--out", out)
+    assert rc == 0, err
+    with xr.open_dataset(out / "S.nc") as s, xr.open_dataset(out / "S_xfit_loo.nc") as r, \
+            xr.open_dataset(out / "gamma.nc") as f:
+        assert f.attrs["estimator"] == "S_xfit" and "S_xfit_loo.nc" in (out / "README.md").read_text()
+        S = s.S_xfit.isel(g=0).transpose("seed", "n", "t").values.astype(float)
+        loo = r.S_xfit_loo.isel(g=0).transpose("seed", "n", "t").values.astype(float)
+        got = fit_decay_seeds(s.t.values, S, loo=loo)
+        want = f.gamma_dyn_err.isel(g=0).values
+        ok = np.isfinite(want)
+        np.testing.assert_allclose(got.err[ok], want[ok], rtol=1e-4)

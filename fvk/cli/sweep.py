@@ -210,7 +210,7 @@ def cmd_publish(args):
     import shutil
 
     from fvk.io import atomic_write, encoding, open_input, write_dataset, write_text
-    from fvk.sweep.publish import check_publish, published_shells, readme
+    from fvk.sweep.publish import check_publish, published_replicas, published_shells, readme
 
     def body():
         paths = sweep_paths(args.results)
@@ -225,12 +225,16 @@ def cmd_publish(args):
         text = readme(merged, head, shells, dropped, summary, os.path.join(args.out, "gamma.nc"))
         write_dataset(shells, os.path.join(args.out, "S.nc"), enc)
         write_dataset(fits, os.path.join(args.out, "gamma.nc"), encoding(fits, 6))
+        replicas = published_replicas(merged, head)
+        if replicas is not None:
+            write_dataset(replicas[0], os.path.join(args.out, "S_xfit_loo.nc"), replicas[1])
         for name in figures:
             atomic_write(os.path.join(args.out, "figures", name),
                          lambda tmp, src=os.path.join(paths["figures"], name): shutil.copyfile(src, tmp))
         write_text(os.path.join(args.out, "README.md"), text)
         print(text)
-        print(f"fvk publish: wrote {args.out} (S.nc, gamma.nc, README.md, {len(figures)} figures)")
+        print(f"fvk publish: wrote {args.out} (S.nc, gamma.nc{', S_xfit_loo.nc' if replicas is not None else ''}, "
+              f"README.md, {len(figures)} figures)")
         return 0
     return _guard("publish", body)
 

@@ -13,7 +13,9 @@ from fvk.io import PathError, check_target
 
 #: the kind (title) of a published shells file: fvk fit and fvk plot refuse it as a merged file
 PUBLISHED_TITLE = "fvk published: merged shells of one estimate (fvk merge re-makes the others from the runs)"
-FILES = ("S.nc", "gamma.nc", "README.md")
+FILES = ("S.nc", "gamma.nc", "README.md", "S_xfit_loo.nc")
+#: the jackknife replicas of the headline estimate, published beside it: every published error re-made from them
+LOO = "S_xfit_loo"
 
 
 def _inside(a: str, b: str) -> bool:
@@ -68,13 +70,31 @@ def published_shells(merged, head: str):
     return shells, enc, dropped
 
 
+def published_replicas(merged, head: str):
+    """(dataset, encoding) of S_xfit_loo.nc: the jackknife replicas of the seed mean of ``head`` (float32) from which
+    fvk fit's errors of the S_xfit rates are made (fvk.sweep.analysis.fit_decay with ``loo``); None where the fits
+    used another estimate or the sweep had fewer than 3 seeds."""
+    from fvk.io import encoding
+
+    if head != "S_xfit" or LOO not in merged:
+        return None
+    rep = merged[[LOO]].drop_dims([d for d in ("nx", "ny") if d in merged.dims], errors="ignore")
+    rep.attrs = {k: v for k, v in merged.attrs.items() if k in ("K", "n_max", "cutoff", "integrator", "dt", "g")}
+    rep.attrs["title"] = PUBLISHED_TITLE
+    enc = encoding(rep, 6)
+    enc[LOO] = {**enc.get(LOO, {}), "dtype": "float32"}
+    return rep, enc
+
+
 def readme(merged, head: str, shells, dropped: list, summary: str, fits_path: str = "gamma.nc") -> str:
     """The published folder's README: the run options, the wall times, what each file holds, the summary (between
     markers, so that ``fvk paper embed`` re-makes it from ``fits_path`` when the summary's wording changes)."""
     wall = merged["wall_time_s"].values
     a = merged.attrs
-    others = ("the other per-seed shells (" + ", ".join(dropped) + ") are re-made from the run files by fvk merge"
-              if dropped else "no other per-seed shells")
+    others = ("the other per-seed shells (" + ", ".join(d for d in dropped if d != LOO)
+              + ") are re-made from the run files by fvk merge" if dropped else "no other per-seed shells")
+    loo = (f", S_xfit_loo.nc (the jackknife replicas {LOO}(g, seed, n, t) of the seed mean of S_xfit, float32: "
+           "fvk fit's errors of the S_xfit rates are their jackknife)" if head == "S_xfit" and LOO in merged else "")
     return (f"# fvk sweep outputs: K = {a.get('K')}, {len(merged.g)} g x {len(merged.seed)} seeds\n\n"
             f"integrator {a.get('integrator')}, dt = {a.get('dt')}, t_total = {a.get('t_total')}, "
             f"t_burn = {a.get('t_burn')}, init {a.get('init')}, control variate {a.get('control_variate')}, "
@@ -82,5 +102,5 @@ def readme(merged, head: str, shells, dropped: list, summary: str, fits_path: st
             f"stepping wall time per run: median {np.median(wall):.0f} s, total {wall.sum() / 3600:.2f} h "
             f"(one core each)\n\nFiles: S.nc (the merged shells in float32: {head}(g, seed, n, t), the estimate the fits "
             f"use{'; S_shadow_exact once' if 'S_shadow_exact' in shells else ''}; {others}), "
-            f"gamma.nc (fits), figures/, summary below.\n\n<!-- fvk paper summary --fits {fits_path} -->\n"
+            f"gamma.nc (fits){loo}, figures/, summary below.\n\n<!-- fvk paper summary --fits {fits_path} -->\n"
             f"```\n{summary.strip()}\n```\n<!-- end -->\n")
