@@ -2,12 +2,14 @@
 # lattice K = 28, the same run options with dt = 0.5 x etd2's predicted stability limit at g = 0 (as
 # paper_long.yaml's 2.25e-6 at K = 20; `python -c "from fvk.run.engine import predicted_dt_max; ..."`).
 # All four g, 3 seeds of T = 0.9 each (~33 CPU min per run on this machine; K = 28 costs 7.3 x K = 20 per unit
-# time).  Raise seeds to go on (issue 35: 10 per g; `--config 'g_values=[0]' seeds=10` runs one g): new runs are
-# kept in results/ladder/k28/runs too.  Seeds 0-2 of g = 0.01, 0.1, 1 were made before the runs carried each lag's
-# own-t0 zero lags (S_plain_zero, S_cross_zero), so fvk merge refuses to mix them with newer runs: re-run them
-# (move the three old files aside) before merging 10 seeds of those g.  g = 0: seeds 0, 1, 3, 5-9 are of the new
-# format (seeds 0 and 1 re-run: 3202 and 3203 s of stepping each, two at a time on 2 cores beside other work);
-# seeds 2 and 4 remain.
+# time): results/ladder/k28.  Raise seeds to go on (issue 35: 10 per g): new runs are kept in results/ladder/k28/runs
+# too.  Seeds 0-2 of g = 0.01, 0.1, 1 were made before the runs carried each lag's own-t0 zero lags (S_plain_zero,
+# S_cross_zero), so fvk merge refuses to mix them with newer runs: re-run them (move the three old files aside)
+# before merging 10 seeds of those g.  g = 0 has 10 new-format seeds (35-55 min of stepping each, 7.3 CPU h in all),
+# published as results/ladder/k28_g0 by
+#   snakemake --cores 2 --configfile config/ladder_k28.yaml --config 'g_values=[0]' seeds=10 results=results/ladder_run/k28_g0
+#   fvk publish --results results/ladder_run/k28_g0 --out results/ladder/k28_g0
+# (seconds from the kept runs: no simulation).
 # Figure and table: fvk paper ladder, fvk paper continuum (docs/results/k-ladder.md).
 g: [0, 0.01, 0.1, 1]
 seeds: 3
