@@ -63,6 +63,8 @@ def cluster():
     for pid in pids:                                       # every daemon is gone
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
+    left = subprocess.run(["pgrep", "-f", "--", "--executor slurm-jobstep"], capture_output=True, text=True)
+    assert not left.stdout.strip(), f"job steps outlived the cluster: {left.stdout}"   # and no job step either
 
 
 def smk(workdir, *args):

@@ -24,6 +24,14 @@ for pf in "$D/run/slurmd.pid" "$D/run/slurmctld.pid" "$D/run/slurmdbd.pid" "$D/m
   fi
   rm -f "$pf"
 done
+# a job step whose slurmstepd went first is left an orphan (ppid 1); Snakemake's job step waiting on its files
+# ignores SIGTERM (seen after a full CI run: one stayed asleep for 34 min): kill those of this cluster's jobs
+orphans=$(pgrep -P 1 -f -- "--executor slurm-jobstep" || true)
+if [ -n "$orphans" ]; then
+  # shellcheck disable=SC2086
+  kill -9 $orphans 2>/dev/null
+  echo "killed orphaned job steps: $(echo $orphans)"
+fi
 for f in /etc/slurm/slurm.conf /etc/slurm/slurmdbd.conf; do
   [ -L "$f" ] && [[ "$(readlink "$f")" == "$D"/* ]] && rm -f "$f"
 done
