@@ -190,6 +190,32 @@ def check_distinct(paths: dict) -> None:
         seen[opt] = (key, p)
 
 
+def lock_path(path: str) -> str:
+    """The lock file of output ``path`` (:class:`OutputLock`): ``.<name>.lock`` beside it (the name shortened as
+    the temporary files' are)."""
+    return os.path.join(os.path.dirname(os.path.abspath(path)), _temp_prefix(path) + "lock")
+
+
+def lock_holder(path: str) -> str | None:
+    """The pid of the process holding :class:`OutputLock` on ``path`` (an fvk process writing it), else None (no
+    lock file, or one nobody holds: left by a killed writer)."""
+    import fcntl
+
+    try:
+        fd = os.open(lock_path(path), os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
 class OutputLock:
     """An exclusive lock on an output name, held while one process produces it (``flock`` on the hidden
     file ``.<name>.lock`` beside it, removed on release; a killed holder's lock dies with it).  A second
@@ -198,7 +224,7 @@ class OutputLock:
     def __init__(self, path: str, option: str = "--out"):
         import fcntl
 
-        self.lockfile = os.path.join(os.path.dirname(os.path.abspath(path)), _temp_prefix(path) + "lock")
+        self.lockfile = lock_path(path)
         while True:
             fd = os.open(self.lockfile, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
             try:

@@ -1,7 +1,7 @@
 """How far a sweep has got (``fvk status``): every run done, running, stopped or not started, and the sweep's ETA.
 
 A run is *done* when its run file (or, with ``keep_runs``, its kept slim file) exists; *running* while a process
-holds the lock on its output (fvk.io.OutputLock: ``.<name>.lock`` beside the run file, flocked by the writer);
+holds the lock on its output (fvk.io.OutputLock, fvk.io.lock_holder);
 *stopped* when it left a checkpoint or progress lines but nobody holds its lock (it resumes from its checkpoint
 when the sweep is run again); else *not started*.  Steps done and the rate come from the job's last progress
 line (``fvk: step S/N ... R steps/s``) in its log, the step from the checkpoint where no line was written yet.
@@ -13,6 +13,7 @@ import os
 import re
 from dataclasses import dataclass
 
+from fvk.io import lock_holder
 from fvk.sweep.layout import kept_path, readable_run, run_paths
 
 __all__ = ["RunState", "run_state", "sweep_eta", "unreadable_runs", "repair_runs", "hms"]
@@ -52,26 +53,6 @@ def hms(seconds: float) -> str:
     return f"{s // 3600:02d}:{s // 60 % 60:02d}:{s % 60:02d}"
 
 
-def _lock_holder(run: str) -> str | None:
-    """The pid holding the output lock of ``run`` (a live fvk simulate writing it), else None."""
-    import fcntl
-
-    lock = os.path.join(os.path.dirname(os.path.abspath(run)), f".{os.path.basename(run)}.lock")
-    try:
-        fd = os.open(lock, os.O_RDONLY)
-    except OSError:
-        return None
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except OSError:
-            return os.read(fd, 32).decode(errors="replace").strip() or "unknown"
-        fcntl.flock(fd, fcntl.LOCK_UN)
-        return None                   # a lock file nobody holds: left by a killed job
-    finally:
-        os.close(fd)
-
-
 def _last_progress(log: str):
     if not os.path.exists(log):
         return None
@@ -99,7 +80,7 @@ def run_state(results: str, keep: str | None, g: str, seed) -> RunState:
     paths = run_paths(results, g, seed)
     if os.path.exists(paths["run"]) or (keep and os.path.exists(kept_path(keep, g, seed))):
         return RunState(name, "done")
-    pid = _lock_holder(paths["run"])
+    pid = lock_holder(paths["run"])
     ck_step, ck = _checkpoint_step(paths["checkpoint"])
     m = _last_progress(paths["log"])
     if pid is None and m is None and not ck:
