@@ -20,14 +20,9 @@ sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig  # noqa: E402
 from fvk.run.configfile import numeric_strings, read_yaml  # noqa: E402
-from fvk.sweep import (
-    g_name,
-    kept_path,
-    readable_run,
-    run_paths,
-    sweep_paths,
-)  # noqa: E402
+from fvk.sweep import g_name, kept_path, run_paths, sweep_paths  # noqa: E402
 from fvk.sweep.layout import init_scales, sweep_g, sweep_seeds  # noqa: E402
+from fvk.sweep.status import unreadable_runs  # noqa: E402
 
 # YAML 1.1 (PyYAML) reads 5e-4 as a string: where the schema wants a number, take the number meant
 _SCHEMA = os.path.join(_ROOT, "workflow", "schemas", "config.schema.yaml")
@@ -305,13 +300,7 @@ def _check_readable():
     """
     if not workflow.is_main_process:
         return
-    bad = [
-        path
-        for g in G
-        for s in SEEDS
-        for path in ((kept_file(g, s), run_file(g, s)) if KEEP else (run_file(g, s),))
-        if os.path.exists(path) and not readable_run(path)
-    ]
+    bad = unreadable_runs(RESULTS, KEEP, G, SEEDS)
     if bad:
         n = len(bad) - 1
         more = f" (and {n} more)" if n else ""
