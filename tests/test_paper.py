@@ -254,13 +254,19 @@ def test_few_seed_errors_take_student_t_and_are_pooled_across_shells():
 def test_each_g_takes_each_lattices_sweep_with_the_most_seeds():
     """K = 28 as a 3-seed sweep of two g beside a 10-seed one of g = 0: g = 0 takes the 10 seeds (and Student's t for
     9 dof), g = 0.1 the 3; the header names both counts."""
-    from fvk.paper.continuum import for_g, table
+    from scipy import stats
+
+    from fvk.paper.continuum import ladder_values, table
 
     few = ladder_fits(1.0, seeds={28: 3})
     many = ladder_fits(0.99, seeds={28: 10})
-    fits = {K: [xr.concat([f, f.assign_coords(g=[0.1])], "g")] for K, f in few.items()}
-    fits[28].append(many[28])
-    assert for_g(fits, 0.0)[28] is many[28] and for_g(fits, 0.1)[28] is fits[28][0]
+    fits = {K: xr.concat([f, f.assign_coords(g=[0.1])], "g") for K, f in few.items()}
+    fits[28] = ladder.combine(fits[28], many[28])
+    np.testing.assert_array_equal(fits[28].ratio_stat_dyn.sel(g=0.0), many[28].ratio_stat_dyn.sel(g=0.0))
+    np.testing.assert_array_equal(fits[28].ratio_stat_dyn.sel(g=0.1), few[28].ratio_stat_dyn.sel(g=0.0))
+    t2, t9 = (stats.t.ppf(0.5 + 0.6826894921370859 / 2, dof) for dof in (2, 9))
+    assert dict((K, e) for K, _, e in ladder_values(fits, 0.0, "ratio_stat_dyn", 3.0))[28] == pytest.approx(0.002 * t9)
+    assert dict((K, e) for K, _, e in ladder_values(fits, 0.1, "ratio_stat_dyn", 3.0))[28] == pytest.approx(0.002 * t2)
     text = table(fits)
     assert "K = 28 (3/10 seeds)" in text
     at0 = next(r for r in text.splitlines() if r.startswith("| 0 | Γ^stat/Γ^dyn, \\|n\\| = 2 |"))

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from fvk.paper import PaperError
+from fvk.paper.ladder import combine, seed_count, seeds
 
 #: the fixed shells of the extrapolation (issue 35 item 3)
 SHELLS = (1.0, math.sqrt(2), 2.0, math.sqrt(5), 3.0, 4.0, 5.0)
@@ -58,7 +59,7 @@ def pooled_error(fits, g, var, K, n):
     """A few-seed lattice's error at shell n regularised across shells: the reference lattice's (the most seeds, the
     largest K among them) error at n times the median over the shells both have of the two lattices' error ratio —
     a median over tens of shells, where one shell's error from 3 seeds is itself uncertain by ~50 %."""
-    ref_K = max(fits, key=lambda k: (int(fits[k].attrs["seeds"]), k))
+    ref_K = max(fits, key=lambda k: (seed_count(fits[k], g), k))
     (n_o, e_o), (n_r, e_r) = (_shell_errors(fits[k].sel(g=g), var) for k in (K, ref_K))
     io, ir = np.nonzero(np.isclose(n_o[:, None], n_r[None, :]))          # the shells both lattices have
     ok = (e_o[io] > 0) & (e_r[ir] > 0)
@@ -87,10 +88,10 @@ def ladder_values(fits, g, var, n=None):
                 continue
             d = d.isel(n=int(i[0]))
         v, stat = float(d[var]), float(d[f"{var}_err"])
-        if n is not None and int(f.attrs["seeds"]) < POOL_BELOW:
+        if n is not None and seed_count(f, g) < POOL_BELOW:
             stat = max(stat, pooled_error(fits, g, var, K, n))
         syst = float(d[f"{var}_syst"]) if f"{var}_syst" in d else 0.0
-        out.append((K, v, student_error(stat, syst, f.attrs["seeds"])))
+        out.append((K, v, student_error(stat, syst, seed_count(f, g))))
     return out
 
 
@@ -118,34 +119,18 @@ def _cell(res, form, with_verdict):
     return f"{c:.4f} ± {ce:.4f} ({chi2:.1f}/{dof}, p {p:.2f})" + (f" {verdict(c, ce)}" if with_verdict else "")
 
 
-def for_g(fits, g) -> dict:
-    """{K: the fits of lattice K that hold ``g`` with the most seeds} of ``fits`` ({K: [fits, ...]}): a lattice may
-    have a sweep of every g and a longer one of some (K = 28: 3 seeds of four g, 10 of g = 0)."""
-    out = {}
-    for K, fs in fits.items():
-        have = [f for f in fs if g in f.g.values]
-        if have:
-            out[K] = max(have, key=lambda f: int(f.attrs["seeds"]))
-    return out
-
-
 def table(fits) -> str:
     """Per g and fixed shell the ratio per lattice and its limit in each form; then κ and C the same way.  ``fits``:
-    {K: [fits, ...]} (:func:`load`); each g takes each lattice's sweep with the most seeds for it."""
+    {K: fits} (:func:`load`: two sweeps of one lattice combined per g, fvk.paper.ladder.combine)."""
     Ks = sorted(fits)
-    gs = sorted({float(g) for fs in fits.values() for f in fs for g in f.g.values})
-
-    def seeds(K):
-        n = sorted({int(for_g(fits, g)[K].attrs["seeds"]) for g in gs if K in for_g(fits, g)})
-        return "/".join(map(str, n))
-    rows = ["| g | quantity | " + " | ".join(f"K = {K} ({seeds(K)} seeds)" for K in Ks)
+    gs = sorted({float(g) for f in fits.values() for g in f.g.values})
+    rows = ["| g | quantity | " + " | ".join(f"K = {K} ({seeds(fits[K])} seeds)" for K in Ks)
             + " | K → ∞, 1/K (χ²/dof, p) | K → ∞, 1/lnK | constant |",
             "| --- | --- | " + " | ".join("---" for _ in Ks) + " | --- | --- | --- |"]
     for g in gs:
-        per = for_g(fits, g)
         for label, var, n, ver in ([(f"Γ^stat/Γ^dyn, \\|n\\| = {n:.3g}", "ratio_stat_dyn", n, True) for n in SHELLS]
                                    + [("κ = Γ^dyn/Γ^SCE", "sce_scale", None, False), ("C", "C", None, False)]):
-            vals = ladder_values(per, g, var, n)
+            vals = ladder_values(fits, g, var, n)
             if len(vals) < 3:
                 continue
             have = {K: (v, e) for K, v, e in vals}
@@ -154,7 +139,7 @@ def table(fits) -> str:
             rows.append(f"| {g:g} | {label} | " + " | ".join(cells) + " | "
                         + " | ".join(_cell(res, form, ver) for form in FORMS) + " |")
         rows.append(f"| {g:g} | the fixed shells together (weighted mean of the limits) | " + " | ".join("" for _ in Ks)
-                    + " | " + " | ".join(_combined(per, g, form) for form in FORMS) + " |")
+                    + " | " + " | ".join(_combined(fits, g, form) for form in FORMS) + " |")
     return "\n".join(rows)
 
 
@@ -170,14 +155,16 @@ def _combined(fits, g, form):
 
 
 def load(paths):
-    """{K: [fits, ...]} of the square lattices among ``paths`` (a disk's K is not comparable)."""
+    """{K: fits} of the square lattices among ``paths`` (a disk's K is not comparable); two sweeps of one lattice
+    combined per g (the one with more seeds: fvk.paper.ladder.combine)."""
     import xarray as xr
 
     out = {}
     for p in paths:
         d = xr.load_dataset(p)
         if d.attrs.get("cutoff", "square") == "square":
-            out.setdefault(int(d.attrs["K"]), []).append(d)
+            K = int(d.attrs["K"])
+            out[K] = combine(out[K], d) if K in out else d
     if len(out) < 3:
         raise PaperError(f"the continuum limit needs three square lattices or more, got K = {sorted(out)}")
     return out

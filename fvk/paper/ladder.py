@@ -45,12 +45,15 @@ def load(paths):
     return dict(sorted(out.items(), key=lambda kv: (kv[0][0] != "square", kv[0][1])))
 
 
+def seed_count(f, g) -> int:
+    """The seeds behind a lattice's fits at ``g`` (per g where :func:`combine` joined two sweeps)."""
+    return int(f["seeds"].sel(g=g)) if "seeds" in f.data_vars else int(f.attrs["seeds"])
+
+
 def seeds(f, g=None) -> str:
     """The seeds behind a lattice's fits (at ``g``; without it, each count once: '3/10')."""
-    if "seeds" not in f.data_vars:
-        return str(int(f.attrs["seeds"]))
-    if g is not None:
-        return str(int(f["seeds"].sel(g=g)))
+    if g is not None or "seeds" not in f.data_vars:
+        return str(seed_count(f, g))
     return "/".join(str(n) for n in sorted({int(x) for x in f["seeds"].values}))
 
 
@@ -58,13 +61,11 @@ def combine(a, b):
     """One lattice's fits from two sweeps (K = 28: 3 seeds of four g and 10 of g = 0): per g the sweep with the more
     seeds, their counts per g in a ``seeds`` variable; attrs["seeds"] the fewest (what a lattice-wide rule may rely
     on)."""
-    def count(d, g):
-        return int(d["seeds"].sel(g=g)) if "seeds" in d.data_vars else int(d.attrs["seeds"])
     gs = sorted({float(g) for d in (a, b) for g in d.g.values})
     parts = []
     for g in gs:
-        best = max((d for d in (a, b) if g in d.g.values), key=lambda d: count(d, g))
-        parts.append(best.sel(g=[g]).assign(seeds=("g", [count(best, g)])))
+        best = max((d for d in (a, b) if g in d.g.values), key=lambda d: seed_count(d, g))
+        parts.append(best.sel(g=[g]).assign(seeds=("g", [seed_count(best, g)])))
     out = xr.concat(parts, "g", data_vars="all", coords="minimal", compat="override", join="outer",
                     combine_attrs="override")
     out.attrs["seeds"] = int(out["seeds"].min())
