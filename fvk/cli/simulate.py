@@ -6,7 +6,7 @@ import math
 import os
 import sys
 
-from fvk.cli import EXIT_USAGE, _fail, _interrupted_early, add_force
+from fvk.cli import EXIT_USAGE, StartUpInterrupted, _fail, _interrupted_early, add_force
 from fvk.run.checkpoint import CHECKPOINT_EVERY
 from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig
 
@@ -160,7 +160,6 @@ def _simulate(args, cfg, comm, checkpoint, every, fail) -> int:
     from fvk.run.engine import Divergence, dt_warning
     from fvk.io import NoSpace
     from fvk.run.driver import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NOSPACE, Interrupted, run
-    from fvk.cli import StartUpInterrupted
 
     rank, size = comm.Get_rank(), comm.Get_size()
     if rank == 0:

@@ -221,13 +221,13 @@ SUMMARY_ROWS = (("shadow, β = 1 (before)", 2, 6), ("internal, β = 1 (the run f
 def summary(sets) -> str:
     """The methods page's table: per estimator the median (min–max) over the shells n <= n_max/4 of the variance
     ratio plain / estimator, of S(0) then of Γ^dyn, for each g of ``sets`` (one measured set each, in order)."""
-    per = [(float(ds.attrs["g"]), np.array([r[2:] for r in table(ds)], float)) for ds in sets]
+    per = [(float(ds.attrs["g"]), np.array(table(ds), float)) for ds in sets]
 
     def edge(x):
         return f"{x:.1f}" if x < 10 else f"{x:.0f}"
 
     def cell(col, i, bold):
-        c = col[:, i - 2]
+        c = col[:, i]
         c = c[np.isfinite(c)]
         if not c.size:
             return "—"

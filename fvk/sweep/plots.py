@@ -69,11 +69,11 @@ def _seed_sem(da):
     return da.std("seed", ddof=1) / math.sqrt(ns) if ns > 1 else da.isel(seed=0) * np.nan
 
 
-def _png(name: str) -> str:
+def _file(name: str, fmt: str) -> str:
     """The file name of a declared figure (FIGURES is the one list: the Snakemake rule builds its outputs from it)."""
     if name not in FIGURES:
         raise KeyError(f"{name} is not in fvk.sweep.plots.FIGURES")
-    return name + ".png"
+    return f"{name}.{fmt}"
 
 
 class _Figure(NamedTuple):
@@ -108,7 +108,7 @@ def footer(merged) -> str:
 def _save(ctx, fig, name):
     """Stamp ``fig`` with the data's footer and write it as outdir/name.<fmt>."""
     fig.text(0.995, 0.005, footer(ctx.merged), ha="right", va="bottom", fontsize=6, color="0.4")
-    return save_figure(fig, ctx.outdir, _png(name)[:-4] + "." + ctx.fmt)
+    return save_figure(fig, ctx.outdir, _file(name, ctx.fmt))
 
 
 def select_g(merged, fits, gs):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 
+from fvk.run.checkpoint import CHECKPOINT_EVERY
 from fvk.run.config import RunConfig
 
 __all__ = ["SWEEP_KEYS", "REQUIRED", "schema", "render", "render_readme"]
@@ -125,7 +126,8 @@ def render_readme(config_dir: str | None = None) -> str:
             v = getattr(d, name)
             default = "—" if v is None else f"`{v:g}`" if isinstance(v, float) else f"`{v}`"
         else:
-            default = {"ranks": "`1`", "checkpoint_every": "`300`", "results": "`results`"}.get(name, "—")
+            default = {"ranks": "`1`", "checkpoint_every": f"`{CHECKPOINT_EVERY:g}`",
+                       "results": "`results`"}.get(name, "—")
         text = spec.get("description", "").replace("|", "\\|").replace("\n", " ")
         lines.append(f"| `{name}` | {_kind(spec)} | {default} | {text} |")
     if config_dir is not None:
