@@ -259,7 +259,8 @@ def _signalled(tmp_path, phase, t_total):
 def test_sigterm_honoured_within_seconds_in_every_phase(tmp_path):
     """Issue 38 item 8: SIGTERM at K = 256 in start-up (the SCE solve), stepping (blocks sized to about half a
     second, not 64 steps) and writing: each exits well within 10 s, with nothing lost — start-up writes nothing,
-    stepping keeps a checkpoint the same command resumes from, writing completes the output."""
+    stepping keeps a checkpoint the same command resumes from, writing is abandoned with the checkpoint of the last
+    step kept (saved before the write), from which the same command only writes the output."""
     code, err, took, out = _signalled(tmp_path, "fvk: start-up:", "1e-7")
     assert code == 3 and "before any step: nothing to save" in err and "Traceback" not in err, err
     assert took < 10 and not out.exists() and not os.path.exists(f"{out}.ckpt.h5"), (took, err)
@@ -270,8 +271,13 @@ def test_sigterm_honoured_within_seconds_in_every_phase(tmp_path):
     os.unlink(f"{out}.ckpt.h5")
 
     code, err, took, out = _signalled(tmp_path, "fvk: writing", "4e-10")      # 4 steps, then the run file
-    assert code == 0 and "wrote" in err and "Traceback" not in err, err
-    assert took < 10 and out.exists() and not os.path.exists(f"{out}.ckpt.h5"), (took, err)
+    assert code == 3 and "while writing" in err and "Traceback" not in err, err
+    assert took < 10 and not out.exists() and os.path.exists(f"{out}.ckpt.h5"), (took, err)
+    assert [f for f in os.listdir(tmp_path) if f.endswith(".tmp")] == []       # the abandoned write left nothing
+    r = subprocess.run(FVK + ["simulate", *BIG, "--t-total", "4e-10", "--out", str(out)], capture_output=True,
+                       text=True, timeout=600)                                  # the same command: only the write
+    assert r.returncode == 0 and "at step 4/4" in r.stderr and "steps/s" not in r.stderr, r.stderr
+    assert out.exists() and not os.path.exists(f"{out}.ckpt.h5")
     import xarray as xr
 
     with xr.open_dataset(out) as ds:

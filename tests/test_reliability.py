@@ -12,6 +12,7 @@ import pytest
 import xarray as xr
 
 from fvk import RunConfig, cli, io
+from fvk.run import checkpoint as ckpt
 from fvk.run import driver as runmod
 from inprocess import fvk_done
 
@@ -133,19 +134,55 @@ class _CaughtAtOnce(runmod._Signals):
 
 
 def test_sigterm_in_the_last_block_keeps_the_work(tmp_path, monkeypatch):
-    """A signal that arrives when every step is done: the output is written (nothing lost)."""
+    """A signal that arrives when every step is done: with a checkpoint, the checkpoint of the last step is kept and
+    the run stops at once (the same command then only writes the output); without one, the output is written."""
     monkeypatch.setattr(runmod, "_Signals", _CaughtAtOnce)
     out = str(tmp_path / "o.nc")
     # one step: the signal seen at the first block's end is seen in the last block
     cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=1e-3, t_burn=0.0, realisations=1).validate()
-    runmod.run(cfg, out=out, progress=False)
-    assert os.path.exists(out) and not os.path.exists(out + ".ckpt.h5")
+    with pytest.raises(runmod.Interrupted, match=r"at the end \(step 1/1\); checkpoint written"):
+        runmod.run(cfg, out=out, progress=False)
+    assert ckpt.load(out + ".ckpt.h5", cfg)["step"] == 1 and not os.path.exists(out)
+    runmod.run(cfg, out=out, progress=False, checkpoint=None)                   # no checkpoint: the output
+    assert os.path.exists(out)
     # and a longer run stops at the first block with a checkpoint that exists
     cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
     out2 = str(tmp_path / "o2.nc")
     with pytest.raises(runmod.Interrupted, match="checkpoint written"):
         runmod.run(cfg, out=out2, progress=False)
     assert os.path.exists(out2 + ".ckpt.h5") and not os.path.exists(out2)
+
+
+def test_sigterm_while_writing_abandons_the_write_and_keeps_the_last_step(tmp_path, monkeypatch):
+    """A real SIGTERM while the output is being written (sent from inside the writer, so at that phase whatever the
+    machine's speed): the write is abandoned at once (no output, no temporary file), the checkpoint of the last step
+    is kept, and the same call then only writes the output — equal, variable by variable, to an uninterrupted run's."""
+    import signal
+
+    cfg = RunConfig(K=4, g=0.1, dt=1e-3, t_total=0.05, t_burn=0.0, realisations=2).validate()
+    ref = runmod.run(cfg, out=str(tmp_path / "ref.nc"), progress=False)
+    assert not os.path.exists(tmp_path / "ref.nc.ckpt.h5")          # removed once the output is complete
+    out = str(tmp_path / "o.nc")
+    real = io.write_dataset
+    reached = []
+
+    def signalled(ds, path, enc):
+        reached.append(path)
+        os.kill(os.getpid(), signal.SIGTERM)        # the handler raises at the next bytecode: inside the write
+        return real(ds, path, enc)
+
+    with monkeypatch.context() as m:
+        m.setattr(io, "write_dataset", signalled)
+        with pytest.raises(runmod.Interrupted, match="while writing .*kept in .*no step is repeated"):
+            runmod.run(cfg, out=out, progress=False)
+    assert reached == [out] and ckpt.load(out + ".ckpt.h5", cfg)["step"] == cfg.n_steps
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.nc.ckpt.h5", "ref.nc"]
+    said = []
+    ds = runmod.run(cfg, out=out, progress=False, log=said.append)
+    assert any(f"at step {cfg.n_steps}/{cfg.n_steps}" in m for m in said), said
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.nc", "ref.nc"]
+    for name, v in ref.data_vars.items():
+        np.testing.assert_array_equal(ds[name].values, v.values, err_msg=name)
 
 
 def _interrupted_checkpoint(tmp_path):
@@ -179,7 +216,10 @@ def test_full_disk_one_line_and_checkpoint_kept(tmp_path, monkeypatch, capsys):
     assert cli.main(base) == runmod.EXIT_NOSPACE
     err = [ln for ln in capsys.readouterr().err.strip().splitlines() if "error" in ln]
     assert len(err) == 1 and "no space left" in err[0] and "ENOSPC" in err[0] and out in err[0]
-    assert open(ck, "rb").read() == before and not os.path.exists(out)
+    # the checkpoint kept is the run's last step (saved before the output), a newer one than the signal left
+    assert open(ck, "rb").read() != before and not os.path.exists(out)
+    cfg = RunConfig(K=3, g=0.1, dt=1e-3, t_total=0.5, t_burn=0.0, realisations=1).validate()
+    assert ckpt.load(ck, cfg)["step"] == cfg.n_steps
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o.nc.ckpt.h5"]          # no temporary files
 
 
@@ -435,8 +475,9 @@ def test_a_checkpoint_that_cannot_be_removed_is_a_warning(tmp_path):
         said = []
         ds = runmod.run(cfg, out=out, progress=False, checkpoint_every=1e9, log=said.append)
         assert ds is not None and os.path.exists(out) and os.path.exists(ck)
-        warn = [m for m in said if "warning" in m]
-        assert len(warn) == 1 and "could not be removed" in warn[0] and ck in warn[0]
+        warn = [m for m in said if "warning" in m]        # the final checkpoint could not replace it either
+        assert len(warn) == 2 and "could not be saved" in warn[0] and "could not be removed" in warn[1], said
+        assert ck in warn[1]
         assert any("resumed" in m for m in said)
     finally:
         subprocess.run(["chattr", "-i", ck], capture_output=True)

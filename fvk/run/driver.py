@@ -4,8 +4,11 @@ Realisations 0..R−1 are split into contiguous blocks over the ranks; each rank
 its block.  All ranks advance in blocks of at most :data:`BLOCK` steps and about
 :data:`BLOCK_SECONDS` of wall time (one step at first; rank 0 sizes each next block from the last one's
 rate) and meet in an ``allreduce`` after each, where they agree on stopping, checkpointing,
-divergence and the next block's length: a signal is honoured within about a second at any lattice.  Results are gathered to rank 0 *per realisation* and summed in realisation
-order, so the output is bit-for-bit the same for any number of ranks.
+divergence and the next block's length: a signal is honoured within about a second at any lattice.  Results
+are gathered to rank 0 *per realisation* and summed in realisation order, so the output is bit-for-bit the same
+for any number of ranks.  A run with an output and a checkpoint saves the checkpoint of its last step before it
+forms and writes the output, so that a signal there abandons the write at once (exit 3) and loses no step:
+the same command then only writes the output.
 """
 
 from __future__ import annotations
@@ -131,11 +134,19 @@ class Progress:
               f"{self.cfg.t_total:g}  {rate:.4g} steps/s  ETA {eta_s}", file=self.stream, flush=True)
 
 
+class _WriteStopped(BaseException):
+    """A signal while rank 0 forms and writes the output, with the final checkpoint kept: the write is abandoned
+    (a BaseException, so that no ``except Exception`` on the way swallows it; atomic_write removes its temporary
+    file)."""
+
+
 class _Signals:
-    """Turns SIGTERM/SIGINT into a flag checked at the next synchronisation point."""
+    """Turns SIGTERM/SIGINT into a flag checked at the next synchronisation point (or, once
+    :meth:`raise_from_now` is called, into :class:`_WriteStopped` at once)."""
 
     def __init__(self):
         self.caught = None
+        self.raising = False
         self._old = {}
 
     def __enter__(self):
@@ -153,6 +164,20 @@ class _Signals:
 
     def _handler(self, signum, frame):
         self.caught = signum
+        if self.raising:
+            self.raising = False            # once: the clean-up that follows is not interrupted again
+            raise _WriteStopped(signum)
+
+    def raise_from_now(self):
+        """From now on a signal raises :class:`_WriteStopped` where the code is (a signal that came already: at
+        once) instead of waiting for the next synchronisation point: for rank 0's writing, after the final
+        checkpoint, where abandoning the work loses nothing."""
+        if self.caught:
+            raise _WriteStopped(self.caught)
+        self.raising = True
+
+    def stop_raising(self):
+        self.raising = False
 
     def __exit__(self, *exc):
         for s, h in self._old.items():
@@ -195,25 +220,71 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     ens, wisdom = _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file)
     prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
                     every=progress_every_default() if progress_every is None else progress_every)
-    wall0 = time.monotonic()
-    _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log)
-    prog(ens.step, force=True)
-    if out and progress and rank == 0:      # a signal from here on is recorded only: the output is completed
-        log(f"fvk: writing {out}")
-    reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
-    if rank != 0:
-        return None
-    t, S, counts, extra, wall = reduced
-    ds, enc = run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, size, wall, wisdom), extra=extra)
-    if out:
-        write_dataset(ds, out, enc)
-        if checkpoint and os.path.exists(checkpoint):
-            try:
-                os.unlink(checkpoint)
-            except OSError as e:             # the output is complete: a checkpoint left behind is no failure
-                log(f"fvk: warning: {out} is complete, but its checkpoint {checkpoint} could not be removed "
-                    f"({e.strerror}); remove it by hand")
+    wall0, start_step = time.monotonic(), ens.step
+    final = bool(out and checkpoint)        # the end state kept until the output is written
+    with _Signals() as sig:
+        _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final)
+        if ens.step > start_step:           # (a run resumed at its end only writes)
+            prog(ens.step, force=True)
+        if final:
+            final = _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log)
+        if out and progress and rank == 0:
+            log(f"fvk: writing {out}")
+        reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
+        if rank != 0:
+            return None
+        before = _identity(out)
+        try:
+            if final:   # rank 0 alone from here: a signal abandons the write, the checkpoint at the end is kept
+                sig.raise_from_now()
+            t, S, counts, extra, wall = reduced
+            ds, enc = run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, size, wall, wisdom), extra=extra)
+            if out:
+                write_dataset(ds, out, enc)
+        except _WriteStopped:
+            if _identity(out) == before:      # not renamed into place yet (else it came after: the output stands)
+                raise Interrupted(f"interrupted by signal while writing {out}: the checkpoint of the finished run "
+                                  f"(step {ens.step}/{cfg.n_steps}) is kept in {checkpoint}; run the same command "
+                                  "again to write the output (no step is repeated)") from None
+        finally:
+            sig.stop_raising()
+    if out and checkpoint and os.path.exists(checkpoint):
+        try:
+            os.unlink(checkpoint)
+        except OSError as e:             # the output is complete: a checkpoint left behind is no failure
+            log(f"fvk: warning: {out} is complete, but its checkpoint {checkpoint} could not be removed "
+                f"({e.strerror}); remove it by hand")
     return ds
+
+
+def _identity(path):
+    """(inode, mtime) of ``path``, None when absent: tells whether a write renamed a new file into place."""
+    try:
+        st = os.stat(path) if path else None
+    except OSError:
+        return None
+    return None if st is None else (st.st_ino, st.st_mtime_ns)
+
+
+def _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log) -> bool:
+    """The checkpoint of the finished run (skipped when it holds this step already: a resumed run that only had its
+    output to write), so that a signal while the output is formed and written loses no step; then every rank agrees
+    on a signal that came meanwhile and stops with it.  False when it could not be saved (a warning: the output is
+    then written whatever comes)."""
+    soft = _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, optional=True) if start_step < cfg.n_steps else None
+    if soft and comm.Get_rank() == 0:
+        log(f"fvk: warning: the checkpoint of the finished run {soft}; the output is written even if a signal "
+            "comes meanwhile")
+    caught = 1 if sig.caught else 0
+    if comm.Get_size() > 1:
+        send = np.array([caught], np.int64)
+        recv = np.empty_like(send)
+        comm.Allreduce(send, recv, op=_max(comm))
+        caught = int(recv[0])
+    if caught and not soft:
+        raise Interrupted(f"interrupted by signal at the end (step {ens.step}/{cfg.n_steps}); checkpoint written to "
+                          f"{checkpoint}: run the same command again to write the output (no step is repeated)")
+    return not soft
 
 
 def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
@@ -270,12 +341,13 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
     return ens, wisdom
 
 
-def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom):
+def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, optional=False):
     """Gather every rank's state and save it on rank 0; a full disk stops every rank (the previous
-    checkpoint is untouched)."""
+    checkpoint is untouched).  ``optional``: any other failure to save (a checkpoint that cannot be replaced)
+    is returned as a message on every rank instead of raised (None when saved)."""
     rank, size = comm.Get_rank(), comm.Get_size()
     states = comm.gather(ens.get_state(), root=0)
-    failed = None
+    failed = soft = None
     if rank == 0:
         merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
         for s in states:
@@ -284,10 +356,15 @@ def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom):
             ckpt.save(checkpoint, merged, cfg)
         except NoSpace as e:
             failed = e
+        except OSError as e:
+            if not optional:
+                raise
+            soft = f"{checkpoint} could not be saved ({e.strerror or e})"
     if size > 1:                      # every rank stops together
-        failed = comm.bcast(failed, root=0)
+        failed, soft = comm.bcast((failed, soft), root=0)
     if failed is not None:
         raise failed
+    return soft
 
 
 def _next_block(n, seconds):
@@ -295,51 +372,51 @@ def _next_block(n, seconds):
     return int(min(BLOCK, max(1, BLOCK_SECONDS * n / max(seconds, 1e-9))))
 
 
-def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log):
+def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final):
     """Advance to the end in blocks; after each block every rank agrees (one Allreduce) on divergence,
     a signal, a due checkpoint and the next block's steps (rank 0's).  Raises Divergence/_Remote or
-    Interrupted (checkpoint written)."""
+    Interrupted (checkpoint written).  A signal in the last block is left to the caller: with ``final`` (the
+    checkpoint at the end follows) it stops there, without a checkpoint the finished output is written."""
     rank, size = comm.Get_rank(), comm.Get_size()
     last_ckpt = time.monotonic()
     op = _max(comm)
     block = 1
-    with _Signals() as sig:
-        while ens.step < cfg.n_steps:
-            n = min(block, cfg.n_steps - ens.step)
-            diverged = 0
-            t0 = time.monotonic()
-            try:                    # advance() checks every GUARD_EVERY steps; check() the block's end
-                ens.advance(n)
-                ens.check()
-            except Divergence as e:  # caught here so that every rank still meets the Allreduce
-                diverged, div_msg = 1, e
-            due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
-            flags = (diverged, 1 if sig.caught else 0, due, _next_block(n, time.monotonic() - t0) if rank == 0
-                     else 0)
-            if size > 1:
-                send = np.array(flags, np.int64)
-                recv = np.empty_like(send)
-                comm.Allreduce(send, recv, op=op)
-                flags = tuple(int(v) for v in recv)
-            block = flags[3]
-            if flags[0]:
-                msgs = comm.gather(str(div_msg) if diverged else None, root=0)
-                if diverged and size == 1:
-                    raise div_msg
-                raise _Remote(next(m for m in msgs if m) if rank == 0 else "diverged on another rank")
-            if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
-                _write_checkpoint(cfg, ens, comm, checkpoint, wisdom)
-                last_ckpt = time.monotonic()
-            if flags[1] and ens.step >= cfg.n_steps:   # the work is done: write the output, then stop
-                if rank == 0:
-                    log("fvk: signal received in the last block: writing the finished output")
-            elif flags[1]:
-                if rank == 0:
-                    prog(ens.step, force=True)
-                raise Interrupted(f"interrupted by signal at step {ens.step}"
-                                  + (f"; checkpoint written to {checkpoint}" if checkpoint else
-                                     "; no checkpoint (none requested)"))
-            prog(ens.step)
+    while ens.step < cfg.n_steps:
+        n = min(block, cfg.n_steps - ens.step)
+        diverged = 0
+        t0 = time.monotonic()
+        try:                    # advance() checks every GUARD_EVERY steps; check() the block's end
+            ens.advance(n)
+            ens.check()
+        except Divergence as e:  # caught here so that every rank still meets the Allreduce
+            diverged, div_msg = 1, e
+        due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
+        flags = (diverged, 1 if sig.caught else 0, due, _next_block(n, time.monotonic() - t0) if rank == 0
+                 else 0)
+        if size > 1:
+            send = np.array(flags, np.int64)
+            recv = np.empty_like(send)
+            comm.Allreduce(send, recv, op=op)
+            flags = tuple(int(v) for v in recv)
+        block = flags[3]
+        if flags[0]:
+            msgs = comm.gather(str(div_msg) if diverged else None, root=0)
+            if diverged and size == 1:
+                raise div_msg
+            raise _Remote(next(m for m in msgs if m) if rank == 0 else "diverged on another rank")
+        if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
+            _write_checkpoint(cfg, ens, comm, checkpoint, wisdom)
+            last_ckpt = time.monotonic()
+        if flags[1] and ens.step >= cfg.n_steps:   # the work is done: the caller keeps it
+            if rank == 0 and not final:
+                log("fvk: signal received in the last block: writing the finished output")
+        elif flags[1]:
+            if rank == 0:
+                prog(ens.step, force=True)
+            raise Interrupted(f"interrupted by signal at step {ens.step}"
+                              + (f"; checkpoint written to {checkpoint}" if checkpoint else
+                                 "; no checkpoint (none requested)"))
+        prog(ens.step)
 
 
 def ensemble_dataset(cfg: RunConfig, ens: Ensemble, wall: float = 0.0):
