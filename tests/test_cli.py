@@ -208,24 +208,77 @@ def test_max_lag_reaches_the_requested_lag(tmp_path):
         RunConfig(observables="static", max_lag=1.0)
 
 
+def _subcommands(parser, prefix=""):
+    """(name, parser) of every subcommand, nested ones as 'paper ladder'."""
+    import argparse
+
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for name, sp in a.choices.items():
+                yield f"{prefix}{name}", sp
+                yield from _subcommands(sp, f"{prefix}{name} ")
+
+
 def test_every_subcommand_has_a_description_and_every_argument_help():
     """One CLI grammar (issue 37 item 5): `fvk X --help` says what X does and what each argument is."""
     import argparse
 
     from fvk.cli import build_parser
 
-    def walk(parser, prefix):
-        for a in parser._actions:
-            if isinstance(a, argparse._SubParsersAction):
-                for name, sp in a.choices.items():
-                    yield f"{prefix}{name}", sp
-                    yield from walk(sp, f"{prefix}{name} ")
-
-    for name, sp in walk(build_parser(), ""):
+    for name, sp in _subcommands(build_parser()):
         assert sp.description, f"fvk {name}: no description"
         for act in sp._actions:
             if not isinstance(act, (argparse._HelpAction, argparse._SubParsersAction)):
                 assert act.help, f"fvk {name} {act.option_strings or act.dest}: no help"
+
+
+def test_one_grammar_for_inputs_and_outputs():
+    """Issue 37 item 5: an input is an option named by its kind (--run, --runs, --merged, --fits, --pairs ...), the
+    output is --out (a file, or the folder of a command that writes several): no subcommand takes files as bare
+    positional arguments (but `paper embed`, whose pages are rewritten in place) or names its output otherwise."""
+    import argparse
+
+    from fvk.cli import build_parser
+
+    seen = 0
+    for name, sp in _subcommands(build_parser()):
+        visible = [a for a in sp._actions if a.help != argparse.SUPPRESS and not isinstance(
+            a, (argparse._HelpAction, argparse._SubParsersAction))]
+        positional = [a.dest for a in visible if not a.option_strings]
+        assert positional == [] or name == "paper embed", (name, positional)
+        names = {o for a in visible for o in a.option_strings}
+        assert not names & {"--outdir", "--output", "--output-dir", "-o"}, (name, names)
+        seen += 1
+    assert seen > 30
+
+
+def test_the_old_forms_still_work_with_a_warning(tmp_path):
+    """The 0.4 forms (`fvk merge RUN.nc ...`, `fvk plot --outdir`) are read until 0.6 with one warning line naming
+    the new form; both forms at once, or neither, is one error line."""
+    from fvk.cli import files_option, out_option
+    import argparse
+
+    ns = argparse.Namespace
+    r = fvk("merge", str(tmp_path / "none.nc"), "--out", str(tmp_path / "m.nc"))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 2, r.stderr
+    assert lines[0] == ("fvk merge: warning: files as positional arguments (fvk merge F ...) is deprecated and goes "
+                        "in fvk 0.6: use fvk merge --runs F ...")
+    assert lines[1].startswith("fvk merge: error: --runs") and "none.nc" in lines[1]
+    r = fvk("merge", "a.nc", "--runs", "b.nc", "--out", str(tmp_path / "m.nc"))
+    assert r.returncode == 2 and r.stderr.strip() == ("fvk merge: error: --runs: give the files after --runs only "
+                                                      "(the positional form is deprecated)")
+    r = fvk("merge", "--out", str(tmp_path / "m.nc"))
+    assert r.returncode == 2 and r.stderr.strip() == "fvk merge: error: the following arguments are required: --runs"
+    assert files_option(ns(runs=["a"], runs_positional=[]), "merge", "--runs") == ["a"]
+    assert out_option(ns(out=None, outdir_deprecated="d"), "plot", "--outdir") == "d"
+    r = fvk("plot", "--merged", "m.nc", "--fits", "f.nc", "--outdir", "d", "--out", "d")
+    assert r.returncode == 2 and r.stderr.strip() == "fvk plot: error: --out: --outdir is its deprecated name: give --out only"
+    r = fvk("plot", "--merged", str(tmp_path / "m.nc"), "--fits", "f.nc", "--outdir", str(tmp_path / "d"))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and lines[0] == ("fvk plot: warning: --outdir is deprecated and goes in fvk 0.6: use "
+                                              "--out") and "no such file" in lines[1], r.stderr
+    assert not (tmp_path / "d").exists()
 
 
 def test_an_existing_output_is_refused_without_force(tmp_path):

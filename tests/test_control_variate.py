@@ -199,7 +199,7 @@ def test_sweep_of_internal_controls_fits_without_s_shadow(tmp_path):
         r = subprocess.run(fvk + ["simulate", *common, "--seed", str(s), "--out", out], capture_output=True, timeout=120)
         assert r.returncode == 0, r.stderr
     th = str(tmp_path / "th.nc")
-    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", str(tmp_path / "m.nc")],
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", "--runs", *runs, "--out", str(tmp_path / "m.nc")],
                  ["fit", "--merged", str(tmp_path / "m.nc"), "--theory", th, "--out", str(tmp_path / "f.nc")]):
         r = subprocess.run(fvk + args, capture_output=True, timeout=120)
         assert r.returncode == 0, r.stderr
@@ -231,7 +231,7 @@ def test_xfit_jackknife_replicas_are_cross_fitted_again(tmp_path):
     fvk = [sys.executable, "-m", "fvk.cli"]
     runs = simulate_seeds(fvk, tmp_path)
     th, m_, f_ = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc"))
-    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", "--runs", *runs, "--out", m_],
                  ["fit", "--merged", m_, "--theory", th, "--out", f_]):
         assert subprocess.run(fvk + args, timeout=120).returncode == 0
     m, f = xr.open_dataset(m_), xr.open_dataset(f_)

@@ -44,7 +44,7 @@ def damaged(runs, tmp_path, var, index):
 
 def test_clean_runs_merge_also_on_a_disk(runs, tmp_path):
     for cutoff in ("square", "disk"):
-        rc, _, err = fvk("merge", runs[(cutoff, 0)], runs[(cutoff, 1)], "--out", tmp_path / f"{cutoff}.nc")
+        rc, _, err = fvk("merge", "--runs", runs[(cutoff, 0)], runs[(cutoff, 1)], "--out", tmp_path / f"{cutoff}.nc")
         assert rc == 0, err
 
 
@@ -52,7 +52,7 @@ def test_clean_runs_merge_also_on_a_disk(runs, tmp_path):
 def test_a_nan_in_a_run_file_is_refused_naming_file_and_variable(runs, tmp_path, var, index):
     bad = damaged(runs, tmp_path, var, index)
     out = tmp_path / "m.nc"
-    rc, _, err = fvk("merge", runs[("square", 0)], bad, "--out", out)
+    rc, _, err = fvk("merge", "--runs", runs[("square", 0)], bad, "--out", out)
     assert rc == 2 and len(err.strip().splitlines()) == 1, err
     assert str(bad) in err and f"{var} holds 1 non-finite" in err
     assert not out.exists()
@@ -61,14 +61,14 @@ def test_a_nan_in_a_run_file_is_refused_naming_file_and_variable(runs, tmp_path,
 def test_one_run_given_twice_is_named(runs, tmp_path):
     copy = tmp_path / "copy.nc"
     shutil.copyfile(runs[("square", 1)], copy)
-    rc, _, err = fvk("merge", runs[("square", 0)], runs[("square", 1)], copy, "--out", tmp_path / "m.nc")
+    rc, _, err = fvk("merge", "--runs", runs[("square", 0)], runs[("square", 1)], copy, "--out", tmp_path / "m.nc")
     assert rc == 2 and "are both the run of g = 0.1, seed 1" in err and str(copy) in err
 
 
 def test_a_sweep_of_one_seed_is_refused_by_fit(runs, tmp_path):
     """One seed gives no jackknife: fvk fit says so in one line instead of writing NaN errors (issue 38 item 7)."""
     m, th = tmp_path / "m.nc", tmp_path / "th.nc"
-    assert fvk("merge", runs[("square", 0)], "--out", m)[0] == 0
+    assert fvk("merge", "--runs", runs[("square", 0)], "--out", m)[0] == 0
     assert fvk("theory", "--K", 3, "--g", 0.1, "--out", th)[0] == 0
     rc, _, err = fvk("fit", "--merged", m, "--theory", th, "--out", tmp_path / "g.nc")
     assert rc == 2 and "1 seed" in err and "at least 2" in err and not (tmp_path / "g.nc").exists()

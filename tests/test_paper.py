@@ -112,9 +112,9 @@ def test_join_pairs_along_g_keeps_each_ones_facts_and_refuses_a_mismatch(tmp_pat
 def test_join_command_writes_and_refuses_an_output_among_its_inputs(tmp_path):
     a, b = pair(tmp_path, "a.nc", [0.1]), pair(tmp_path, "b.nc", [1.0])
     out = tmp_path / "joined.nc"
-    rc, text, _ = run_fvk("paper", "join", a, b, "--out", str(out))
+    rc, text, _ = run_fvk("paper", "join", "--pairs", a, b, "--out", str(out))
     assert rc == 0 and str(out) in text and xr.open_dataset(out).sizes["g"] == 2
-    rc, _, err = run_fvk("paper", "join", a, b, "--out", a)
+    rc, _, err = run_fvk("paper", "join", "--pairs", a, b, "--out", a)
     assert rc == 2 and len(err.strip().splitlines()) == 1
 
 

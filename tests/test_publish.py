@@ -30,7 +30,7 @@ def sweep(tmp_path_factory):
         run(RunConfig(K=3, g=0.1, dt=2e-3, t_total=1.0, t_burn=0.1, seed=seed), out=str(p), progress=False)
         runs.append(p)
     os.makedirs(os.path.dirname(paths["merged"]), exist_ok=True)
-    assert fvk("merge", *runs, "--out", paths["merged"])[0] == 0
+    assert fvk("merge", "--runs", *runs, "--out", paths["merged"])[0] == 0
     th = root / "theory.nc"
     assert fvk("theory", "--K", 3, "--g", 0.1, "--out", th)[0] == 0
     os.makedirs(os.path.dirname(paths["fits"]), exist_ok=True)
@@ -106,7 +106,7 @@ def test_plot_checks_inputs_before_it_makes_its_folder_and_refuses_an_unwritable
 
     root, paths, _ = sweep
     new = tmp_path / "figs"
-    rc, _, err = fvk("plot", "--merged", tmp_path / "none.nc", "--fits", paths["fits"], "--outdir", new)
+    rc, _, err = fvk("plot", "--merged", tmp_path / "none.nc", "--fits", paths["fits"], "--out", new)
     assert rc == 2 and "no such file" in err and not new.exists()
     if os.geteuid() != 0 or shutil.which("chattr") is None:
         pytest.skip("needs root and chattr for an unwritable folder")
@@ -115,7 +115,7 @@ def test_plot_checks_inputs_before_it_makes_its_folder_and_refuses_an_unwritable
     if subprocess.run(["chattr", "+i", str(locked)], capture_output=True).returncode != 0:
         pytest.skip("this filesystem does not support immutable folders")
     try:
-        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", locked)
+        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--out", locked)
         assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot write" in err, err
         assert os.listdir(locked) == []
     finally:
@@ -131,11 +131,11 @@ def test_plot_draws_the_asked_g_in_the_asked_format_and_names_its_data(sweep, tm
 
     root, paths, _ = sweep
     out = tmp_path / "figs"
-    rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", out, "--g", "0.5")
+    rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--out", out, "--g", "0.5")
     assert rc == 2 and err.strip() == "fvk plot: error: --g: 0.5 is not a g of this sweep (0.1)", err
     assert not out.exists()
     with matplotlib.rc_context({"svg.fonttype": "none"}):        # text as text, so that the test can read it
-        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--outdir", out, "--g", "0.1",
+        rc, _, err = fvk("plot", "--merged", paths["merged"], "--fits", paths["fits"], "--out", out, "--g", "0.1",
                          "--format", "svg")
     assert rc == 0, err
     made = sorted(p.name for p in out.iterdir())

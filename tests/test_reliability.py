@@ -271,14 +271,14 @@ def sweep_files(tmp_path_factory):
 def test_merge_refuses_its_own_input_and_bad_inputs(sweep_files, tmp_path):
     d, runs = sweep_files
     before = open(runs[0], "rb").read()
-    r = fvk_done("merge", *runs, "--out", runs[0])
+    r = fvk_done("merge", "--runs", *runs, "--out", runs[0])
     assert r.returncode == 2 and open(runs[0], "rb").read() == before
     one_error_line(r, "same file")
     junk = tmp_path / "junk.nc"
     junk.write_text("not netcdf")
     for bad, word in ((str(tmp_path), "directory"), (str(junk), "not a readable NetCDF"),
                       (str(d / "th3.nc"), "not an fvk run")):
-        r = fvk_done("merge", runs[0], bad, "--out", str(tmp_path / "m.nc"))
+        r = fvk_done("merge", "--runs", runs[0], bad, "--out", str(tmp_path / "m.nc"))
         assert r.returncode == 2
         one_error_line(r, word)
     assert not (tmp_path / "m.nc").exists()
@@ -299,11 +299,11 @@ def test_merge_takes_runs_planned_from_other_wisdom(sweep_files, tmp_path):
         with netCDF4.Dataset(dst, "a") as nc:
             nc.fftw_wisdom_sha256 = h
     m = tmp_path / "m.nc"
-    r = fvk_done("merge", *copies, "--out", str(m))
+    r = fvk_done("merge", "--runs", *copies, "--out", str(m))
     assert r.returncode == 0, r.stderr
     with netCDF4.Dataset(copies[1], "a") as nc:
         nc.dt = float(nc.dt) * 2
-    r = fvk_done("merge", *copies, "--out", str(tmp_path / "m2.nc"))
+    r = fvk_done("merge", "--runs", *copies, "--out", str(tmp_path / "m2.nc"))
     assert r.returncode == 2 and not (tmp_path / "m2.nc").exists()
     one_error_line(r, "dt", "not one sweep")
 
@@ -311,7 +311,7 @@ def test_merge_takes_runs_planned_from_other_wisdom(sweep_files, tmp_path):
 def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
     d, runs = sweep_files
     m = tmp_path / "m.nc"
-    assert fvk_done("merge", *runs, "--out", str(m)).returncode == 0
+    assert fvk_done("merge", "--runs", *runs, "--out", str(m)).returncode == 0
     r = fvk_done("fit", "--merged", str(m), "--theory", str(d / "th4.nc"), "--out",
                               str(tmp_path / "f.nc"))
     assert r.returncode == 2 and not (tmp_path / "f.nc").exists()
@@ -321,7 +321,7 @@ def test_fit_refuses_theory_of_another_lattice(sweep_files, tmp_path):
     assert r.returncode == 0, r.stderr
     f = xr.open_dataset(tmp_path / "f.nc")
     assert np.isfinite(f.gamma_sce.values).any()
-    r = fvk_done("plot", "--merged", str(m), "--fits", str(tmp_path / "f.nc"), "--outdir",
+    r = fvk_done("plot", "--merged", str(m), "--fits", str(tmp_path / "f.nc"), "--out",
                               str(tmp_path / "figs"), "--summary", str(m))
     assert r.returncode == 2
     one_error_line(r, "same file")
@@ -439,7 +439,7 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
     assert r.returncode == 0, r.stderr
     for runs, tag in ((new, "own t0"), (old, "all t0")):
         m, f = tmp_path / f"m_{tag[:3]}.nc", tmp_path / f"f_{tag[:3]}.nc"
-        r = fvk_done("merge", *runs, "--out", str(m))
+        r = fvk_done("merge", "--runs", *runs, "--out", str(m))
         assert r.returncode == 0, r.stderr
         r = fvk_done("fit", "--merged", str(m), "--theory", str(tmp_path / "th.nc"), "--out", str(f))
         assert r.returncode == 0, r.stderr
@@ -455,7 +455,7 @@ def test_runs_without_own_t0_zero_lags_merge_alone_not_mixed(tmp_path):
     slim_old, _ = slim_run(full.drop_vars(["S_plain_zero_mode", "S_cross_zero_mode"]))
     assert not np.allclose(expand_run(slim_old).S_mode.values, full.S_mode.values, rtol=1e-6, atol=1e-9,
                            equal_nan=True)
-    r = fvk_done("merge", new[0], old[1], "--out", str(tmp_path / "mix.nc"))
+    r = fvk_done("merge", "--runs", new[0], old[1], "--out", str(tmp_path / "mix.nc"))
     assert r.returncode == 2 and not (tmp_path / "mix.nc").exists()
     one_error_line(r, "S_plain_zero", "not one sweep")
 

@@ -145,7 +145,7 @@ def test_dt_pair_study_corrects_a_sweep_end_to_end(tmp_path):
                               str(tmp_path / "no.nc")], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "dt_pair/realisations" in r.stderr and not (tmp_path / "no.nc").exists()
     th, m_, f_, f0 = (str(tmp_path / x) for x in ("th.nc", "m.nc", "f.nc", "f0.nc"))
-    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", *runs, "--out", m_],
+    for args in (["theory", "--K", "3", "--g", "0.1", "--out", th], ["merge", "--runs", *runs, "--out", m_],
                  ["fit", "--merged", m_, "--theory", th, "--out", f0],
                  ["fit", "--merged", m_, "--theory", th, "--dt-bias", str(tmp_path / "p.nc"), "--out", f_]):
         r = subprocess.run(fvk + args, capture_output=True, text=True, timeout=120)
@@ -256,12 +256,12 @@ def test_start_bias_study_from_the_command_line(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     join = [sys.executable, "-m", "fvk.cli", "paper", "join", "--along", "pair", "--out", str(joined)]
-    r = subprocess.run(join + [str(out), str(more)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(join + ["--pairs", str(out), str(more)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     j, m = xr.open_dataset(joined), xr.open_dataset(more)
     assert j.sizes["pair"] == 4
     np.testing.assert_array_equal(j.P_A.values[:, 2:], m.P_A.values)
-    r = subprocess.run(join + [str(out), str(out)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(join + ["--pairs", str(out), str(out)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "use the same noise streams" in r.stderr
     # a joined file joins again, keeping every part's seed; a study whose streams overlap a part's is refused, also
     # through a joined file, and also where only a round's or the stationary states' stream is shared (seed 1 of
@@ -281,12 +281,12 @@ def test_start_bias_study_from_the_command_line(tmp_path):
     assert a.sizes["pair"] == 6
     clash_out = tmp_path / "clash.nc"
     for clash in ([str(again), str(more)], [str(joined), str(studies[1])], [str(out), str(studies[1])]):
-        r = subprocess.run(join[:-1] + [str(clash_out)] + clash, capture_output=True, text=True, timeout=60)
+        r = subprocess.run(join[:-1] + [str(clash_out), "--pairs"] + clash, capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and "use the same noise streams" in r.stderr, clash
         assert not clash_out.exists()
     # an output that is one of the inputs is refused before anything is read or written
     before = joined.read_bytes()
-    r = subprocess.run(join + [str(joined), str(studies[9])], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(join + ["--pairs", str(joined), str(studies[9])], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "is the same file as --out" in r.stderr and joined.read_bytes() == before
 
 

@@ -43,6 +43,61 @@ def add_force(p) -> None:
     p.add_argument("--force", action="store_true", help="replace outputs that exist (without it they are refused)")
 
 
+#: the release that drops the forms :func:`add_files_option` and :func:`add_out_option` still take
+DEPRECATED_UNTIL = "0.6"
+
+
+def add_files_option(p, option: str, metavar: str, help: str) -> None:
+    """An input of several files, named as every input is (``--runs F ...``).  The positional form that fvk 0.4
+    took is still read, with a warning (:func:`files_option`), until :data:`DEPRECATED_UNTIL`."""
+    dest = option.lstrip("-").replace("-", "_")
+    p.add_argument(option, nargs="+", metavar=metavar, dest=dest, help=f"{help} (required)")
+    p.add_argument(f"{dest}_positional", nargs="*", metavar=metavar, help=argparse.SUPPRESS)
+
+
+def files_option(args, command: str, option: str) -> list[str] | None:
+    """The files of an :func:`add_files_option` input, from the option or (deprecated) the positional form; None
+    after one error line (both forms, or neither)."""
+    dest = option.lstrip("-").replace("-", "_")
+    named, old = getattr(args, dest), getattr(args, f"{dest}_positional")
+    if named and old:
+        _fail(command, f"{option}: give the files after {option} only (the positional form is deprecated)")
+        return None
+    if old:
+        _deprecated(command, f"files as positional arguments (fvk {command} F ...)", f"fvk {command} {option} F ...")
+        return list(old)
+    if not named:
+        _fail(command, f"the following arguments are required: {option}")
+        return None
+    return list(named)
+
+
+def add_out_option(p, metavar: str, help: str, old: str) -> None:
+    """``--out``, the name of every command's output (a file, or the folder of a command that writes several);
+    ``old`` is the option fvk 0.4 named it by, still read with a warning until :data:`DEPRECATED_UNTIL`."""
+    p.add_argument("--out", metavar=metavar, help=f"{help} (required)")
+    p.add_argument(old, dest=f"{old.lstrip('-')}_deprecated", metavar=metavar, help=argparse.SUPPRESS)
+
+
+def out_option(args, command: str, old: str) -> str | None:
+    """The output of an :func:`add_out_option` (None after one error line)."""
+    value = getattr(args, f"{old.lstrip('-')}_deprecated")
+    if args.out is not None and value is not None:
+        _fail(command, f"--out: {old} is its deprecated name: give --out only")
+        return None
+    if value is not None:
+        _deprecated(command, old, "--out")
+        return value
+    if args.out is None:
+        _fail(command, "the following arguments are required: --out")
+    return args.out
+
+
+def _deprecated(command: str, old: str, new: str) -> None:
+    print(f"fvk {command}: warning: {old} is deprecated and goes in fvk {DEPRECATED_UNTIL}: use {new}",
+          file=sys.stderr, flush=True)
+
+
 def _fail(prog, msg, code=EXIT_USAGE):
     print(f"fvk {prog}: error: {msg}", file=sys.stderr, flush=True)
     return code

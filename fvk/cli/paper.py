@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from fvk.cli import _fail
+from fvk.cli import _fail, add_files_option
 
 STUDIES = "results/studies"
 
@@ -82,7 +82,8 @@ def _cv(p):
 
 
 def _join(p):
-    p.add_argument("pairs", nargs="+", help="dt pairs (fvk study dtpair) or start-bias studies (fvk study startbias)")
+    add_files_option(p, "--pairs", "PAIR.nc", "dt pairs (fvk study dtpair) or start-bias studies (fvk study "
+                     "startbias)")
     p.add_argument("--out", required=True, help="the joined file")
     p.add_argument("--along", choices=("g", "pair"), default="g",
                    help="g: dt pairs of other g; pair: start-bias studies of one g with other seeds")

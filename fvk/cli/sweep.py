@@ -6,7 +6,7 @@ import math
 import os
 import sys
 
-from fvk.cli import add_force, _fail
+from fvk.cli import _fail, add_files_option, add_force, add_out_option, files_option, out_option
 from fvk.sweep.layout import FITS_KIND, sweep_paths
 
 
@@ -52,11 +52,15 @@ def cmd_merge(args):
     from fvk.io import write_dataset
     from fvk.sweep.merge import merge_runs
 
+    runs = files_option(args, "merge", "--runs")
+    if runs is None:
+        return 2
+
     def body():
-        _outputs({f"RUN.nc ({p})": p for p in args.runs}, {"--out": args.out}, args.force)
-        ds, enc = merge_runs(args.runs)
+        _outputs({f"--runs ({p})": p for p in runs}, {"--out": args.out}, args.force)
+        ds, enc = merge_runs(runs)
         write_dataset(ds, args.out, enc)
-        print(f"fvk merge: wrote {args.out} ({ds.sizes['g']} g x {ds.sizes['seed']} seeds, {len(args.runs)} runs)")
+        print(f"fvk merge: wrote {args.out} ({ds.sizes['g']} g x {ds.sizes['seed']} seeds, {len(runs)} runs)")
         return 0
     return _guard("merge", body)
 
@@ -124,6 +128,10 @@ def cmd_plot(args):
     from fvk.io import PathError, open_input, write_text
     from fvk.sweep.plots import FIGURES, make_figures, select_g, summary
 
+    outdir = out_option(args, "plot", "--outdir")
+    if outdir is None:
+        return 2
+
     def body():
         with _open_merged(args.merged, "--merged") as m, \
                 open_input(args.fits, "--fits", FITS_KIND) as f:
@@ -132,20 +140,20 @@ def cmd_plot(args):
                 list(merged.g.values) != list(fits.g.values):
             raise ValueError(f"--fits: {args.fits} (K = {fits.attrs['K']}, g = {list(fits.g.values)}) does not "
                              f"belong to --merged {args.merged} (K = {merged.attrs['K']}, g = {list(merged.g.values)})")
-        if os.path.exists(args.outdir) and not os.path.isdir(args.outdir):
-            raise PathError(f"--outdir: {args.outdir} exists and is not a folder")
+        if os.path.exists(outdir) and not os.path.isdir(outdir):
+            raise PathError(f"--out: {outdir} exists and is not a folder")
         # the inputs are sound: now the outputs, each checked (the folder made and probed) before any is written
         if args.g:
             select_g(merged, fits, args.g)          # a g the sweep lacks: refused before anything is made
         _outputs({"--merged": args.merged, "--fits": args.fits},
-                 {"--summary": args.summary, **{f"--outdir ({name})": os.path.join(args.outdir, f"{name}.{args.format}")
+                 {"--summary": args.summary, **{f"--out ({name})": os.path.join(outdir, f"{name}.{args.format}")
                                                 for name in FIGURES}}, args.force)
-        made = make_figures(merged, fits, args.outdir, g=args.g, fmt=args.format)
+        made = make_figures(merged, fits, outdir, g=args.g, fmt=args.format)
         text = summary(fits)
         print(text)
         if args.summary:
             write_text(args.summary, text + "\n")
-        print(f"fvk plot: wrote {len(made)} figures to {args.outdir}" + (f" and {args.summary}" if args.summary else ""),
+        print(f"fvk plot: wrote {len(made)} figures to {outdir}" + (f" and {args.summary}" if args.summary else ""),
               file=sys.stderr)
         return 0
     return _guard("plot", body)
@@ -254,7 +262,7 @@ def _add_run_files(sub):
                                    "labelled file S(g, seed, n, t) with the per-mode S_mode(g, seed, nx, ny, t) and "
                                    "S_xfit, the estimate the fits use. Runs of different sweeps, a (g, seed) given "
                                    "twice and non-finite values are refused, naming the file.")
-    p.add_argument("runs", nargs="+", metavar="RUN.nc", help="the run files")
+    add_files_option(p, "--runs", "RUN.nc", "the run files")
     p.add_argument("--out", required=True, metavar="S.nc", help="the merged file to write")
     add_force(p)
     p.set_defaults(func=cmd_merge)
@@ -300,7 +308,7 @@ def add_commands(sub):
                                    "Every figure names its lattice, seed count, integrator and dt.")
     p.add_argument("--merged", required=True, metavar="S.nc", help="merged runs (fvk merge)")
     p.add_argument("--fits", required=True, metavar="GAMMA.nc", help="their fits (fvk fit)")
-    p.add_argument("--outdir", required=True, metavar="DIR", help="folder for the figures (made if missing)")
+    add_out_option(p, "DIR", "folder for the figures (made if missing)", old="--outdir")
     p.add_argument("--summary", metavar="FILE", help="also write the printed summary to this file")
     p.add_argument("--g", nargs="+", type=float, metavar="G", help="draw these bending parameters only (each one of "
                    "the sweep's; default: all, fig1 at the g nearest 0.1, fig2's C fits at 0.1 and 1)")

@@ -2,7 +2,7 @@
 fvk paper budget; or, with ``--along pair``, start-bias studies of the same g made with other seeds
 (`fvk study startbias --seed S ...`) into one with all their pairs.
 
-    fvk paper join PAIR.nc [PAIR.nc ...] --out JOINED.nc [--along g|pair]
+    fvk paper join --pairs PAIR.nc [PAIR.nc ...] --out JOINED.nc [--along g|pair]
 
 Along g they must share K, dt, integrator, order and levels and have no g twice; the joined file keeps each one's
 realisations, seed, run length and start per g (``realisations_by_g`` ... as "g: value" lists).  Along pair they
@@ -87,14 +87,18 @@ def join_pairs(paths):
 
 
 def run(a) -> int:
+    from fvk.cli import files_option
     from fvk.io import check_distinct, check_target, encoding, write_dataset
 
+    pairs = files_option(a, "paper join", "--pairs")
+    if pairs is None:
+        return 2
     check_target(a.out, "--out")
-    check_distinct({"--out": a.out, **{f"PAIR ({p})": p for p in a.pairs}})
-    for p in a.pairs:
+    check_distinct({"--out": a.out, **{f"--pairs ({p})": p for p in pairs}})
+    for p in pairs:
         if not os.path.isfile(p):
             raise PaperError(f"no such file: {p}")
-    out = (join if a.along == "g" else join_pairs)(a.pairs)
+    out = (join if a.along == "g" else join_pairs)(pairs)
     write_dataset(out, a.out, encoding(out))
-    print(f"fvk paper join: {len(a.pairs)} files joined along {a.along} into {a.out}")
+    print(f"fvk paper join: {len(pairs)} files joined along {a.along} into {a.out}")
     return 0

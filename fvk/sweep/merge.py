@@ -101,7 +101,7 @@ def merge_runs(paths):
 
     runs = []
     for p in paths:
-        with open_input(p, "RUN.nc", "run") as ds:
+        with open_input(p, "--runs", "run") as ds:
             runs.append(expand_run(ds.load()))
     ref, gs, seeds = _one_sweep(paths, runs)
     cv = [v for v in merged_fields() if v in runs[0]]

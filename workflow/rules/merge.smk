@@ -16,4 +16,4 @@ rule merge:
     params:
         fvk=FVK,
     shell:
-        "{params.fvk} merge {input:q} --out {output:q} --force > {log:q} 2>&1"
+        "{params.fvk} merge --runs {input:q} --out {output:q} --force > {log:q} 2>&1"

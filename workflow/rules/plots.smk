@@ -29,5 +29,5 @@ rule plots:
         fvk=FVK,
         outdir=lambda wc, output: os.path.dirname(output.fig1),
     shell:
-        "{params.fvk} plot --merged {input.merged:q} --fits {input.fits:q} --outdir {params.outdir:q} "
+        "{params.fvk} plot --merged {input.merged:q} --fits {input.fits:q} --out {params.outdir:q} "
         "--summary {output.summary:q} --force > {log:q} 2>&1"
