@@ -14,7 +14,8 @@ from fvk import RunConfig
 from fvk.numerics.backend import as_backend
 from fvk.run.engine import Ensemble
 from fvk.studies.common import interleaved
-from fvk.run.driver import SerialComm, shared_wisdom
+from fvk.run.driver import SerialComm
+from fvk.run.wisdom import shared_wisdom
 
 
 def main():

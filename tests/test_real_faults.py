@@ -324,7 +324,7 @@ def test_runs_started_together_share_one_new_wisdom(tmp_path):
 
     import xarray as xr
 
-    from fvk.run.driver import read_wisdom
+    from fvk.run.wisdom import read_wisdom
 
     w = tmp_path / "wisdom.npz"
     args = ["--K", "12", "--g", "0.1", "--dt", "1e-5", "--t-total", "2e-4", "--t-burn", "0", "--realisations", "1",

@@ -83,7 +83,8 @@ def _restartable(path: str) -> bool:
 def cmd_simulate(args) -> int:
     from fvk.run.engine import memory_estimate
     from fvk.io import PathError, check_distinct, check_target, refuse_existing
-    from fvk.run.driver import default_checkpoint, progress_every_default, world
+    from fvk.run.driver import default_checkpoint, world
+    from fvk.run.progress import progress_every_default
 
     try:
         comm = world()

@@ -13,9 +13,7 @@ the same command then only writes the output.
 
 from __future__ import annotations
 
-import math
 import os
-import signal
 import sys
 import time
 
@@ -27,6 +25,9 @@ from fvk.run.engine import Divergence, Ensemble
 from fvk.io import NoSpace
 from fvk.estimators import form_estimates
 from fvk.numerics.noise import DEFAULT_CHUNK
+from fvk.run.progress import Progress, progress_every_default
+from fvk.run.progress import Signals as _Signals, WriteStopped as _WriteStopped
+from fvk.run.wisdom import shared_wisdom
 
 __all__ = ["run", "ensemble_dataset", "Interrupted", "EXIT_INTERRUPTED", "EXIT_DIVERGED", "EXIT_NOSPACE", "SerialComm", "world"]
 
@@ -40,24 +41,6 @@ EXIT_INTERRUPTED = 3
 EXIT_DIVERGED = 4
 #: exit code when the disk is full (the last good checkpoint is kept)
 EXIT_NOSPACE = 5
-#: default seconds between progress lines (FVK_PROGRESS_EVERY overrides)
-PROGRESS_EVERY = 10.0
-
-
-def progress_every_default() -> float:
-    """Seconds between progress lines: FVK_PROGRESS_EVERY or 10; a bad value is a ConfigError."""
-    from fvk.run.config import ConfigError
-
-    v = os.environ.get("FVK_PROGRESS_EVERY")
-    if v is None:
-        return PROGRESS_EVERY
-    try:
-        x = float(v)
-    except ValueError:
-        raise ConfigError("FVK_PROGRESS_EVERY", f"must be a number of seconds, got {v!r}") from None
-    if not (math.isfinite(x) and x > 0):
-        raise ConfigError("FVK_PROGRESS_EVERY", f"must be > 0 seconds, got {v!r}")
-    return x
 
 
 class Interrupted(RuntimeError):
@@ -107,83 +90,6 @@ def _max(comm):
     return MPI.MAX
 
 
-class Progress:
-    """Progress lines on stderr: steps, simulated time, steps/s, ETA."""
-
-    def __init__(self, cfg: RunConfig, start_step: int, enabled: bool, every: float = PROGRESS_EVERY,
-                 stream=None):
-        self.cfg, self.enabled, self.every = cfg, enabled, every
-        self.stream = stream or sys.stderr
-        self.t0 = time.monotonic()
-        self.s0 = start_step
-        self.last = self.t0
-
-    def __call__(self, step: int, force: bool = False):
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if not force and now - self.last < self.every:
-            return
-        self.last = now
-        total = self.cfg.n_steps
-        rate = (step - self.s0) / max(now - self.t0, 1e-9)
-        eta = (total - step) / rate if rate > 0 else math.inf
-        eta_s = "?" if not math.isfinite(eta) else time.strftime("%H:%M:%S", time.gmtime(eta)) if eta < 86400 \
-            else f"{eta / 86400:.1f} d"
-        print(f"fvk: step {step}/{total} ({100.0 * step / total:5.1f}%)  t = {step * self.cfg.dt:.6g}/"
-              f"{self.cfg.t_total:g}  {rate:.4g} steps/s  ETA {eta_s}", file=self.stream, flush=True)
-
-
-class _WriteStopped(BaseException):
-    """A signal while rank 0 forms and writes the output, with the final checkpoint kept: the write is abandoned
-    (a BaseException, so that no ``except Exception`` on the way swallows it; atomic_write removes its temporary
-    file)."""
-
-
-class _Signals:
-    """Turns SIGTERM/SIGINT into a flag checked at the next synchronisation point (or, once
-    :meth:`raise_from_now` is called, into :class:`_WriteStopped` at once)."""
-
-    def __init__(self):
-        self.caught = None
-        self.raising = False
-        self._old = {}
-
-    def __enter__(self):
-        for s in (signal.SIGTERM, signal.SIGINT):
-            try:
-                self._old[s] = signal.signal(s, self._handler)
-            except ValueError:          # not the main thread
-                pass
-        early = sys.modules.get("fvk.cli")          # fvk.cli.main: signals stop raising; one that came already
-        if early is not None and hasattr(early, "end_start_up"):
-            got = early.end_start_up()
-            if got:
-                self.caught = got[0]
-        return self
-
-    def _handler(self, signum, frame):
-        self.caught = signum
-        if self.raising:
-            self.raising = False            # once: the clean-up that follows is not interrupted again
-            raise _WriteStopped(signum)
-
-    def raise_from_now(self):
-        """From now on a signal raises :class:`_WriteStopped` where the code is (a signal that came already: at
-        once) instead of waiting for the next synchronisation point: for rank 0's writing, after the final
-        checkpoint, where abandoning the work loses nothing."""
-        if self.caught:
-            raise _WriteStopped(self.caught)
-        self.raising = True
-
-    def stop_raising(self):
-        self.raising = False
-
-    def __exit__(self, *exc):
-        for s, h in self._old.items():
-            signal.signal(s, h)
-
-
 def split(R: int, size: int) -> list[np.ndarray]:
     """Contiguous blocks of realisation indices, one per rank."""
     return np.array_split(np.arange(R), size)
@@ -206,9 +112,6 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
     Raises :class:`Divergence` (no output written), :class:`Interrupted` (checkpoint
     written) or :class:`fvk.run.checkpoint.CheckpointError`.
     """
-    from fvk.estimators import run_dataset
-    from fvk.io import write_dataset
-
     comm = comm or SerialComm()
     rank, size = comm.Get_rank(), comm.Get_size()
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -233,27 +136,39 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
         reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
         if rank != 0:
             return None
-        before = _identity(out)
-        try:
-            if final:   # rank 0 alone from here: a signal abandons the write, the checkpoint at the end is kept
-                sig.raise_from_now()
-            t, S, counts, extra, wall = reduced
-            ds, enc = run_dataset(ens.lat, t, S, counts, cfg, _run_meta(cfg, ens, size, wall, wisdom), extra=extra)
-            if out:
-                write_dataset(ds, out, enc)
-        except _WriteStopped:
-            if _identity(out) == before:      # not renamed into place yet (else it came after: the output stands)
-                raise Interrupted(f"interrupted by signal while writing {out}: the checkpoint of the finished run "
-                                  f"(step {ens.step}/{cfg.n_steps}) is kept in {checkpoint}; run the same command "
-                                  "again to write the output (no step is repeated)") from None
-        finally:
-            sig.stop_raising()
+        ds = _write_output(cfg, ens, reduced, out, checkpoint, _run_meta(cfg, ens, size, reduced[-1], wisdom),
+                           sig if final else None)
     if out and checkpoint and os.path.exists(checkpoint):
         try:
             os.unlink(checkpoint)
         except OSError as e:             # the output is complete: a checkpoint left behind is no failure
             log(f"fvk: warning: {out} is complete, but its checkpoint {checkpoint} could not be removed "
                 f"({e.strerror}); remove it by hand")
+    return ds
+
+
+def _write_output(cfg, ens, reduced, out, checkpoint, meta, sig):
+    """Rank 0: the run's dataset, written to ``out`` if given.  With ``sig`` (the checkpoint of the last step kept)
+    a signal abandons the write at once: :class:`Interrupted`, no output, no temporary file."""
+    from fvk.estimators import run_dataset
+    from fvk.io import write_dataset
+
+    before = _identity(out)
+    try:
+        if sig is not None:
+            sig.raise_from_now()
+        t, S, counts, extra, _ = reduced
+        ds, enc = run_dataset(ens.lat, t, S, counts, cfg, meta, extra=extra)
+        if out:
+            write_dataset(ds, out, enc)
+    except _WriteStopped:
+        if _identity(out) == before:      # not renamed into place yet (else it came after: the output stands)
+            raise Interrupted(f"interrupted by signal while writing {out}: the checkpoint of the finished run "
+                              f"(step {ens.step}/{cfg.n_steps}) is kept in {checkpoint}; run the same command "
+                              "again to write the output (no step is repeated)") from None
+    finally:
+        if sig is not None:
+            sig.stop_raising()
     return ds
 
 
@@ -476,65 +391,6 @@ def _run_meta(cfg, ens, size, wall, wisdom):
         import hashlib
         meta["fftw_wisdom_sha256"] = hashlib.sha256(b"".join(wisdom)).hexdigest()
     return meta
-
-
-def read_wisdom(path):
-    """FFTW wisdom saved by :func:`write_wisdom` (a tuple of bytes)."""
-    with np.load(path) as z:
-        return tuple(z[f"w{j}"].tobytes() for j in range(len(z.files)))
-
-
-def write_wisdom(path, wisdom):
-    """Save wisdom atomically (temporary file in the same folder, rename)."""
-    from fvk.io import atomic_write
-
-    def write(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **{f"w{j}": np.frombuffer(w, np.uint8) for j, w in enumerate(wisdom)})
-
-    atomic_write(path, write)
-
-
-def shared_wisdom(cfg, comm, payload, be, wisdom_file=None):
-    """For ``fft_planning: measure``: the FFTW wisdom every rank plans from (the checkpoint's on a
-    resume, else ``wisdom_file`` if it exists, else rank 0 measures single-realisation plans once and
-    saves them to ``wisdom_file``, holding a lock on its folder so that runs started together share one
-    wisdom), imported on every rank into the backend ``be``; None otherwise.  Its
-    plans are then made from this wisdom alone, so they are the same on every rank, in every batch and
-    after every resume."""
-    from fvk.numerics import fft
-
-    if cfg.fft_planning != "measure" or be.fft_name != "fftw":
-        return None
-    def measure():
-        from fvk.run.engine import lattice_of
-        from fvk.numerics.nonlinear import CubicTerm
-
-        fft.forget_wisdom()
-        real = np.float32 if cfg.precision == "single" else np.float64
-        CubicTerm(lattice_of(cfg), 1, backend="fftw", dtype=real, effort="measure")   # a fresh backend: timed
-        return fft.export_wisdom()
-
-    w = None
-    if comm.Get_rank() == 0:
-        if payload is not None and payload.get("fftw_wisdom"):
-            w = tuple(payload["fftw_wisdom"])
-        elif wisdom_file:
-            # runs started together (a sweep's first jobs) must not each measure and write their own wisdom:
-            # the first to hold the folder's lock writes it, the others wait and read it
-            from fvk.io import folder_lock
-
-            with folder_lock(os.path.dirname(os.path.abspath(wisdom_file))):
-                if os.path.exists(wisdom_file):
-                    w = read_wisdom(wisdom_file)
-                else:
-                    w = measure()
-                    write_wisdom(wisdom_file, w)
-        else:
-            w = measure()
-    w = comm.bcast(w, root=0)
-    be.use_wisdom(w)
-    return w
 
 
 class _Remote(Divergence):
