@@ -284,6 +284,26 @@ def test_config_override_of_g_and_values_checked_before_any_job(workdir):
         assert len((r.stdout + r.stderr).strip().splitlines()) <= 6, r.stdout + r.stderr      # not the schema
 
 
+def test_the_workflow_runs_the_installed_fvk_of_its_own_checkout(workdir, tmp_path):
+    """Issue 37 item 4: the rules call the installed package (no PYTHONPATH in a job's command), and a workflow whose
+    checkout is not the fvk installed here (a copy of the workflow beside another version) is refused in one line
+    naming both and the pip command, before any job."""
+    r = smk(workdir, "-n", "-p", "--cores", "2", "--configfile", "config/tiny.yaml")
+    assert r.returncode == 0, r.stderr[-1500:]
+    out = r.stdout + r.stderr
+    assert "PYTHONPATH" not in out and "mpiexec -n 2 python -m fvk.cli simulate" in out
+    other = tmp_path / "other"
+    other.mkdir()
+    shutil.copy(os.path.join(REPO, "Snakefile"), other)
+    for d in ("workflow", "config"):
+        shutil.copytree(os.path.join(REPO, d), other / d)
+    r = subprocess.run([SNAKEMAKE, "-s", str(other / "Snakefile"), "--directory", str(workdir), "-n"],
+                       capture_output=True, text=True, timeout=300, env=env())
+    out = (r.stdout + r.stderr).strip()
+    assert r.returncode != 0 and f"not this workflow's {other}" in out and f"pip install -e {other}" in out, out
+    assert len(out.splitlines()) <= 6, out
+
+
 def tree(root):
     """Every file under root (but Snakemake's own .snakemake/) with its bytes, and every folder."""
     out = {}

@@ -1,6 +1,7 @@
 # Software of every rule (used with --use-conda; a venv from the README works without it): the package's runtime
 # dependencies with pyproject.toml's lower bounds (tests/test_workflow.py checks that the two lists agree).
-# The rules run `python -m fvk.cli` with PYTHONPATH pointing at this checkout.
+# fvk itself is not in it (Snakemake copies this file, so a pip install of the checkout by path cannot resolve):
+# under --use-conda the rules put this checkout on the jobs' PYTHONPATH; without conda they run the installed fvk.
 channels:
   - conda-forge
 dependencies:

@@ -7,16 +7,48 @@ import sys
 
 from snakemake.utils import validate
 
-#: how rules call the package: this checkout's fvk with the environment's python
+#: the checkout this workflow belongs to
 _ROOT = (
     workflow.basedir
-    if os.path.exists(os.path.join(workflow.basedir, "fvk"))
+    if os.path.isdir(os.path.join(workflow.basedir, "workflow"))
     else os.path.dirname(workflow.basedir)
 )
-FVK = f"PYTHONPATH={shlex.quote(_ROOT)} python -m fvk.cli"
+
+
+def _installed_here(root):
+    """The rules run the fvk installed in the environment (``pip install -e ROOT``, the README's set-up), which must be
+    this workflow's checkout: a result is then made by the code beside the Snakefile, never by another version.
+    """
+    import importlib.util
+
+    spec = importlib.util.find_spec("fvk")
+    fix = f"pip install -e {shlex.quote(root)}"
+    if spec is None or not spec.origin:
+        raise ValueError(
+            f"fvk is not installed in this environment ({sys.executable}): {fix}"
+        )
+    where = os.path.dirname(os.path.dirname(os.path.realpath(spec.origin)))
+    if where != os.path.realpath(root):
+        raise ValueError(
+            f"this environment's fvk is the checkout {where}, not this workflow's {root}: {fix} "
+            "(or run that checkout's Snakefile)"
+        )
+
+
+#: with --use-conda each job's environment (workflow/envs/fvk.yaml) holds fvk's dependencies but not fvk: Snakemake
+#: copies the file into .snakemake/conda, where a pip install of this checkout by relative path cannot be resolved
+_CONDA = "CONDA" in {
+    getattr(m, "name", str(m)) for m in workflow.deployment_settings.deployment_method
+}
+if _CONDA:
+    sys.path.insert(0, _ROOT)
+else:
+    _installed_here(_ROOT)
+#: how rules call the package: the installed fvk (this checkout, checked above) with the environment's python;
+#: under --use-conda this checkout on the jobs' PYTHONPATH
+FVK = (f"PYTHONPATH={shlex.quote(_ROOT)} " if _CONDA else "") + "python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
-sys.path.insert(0, _ROOT)
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
 from fvk.run.config import THEORY_OPTIONS, ConfigError, RunConfig  # noqa: E402
 from fvk.run.configfile import numeric_strings, read_yaml  # noqa: E402
@@ -171,7 +203,8 @@ def fvk_launch(ranks, mpi):
     """
     if ranks <= 1:
         return FVK
-    return f"PYTHONPATH={shlex.quote(_ROOT)} {mpi or 'mpiexec'} -n {ranks} python -m fvk.cli"
+    launcher = f"{mpi or 'mpiexec'} -n {ranks}"
+    return FVK.replace("python -m", f"{launcher} python -m")
 
 
 def run_file(g, seed):

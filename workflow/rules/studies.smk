@@ -40,9 +40,9 @@ rule study:
         runtime=120,
     params:
         kind=lambda wc: next(k for k, v in STUDY_FILES.items() if v == wc.study),
-        root=_ROOT,
+        fvk=FVK,
     shell:
-        "PYTHONPATH={params.root:q} python -m fvk.cli study {params.kind} --config {input:q} --out {output:q} > {log:q} 2>&1"
+        "{params.fvk} study {params.kind} --config {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule studies:
@@ -78,9 +78,9 @@ rule studies:
         mem_mb=2000,
         runtime=10,
     params:
-        root=_ROOT,
+        fvk=FVK,
         outdir=lambda wc, output: os.path.dirname(output.summary),
     shell:
-        "PYTHONPATH={params.root:q} python -m fvk.cli study report --error {input.error:q} --linear {input.linear:q} "
+        "{params.fvk} study report --error {input.error:q} --linear {input.linear:q} "
         "--statistics {input.statistics:q} --stability {input.stability:q} --precision {input.precision:q} --cv {input.cv:q} "
         "--out {params.outdir:q} > {log:q} 2>&1"
