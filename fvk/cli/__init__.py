@@ -4,6 +4,7 @@ fvk.cli.simulate  ``fvk simulate`` (flags generated from RunConfig), ``fvk theor
 fvk.cli.sweep     ``fvk merge``, ``fvk fit``, ``fvk plot``, ``fvk status``, ``fvk publish`` (the workflow's steps)
 fvk.cli.study     ``fvk study`` (the numerical studies)
 fvk.cli.paper     ``fvk paper`` (the paper's analysis from committed data: tables, budget, K ladder)
+fvk.cli.investigate ``fvk investigate`` (the investigations pages' one-off questions)
 
 Every invalid input ends with one line ``fvk <cmd>: error: <option>: <reason>`` on
 stderr and exit code 2, never a traceback.
@@ -109,9 +110,9 @@ def build_parser():
     p = _Parser(prog="fvk", description="Randomly driven thin elastic sheets: simulation, SCE theory, sweeps.")
     p.add_argument("--version", action="version", version=f"fvk {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    from fvk.cli import paper, simulate, study, sweep
+    from fvk.cli import investigate, paper, simulate, study, sweep
 
-    for group in (simulate, sweep, study, paper):
+    for group in (simulate, sweep, study, paper, investigate):
         group.add_commands(sub)
     return p
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from fvk.run.config import RunConfig
 from fvk.run.engine import Divergence, lattice_of
-from fvk.sweep.analysis import MIN_POINTS, WINDOW_FLOOR, _window_end
+from fvk.sweep.analysis import MIN_POINTS, WINDOW_FLOOR, window_end
 from fvk.studies.common import OBSERVABLES, CoupledNoise, jackknife, measured, replicas, representative_shells, step_cost
 
 __all__ = ["ladder", "error_study", "linear_check", "RICHARDSON_ORDERS", "trusted_order", "common_window_rates"]
@@ -94,7 +94,7 @@ def common_window_rates(reps):
     S_c = np.array([r["S_t"][:, [int(np.flatnonzero(np.isclose(r["t"], x, rtol=1e-9, atol=0))[0]) for x in tc]]
                     for r in reps])                                    # (level, R, time, n_sh)
     m0 = S_c[0].mean(axis=0)
-    ends = [_window_end(m0[:, k] / m0[0, k], WINDOW_FLOOR) if m0[0, k] > 0 else 0 for k in range(m0.shape[1])]
+    ends = [window_end(m0[:, k] / m0[0, k], WINDOW_FLOOR) if m0[0, k] > 0 else 0 for k in range(m0.shape[1])]
     out = []
     for S_r in S_c:
         rows = np.array(replicas(S_r))                                 # full, leave-one-out...

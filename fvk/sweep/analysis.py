@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["fit_decay", "fit_decay_seeds", "fit_decay_replicas", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
+__all__ = ["fit_decay", "window_end", "fit_decay_seeds", "fit_decay_replicas", "DecayFit", "t_quantile", "paper_form", "fit_paper_form", "FormFit",
            "gamma_stat", "cv_optimal", "poisson_xfit", "internal_xfit", "jackknife_error", "seed_variance", "variance_ratio", "WINDOW_FLOOR",
            "WINDOW_FLOORS", "MIN_POINTS", "PAPER_WINDOW"]
 
@@ -36,7 +36,7 @@ def fit_decay(t: np.ndarray, S: np.ndarray) -> np.ndarray:
     for i, s in enumerate(flat):
         if not (np.isfinite(s[0]) and s[0] > 0):
             continue
-        end = _window_end(s / s[0], WINDOW_FLOOR)
+        end = window_end(s / s[0], WINDOW_FLOOR)
         if end < MIN_POINTS:
             continue
         out[i] = -np.polyfit(t[:end], np.log(s[:end]), 1)[0]
@@ -53,7 +53,7 @@ def gamma_stat(n: np.ndarray, S0: np.ndarray) -> np.ndarray:
 WINDOW_FLOORS = (math.exp(-1.0), WINDOW_FLOOR, math.exp(-3.0))
 
 
-def _window_end(ratio, floor):
+def window_end(ratio, floor):
     """End (exclusive) of the lags before ``ratio`` first falls below ``floor`` (NaN counts as below)."""
     below = np.nonzero(~(ratio >= floor))[0]
     return int(below[0]) if len(below) else len(ratio)
@@ -138,7 +138,7 @@ def fit_decay_replicas(t, est, reps, floors=WINDOW_FLOORS, central=WINDOW_FLOOR,
             continue
         ratio = mean[k] / mean[k, 0]
         for j, floor in enumerate(floors):
-            end = _window_end(ratio, floor)
+            end = window_end(ratio, floor)
             w = w_all[k, :end]
             if end < MIN_POINTS or np.count_nonzero(w) < MIN_POINTS:
                 continue

@@ -1,60 +1,57 @@
-"""Can a drift correlator cut Γ^dyn's variance?  (docs/investigations/drift_rate.md)
-
-    python docs/investigations/drift_rate.py run --seeds 901-910 --out DIR [--g 0.1]   # ~25-35 s a seed, one core
-    python docs/investigations/drift_rate.py table --dir DIR [--save c.nc]
-    python docs/investigations/drift_rate.py table --from docs/investigations/drift_rate.nc   # seconds, committed
+"""Can a drift correlator cut Γ^dyn's variance?  (docs: investigations/drift_rate)
 
 For a stationary process C(τ) = Re<ξ(t0) conj ξ(t0 + τ)> has C'(τ) = D(τ) = Re<ξ(t0) conj b(t0 + τ)>, b the drift,
-and the noise that enters after t0 does not appear in D at all; in the linear OU scene D = −Γ C sample by
-sample, so −ΣD/ΣC over the fit window would be Γ with no variance.  Two drifts on one trajectory:
+and the noise that enters after t0 does not appear in D at all; in the linear OU scene D = −Γ C sample by sample, so
+−ΣD/ΣC over the fit window would be Γ with no variance.  Two drifts on one trajectory:
 
 * ``drift``: the instantaneous b = −g|n|⁴ξ_k − F(ξ_k) (etd2's first stage);
 * ``chain``: the step's own increment without its noise, b_k = (ξ_{k+1} − ξ_k − σZ_k)/dt, for which
-  C(τ + dt) − C(τ) = dt D(τ) holds exactly in the chain's stationary law (Z_k is independent of ξ at every
-  earlier step).
+  C(τ + dt) − C(τ) = dt D(τ) holds exactly in the chain's stationary law (Z_k is independent of ξ at every earlier
+  step).
 
-Runs: config/paper.yaml's lattice, integrator, dt and scaled start at g = 0.1, with every control (the shadow's
-Γ^dyn for the issue's target), T = 0.07 after t_burn 0.02 (≥ 6 relaxation times of the shells |n| ≥ 3, whose
-windows end by t = 0.02 = max_lag), one realisation per seed; a second correlator takes [ξ_k, b_k] every step.
-Per mode and seed: Γ^dyn of the shadow and of S_xfit (fvk paper cv), and from D and the second
-correlator's C on the window of the seeds' mean C (lags from 0 to before C/C(0) < e⁻²): Γ_ratio = −ΣD/ΣC over
-the window's lags, and Γ_quad = the same straight-line fit to log C as fvk's fit, with log C(τ) − log C(0)
+Runs (``fvk investigate drift-rate run``): config/paper.yaml's lattice, integrator, dt and scaled start at g = 0.1,
+with every control (the shadow's Γ^dyn for the issue's target), T = 0.07 after t_burn 0.02 (≥ 6 relaxation times of
+the shells |n| ≥ 3, whose windows end by t = 0.02 = max_lag), one realisation per seed; a second correlator takes
+[ξ_k, b_k] every step.  Per mode and seed (``table``): Γ^dyn of the shadow and of S_xfit (fvk paper cv), and from D
+and the second correlator's C on the window of the seeds' mean C (lags from 0 to before C/C(0) < e⁻²): Γ_ratio =
+−ΣD/ΣC over the window's lags, and Γ_quad = the same straight-line fit to log C as fvk's fit, with log C(τ) − log C(0)
 taken as the trapezoidal integral of D/C (the fit's own functional, for any shape of the decay).
 """
 
 from __future__ import annotations
 
-import argparse
 import glob
 import os
-import sys
 import time
 import types
 
 import numpy as np
 import xarray as xr
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, ROOT)
-
-from fvk import RunConfig  # noqa: E402
-from fvk.numerics.correlator import MultiTau  # noqa: E402
-from fvk.run import driver  # noqa: E402
-from fvk.run.engine import Ensemble  # noqa: E402
-from fvk.sweep import analysis  # noqa: E402
-from fvk.run.configfile import read_yaml  # noqa: E402
+from fvk import RunConfig
+from fvk.io import write_dataset
+from fvk.numerics.correlator import MultiTau
+from fvk.run.configfile import read_yaml
+from fvk.run.driver import ensemble_dataset
+from fvk.run.engine import Ensemble
+from fvk.sweep import analysis
 
 MODES = ("drift", "chain")
 
 
-def run_seed(g, seed, T, t_burn, out):
-    """One run with a drift correlator per kind in MODES beside the engine's own; writes ``out``."""
-    from fvk.paper import constants as project_paper
+def paper_config(path, g, seed, T, t_burn, K=None):
+    """The run of ``path`` (config/paper.yaml) at ``g`` with every control, one realisation (``K``: another lattice)."""
+    from fvk.paper import constants
 
-    paper = read_yaml(os.path.join(ROOT, "config", "paper.yaml"))
-    cfg = RunConfig(K=int(paper["K"]), g=g, dt=float(paper["dt"]), integrator=paper["integrator"], init="sce",
-                    init_scale=project_paper.start_scales(paper, [g])[g], control_variate="sce", controls="all", t_total=T,
-                    t_burn=t_burn, seed=seed, realisations=1, max_lag=min(0.02, (T - t_burn) / 2))
+    paper = read_yaml(path, "--config")
+    return RunConfig(K=int(K or paper["K"]), g=g, dt=float(paper["dt"]), integrator=paper["integrator"], init="sce",
+                     init_scale=constants.start_scales(paper, [g])[g], control_variate="sce", controls="all",
+                     t_total=T, t_burn=t_burn, seed=seed, realisations=1, max_lag=min(0.02, (T - t_burn) / 2))
+
+
+def run_seed(cfg, out):
+    """One run of ``cfg`` (one realisation, etd2) with a drift correlator per kind in MODES beside the engine's own;
+    writes ``out``, returns the wall time."""
     ens = Ensemble(cfg, [0])
     st, scheme, idx, m = ens.stepper, ens.scheme, ens.sel_idx, ens.m
     lam = np.broadcast_to(np.asarray(st.lam), ens.lat.shape).reshape(-1)[idx]
@@ -81,18 +78,35 @@ def run_seed(g, seed, T, t_burn, out):
     ens.scheme = types.SimpleNamespace(step=step, predictor=scheme.predictor, name=scheme.name)
     t0 = time.monotonic()
     ens.advance(cfg.n_steps)
-    ds, _ = driver.ensemble_dataset(cfg, ens, time.monotonic() - t0)
+    ds, _ = ensemble_dataset(cfg, ens, time.monotonic() - t0)
     for k in MODES:
         _, sums, cnt = cors[k].result()
         ds[f"C_{k}"] = (("lag", "sel"), sums[0, :, :m] / cnt[:, None])
         ds[f"D_{k}"] = (("lag", "sel"), sums[0, :, m:] / cnt[:, None])
     ds["sel_nx"], ds["sel_ny"] = ("sel", ens.modes[:, 0]), ("sel", ens.modes[:, 1])
-    ds.to_netcdf(out)
+    write_dataset(ds, out, {})
     return time.monotonic() - t0
 
 
+def drift_rates(t, C, D):
+    """Γ_ratio = −ΣD/ΣC and Γ_quad (log C as the trapezoidal integral of D/C, fitted as fvk fits log S) per seed and
+    mode over the window of the seeds' mean C; C, D: (seed, lag, mode).  NaN where the window is too short."""
+    ratio, quad = (np.full(D[:, 0].shape, np.nan) for _ in range(2))
+    Cm = C.mean(0)
+    for j in range(C.shape[2]):
+        end = analysis.window_end(Cm[:, j] / Cm[0, j], analysis.WINDOW_FLOOR)
+        if end < analysis.MIN_POINTS:
+            continue
+        ratio[:, j] = -D[:, :end, j].sum(1) / C[:, :end, j].sum(1)
+        r = D[:, :end, j] / C[:, :end, j]
+        logC = np.concatenate([np.zeros((len(C), 1)),
+                               np.cumsum(0.5 * (r[:, 1:] + r[:, :-1]) * np.diff(t[:end]), axis=1)], axis=1)
+        quad[:, j] = -np.polyfit(t[:end], logC.T, 1)[0]
+    return ratio, quad
+
+
 def measure(paths):
-    """Per (seed, mode): the shadow's and S_xfit's Γ^dyn (cv_production.measure) and Γ_ratio, Γ_quad, −D(0)/C(0)
+    """Per (seed, mode): the shadow's and S_xfit's Γ^dyn (fvk paper cv's measure) and Γ_ratio, Γ_quad, −D(0)/C(0)
     of each drift, and Γ^stat of S_xfit."""
     from fvk.paper import cv as cv_production
 
@@ -106,17 +120,7 @@ def measure(paths):
     for k in MODES:
         D = np.array([r[f"D_{k}"].values[:, col] for r in runs])             # (seed, lag, mode)
         C = np.array([r[f"C_{k}"].values[:, col] for r in runs])
-        ratio, quad = (np.full(D[:, 0].shape, np.nan) for _ in range(2))
-        Cm = C.mean(0)
-        for j in range(len(col)):
-            end = analysis._window_end(Cm[:, j] / Cm[0, j], analysis.WINDOW_FLOOR)
-            if end < analysis.MIN_POINTS:
-                continue
-            ratio[:, j] = -D[:, :end, j].sum(1) / C[:, :end, j].sum(1)
-            r = D[:, :end, j] / C[:, :end, j]
-            logC = np.concatenate([np.zeros((len(runs), 1)),
-                                   np.cumsum(0.5 * (r[:, 1:] + r[:, :-1]) * np.diff(t[:end]), axis=1)], axis=1)
-            quad[:, j] = -np.polyfit(t[:end], logC.T, 1)[0]
+        ratio, quad = drift_rates(t, C, D)
         out[f"gamma_ratio_{k}"] = (("seed", "mode"), ratio)
         out[f"gamma_quad_{k}"] = (("seed", "mode"), quad)
         out[f"rate0_{k}"] = (("seed", "mode"), -D[:, 0] / C[:, 0])
@@ -153,43 +157,21 @@ def table(ds, n_min=2.9):
     return "\n".join(lines) + "\n"
 
 
-def seeds_arg(s):
-    lo, _, hi = s.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    r = sub.add_parser("run")
-    r.add_argument("--g", type=float, default=0.1)
-    r.add_argument("--seeds", type=seeds_arg, default=seeds_arg("901-910"))
-    r.add_argument("--t-total", type=float, default=0.07)
-    r.add_argument("--t-burn", type=float, default=0.02)
-    r.add_argument("--out", required=True)
-    t = sub.add_parser("table")
-    src = t.add_mutually_exclusive_group(required=True)
-    src.add_argument("--dir")
-    src.add_argument("--from", dest="compact")
-    t.add_argument("--save")
-    a = ap.parse_args(argv)
-    if a.cmd == "run":
+def run(a) -> int:
+    if a.drift_command == "run":
         os.makedirs(a.out, exist_ok=True)
         for s in a.seeds:
-            wall = run_seed(a.g, s, a.t_total, a.t_burn, os.path.join(a.out, f"g{a.g:g}_s{s}.nc"))
+            cfg = paper_config(a.config, a.g, s, a.t_total, a.t_burn, K=a.K)
+            wall = run_seed(cfg, os.path.join(a.out, f"g{a.g:g}_s{s}.nc"))
             print(f"seed {s}: {wall:.0f} s", flush=True)
         return 0
     if a.dir:
         ds = measure(glob.glob(os.path.join(a.dir, "*.nc")))
         if a.save:
-            ds.to_netcdf(a.save, encoding={k: {"dtype": "float32", "zlib": True} for k in ds.data_vars})
+            write_dataset(ds, a.save, {k: {"dtype": "float32", "zlib": True} for k in ds.data_vars})
     else:
         ds = xr.open_dataset(a.compact)
     if ds.sizes["seed"] < 3:
-        sys.exit(f"drift_rate table: {ds.sizes['seed']} seeds; the variance ratios need >= 3")
+        raise ValueError(f"{ds.sizes['seed']} seeds; the variance ratios need >= 3")
     print(table(ds))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

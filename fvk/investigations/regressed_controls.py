@@ -1,4 +1,5 @@
-"""Are the internal controls' coefficients at their best for Γ^dyn?  A cross-fitted regression on the K = 20 runs.
+"""Are the internal controls' coefficients at their best for Γ^dyn?  A cross-fitted regression on the K = 20 runs
+(docs: investigations/regressed_controls).
 
 S_xfit's lag estimate (fvk.sweep.analysis.internal_xfit) weights its two controls — the lag control X(t) − e^{−Γ_s t}
 X₀ and the Poisson term S_poisson − P₀ — with coefficients from an OU model (β(t), e^{−Γt}).  If those were not the
@@ -9,69 +10,72 @@ term) (Γ = analysis.fit_decay); per shell and seed s, Γ(S_xfit) − c·d with 
 not use seed s.  Prints var(Γ xfit) / var(Γ regressed) per shell with a 95 % interval (analysis.variance_ratio), and
 the coefficients' mean (c = 0: the OU coefficients are already the best multiples).  And, as another candidate, the
 same regression on the Poisson control D/S itself (mean zero exactly, the run's deviation of its mean |ξ|² from S):
-the last column.
-
-    python docs/investigations/regressed_controls.py [--g 0.1 0]      (the committed kept runs of config/paper_long.yaml;
-                                                                        ~1 min)
+the last column.  Data: the committed kept runs of config/paper_long.yaml (results/paper/runs).
 """
 
 from __future__ import annotations
 
-import argparse
 import glob
+import os
 
 import numpy as np
 import xarray as xr
 
-from fvk.sweep import analysis
 from fvk.estimators import expand_run
+from fvk.sweep import analysis
 
 
-def measure(g):
-    runs = [expand_run(xr.open_dataset(p)) for p in sorted(glob.glob(f"results/paper/runs/g{g}/seed*.nc"))]
-    if len(runs) < 3:
-        raise SystemExit(f"results/paper/runs/g{g}: {len(runs)} run files; need >= 3")
+def cross_fitted(y, d):
+    """y − d·c per seed, c the least-squares coefficients of y on d fitted on the other seeds (each mode centred on
+    its mean over them); y: (seed, mode), d: (seed, mode, p).  Returns (adjusted y, c per seed)."""
+    N = len(y)
+    out, cs = np.empty_like(y), []
+    for s in range(N):
+        o = np.delete(np.arange(N), s)
+        A, b = d[o], y[o]
+        c, *_ = np.linalg.lstsq((A - A.mean(0)).reshape(-1, d.shape[-1]), (b - b.mean(0)).ravel(), rcond=None)
+        out[s] = y[s] - d[s] @ c
+        cs.append(c)
+    return out, np.array(cs)
+
+
+def measure(paths):
+    """Rows per shell of the paper's window: (|n|, k modes, variance ratio on the two controls, mean coefficients,
+    variance ratio on D/S); and the number of seeds."""
+    runs = [expand_run(xr.open_dataset(p)) for p in paths]
     r0 = runs[0]
     nx, ny = np.meshgrid(r0.nx.values, r0.ny.values, indexing="ij")
     one = ((ny > 0) | ((ny == 0) & (nx > 0))) & np.isfinite(r0.S_plain_mode.values[..., 0])
     rad, t = np.sqrt(nx[one] ** 2 + ny[one] ** 2), r0.t.values
-    get = lambda v: np.array([r[v].values[one] for r in runs])                # (seed, mode[, t])
-    P, C, Pois, D = (get(v) for v in ("S_plain_mode", "S_cross_mode", "S_poisson_mode", "S_poisson_control_mode"))
+    P, C, Pois, D = (np.array([r[v].values[one] for r in runs])
+                     for v in ("S_plain_mode", "S_cross_mode", "S_poisson_mode", "S_poisson_control_mode"))
     rate = r0.shadow_rate.values[one]
     S0 = analysis.poisson_xfit(Pois, D, rad ** 2 / (2 * rate))
-    est = lambda cross, pois, s0: analysis.fit_decay(t, analysis.internal_xfit(P, cross, pois, t, rate, rad ** 2, S0=s0))
+
+    def est(cross, pois, s0):
+        return analysis.fit_decay(t, analysis.internal_xfit(P, cross, pois, t, rate, rad ** 2, S0=s0))
+
     G = est(C, Pois, S0)
     d = np.stack([G - est(0 * C, Pois, S0), G - est(C, P[..., 0], P[..., 0])], -1)   # (seed, mode, 2)
-    N = len(runs)
-    reg, regD = np.full_like(G, np.nan), np.full_like(G, np.nan)
-    Dn = (D / S0.mean(0))[..., None]                                           # (seed, mode, 1)
+    Dn = (D / S0.mean(0))[..., None]                                                   # (seed, mode, 1)
     shells = np.unique(np.round(rad, 9))
-    shells = shells[shells <= analysis.PAPER_WINDOW * float(r0.attrs["n_max"]) + 1e-9]
     rows = []
-    for n in shells:
+    for n in shells[shells <= analysis.PAPER_WINDOW * float(r0.attrs["n_max"]) + 1e-9]:
         m = np.abs(rad - n) < 1e-6
-        cs = []
-        for s in range(N):
-            o = np.delete(np.arange(N), s)
-            y, A = G[o][:, m], d[o][:, m]
-            c, *_ = np.linalg.lstsq((A - A.mean(0)).reshape(-1, 2), (y - y.mean(0)).ravel(), rcond=None)
-            reg[s, m] = G[s, m] - d[s, m] @ c
-            cs.append(c)
-            x = Dn[o][:, m]
-            cD, *_ = np.linalg.lstsq((x - x.mean(0)).reshape(-1, 1), (y - y.mean(0)).ravel(), rcond=None)
-            regD[s, m] = G[s, m] - Dn[s, m] @ cD
-        rows.append((n, int(m.sum()), analysis.variance_ratio(G[:, m], reg[:, m]), np.mean(cs, axis=0),
-                     analysis.variance_ratio(G[:, m], regD[:, m])))
-    return rows, N
+        reg, cs = cross_fitted(G[:, m], d[:, m])
+        regD, _ = cross_fitted(G[:, m], Dn[:, m])
+        rows.append((n, int(m.sum()), analysis.variance_ratio(G[:, m], reg), cs.mean(axis=0),
+                     analysis.variance_ratio(G[:, m], regD)))
+    return rows, len(runs)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--g", nargs="+", default=["0.1", "0"])
-    a = ap.parse_args(argv)
+def run(a) -> int:
     for g in a.g:
-        rows, N = measure(g)
-        print(f"\ng = {g} ({N} seeds of config/paper_long.yaml): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
+        paths = sorted(glob.glob(os.path.join(a.runs, f"g{g}", "seed*.nc")))
+        if len(paths) < 3:
+            raise ValueError(f"--runs: {a.runs}/g{g} holds {len(paths)} run files; need >= 3")
+        rows, N = measure(paths)
+        print(f"\ng = {g} ({N} seeds of {a.runs}): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
               f"(jackknife over seeds, t with {N - 1} dof); mean coefficients c_lag, c_P")
         print("| n | k | ratio [95 %] | c_lag | c_P | on D/S: ratio [95 %] |\n| --- | --- | --- | --- | --- | --- |")
         for n, k, (r, lo, hi), c, (rD, loD, hiD) in rows:
@@ -81,7 +85,4 @@ def main(argv=None):
             iv = [r[i] for r in rows]
             print(f"{what}: median {np.median([x[0] for x in iv]):.2f}, {sum(x[1] > 1 for x in iv)} of {len(rows)} "
                   f"shells with the whole interval above 1, {sum(x[2] < 1 for x in iv)} below")
-
-
-if __name__ == "__main__":
-    main()
+    return 0
