@@ -118,24 +118,43 @@ def test_join_command_writes_and_refuses_an_output_among_its_inputs(tmp_path):
     assert rc == 2 and len(err.strip().splitlines()) == 1
 
 
-def test_budget_projects_the_committed_configuration_with_a_given_step_cost(monkeypatch):
-    """The budget on the committed inputs with the step's cost fixed: the error ratios the docs quote (they depend on
-    the data alone) and the cost ratio = the configuration's steps x cost over the paper's (10 seeds x 1e7 steps
-    per g at 3 x the cost)."""
-    from fvk.paper import budget
-
-    monkeypatch.setattr(budget, "step_costs", lambda cfgs, steps, repeats: {"config": 1e-4, "paper": 3e-4,
-                                                                             "plain": 0.8e-4})
-    rc, out, err = run_fvk("paper", "budget")
-    assert rc == 0, err
-    assert "Γstat: 0.64 (with +2σ bias: 0.95)" in out and "Γdyn: 0.72 (with +2σ bias: 0.85)" in out
+def test_budget_projects_the_committed_configuration_with_a_given_step_cost(tmp_path):
+    """The budget on the committed inputs with the steps' costs from a step-cost file: the error ratios the docs quote
+    (they depend on the data alone) and the cost ratio = the configuration's steps x cost over the paper's (10 seeds
+    x 1e7 steps per g at 3 x the cost); the newest session holding the steps asked for is the one used."""
     from fvk import RunConfig
+    from fvk.paper import stepcosts
     from fvk.run.configfile import read_yaml
 
     run = RunConfig.of_sweep(read_yaml(os.path.join(REPO, "config", "paper.yaml")), g=0.0)
+    c = {"integrator": run.integrator, "controls": run.controls, "precision": run.precision,
+         "fft_planning": run.fft_planning}
+    keys = stepcosts.step_keys(c)
+    costs = tmp_path / "costs.json"
+    stepcosts.save(str(costs), {"when": "then", "machine": "m", "us_per_step": {keys["config"]: 999.0}})
+    stepcosts.save(str(costs), {"when": "now", "machine": "m", "us_per_step": {keys["config"]: 100.0,
+                                                                              keys["paper"]: 300.0}})
+    rc, out, err = run_fvk("paper", "budget", "--costs", costs)
+    assert rc == 0, err
+    assert "Γstat: 0.64 (with +2σ bias: 0.95)" in out and "Γdyn: 0.72 (with +2σ bias: 0.85)" in out
+    assert f"{costs}, timed now (m)" in out
     want = (run.t_total / run.dt * 1e-4) / (10.0 / 1e-6 * 3e-4)
-    last = out.strip().splitlines()[-1]
-    assert f"({want:.3f} of the paper's budget)" in last
+    assert f"({want:.3f} of the paper's budget)" in out.strip().splitlines()[-1]
+    assert stepcosts.lookup(str(costs), c, derive=True) is None          # no session timed the plain step
+    assert stepcosts.lookup(str(costs), c, derive=False)["config"] == pytest.approx(1e-4)
+
+
+def test_a_step_cost_file_of_another_lattice_or_shape_is_refused(tmp_path):
+    from fvk.paper import stepcosts
+
+    bad = tmp_path / "c.json"
+    bad.write_text('{"K": 14, "sessions": []}')
+    with pytest.raises(PaperError, match="K = 14, not 20"):
+        stepcosts.read(str(bad))
+    bad.write_text("[1, 2]")
+    with pytest.raises(PaperError, match="not a step-cost file"):
+        stepcosts.read(str(bad))
+    assert stepcosts.read(str(tmp_path / "none.json")) == []
 
 
 def test_compare_a_sweep_with_itself_is_z_zero():
@@ -402,3 +421,33 @@ def test_ladder_figures_are_drawn_from_synthetic_fits(tmp_path):
     lad.figures(fits, str(tmp_path))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["k_ladder_fits.png", "k_ladder_gamma_square.png",
                                                          "k_ladder_ratio.png"]
+
+
+def test_systematics_of_exact_decays_are_zero_and_the_headline_is_fvk_fits():
+    """fvk paper systematics: per-seed S = a_seed,n e^{−Γ_n t} with mean amplitude n²/(2Γ_n) (Γ^stat = Γ^dyn) and Γ_n on
+    the paper's form: every choice gives the ratio 1 and C = C0 exactly, so every move is 0; a fast early component
+    raises the ratio when the fit starts later, and that move is counted.  On the committed sweep the headline column
+    is fvk fit's window mean (gamma.nc's qlin_ratio) to 1e-4."""
+    from fvk.paper import systematics
+    from fvk.sweep.analysis import paper_form
+
+    rng = np.random.default_rng(2)
+    n_max, A, C0 = 8.0, 1.5, 0.9
+    n = np.array([1.0, np.sqrt(2), 2.0, np.sqrt(5), 3.0, 4.0, 5.0, 6.0])
+    G = n_max**4 * C0 * paper_form(n / n_max, A)
+    t = np.arange(400) * 2e-5
+    a = rng.uniform(0.8, 1.2, (6, len(n)))
+    a /= a.mean(axis=0)
+    S = (a * (n**2 / (2 * G)))[:, :, None] * np.exp(-G[None, :, None] * t)
+    v = systematics.variants(t, n, S, n_max, A)
+    for k, (ratio, _, C, _) in v.items():
+        if np.isfinite(ratio):
+            assert ratio == pytest.approx(1.0, abs=1e-9) and C == pytest.approx(C0, rel=1e-9), k
+    assert all(x == pytest.approx(0.0, abs=1e-9) for x in systematics.moves(v).values())
+    fast = S * (1 + 0.2 * np.exp(-40 * G[None, :, None] * t)) / 1.2         # the same S(0), faster at first
+    mv = systematics.moves(systematics.variants(t, n, fast, n_max, A))
+    assert mv[("start", "ratio")] > 1e-3
+    shells = xr.open_dataset(os.path.join(REPO, "results", "paper", "S.nc"))
+    fits = xr.open_dataset(os.path.join(REPO, "results", "paper", "gamma.nc"))
+    out = systematics.tables(shells.isel(g=[0]).load(), fits)
+    assert f"| 0 | {float(fits.qlin_ratio.sel(g=0)):.4f} ±" in out

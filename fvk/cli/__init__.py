@@ -99,6 +99,33 @@ def _deprecated(command: str, old: str, new: str) -> None:
           file=sys.stderr, flush=True)
 
 
+def add_group(sub, name: str, dest: str, metavar: str, commands: dict, help: str, description: str):
+    """A command whose subcommands each call ``run(args)`` of a module imported when it runs (``fvk paper``,
+    ``fvk investigate``): ``commands`` maps a name to (module, one line of help, the function adding its arguments).
+    Bad paths and values end in one line (exit 2), a full disk in one line (exit 5)."""
+    import importlib
+
+    def runner(module):
+        def run(args):
+            from fvk.io import NoSpace, PathError
+
+            prog = f"{name} {getattr(args, dest)}"
+            try:
+                return importlib.import_module(module).run(args) or 0
+            except NoSpace as e:
+                return _fail(prog, f"{e.strerror} (ENOSPC)", 5)
+            except (PathError, ValueError, OSError, KeyError) as e:
+                return _fail(prog, str(e).strip("'\""))
+        return run
+
+    p = sub.add_parser(name, help=help, description=description)
+    group = p.add_subparsers(dest=dest, required=True, parser_class=type(p), metavar=metavar)
+    for cmd, (module, help_, arguments) in commands.items():
+        q = group.add_parser(cmd, help=help_, description=help_, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        arguments(q)
+        q.set_defaults(func=runner(module))
+
+
 def _fail(prog, msg, code=EXIT_USAGE):
     print(f"fvk {prog}: error: {msg}", file=sys.stderr, flush=True)
     return code

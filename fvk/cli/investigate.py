@@ -5,9 +5,8 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 
-from fvk.cli import _fail
+from fvk.cli import add_group
 
 HERE = "docs/investigations"
 
@@ -117,26 +116,8 @@ COMMANDS = {
 }
 
 
-def _runner(module):
-    def run(args):
-        from fvk.io import NoSpace, PathError
-
-        try:
-            return importlib.import_module(module).run(args) or 0
-        except NoSpace as e:
-            return _fail(f"investigate {args.investigation}", f"{e.strerror} (ENOSPC)", 5)
-        except (PathError, ValueError, OSError, KeyError) as e:
-            return _fail(f"investigate {args.investigation}", str(e).strip("'\""))
-    return run
-
-
 def add_commands(sub):
-    p = sub.add_parser("investigate", help="the investigations pages' one-off questions (docs: investigations)",
-                       description="The one-off numerical questions of the documentation's investigations pages, "
-                                   "each printing what its page quotes (from committed data, or from short runs).")
-    group = p.add_subparsers(dest="investigation", required=True, parser_class=type(p), metavar="NAME")
-    for name, (module, help_, arguments) in COMMANDS.items():
-        q = group.add_parser(name, help=help_, description=help_,
-                             formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-        arguments(q)
-        q.set_defaults(func=_runner(module))
+    add_group(sub, "investigate", "investigation", "NAME", COMMANDS,
+              help="the investigations pages' one-off questions (docs: investigations)",
+              description="The one-off numerical questions of the documentation's investigations pages, each printing "
+                          "what its page quotes (from committed data, or from short runs).")

@@ -8,11 +8,12 @@ tables in place (``--check``: says which differ, exit 1).  The parsers live here
 from __future__ import annotations
 
 import argparse
-import importlib
 
-from fvk.cli import _fail, add_files_option
+from fvk.cli import add_files_option, add_group
 
 STUDIES = "results/studies"
+#: the configurations of ``fvk paper budget --table`` (fvk.paper.budgettable.CONFIGS: not imported, to start fast)
+TABLE_CONFIGS = ("config/paper_long.yaml", "config/paper.yaml", "docs/investigations/scaled_start.yaml")
 
 
 def _table(p):
@@ -52,6 +53,15 @@ def _budget(p):
     p.add_argument("--cores", type=int, default=2, help="cores the sweep runs on")
     p.add_argument("--steps", type=int, default=256, help="steps per timing repeat of the step cost")
     p.add_argument("--derive", action="store_true", help="also derive the shortest runs that meet the paper's error")
+    p.add_argument("--costs", default=f"{STUDIES}/step_costs.json",
+                   help="committed step costs (timing sessions) used where they hold the configuration's step ('': "
+                        "time here)")
+    p.add_argument("--time", action="store_true", help="time the steps in this process instead of reading --costs")
+    p.add_argument("--save-costs", metavar="FILE", help="add the steps timed here to this step-cost file")
+    p.add_argument("--table", action="store_true",
+                   help="the results page's table: every --table-configs projected with --derive, with --costs")
+    p.add_argument("--table-configs", nargs="+", metavar="CONFIG", default=list(TABLE_CONFIGS),
+                   help="the configurations of --table")
 
 
 def _compare(p):
@@ -161,6 +171,8 @@ COMMANDS = {
                   "Student-t errors (results/k-ladder.md)", _continuum),
     "local-rate": ("fvk.paper.localrate", "the local decay rate -d ln S/dt against t, and Γ^dyn fitted from t = 0, "
                    "1e-4 and 1e-3 (results/paper.md)", _localrate),
+    "systematics": ("fvk.paper.systematics", "the window mean and C under each analysis choice (weights, fit start, "
+                    "window floor) and the largest move of each (results/paper.md)", _localrate),
     "summary": ("fvk.paper.summary", "a published result's summary from its fits (results/*/README.md)", _summary),
     "timestep": ("fvk.paper.timestep", "the time-step bias of S(0) and Γ^dyn per lattice, integrator and dt from the "
                  "error study (results/studies.md)",
@@ -173,27 +185,8 @@ COMMANDS = {
 }
 
 
-def _runner(module):
-    def run(args):
-        from fvk.io import NoSpace, PathError
-
-        mod = importlib.import_module(module)
-        try:
-            return mod.run(args) or 0
-        except NoSpace as e:
-            return _fail(f"paper {args.paper_command}", f"{e.strerror} (ENOSPC)", 5)
-        except (PathError, ValueError, OSError, KeyError) as e:
-            return _fail(f"paper {args.paper_command}", str(e).strip("'\""))
-    return run
-
-
 def add_commands(sub):
-    p = sub.add_parser("paper", help="the paper's analysis from committed data (tables, budget, ladder)",
-                       description="The analysis of the paper's experiment from the committed data: every table the "
-                                   "documentation quotes, each printed by one of these commands.")
-    group = p.add_subparsers(dest="paper_command", required=True, parser_class=type(p), metavar="COMMAND")
-    for name, (module, help_, arguments) in COMMANDS.items():
-        q = group.add_parser(name, help=help_, description=help_,
-                             formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-        arguments(q)
-        q.set_defaults(func=_runner(module))
+    add_group(sub, "paper", "paper_command", "COMMAND", COMMANDS,
+              help="the paper's analysis from committed data (tables, budget, ladder)",
+              description="The analysis of the paper's experiment from the committed data: every table the "
+                          "documentation quotes, each printed by one of these commands.")

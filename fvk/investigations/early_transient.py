@@ -13,12 +13,11 @@ its shape in t is the dynamics', one that keeps it in steps the integrator's.
 
 from __future__ import annotations
 
-import glob
-import os
 import time
 
 import numpy as np
 
+from fvk.investigations import kept_run_files
 from fvk.sweep import analysis
 from fvk.sweep.merge import merge_runs
 
@@ -46,9 +45,7 @@ def mean_rates(t, n, S, times):
 
 def kept_runs(a) -> int:
     for g in a.g:
-        paths = sorted(glob.glob(os.path.join(a.runs, f"g{g}", "seed*.nc")))
-        if len(paths) < 3:
-            raise ValueError(f"--runs: {a.runs}/g{g} holds {len(paths)} run files; need >= 3")
+        paths = kept_run_files(a.runs, g)
         m, _ = merge_runs(paths)
         t, n = m.t.values, m.n.values
         S = m["S_xfit"].isel(g=0).transpose("seed", "n", "t").values

@@ -15,13 +15,11 @@ the last column.  Data: the committed kept runs of config/paper_long.yaml (resul
 
 from __future__ import annotations
 
-import glob
-import os
-
 import numpy as np
 import xarray as xr
 
 from fvk.estimators import expand_run
+from fvk.investigations import kept_run_files
 from fvk.sweep import analysis
 
 
@@ -71,9 +69,7 @@ def measure(paths):
 
 def run(a) -> int:
     for g in a.g:
-        paths = sorted(glob.glob(os.path.join(a.runs, f"g{g}", "seed*.nc")))
-        if len(paths) < 3:
-            raise ValueError(f"--runs: {a.runs}/g{g} holds {len(paths)} run files; need >= 3")
+        paths = kept_run_files(a.runs, g)
         rows, N = measure(paths)
         print(f"\ng = {g} ({N} seeds of {a.runs}): var(Γdyn xfit) / var(Γdyn regressed), 95 % interval "
               f"(jackknife over seeds, t with {N - 1} dof); mean coefficients c_lag, c_P")

@@ -44,7 +44,9 @@ project's assumption.  Per shell n <= n_max/4 of K = 20 and per g measured:
   results/studies/dt_pair_eem.nc, ``fvk study dtpair``) where it has the g, else the study's ladder; central
   values.
 
-The step cost (CPU s per realisation-step, control variates included) is measured here, in this process.
+The step cost (CPU s per realisation-step, control variates included) is read from ``--costs`` (the committed
+timings, results/studies/step_costs.json, where they hold the configuration's step) or measured here, in this
+process (``--time``; ``--save-costs F`` adds the timing to F): fvk.paper.stepcosts.
 ``--derive`` prints, for the configuration's integrator at its dt and at dt/2 and dt/4, the shortest measured
 time per run for which the error is no larger than the paper's at every shell, for Γ^stat and Γ^dyn, with the
 conservative bias, and the cheapest of them — and the same for the issue's other headline, the central bias
@@ -70,7 +72,7 @@ from fvk.paper.constants import (BURNS, DERIVE_MODES, DT_FACTORS, K, PAIR_SCALES
                                  largest_lag, measured_constants, mismatch, observed_order, pair_at_g, pair_bias,
                                  pair_steps, pool_s0_variance, start_deficit, start_scales, start_term, study_scale)
 from fvk.studies import budget
-from fvk.studies.common import step_costs
+from fvk.paper import stepcosts
 from fvk.studies.startbias import budget_start_bias
 
 
@@ -137,25 +139,6 @@ def configuration(inp: Inputs, path: str):
          "fft_planning": run.fft_planning}
     c["lag"] = largest_lag(c["dt"], run.t_total, c["t_burn"], c["max_lag"])
     return c, seeds, len(p["g"]) * seeds
-
-
-def timed_costs(c, steps, derive) -> dict:
-    """CPU s per realisation-step of the configuration's step (integrator, controls, precision, FFT planning) and of
-    the paper's (plain eem, double: the paper names no precision), timed interleaved in this process; with
-    ``derive`` also the configuration's plain step (the cost of a coupled pair)."""
-    one = dict(K=K, g=0.1, dt=1e-7, realisations=1, fft_planning=c["fft_planning"])
-    cfgs = {"config": RunConfig(**one, integrator=c["integrator"], control_variate="sce", precision=c["precision"],
-                                controls=c["controls"]),
-            "paper": RunConfig(**one, integrator="eem", control_variate="none")}
-    if derive:
-        cfgs["plain"] = RunConfig(**one, integrator=c["integrator"], control_variate="none", precision=c["precision"])
-    costs = step_costs(cfgs, steps, 5)
-    costs.setdefault("plain", costs["config"])
-    print(f"step cost at K = {K}, R = 1 (CPU us per realisation-step, median of 5 x {steps} steps interleaved, this "
-          f"process, FFT planning {c['fft_planning']}): {c['integrator']} with the control variates (controls "
-          f"{c['controls']}, {c['precision']} precision) {costs['config'] * 1e6:.1f}; eem plain, double (the paper's) "
-          f"{costs['paper'] * 1e6:.1f}")
-    return costs
 
 
 def print_sources(inp: Inputs, paper_bias: str):
@@ -337,15 +320,19 @@ def project_g(path, inp, a, c, seeds, runs, cost, tally):
         project_rate(ctx, q, label, tally)
 
 
-def print_derived(tally, c, seeds, mc_lag_max, hours_of, a):
-    """The cheapest derived setting per mode, and per mode with the rates corrected by a coupled pair."""
+def print_derived(tally, c, seeds, mc_lag_max, hours_of, a) -> list:
+    """The cheapest derived setting per mode, and per mode with the rates corrected by a coupled pair; returned as
+    {"mode", "dt", "t_burn", "t_total", "max_lag", "hours"} (those with a pair also "pair_hours")."""
+    out = []
     for mode in DERIVE_MODES:
         (dt, tb), T = min(tally.need[mode].items(), key=lambda kv: (kv[1] + kv[0][1]) / kv[0][0])
+        out.append({"mode": mode, "dt": dt, "t_burn": tb, "t_total": T + tb, "max_lag": mc_lag_max,
+                    "hours": hours_of(T + tb, dt)})
         print(f"derived ({c['integrator']}, {seeds} seeds; Γstat and Γdyn at every shell and g, {mode}): dt = {dt:.3g}, "
               f"t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = {mc_lag_max:.3g}: {hours_of(T + tb, dt):.2f} h on "
               f"{a.cores} cores")
     if not tally.need_c[STRICT]:
-        return
+        return out
     # the pair's cost: per g of the config, that g's pair (the mean of the measured ones where it has none)
     per_g = [tally.pair_g.get(float(x), float(np.mean(list(tally.pair_g.values())))) for x in c["g"]]
     pair_hours = lambda S_: S_ * sum(per_g) * c["cost_plain"] / a.cores / 3600          # noqa: E731
@@ -361,13 +348,35 @@ def print_derived(tally, c, seeds, mc_lag_max, hours_of, a):
               f"dt/2, {S_:g} x the pair file's realisation-time per g; residual: the correction's error and its "
               f"order's; {mode}): dt = {c['dt']:.3g}, t_burn = {tb:g}, t_total = {T + tb:.3g}, max_lag = "
               f"{mc_lag_max:.3g}: {h:.2f} h on {a.cores} cores (the pairs {pair_hours(S_):.2f} h of it)")
+    return out
 
 
-def run(a) -> int:
+def step_costs_of(a, c) -> dict:
+    """The step costs the projection uses: from ``--costs`` where it timed the configuration's steps (unless
+    ``--time``), else timed here (and saved with ``--save-costs``)."""
+    found = None if a.time or not a.costs else stepcosts.lookup(a.costs, c, a.derive)
+    if found is None:
+        if a.costs and not a.time:
+            print(f"note: {a.costs} has no session that timed {stepcosts.step_keys(c)['config']!r} beside the "
+                  "paper's step: timed here")
+        found = stepcosts.timed(c, a.steps, a.derive)
+        if a.save_costs:
+            stepcosts.save(a.save_costs, found["session"])
+    print(f"step cost at K = {stepcosts.K}, R = 1 (CPU us per realisation-step, median of 5 repeats interleaved, "
+          f"{found['source']}; FFT planning {c['fft_planning']}): {c['integrator']} with the control variates (controls "
+          f"{c['controls']}, {c['precision']} precision) {found['config'] * 1e6:.1f}; eem plain, double (the paper's) "
+          f"{found['paper'] * 1e6:.1f}")
+    return found
+
+
+def project(a) -> dict:
+    """The budget of ``a.config`` against the paper's, printed as it goes; returned as the table's row: the
+    configuration ``c``, ``seeds``, ``runs``, the worst error ratios (central ``worst``, +2σ ``worst2``), ``derived``
+    (with ``a.derive``), its ``hours`` and the paper's ``ref_hours`` on ``a.cores`` cores."""
     inp = read_inputs(a)
     print_sources(inp, a.paper_bias)
     c, seeds, runs = configuration(inp, a.config)
-    costs = timed_costs(c, a.steps, a.derive)
+    costs = step_costs_of(a, c)
     c.update(g=inp.p["g"], cost_plain=costs["plain"])
     tally = Tally()
     for path in inp.files:
@@ -376,10 +385,20 @@ def run(a) -> int:
         print(f"\nworst ratio of the config's error to the paper's over shells n <= n_max/4 and g, {label}: "
               f"{tally.worst[q]:.2f}" + (f" (with +2σ bias: {tally.worst2[q]:.2f})" if tally.biased.get(q) else ""))
     hours_of = lambda t_total, dt: runs * t_total / dt * costs["config"] / a.cores / 3600      # noqa: E731
-    if a.derive:
-        print_derived(tally, c, seeds, tally.max_lag, hours_of, a)
+    derived = print_derived(tally, c, seeds, tally.max_lag, hours_of, a) if a.derive else []
     ref_hours = runs * PAPER["t_meas"] / PAPER["dt"] * costs["paper"] / a.cores / 3600
     hours = hours_of(c["t_meas"] + c["t_burn"], c["dt"])
     print(f"paper's budget: {runs} runs x {PAPER['t_meas'] / PAPER['dt']:.3g} steps: {ref_hours:.1f} h on {a.cores} cores")
     print(f"projected wall time on {a.cores} cores: {hours:.2f} h ({hours / ref_hours:.3f} of the paper's budget)")
+    return {"c": c, "seeds": seeds, "runs": runs, "worst": tally.worst, "worst2": tally.worst2, "derived": derived,
+            "hours": hours, "ref_hours": ref_hours, "costs": costs}
+
+
+def run(a) -> int:
+    if a.table:
+        from fvk.paper import budgettable
+
+        print(budgettable.table(a))
+    else:
+        project(a)
     return 0

@@ -194,9 +194,9 @@ def _coefficient(ds, estimator, S):
 
 def shell_index(ds, n):
     """Indices into ds.n of the shells ``n`` (ValueError if the study lacks one)."""
-    n = np.asarray(n, float)
-    on = np.array([int(np.argmin(np.abs(ds.n.values - x))) for x in n])
-    if np.any(np.abs(ds.n.values[on] - n) > 1e-6):
+    n, shells = np.asarray(n, float), ds.n.values
+    on = np.argmin(np.abs(shells[None, :] - n[:, None]), axis=1) if n.size else np.zeros(0, int)
+    if np.any(np.abs(shells[on] - n) > 1e-6):
         raise ValueError("the start-bias study lacks some of the shells asked for")
     return on
 
@@ -214,7 +214,7 @@ def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
     if i1 > ds.sizes["block"]:
         raise ValueError(f"window [{t_burn:g}, {t_burn + t_meas:g}] runs past the study's {ds.sizes['block'] * blk:g}")
     w = slice(i0, i1)
-    PA, PB, DA, DB = (ds[k].values[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
+    PA, PB, DA, DB = (ds.variables[k].data[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
     d = (PA - PB + beta * (DA - DB)) / S
     return jackknife(np.array(replicas(d)))
 
