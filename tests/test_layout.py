@@ -1,5 +1,5 @@
 """The folders are layers and imports point one way: numerics <- theory <- run (+ io, estimators) <- sweep,
-studies <- paper <- cli.  Read from the source (every import, also those inside functions)."""
+studies <- paper <- investigations <- cli (nothing but the command line imports an investigation).  Read from the source (every import, also those inside functions)."""
 
 import ast
 import pathlib
@@ -17,7 +17,8 @@ ALLOWED = {
     "sweep": {"numerics", "theory", "io", "estimators", "run"},
     "studies": {"numerics", "theory", "io", "estimators", "run", "sweep"},
     "paper": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies"},
-    "cli": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies", "paper"},
+    "investigations": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies", "paper"},
+    "cli": {"numerics", "theory", "io", "estimators", "run", "sweep", "studies", "paper", "investigations"},
 }
 
 

@@ -110,6 +110,11 @@ def add_group(sub, name: str, dest: str, metavar: str, commands: dict, help: str
             from fvk.io import NoSpace, PathError
 
             prog = f"{name} {getattr(args, dest)}"
+            for files in [k.removesuffix("_positional") for k in vars(args) if k.endswith("_positional")]:
+                got = files_option(args, prog, "--" + files.replace("_", "-"))     # add_files_option's inputs
+                if got is None:
+                    return EXIT_USAGE
+                setattr(args, files, got)
             try:
                 return importlib.import_module(module).run(args) or 0
             except NoSpace as e:

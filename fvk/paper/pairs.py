@@ -87,12 +87,9 @@ def join_pairs(paths):
 
 
 def run(a) -> int:
-    from fvk.cli import files_option
     from fvk.io import check_distinct, check_target, encoding, write_dataset
 
-    pairs = files_option(a, "paper join", "--pairs")
-    if pairs is None:
-        return 2
+    pairs = a.pairs
     check_target(a.out, "--out")
     check_distinct({"--out": a.out, **{f"--pairs ({p})": p for p in pairs}})
     for p in pairs:
