@@ -3,6 +3,8 @@
 import contextlib
 import io
 import os
+import subprocess
+import sys
 
 from fvk.cli import main
 
@@ -32,3 +34,18 @@ def fvk_done(*argv, cwd=None):
 
     rc, out, err = run_fvk(*argv, cwd=cwd)
     return subprocess.CompletedProcess(["fvk", *map(str, argv)], rc, out, err)
+
+
+#: the command line as a process of its own runs it
+FVK = [sys.executable, "-m", "fvk.cli"]
+
+
+def fvk(*argv, proc=False, **kw):
+    """``fvk argv``: in this process (:func:`fvk_done`: the behaviour is in the messages and files), or with ``proc``
+    or any option of ``subprocess.run`` (an environment, a cwd) in a process of its own (what a fresh interpreter
+    shows, a FIFO that must not block it) — text, 120 s at most unless told otherwise."""
+    if proc or kw:
+        kw.setdefault("timeout", 120)
+        kw.setdefault("text", True)
+        return subprocess.run(FVK + [str(a) for a in argv], capture_output=True, **kw)
+    return fvk_done(*argv)

@@ -2,24 +2,13 @@
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import xarray as xr
-from inprocess import fvk_done
+from inprocess import fvk
 
-FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.5", "--t-burn", "0.1", "--realisations", "2"]
-
-
-def fvk(*args, **kw):
-    """The command's behaviour, in this process (its messages and files); with ``kw`` (an environment, a cwd of
-    its own) in a process of its own."""
-    if kw:
-        return subprocess.run(FVK + list(args), capture_output=True, text=True, timeout=120, **kw)
-    return fvk_done(*args)
 
 
 @pytest.mark.parametrize("bad, option", [

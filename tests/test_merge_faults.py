@@ -8,11 +8,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from inprocess import run_fvk
-
-
-def fvk(*argv):
-    return run_fvk(*argv)
+from inprocess import run_fvk as fvk
 
 
 @pytest.fixture(scope="module")

@@ -7,11 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from inprocess import run_fvk
-
-
-def fvk(*argv):
-    return run_fvk(*argv)
+from inprocess import run_fvk as fvk
 
 
 @pytest.fixture(scope="module")

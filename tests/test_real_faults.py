@@ -18,20 +18,11 @@ from fvk.run.config import ConfigError
 
 
 from fvk.run.configfile import CONFIG_MAX_BYTES, numeric_strings, read_yaml
-from inprocess import fvk_done
+from inprocess import FVK, fvk
 from procs import wait_for_line
 
-FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "1",
         "--seed", "1", "--quiet"]
-
-
-def fvk(*args, proc=False, **kw):
-    """``fvk args``: in this process (the fault is in the file, the name, the disk), or with ``proc`` in a process
-    of its own (what a fresh interpreter shows: its warnings, a FIFO that must not block it)."""
-    if proc or kw:
-        return subprocess.run(FVK + [*args], capture_output=True, timeout=120, **kw)
-    return fvk_done(*args)
 
 
 def one_line(r, code, *words, errors_only=False):
@@ -134,7 +125,7 @@ def test_extreme_step_counts_one_short_line(tmp_path, args, option):
 def test_huge_g_no_numpy_warning(tmp_path):
     r = fvk("simulate", *TINY, "--g", "1e30", "--out", str(tmp_path / "x.nc"), proc=True)
     assert r.returncode == 0, r.stderr
-    assert b"RuntimeWarning" not in r.stderr
+    assert "RuntimeWarning" not in r.stderr
     from fvk.numerics.integrators import phi1, phi2
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -153,7 +144,7 @@ def test_the_built_in_defaults_run(tmp_path):
     r = fvk("simulate", "--t-total", "0.05", "--t-burn", "0.01", "--config", empty, "--out", str(tmp_path / "d.nc"),
             proc=True)
     assert r.returncode == 0, r.stderr
-    assert b"warning" not in r.stderr
+    assert "warning" not in r.stderr
 
 
 # ---------------------------------------------------------------- output names

@@ -14,19 +14,16 @@ import xarray as xr
 from fvk import RunConfig, cli, io
 from fvk.run import checkpoint as ckpt
 from fvk.run import driver as runmod
-from inprocess import fvk_done
+from inprocess import FVK, fvk, fvk_done
 
 BIN = os.path.dirname(sys.executable)
 MPIEXEC = shutil.which("mpiexec", path=BIN) or shutil.which("mpiexec")
-FVK = [sys.executable, "-m", "fvk.cli"]
 TINY = ["--K", "3", "--g", "0.1", "--dt", "1e-3", "--t-total", "0.2", "--t-burn", "0", "--realisations", "2",
         "--quiet"]
 
 
 def sim(*args, **kw):
-    if kw:                              # an environment of its own: a process of its own
-        return subprocess.run(FVK + ["simulate", *TINY, *args], capture_output=True, text=True, timeout=120, **kw)
-    return fvk_done("simulate", *TINY, *args)
+    return fvk("simulate", *TINY, *args, **kw)
 
 
 def one_error_line(r, *words):
