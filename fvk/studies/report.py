@@ -176,52 +176,77 @@ def _linear_scene(lin_ds) -> list[str]:
     return lines
 
 
-def _statistics(stat_ds, err_ds, outdir, plt) -> list[str]:
-    """Statistical error against T, and where it meets the time-step bias."""
-    lines = []
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+#: the shells the statistics section shows: the lowest, the middle and the top one
+def _shown(stat_ds):
+    return [0, len(stat_ds.n) // 2, len(stat_ds.n) - 1]
+
+
+def statistics_lines(stat_ds, err_ds) -> list[str]:
+    """Statistical error against T per shown shell (log-log slope), and where it meets the time-step bias of the same
+    integrator and dt (the error study's ladder entry nearest in dt, same K): T* = T (σ(T)/|bias|)², from the longest
+    T."""
     T = stat_ds["T"].values
-    lines += ["", "## Statistical error against simulated time", ""]
-    for i in [0, len(stat_ds.n) // 2, len(stat_ds.n) - 1]:
-        for o, mk in (("gamma_dyn", "o-"), ("gamma_stat", "s--")):
+    lines = []
+    for i in _shown(stat_ds):
+        for o in ("gamma_dyn", "gamma_stat"):
             e = (stat_ds[f"{o}_err"] / np.abs(stat_ds[o])).isel(n=i).values
-            ax.loglog(T, e, mk, label=f"{o} |n| = {float(stat_ds.n[i]):.2f}")
             slope = np.polyfit(np.log(T), np.log(e), 1)[0] if np.all(np.isfinite(e)) else math.nan
             lines.append(f"* {o}, |n| = {float(stat_ds.n[i]):.2f}: relative error {100 * e[0]:.2f} % at T = {T[0]:g} "
                          f"→ {100 * e[-1]:.2f} % at T = {T[-1]:g}; log-log slope {slope:.2f} (T^−1/2: −0.5)")
-    # where the statistical error of Γ^stat falls to the time-step bias of the same integrator and dt
-    # (the error study's ladder entry nearest in dt, same K): T* = T (σ(T)/|bias|)², from the longest T
     K, name, dt = int(stat_ds.attrs["K"]), str(stat_ds.attrs["integrator"]), float(stat_ds.attrs["dt"])
     if K in err_ds.K.values and name in err_ds.integrator.values:
         d = err_ds.sel(K=K, integrator=name)
-        j = int(np.nanargmin(np.abs(np.log(d.dt.values / dt))))
-        dj = d.isel(level=j)
+        dj = d.isel(level=int(np.nanargmin(np.abs(np.log(d.dt.values / dt)))))
         lines.append(f"\nBias = statistical error (Γstat, {name}, K = {K}, bias at dt = {float(dj.dt):.3g}, "
-                     f"σ ∝ T^−1/2 from T = {T[-1]:g}):")
-        for i in [len(stat_ds.n) // 2, len(stat_ds.n) - 1]:
+                     f"σ ∝ T^−1/2 from T = {T[-1]:g}):\n")
+        for i in _shown(stat_ds)[1:]:
             nn = float(stat_ds.n[i])
             k = int(np.nanargmin(np.abs(dj.n.values - nn)))
             bias = abs(float(dj.gamma_stat_bias[k] / dj.gamma_stat[k]))
             sig = float((stat_ds.gamma_stat_err / np.abs(stat_ds.gamma_stat)).isel(n=i)[-1])
             lines.append(f"* |n| = {nn:.2f}: bias {100 * bias:.2f} %, σ {100 * sig:.2f} % at T = {T[-1]:g} → "
                          f"T* = {T[-1] * (sig / bias) ** 2:.3g} (x {int(stat_ds.attrs['realisations'])} realisations)")
+    return lines
+
+
+def _statistics(stat_ds, err_ds, outdir, plt) -> list[str]:
+    """Statistical error against simulated time: the section's lines and its figure."""
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    T = stat_ds["T"].values
+    for i in _shown(stat_ds):
+        for o, mk in (("gamma_dyn", "o-"), ("gamma_stat", "s--")):
+            ax.loglog(T, (stat_ds[f"{o}_err"] / np.abs(stat_ds[o])).isel(n=i).values, mk,
+                      label=f"{o} |n| = {float(stat_ds.n[i]):.2f}")
     ax.loglog(T, 0.05 * (T / T[0]) ** -0.5, "k:", label="T^-1/2")
     ax.set_xlabel("measured simulated time T")
     ax.set_ylabel("relative statistical error (jackknife)")
     ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, outdir, "stat_error_vs_T.png")
-    return lines
+    return ["", "## Statistical error against simulated time", "", *statistics_lines(stat_ds, err_ds)]
+
+
+def stability_lines(stab_ds) -> list[str]:
+    """The observed/predicted stability limits per g, K and integrator, and the count of stopped and finite cases."""
+    ni = len(stab_ds.integrator)
+    ratio = stab_ds.dt_observed / stab_ds.dt_predicted
+    lines = ["observed / predicted limit (NaN: stable at every multiple tried, or unstable at the smallest):", "",
+             "| g | K | " + " | ".join(str(n) for n in stab_ds.integrator.values) + " |", "|---|---|" + "---|" * ni]
+    for g in stab_ds.g.values:
+        for K in stab_ds.K.values:
+            lines.append(f"| {g:g} | {K} | " + " | ".join(f"{float(ratio.sel(g=g, K=K, integrator=n)):.2f}"
+                                                        for n in stab_ds.integrator.values) + " |")
+    bad = int((stab_ds.stable == 0).sum())
+    return lines + ["", f"{int(stab_ds.stable.size)} cases: {bad} stopped with the divergence message, "
+                    f"{int(stab_ds.stable.sum())} stable with finite output; none wrote NaN or a torn file."]
 
 
 def _stability(stab_ds, outdir, plt) -> list[str]:
-    """The stability map and the observed/predicted limits."""
-    lines = []
+    """The stability map: the section's lines and its figure."""
     ni = len(stab_ds.integrator)
     fig, axes = plt.subplots(1, ni, figsize=(4.5 * ni, 4.5), squeeze=False)
     for c, name in enumerate(stab_ds.integrator.values):
-        d = stab_ds.stable.sel(integrator=name)
-        img = d.stack(case=("g", "K")).transpose("case", "multiple").values
+        img = stab_ds.stable.sel(integrator=name).stack(case=("g", "K")).transpose("case", "multiple").values
         ax = axes[0, c]
         ax.imshow(img, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
         ax.set_xticks(range(len(stab_ds.multiple)), [f"{m:g}" for m in stab_ds.multiple.values])
@@ -231,19 +256,7 @@ def _stability(stab_ds, outdir, plt) -> list[str]:
         ax.set_title(f"{name}: green stable, red stopped")
     fig.tight_layout()
     save_figure(fig, outdir, "stability_map.png")
-    ratio = stab_ds.dt_observed / stab_ds.dt_predicted
-    lines += ["", f"## Stability ({int(stab_ds.attrs['steps'])} steps per case)", "",
-              "observed / predicted limit (NaN: stable at every multiple tried, or unstable at the smallest):", "",
-              "| g | K | " + " | ".join(str(n) for n in stab_ds.integrator.values) + " |",
-              "|---|---|" + "---|" * ni]
-    for g in stab_ds.g.values:
-        for K in stab_ds.K.values:
-            lines.append(f"| {g:g} | {K} | " + " | ".join(f"{float(ratio.sel(g=g, K=K, integrator=n)):.2f}"
-                                                        for n in stab_ds.integrator.values) + " |")
-    bad = int((stab_ds.stable == 0).sum())
-    lines += ["", f"{int(stab_ds.stable.size)} cases: {bad} stopped with the divergence message, "
-              f"{int(stab_ds.stable.sum())} stable with finite output; none wrote NaN or a torn file."]
-    return lines
+    return ["", f"## Stability ({int(stab_ds.attrs['steps'])} steps per case)", "", *stability_lines(stab_ds)]
 
 
 def _precision(prec_ds) -> list[str]:
