@@ -135,6 +135,12 @@ def _continuum(p):
                    help="one gamma.nc per square lattice (three or more)")
 
 
+def _studies(p):
+    p.add_argument("--section", required=True, choices=("linear", "statistics", "precision", "stability"),
+                   help="which measured section")
+    p.add_argument("--studies", default=STUDIES, help="folder of the committed study files")
+
+
 def _localrate(p):
     p.add_argument("--shells", default="results/paper/S.nc", help="a published shells file (S_xfit per seed)")
     p.add_argument("--fits", default="results/paper/gamma.nc", help="its fits (n_max, the sweep's lattice)")
@@ -178,6 +184,8 @@ COMMANDS = {
                  "error study (results/studies.md)",
                  lambda p: p.add_argument("--error", default=f"{STUDIES}/error_vs_runtime.nc",
                                           help="the error study (fvk study error)")),
+    "studies": ("fvk.paper.studies", "the studies page's sections: linear scene, statistical error, precision, "
+                "stability (results/studies.md)", _studies),
     "sce": ("fvk.paper.sce", "the lattice SCE's fitted A(g), B(g) against the paper's series (methods/overview.md)",
             lambda p: None),
     "embed": ("fvk.cli.embed", "re-make the tables the docs quote, in place, from the commands that own them",

@@ -159,13 +159,11 @@ def _paper_priced(err_ds, paper_dt) -> list[str]:
             + " / ".join(f"{100 * x * scale:.3f} %" for x in b), ""]
 
 
-def _linear_scene(lin_ds) -> list[str]:
-    """The linear scene against exact OU: errors and z-scores per integrator and dt."""
-    lines = []
-    lines += ["## Linear scene against exact OU", "",
-              "max |S(0)/S_exact − 1| over shells, its largest |z| = error/σ and the mean z² (σ a jackknife over "
-              f"R = {int(lin_ds.attrs.get('realisations', 0))} realisations, so z is Student-t with R − 1 dof: "
-              "mean z² ≈ (R−1)/(R−3) for an exact scheme, 3 at R = 4; the largest of 60 shells ~5):", ""]
+def linear_lines(lin_ds) -> list[str]:
+    """The linear scene against exact OU: the largest error, the largest |z| and the mean z² per integrator and dt."""
+    lines = ["max |S(0)/S_exact − 1| over shells, its largest |z| = error/σ and the mean z² (σ a jackknife over "
+             f"R = {int(lin_ds.attrs.get('realisations', 0))} realisations, so z is Student-t with R − 1 dof: "
+             "mean z² ≈ (R−1)/(R−3) for an exact scheme, 3 at R = 4; the largest of 60 shells ~5):", ""]
     for name in lin_ds.integrator.values:
         d = lin_ds.sel(integrator=name)
         for j in d.level.values:
@@ -174,6 +172,10 @@ def _linear_scene(lin_ds) -> list[str]:
                          f"max |err| {100 * np.nanmax(np.abs(e)):.2f} %, "
                          f"max |z| {np.nanmax(np.abs(e / s)):.1f}, mean z² {np.nanmean((e / s) ** 2):.2f}")
     return lines
+
+
+def _linear_scene(lin_ds) -> list[str]:
+    return ["## Linear scene against exact OU", "", *linear_lines(lin_ds)]
 
 
 #: the shells the statistics section shows: the lowest, the middle and the top one
@@ -259,14 +261,12 @@ def _stability(stab_ds, outdir, plt) -> list[str]:
     return ["", f"## Stability ({int(stab_ds.attrs['steps'])} steps per case)", "", *stability_lines(stab_ds)]
 
 
-def _precision(prec_ds) -> list[str]:
-    """Single against double precision on the same noise."""
-    lines = []
-    lines += ["", f"## Single against double precision (K = {prec_ds.attrs['K']}, dt = {prec_ds.attrs['dt']:g}, "
-              f"same noise)", "",
-              f"step cost: single is {float(prec_ds.attrs['speedup']):.2f} x faster "
-              f"({float(prec_ds.attrs['cost_single_s']) * 1e6:.0f} vs {float(prec_ds.attrs['cost_double_s']) * 1e6:.0f}"
-              " us per realisation-step)", ""]
+def precision_lines(prec_ds) -> list[str]:
+    """Single against double precision on the same noise: the step costs, and per observable the largest difference
+    in units of the statistical error and relative."""
+    lines = [f"step cost: single is {float(prec_ds.attrs['speedup']):.2f} x faster "
+             f"({float(prec_ds.attrs['cost_single_s']) * 1e6:.0f} vs {float(prec_ds.attrs['cost_double_s']) * 1e6:.0f}"
+             " us per realisation-step)", ""]
     for o in OBSERVABLES:
         d = prec_ds[f"{o}_diff"].values
         e = np.hypot(prec_ds[f"{o}_double_err"].values, prec_ds[f"{o}_single_err"].values)
@@ -274,6 +274,11 @@ def _precision(prec_ds) -> list[str]:
         lines.append(f"* {o}: max |single − double| / (statistical error) = {np.nanmax(np.abs(d) / e):.3f}; "
                      f"max relative difference {100 * np.nanmax(rel):.4f} %")
     return lines
+
+
+def _precision(prec_ds) -> list[str]:
+    return ["", f"## Single against double precision (K = {prec_ds.attrs['K']}, dt = {prec_ds.attrs['dt']:g}, "
+            "same noise)", "", *precision_lines(prec_ds)]
 
 
 def report(outdir, *, error, linear, statistics, stability, precision, cv=None, paper_dt=PAPER_DT) -> str:

@@ -224,24 +224,35 @@ def _fig3_gamma_g0(ctx):
 
 
 def _fig4_ratio(ctx):
-    """Ratio, every g, the y range from the data."""
+    """Ratio, every g, the y range from the data; beside it the paper's window n <= n_max/4 zoomed, with each g's
+    window mean and its band of ± (statistical ⊕ window systematic)."""
     plt, gs, n, n_max, t, colors, markers, merged, fits, outdir = ctx[:10]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(10.4, 4.4), gridspec_kw={"width_ratios": [1.25, 1]})
     lo, hi = 1.0, 1.0
+    win = n <= n_max / 4 * (1 + 1e-12)
     for i, g in enumerate(gs):
         r, e = fits["ratio_stat_dyn"].values[i], fits["ratio_stat_dyn_err"].values[i]
-        ax.errorbar(n * (1 + 0.012 * i), r, e, fmt=markers[i % len(markers)], ms=3, lw=0.8, label=rf"$g = {g:g}$")
+        style = dict(fmt=markers[i % len(markers)], ms=3, lw=0.8, color=colors[i % len(colors)])
+        ax.errorbar(n * (1 + 0.012 * i), r, e, label=rf"$g = {g:g}$", **style)
+        az.errorbar(n[win] * (1 + 0.012 * i), r[win], e[win], **style)
         ok = np.isfinite(r)
         if ok.any():
             lo, hi = min(lo, np.nanmin(r[ok] - np.nan_to_num(e[ok]))), max(hi, np.nanmax(r[ok] + np.nan_to_num(e[ok])))
-    ax.axhline(1, color="k", lw=0.8)
+        if "qlin_ratio" in fits:
+            m = float(fits["qlin_ratio"].values[i])
+            band = math.hypot(float(fits["qlin_ratio_err"].values[i]), float(fits["qlin_ratio_syst"].values[i]))
+            az.axhline(m, color=colors[i % len(colors)], lw=0.8)
+            az.axhspan(m - band, m + band, color=colors[i % len(colors)], alpha=0.15, lw=0)
+    for a in (ax, az):
+        a.axhline(1, color="k", lw=0.8)
+        _logx(a)
+        a.set_xlabel(NLABEL)
     _window(ax, n_max)
     pad = 0.05 * max(hi - lo, 0.1)
     ax.set_ylim(lo - pad, hi + pad)
-    _logx(ax)
-    ax.set_xlabel(NLABEL)
     ax.set_ylabel(GAMMA_STAT + r"$/$" + GAMMA_DYN)
     ax.legend(fontsize=8)
+    az.set_title(r"$n \leq n_{\max}/4$: window means, bands $\pm$ (stat $\oplus$ window syst.)", fontsize=9)
     return _save(ctx, fig, "fig4_ratio")
 
 
@@ -308,11 +319,13 @@ def summary(fits, n_frac=0.5) -> str:
                      f"(jackknife, {seeds} seeds) +- window systematic; shells off 1 by > 2 sigma:")
         for i, g in enumerate(fits["g"].values):
             q = {k: float(fits[k].values[i]) for k in ("qlin_ratio", "qlin_ratio_err", "qlin_ratio_syst",
-                                                        "qlin_ratio_z", "qlin_ratio_outliers")}
+                                                        "qlin_ratio_outliers")}
             z = (q["qlin_ratio"] - 1) / math.hypot(q["qlin_ratio_err"], q["qlin_ratio_syst"])
             lines.append(f"  g = {g:<5g} {q['qlin_ratio']:.4f} +- {q['qlin_ratio_err']:.4f} +- "
-                         f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both errors, {q['qlin_ratio_z']:+.1f} with "
-                         f"the statistical alone; {q['qlin_ratio_outliers']:.0f} shells off)")
+                         f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both; {q['qlin_ratio_outliers']:.0f} "
+                         "shells off)")
+        lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
+                     "mean more, fvk paper systematics)")
     if "gamma_dyn_window_reached" in fits:
         sel4 = n <= 0.25 * n_max * (1 + 1e-12)
         short = [f"{g:g}: {int(np.sum(fits['gamma_dyn_window_reached'].values[i][sel4] > 0.2))}"
