@@ -23,11 +23,21 @@ def run_fvk(*argv):
     return fvk_in_process(*argv, cwd=REPO)
 
 
-def test_the_committed_tables_are_what_the_commands_print():
-    rc, out, _ = run_fvk("paper", "embed", "--check")
+#: the pages with generated blocks, each checked by a test of its own (so that the workers share them)
+EMBED_PAGES = [os.path.relpath(p, REPO) for p in embed.default_pages(REPO)
+               if embed.BLOCK.search(open(p, encoding="utf-8").read())]
+
+
+def test_every_page_with_blocks_is_checked():
+    assert {"README.md", "docs/results/paper.md", "docs/results/k-ladder.md", "docs/results/budget.md"} <= \
+        set(EMBED_PAGES)
+
+
+@pytest.mark.parametrize("page", EMBED_PAGES)
+def test_the_committed_tables_are_what_the_commands_print(page):
+    rc, out, _ = run_fvk("paper", "embed", "--check", page)
     assert rc == 0, out
-    blocks = int(out.split("fvk paper embed: ")[1].split()[0])
-    assert blocks >= 3                      # README's headline, the paper's result, the K ladder
+    assert int(out.split("fvk paper embed: ")[1].split()[0]) >= 1
 
 
 def test_embed_re_makes_a_stale_block(tmp_path):
@@ -451,3 +461,24 @@ def test_systematics_of_exact_decays_are_zero_and_the_headline_is_fvk_fits():
     fits = xr.open_dataset(os.path.join(REPO, "results", "paper", "gamma.nc"))
     out = systematics.tables(shells.isel(g=[0]).load(), fits)
     assert f"| 0 | {float(fits.qlin_ratio.sel(g=0)):.4f} ±" in out
+
+
+def test_studies_sections_from_the_committed_study_files(tmp_path):
+    """fvk paper studies: the linear scene's exact schemes (eem, etd2: the linear part integrated exactly) have a mean
+    z² near Student-t's (R − 1)/(R − 3) = 3 at R = 4 and eem-sce's explicit remainder does not; the statistical error
+    falls about as T^−1/2; a missing study file is one line naming the command that makes it."""
+    import re
+
+    rc, out, err = run_fvk("paper", "studies", "--section", "linear")
+    assert rc == 0, err
+    z2 = {(m.group(1), m.group(2)): float(m.group(3))
+          for m in re.finditer(r"\* (\S+), dt = (\S+):.*mean z² ([\d.]+)", out)}
+    assert len(z2) == 9
+    assert all(v < 5 for (name, _), v in z2.items() if name in ("eem", "etd2"))
+    assert all(v > 20 for (name, _), v in z2.items() if name == "eem-sce")
+    rc, out, err = run_fvk("paper", "studies", "--section", "statistics")
+    assert rc == 0, err
+    slopes = [float(x) for x in re.findall(r"log-log slope (-?[\d.]+)", out)]
+    assert len(slopes) == 6 and all(-0.75 < s < -0.4 for s in slopes), slopes
+    rc, _, err = run_fvk("paper", "studies", "--section", "stability", "--studies", tmp_path)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "fvk study stability" in err, err
