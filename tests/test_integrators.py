@@ -110,7 +110,12 @@ def test_noise_variance_and_symmetry():
     assert np.all(zs[..., 0, 0] == 0)
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
+#: the schemes whose linear part is g|n|^4 alone (the SCE-linearised one treats −(Γ−g n^4)ξ explicitly: it has no
+#: exact OU limit, and the studies' linear scene shows its error growing with dt)
+EXACT_LINEAR = [s for s in SCHEMES if REGISTRY[s].linear != "sce"]
+
+
+@pytest.mark.parametrize("scheme", EXACT_LINEAR)
 def test_linear_scene_exact_ou(scheme):
     """Linear scene: S_n(0) = 1/(2 g n²) and S_n(t) = S_n(0) e^{−g n^4 t}, for any dt.
 
@@ -121,8 +126,6 @@ def test_linear_scene_exact_ou(scheme):
     must lie within 4.5σ (fixed seed), and the mean z² of S(0) within 3 standard errors
     of 1 (σ(mean z²) = sqrt(2/m) for m independent modes).
     """
-    if REGISTRY[scheme].linear == "sce":
-        pytest.skip("the SCE-linearised scheme treats −(Γ−g n^4)ξ explicitly, no exact OU limit")
     from fvk.run.driver import run
     cfg = RunConfig(K=4, g=1.0, dt=0.1, t_total=250.0, t_burn=10.0, realisations=4, seed=3,
                     integrator=scheme, scene="linear")

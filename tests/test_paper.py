@@ -33,7 +33,8 @@ def test_every_page_with_blocks_is_checked():
         set(EMBED_PAGES)
 
 
-@pytest.mark.parametrize("page", EMBED_PAGES)
+@pytest.mark.parametrize("page", [pytest.param(p, marks=pytest.mark.slow) if p.startswith("docs/investigations")
+                                  else p for p in EMBED_PAGES])        # investigations: the full suite's
 def test_the_committed_tables_are_what_the_commands_print(page):
     rc, out, _ = run_fvk("paper", "embed", "--check", page)
     assert rc == 0, out

@@ -307,6 +307,7 @@ def test_two_runs_on_one_checkpoint_refused(tmp_path):
     assert ck.exists() and not lock.exists()
 
 
+@pytest.mark.slow
 def test_runs_started_together_share_one_new_wisdom(tmp_path):
     """Four real processes started at once on one --fft-wisdom file that does not exist yet (a sweep's first
     jobs) plan from one wisdom: every run file records the same hash, the one the file holds.  Without the

@@ -201,22 +201,30 @@ def shell_index(ds, n):
     return on
 
 
-def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None):
+def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None, cache=None):
     """Relative start bias per shell of ``estimator`` over the window [t_burn, t_burn + t_meas] (rounded to the
     study's blocks) and its jackknife error over the pairs: (bias, err), arrays over ds.n.
 
     ``estimator``: "plain" (the mean of |ξ|²), "poisson" (β = 1: the run files' S_poisson) or "xfit" (β =
-    S/S_SCE: fvk merge's S_xfit).  ``S``: the stationary S per shell (default: the B runs' Poisson mean)."""
-    S, beta = _coefficient(ds, estimator, S)
+    S/S_SCE: fvk merge's S_xfit).  ``S``: the stationary S per shell (default: the B runs' Poisson mean).
+    ``cache``: a dict that keeps each window's result (a search asks for one window of blocks many times); one
+    cache serves one study and one set of shells (extended_start_bias keeps the study's lattice in it too)."""
     blk = float(ds.attrs["block"])
     i0 = int(round(t_burn / blk))
     i1 = i0 + max(1, int(round(t_meas / blk)))
     if i1 > ds.sizes["block"]:
         raise ValueError(f"window [{t_burn:g}, {t_burn + t_meas:g}] runs past the study's {ds.sizes['block'] * blk:g}")
+    key = (i0, i1, estimator, None if S is None else np.asarray(S, float).tobytes())
+    if cache is not None and key in cache:
+        return tuple(x.copy() for x in cache[key])
+    S, beta = _coefficient(ds, estimator, S)
     w = slice(i0, i1)
     PA, PB, DA, DB = (ds.variables[k].data[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
     d = (PA - PB + beta * (DA - DB)) / S
-    return jackknife(np.array(replicas(d)))
+    out = jackknife(np.array(replicas(d)))
+    if cache is not None:
+        cache[key] = tuple(np.array(x, copy=True) for x in out)
+    return out
 
 
 def stationary_variance(ds, estimator="xfit", S=None):
@@ -234,7 +242,7 @@ def stationary_variance(ds, estimator="xfit", S=None):
     return np.var(est, axis=0, ddof=1) * t_max, P - 1
 
 
-def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=None):
+def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=None, cache=None):
     """(measured, err, modelled) per shell ``n``: the start bias of ``estimator`` over [t_burn, t_burn + t_meas] is
     measured + modelled ± err (signed, relative), from the study ``ds`` (one g) on the shells ``n`` it has.
 
@@ -244,16 +252,19 @@ def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=No
     starting at or after t_max is modelled alone (error 0)."""
     from fvk.studies.budget import burnin_bias
 
-    blk = float(ds.attrs["block"])
-    t_max = ds.sizes["block"] * blk
     n = np.asarray(n, float)
-    on = shell_index(ds, n)
+    if cache is None or "lattice" not in cache:         # what does not change between calls on one study
+        blk = float(ds.attrs["block"])
+        lattice = (blk, ds.sizes["block"] * blk, shell_index(ds, n), ds.n.values)
+        if cache is not None:
+            cache["lattice"] = lattice
+    blk, t_max, on, shells = lattice if cache is None else cache["lattice"]
     zero = np.zeros(len(n))
     if t_burn > t_max - blk:
         return zero, zero, -burnin_bias(b0, gamma, t_burn, t_meas)
-    S = None if S is None else np.interp(ds.n.values, n, S)
+    S = None if S is None else np.interp(shells, n, S)
     inside = min(t_meas, t_max - t_burn)
-    b, e = window_bias(ds, t_burn, inside, estimator, S)
+    b, e = window_bias(ds, t_burn, inside, estimator, S, cache=cache)
     rest = t_meas - inside
     model = -burnin_bias(b0, gamma, t_max, rest) * rest / t_meas if rest > 0 else zero
     return b[on] * inside / t_meas, e[on] * inside / t_meas, model
@@ -265,9 +276,10 @@ def budget_start_bias(ds, n, b0, gamma, estimator="xfit", S=None, conservative=T
     per run): the start is random, and what a run keeps of it adds to the stationary variance v/T.  Its size is the
     pairs' spread, err² × pairs (which also holds the stationary run's own window noise: an over-estimate)."""
     P = ds.sizes["pair"]
+    cache = {}
 
     def bias(t_burn, t_meas):
-        b, e, model = extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator, S)
+        b, e, model = extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator, S, cache=cache)
         return np.abs(b) + (2 * e if conservative else 0.0) + np.abs(model), e**2 * P
 
     return bias

@@ -12,6 +12,7 @@ form Γ/n_max^4 = C x^4 sqrt(A − ln x): :func:`fit_paper_form`, χ² judged ag
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -28,18 +29,24 @@ PAPER_WINDOW = 0.25
 
 
 def fit_decay(t: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """Γ^dyn from S(..., t), unweighted, each row on its own: fits along the last axis; shape S.shape[:-1]."""
+    """Γ^dyn from S(..., t), unweighted, each row on its own: fits along the last axis; shape S.shape[:-1].  Each
+    row's window: the lags before S/S(0) first falls below the floor (:func:`window_end`); the least-squares slope
+    of log S over it, in closed form for every row at once."""
     t = np.asarray(t, float)
     S = np.asarray(S, float)
     flat = S.reshape(-1, S.shape[-1])
-    out = np.full(flat.shape[0], np.nan)
-    for i, s in enumerate(flat):
-        if not (np.isfinite(s[0]) and s[0] > 0):
-            continue
-        end = window_end(s / s[0], WINDOW_FLOOR)
-        if end < MIN_POINTS:
-            continue
-        out[i] = -np.polyfit(t[:end], np.log(s[:end]), 1)[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        first = flat[:, :1]
+        good = np.isfinite(first[:, 0]) & (first[:, 0] > 0)
+        below = ~(flat / np.where(good[:, None], first, 1.0) >= WINDOW_FLOOR)
+        end = np.where(below.any(axis=1), below.argmax(axis=1), flat.shape[1])
+        inside = np.arange(flat.shape[1])[None, :] < end[:, None]
+        y = np.where(inside, np.log(np.where(inside, flat, 1.0)), 0.0)
+        count = np.maximum(end, 1)
+        tc = np.where(inside, t[None, :] - (inside * t[None, :]).sum(axis=1, keepdims=True) / count[:, None], 0.0)
+        yc = np.where(inside, y - y.sum(axis=1, keepdims=True) / count[:, None], 0.0)
+        slope = (tc * yc).sum(axis=1) / (tc * tc).sum(axis=1)
+    out = np.where(good & (end >= MIN_POINTS), -slope, np.nan)
     return out.reshape(S.shape[:-1])
 
 
@@ -154,6 +161,7 @@ def fit_decay_replicas(t, est, reps, floors=WINDOW_FLOORS, central=WINDOW_FLOOR,
     return DecayFit(gamma, jackknife_error(reps_out), reps_out, by_floor, syst, t_end, reached, N)
 
 
+@functools.lru_cache(maxsize=None)
 def t_quantile(n_seeds, level=0.6826894921370859):
     """Half-width factor of a two-sided ``level`` interval from an error with n_seeds − 1 degrees of freedom
     (Student's t; the Gaussian factor 1 at 68 % for infinitely many seeds).  NaN below two seeds."""
