@@ -5,7 +5,7 @@
 # time): results/ladder/k28.  Raise seeds to go on (issue 35: 10 per g): new runs are kept in results/ladder/k28/runs
 # too.  Seeds 0-2 of g = 0.01, 0.1, 1 were made before the runs carried each lag's own-t0 zero lags (S_plain_zero,
 # S_cross_zero), so fvk merge refuses to mix them with newer runs: re-run them (move the three old files aside)
-# before merging 10 seeds of those g (g = 1: seeds 0-3 re-run or new, 4-9 to run).  g = 0 has 10 new-format seeds (35-55 min of stepping each, 7.3 CPU h in all),
+# before merging 10 seeds of those g (g = 1: seeds 0-5 in the new format, 6-9 to run).  g = 0 has 10 new-format seeds (35-55 min of stepping each, 7.3 CPU h in all),
 # published as results/ladder/k28_g0 by
 #   snakemake --cores 2 --configfile config/ladder_k28.yaml --config 'g_values=[0]' seeds=10 results=results/ladder_run/k28_g0
 #   fvk publish --results results/ladder_run/k28_g0 --out results/ladder/k28_g0
