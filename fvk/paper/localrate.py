@@ -50,8 +50,9 @@ def loo_means(S):
     return (N * S.mean(axis=0)[None] - S) / (N - 1)
 
 
-def fit_from(t, S, t0):
-    """Γ^dyn per shell of per-seed S (seed, shell, t) fitted from the first lag >= t0 on: (rates, replicas)."""
+def fit_from(t, S, t0, floor=math.exp(-2.0)):
+    """Γ^dyn per shell of per-seed S (seed, shell, t) fitted from the first lag >= t0 on, the window ending where
+    S̄(t)/S̄(t0) first falls below ``floor`` (fvk fit's e⁻² by default): (rates, replicas)."""
     import warnings
 
     from fvk.sweep.analysis import fit_decay_seeds
@@ -59,25 +60,31 @@ def fit_from(t, S, t0):
     i = int(np.searchsorted(t, t0 - 1e-15))
     with warnings.catch_warnings():              # shells decayed before t0 have no window: NaN, said in the doc
         warnings.simplefilter("ignore", RuntimeWarning)
-        fit = fit_decay_seeds(t[i:] - t[i], S[..., i:])
+        fit = fit_decay_seeds(t[i:] - t[i], S[..., i:], floors=(floor,), central=floor)
     return fit.gamma, fit.reps
 
 
-def ratio_mean(gstat, gstat_reps, gdyn, gdyn_reps, use):
-    """The error-weighted mean of Γ^stat/Γ^dyn over the shells ``use`` (weights 1/err² of each shell's jackknife
-    error) and its jackknife error (every replica averaged with the same weights)."""
+def window_mean(r, reps, use, weighted=True):
+    """The mean of ``r`` over the shells ``use`` with a finite jackknife error (weights 1/err² of those errors, or
+    equal) and every replica's mean with the same weights: (mean, replica means); NaN where no shell qualifies."""
     from fvk.sweep.analysis import jackknife_error
 
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r, reps = gstat / gdyn, gstat_reps / gdyn_reps
     err = jackknife_error(reps)
     ok = use & np.isfinite(r) & np.isfinite(err) & (err > 0)
     if not ok.any():
-        return math.nan, math.nan
-    w = 1 / err[ok] ** 2
-    mean = float(np.sum(w * r[ok]) / w.sum())
-    rep_means = np.sum(w * reps[:, ok], axis=1) / w.sum()
-    return mean, float(jackknife_error(rep_means[:, None])[0])
+        return math.nan, np.full(reps.shape[0], np.nan)
+    w = 1 / err[ok] ** 2 if weighted else np.ones(int(ok.sum()))
+    return float(np.sum(w * r[ok]) / w.sum()), np.sum(w * reps[:, ok], axis=1) / w.sum()
+
+
+def ratio_mean(gstat, gstat_reps, gdyn, gdyn_reps, use):
+    """The error-weighted mean of Γ^stat/Γ^dyn over the shells ``use`` (:func:`window_mean`) and its jackknife
+    error (every replica averaged with the same weights)."""
+    from fvk.sweep.analysis import jackknife_error
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean, rep_means = window_mean(gstat / gdyn, gstat_reps / gdyn_reps, use)
+    return mean, float(jackknife_error(rep_means[:, None])[0]) if math.isfinite(mean) else math.nan
 
 
 def g_rows(t, n, S, n_max):

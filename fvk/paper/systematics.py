@@ -25,36 +25,16 @@ import math
 import numpy as np
 
 from fvk.paper import FITS, PaperError
-from fvk.paper.localrate import loo_means
+from fvk.paper.localrate import fit_from, loo_means, window_mean
 
 FLOORS = (math.exp(-1.0), math.exp(-3.0))
 STARTS = (1e-4, 1e-3)
-HEADLINE = {"start": 0.0, "floor": math.exp(-2.0)}
-
-
-def decay(t, S, start=0.0, floor=HEADLINE["floor"]):
-    """Γ^dyn per shell and its leave-one-out replicas (seed, shell) of per-seed S (seed, shell, t), fitted from the
-    first lag >= ``start`` with the window floor ``floor``."""
-    import warnings
-
-    from fvk.sweep.analysis import fit_decay_seeds
-
-    i = int(np.searchsorted(t, start - 1e-15))
-    with warnings.catch_warnings():              # shells decayed before the start have no window: NaN
-        warnings.simplefilter("ignore", RuntimeWarning)
-        fit = fit_decay_seeds(t[i:] - t[i], S[..., i:], floors=(floor,), central=floor)
-    return fit.gamma, fit.reps
-
-
-def window_mean(r, reps, use, weighted=True):
-    """The mean of ``r`` over the shells ``use`` (weights 1/err² of the jackknife errors, or equal) and every
-    replica's mean with the same weights: (mean, replica means)."""
-    from fvk.sweep.analysis import jackknife_error
-
-    err = jackknife_error(reps)
-    ok = use & np.isfinite(r) & np.isfinite(err) & (err > 0)
-    w = 1 / err[ok] ** 2 if weighted else np.ones(int(ok.sum()))
-    return float(np.sum(w * r[ok]) / w.sum()), np.sum(w * reps[:, ok], axis=1) / w.sum()
+#: every single change of the headline: (its column, the choice it moves, the keyword arguments of the refit)
+CHOICES = (("unweighted", "weights", {"weighted": False, "cweights": "equal"}),
+           ("relative weights", "weights", {"cweights": "relative"}),
+           *((f"from {s:g}", "start", {"start": s}) for s in STARTS),
+           *((f"floor e^{round(math.log(f)):d}", "floor", {"floor": f}) for f in FLOORS))
+GROUPS = ("weights", "start", "floor")
 
 
 def paper_C(n, gamma, reps, n_max, A, weights="1/err²"):
@@ -68,22 +48,19 @@ def paper_C(n, gamma, reps, n_max, A, weights="1/err²"):
 
 
 def variants(t, n, S, n_max, A) -> dict:
-    """{choice: (ratio mean, its replicas, C, its replicas)} for the headline and every single change of it."""
+    """{choice: (ratio mean, its replicas, C, its replicas)} for the headline and every single change of it
+    (:data:`CHOICES`)."""
     gstat = n**2 / (2 * S.mean(axis=0)[:, 0])
     gstat_reps = n[None] ** 2 / (2 * loo_means(S)[:, :, 0])
     use = n <= n_max / 4 * (1 + 1e-12)
 
-    def one(start=HEADLINE["start"], floor=HEADLINE["floor"], weighted=True, cweights="1/err²"):
-        g, reps = decay(t, S, start, floor)
+    def one(start=0.0, floor=math.exp(-2.0), weighted=True, cweights="1/err²"):
+        g, reps = fit_from(t, S, start, floor)
         with np.errstate(invalid="ignore", divide="ignore"):
             m, m_reps = window_mean(gstat / g, gstat_reps / reps, use, weighted)
         return (m, m_reps, *paper_C(n, g, reps, n_max, A, cweights))
 
-    out = {"headline": one(), "unweighted": one(weighted=False, cweights="equal"),
-           "relative weights": one(cweights="relative")}
-    out.update({f"from {s:g}": one(start=s) for s in STARTS})
-    out.update({f"floor e^{round(math.log(f)):d}": one(floor=f) for f in FLOORS})
-    return out
+    return {"headline": one(), **{label: one(**kw) for label, _, kw in CHOICES}}
 
 
 def moves(v) -> dict:
@@ -92,45 +69,44 @@ def moves(v) -> dict:
     from fvk.sweep.analysis import jackknife_error
 
     h = v["headline"]
-    groups = {"weights": ("unweighted", "relative weights"), "start": tuple(f"from {s:g}" for s in STARTS),
-              "floor": tuple(f"floor e^{round(math.log(f)):d}" for f in FLOORS)}
     out = {}
-    for name, keys in groups.items():
+    for group in GROUPS:
         for i, q in ((0, "ratio"), (2, "C")):
-            d = [(v[k][i] - h[i], float(jackknife_error((v[k][i + 1] - h[i + 1])[:, None])[0])) for k in keys
-                 if np.isfinite(v[k][i])]
-            if name == "start":
+            d = [(v[k][i] - h[i], float(jackknife_error((v[k][i + 1] - h[i + 1])[:, None])[0]))
+                 for k, of, _ in CHOICES if of == group and np.isfinite(v[k][i])]
+            if group == "start":
                 d = [(x, e) for x, e in d if abs(x) > 2 * e]
-            out[(name, q)] = max((abs(x) for x, _ in d), default=0.0)
+            out[(group, q)] = max((abs(x) for x, _ in d), default=0.0)
     return out
 
 
 def tables(shells, fits) -> str:
+    """Both tables (the ratio's window mean, C): every g's choices fitted once."""
     from fvk.sweep.analysis import jackknife_error
 
     t, n = shells.t.values, shells.n.values
     n_max = float(fits.attrs["n_max"])
     N = shells.sizes["seed"]
-    cols = ["headline", "unweighted", "relative weights", *(f"from {s:g}" for s in STARTS),
-            *(f"floor e^{round(math.log(f)):d}" for f in FLOORS)]
+    cols = ["headline", *(label for label, _, _ in CHOICES)]
+    per_g = []
+    for g in shells.g.values:
+        S = shells["S_xfit"].sel(g=g).transpose("seed", "n", "t").values.astype(float)
+        v = variants(t, n, S, n_max, float(fits["A_paper"].sel(g=g)))
+        per_g.append((g, v, moves(v)))
     lines = []
-    for i, (q, label) in enumerate(((0, "Γ^stat/Γ^dyn, window mean n ≤ n_max/4"), (2, "C of the paper's form"))):
+    for q, name, label, quoted in ((0, "ratio", "Γ^stat/Γ^dyn, window mean n ≤ n_max/4", "qlin_ratio_syst"),
+                                   (2, "C", "C of the paper's form", "C_syst")):
         lines += [f"\n{label} ({N} seeds; ± jackknife, {N - 1} dof; 'relative weights' applies to C alone):\n",
                   "| g | " + " | ".join(cols) + " | syst: weights / start / floor | quadrature | fvk fit's window syst |",
                   "| --- " * (len(cols) + 4) + "|"]
-        for g in shells.g.values:
-            S = shells["S_xfit"].sel(g=g).transpose("seed", "n", "t").values.astype(float)
-            v = variants(t, n, S, n_max, float(fits["A_paper"].sel(g=g)))
-            mv = moves(v)
-            name = "ratio" if q == 0 else "C"
-            sy = [mv[(c, name)] for c in ("weights", "start", "floor")]
-            quoted = float(fits["qlin_ratio_syst" if q == 0 else "C_syst"].sel(g=g))
+        for g, v, mv in per_g:
+            sy = [mv[(c, name)] for c in GROUPS]
             err = float(jackknife_error(v["headline"][q + 1][:, None])[0])
             cells = [f"{v['headline'][q]:.4f} ± {err:.4f}"] + [f"{v[c][q]:.4f}" for c in cols[1:]]
             if q == 0:
-                cells[2] = "—"
+                cells[cols.index("relative weights")] = "—"
             lines.append(f"| {float(g):g} | " + " | ".join(cells) + f" | {sy[0]:.4f} / {sy[1]:.4f} / {sy[2]:.4f} | "
-                         f"{math.sqrt(sum(x * x for x in sy)):.4f} | {quoted:.4f} |")
+                         f"{math.sqrt(sum(x * x for x in sy)):.4f} | {float(fits[quoted].sel(g=g)):.4f} |")
     return "\n".join(lines).lstrip("\n") + "\n"
 
 
