@@ -46,7 +46,8 @@ else:
     _installed_here(_ROOT)
 #: how rules call the package: the installed fvk (this checkout, checked above) with the environment's python;
 #: under --use-conda this checkout on the jobs' PYTHONPATH
-FVK = (f"PYTHONPATH={shlex.quote(_ROOT)} " if _CONDA else "") + "python -m fvk.cli"
+_ENV_PREFIX = f"PYTHONPATH={shlex.quote(_ROOT)} " if _CONDA else ""
+FVK = f"{_ENV_PREFIX}python -m fvk.cli"
 ENV = "../envs/fvk.yaml"
 
 from fvk.run.checkpoint import CHECKPOINT_EVERY  # noqa: E402
@@ -203,8 +204,7 @@ def fvk_launch(ranks, mpi):
     """
     if ranks <= 1:
         return FVK
-    launcher = f"{mpi or 'mpiexec'} -n {ranks}"
-    return FVK.replace("python -m", f"{launcher} python -m")
+    return f"{_ENV_PREFIX}{mpi or 'mpiexec'} -n {ranks} python -m fvk.cli"
 
 
 def run_file(g, seed):
