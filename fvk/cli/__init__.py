@@ -50,7 +50,8 @@ DEPRECATED_UNTIL = "0.6"
 
 def add_files_option(p, option: str, metavar: str, help: str) -> None:
     """An input of several files, named as every input is (``--runs F ...``).  The positional form that fvk 0.4
-    took is still read, with a warning (:func:`files_option`), until :data:`DEPRECATED_UNTIL`."""
+    took is still read, with a warning (:func:`files_option`, called for every command by :func:`resolve_deprecated`),
+    until :data:`DEPRECATED_UNTIL`."""
     dest = option.lstrip("-").replace("-", "_")
     p.add_argument(option, nargs="+", metavar=metavar, dest=dest, help=f"{help} (required)")
     p.add_argument(f"{dest}_positional", nargs="*", metavar=metavar, help=argparse.SUPPRESS)
@@ -94,6 +95,24 @@ def out_option(args, command: str, old: str) -> str | None:
     return args.out
 
 
+def resolve_deprecated(args) -> bool:
+    """Every :func:`add_files_option` and :func:`add_out_option` of the parsed command turned into its one value
+    (``args.runs``, ``args.out`` ...), with a warning for a deprecated form; False after one error line."""
+    name = getattr(args, "command_name", args.command)
+    for key in list(vars(args)):
+        if key.endswith("_positional"):
+            dest = key.removesuffix("_positional")
+            value = files_option(args, name, "--" + dest.replace("_", "-"))
+        elif key.endswith("_deprecated"):
+            dest, value = "out", out_option(args, name, "--" + key.removesuffix("_deprecated"))
+        else:
+            continue
+        if value is None:
+            return False
+        setattr(args, dest, value)
+    return True
+
+
 def _deprecated(command: str, old: str, new: str) -> None:
     print(f"fvk {command}: warning: {old} is deprecated and goes in fvk {DEPRECATED_UNTIL}: use {new}",
           file=sys.stderr, flush=True)
@@ -109,12 +128,7 @@ def add_group(sub, name: str, dest: str, metavar: str, commands: dict, help: str
         def run(args):
             from fvk.io import NoSpace, PathError
 
-            prog = f"{name} {getattr(args, dest)}"
-            for files in [k.removesuffix("_positional") for k in vars(args) if k.endswith("_positional")]:
-                got = files_option(args, prog, "--" + files.replace("_", "-"))     # add_files_option's inputs
-                if got is None:
-                    return EXIT_USAGE
-                setattr(args, files, got)
+            prog = args.command_name
             try:
                 return importlib.import_module(module).run(args) or 0
             except NoSpace as e:
@@ -128,7 +142,7 @@ def add_group(sub, name: str, dest: str, metavar: str, commands: dict, help: str
     for cmd, (module, help_, arguments) in commands.items():
         q = group.add_parser(cmd, help=help_, description=help_, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
         arguments(q)
-        q.set_defaults(func=runner(module))
+        q.set_defaults(func=runner(module), command_name=f"{name} {cmd}")
 
 
 def _fail(prog, msg, code=EXIT_USAGE):
@@ -228,6 +242,8 @@ def _main(argv) -> int:
         if EARLY_SIGNALS:
             print(f"fvk {args.command}: interrupted", file=sys.stderr)
             return 130
+    if not resolve_deprecated(args):
+        return EXIT_USAGE
     try:
         return args.func(args)
     except StartUpInterrupted as e:

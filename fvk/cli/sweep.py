@@ -6,7 +6,7 @@ import math
 import os
 import sys
 
-from fvk.cli import _fail, add_files_option, add_force, add_out_option, files_option, out_option
+from fvk.cli import _fail, add_files_option, add_force, add_out_option
 from fvk.sweep.layout import FITS_KIND, sweep_paths
 
 
@@ -52,9 +52,7 @@ def cmd_merge(args):
     from fvk.io import write_dataset
     from fvk.sweep.merge import merge_runs
 
-    runs = files_option(args, "merge", "--runs")
-    if runs is None:
-        return 2
+    runs = args.runs                            # the positional form resolved too (fvk.cli.resolve_deprecated)
 
     def body():
         _outputs({f"--runs ({p})": p for p in runs}, {"--out": args.out}, args.force)
@@ -128,9 +126,7 @@ def cmd_plot(args):
     from fvk.io import PathError, open_input, write_text
     from fvk.sweep.plots import FIGURES, make_figures, select_g, summary
 
-    outdir = out_option(args, "plot", "--outdir")
-    if outdir is None:
-        return 2
+    outdir = args.out                           # or the deprecated --outdir (fvk.cli.resolve_deprecated)
 
     def body():
         with _open_merged(args.merged, "--merged") as m, \
