@@ -82,6 +82,17 @@ def world():
     return MPI.COMM_WORLD
 
 
+def _agree(comm, values, op=None):
+    """Every rank's element-wise maximum of the integers ``values`` (one Allreduce; ``op``: :func:`_max`'s), so that
+    all ranks decide alike; the values themselves on one rank."""
+    if comm.Get_size() == 1:
+        return tuple(values)
+    send = np.array(values, np.int64)
+    recv = np.empty_like(send)
+    comm.Allreduce(send, recv, op=op or _max(comm))
+    return tuple(int(v) for v in recv)
+
+
 def _max(comm):
     if isinstance(comm, SerialComm):
         return None
@@ -190,12 +201,7 @@ def _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log) 
     if soft and comm.Get_rank() == 0:
         log(f"fvk: warning: the checkpoint of the finished run {soft}; the output is written even if a signal "
             "comes meanwhile")
-    caught = 1 if sig.caught else 0
-    if comm.Get_size() > 1:
-        send = np.array([caught], np.int64)
-        recv = np.empty_like(send)
-        comm.Allreduce(send, recv, op=_max(comm))
-        caught = int(recv[0])
+    (caught,) = _agree(comm, (1 if sig.caught else 0,))
     if caught and not soft:
         raise Interrupted(f"interrupted by signal at the end (step {ens.step}/{cfg.n_steps}); checkpoint written to "
                           f"{checkpoint}: run the same command again to write the output (no step is repeated)")
@@ -308,11 +314,7 @@ def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, 
         due = 1 if (checkpoint and rank == 0 and time.monotonic() - last_ckpt >= checkpoint_every) else 0
         flags = (diverged, 1 if sig.caught else 0, due, _next_block(n, time.monotonic() - t0) if rank == 0
                  else 0)
-        if size > 1:
-            send = np.array(flags, np.int64)
-            recv = np.empty_like(send)
-            comm.Allreduce(send, recv, op=op)
-            flags = tuple(int(v) for v in recv)
+        flags = _agree(comm, flags, op)
         block = flags[3]
         if flags[0]:
             msgs = comm.gather(str(div_msg) if diverged else None, root=0)
