@@ -9,7 +9,8 @@
 # published as results/ladder/k28_g0 by
 #   snakemake --cores 2 --configfile config/ladder_k28.yaml --config 'g_values=[0]' seeds=10 results=results/ladder_run/k28_g0
 #   fvk publish --results results/ladder_run/k28_g0 --out results/ladder/k28_g0
-# (seconds from the kept runs: no simulation).
+# (seconds from the kept runs: no simulation).  Published, its runs left the tree (docs/results/data.md: in git
+# history, `git checkout 8f5af11 -- results/ladder/k28/runs/g0` restores them to add seeds).
 # Figure and table: fvk paper ladder, fvk paper continuum (docs/results/k-ladder.md).
 g: [0, 0.01, 0.1, 1]
 seeds: 3

@@ -1,5 +1,5 @@
 """``fvk publish``: every path checked before anything is written; a published file is its own kind, which
-fit and plot refuse as a merged file (issue 38 items 2 and 9)."""
+fit and plot refuse as a merged file (issue 38 items 2 and 9) and `fvk fit --published` re-fits."""
 
 import os
 
@@ -183,3 +183,25 @@ def test_published_replicas_rebuild_the_published_errors(sweep, tmp_path):
         want = f.gamma_dyn_err.isel(g=0).values
         ok = np.isfinite(want)
         np.testing.assert_allclose(got.err[ok], want[ok], rtol=1e-4)
+
+
+def test_a_published_folder_refits_to_its_own_fits(sweep, tmp_path):
+    """A published folder re-makes its headline fits without the runs (``fvk fit --published``: S_xfit and its
+    replicas): the rates, the ratio, C and κ equal the published gamma.nc to float32's precision, their errors to
+    1e-3 (a jackknife of float32 replicas: differences of nearly equal numbers); the per-run and plain-estimate fits,
+    whose inputs are not published, are absent rather than made up.  A folder that is not published is refused."""
+    root, paths, th = sweep
+    out = tmp_path / "pub"
+    assert fvk("publish", "--results", root, "--out", out)[0] == 0
+    rc, _, err = fvk("fit", "--published", out, "--theory", th, "--out", tmp_path / "refit.nc")
+    assert rc == 0, err
+    with xr.open_dataset(tmp_path / "refit.nc") as a, xr.open_dataset(out / "gamma.nc") as b:
+        for v in ("gamma_dyn", "gamma_stat", "ratio_stat_dyn", "qlin_ratio", "C_all", "sce_scale"):
+            np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-5, err_msg=v)
+        for v in ("gamma_dyn_err", "gamma_stat_err", "qlin_ratio_err", "C_all_err"):
+            np.testing.assert_allclose(a[v].values, b[v].values, rtol=1e-3, err_msg=v)
+        assert "gamma_dyn_run" in b and "gamma_dyn_run" not in a and "gamma_dyn_plain" not in a
+    for bad in (root, tmp_path / "nothing"):
+        rc, _, err = fvk("fit", "--published", bad, "--theory", th, "--out", tmp_path / "x.nc")
+        assert rc == 2 and len(err.strip().splitlines()) == 1 and "--published" in err, err
+    assert not (tmp_path / "x.nc").exists()

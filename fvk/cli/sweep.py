@@ -93,9 +93,12 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 def cmd_fit(args):
     from fvk.io import open_input, write_dataset
     from fvk.sweep.fit import fit_sweep, fit_warnings
+    from fvk.sweep.publish import open_published
 
     def body():
-        ins = {"--merged": args.merged, **{f"--theory ({p})": p for p in args.theory}}
+        ins = {"--merged": args.merged} if args.merged else \
+            {f"--published ({f})": os.path.join(args.published, f) for f in ("S.nc", "S_xfit_loo.nc")}
+        ins.update({f"--theory ({p})": p for p in args.theory})
         if args.dt_bias:
             ins["--dt-bias"] = args.dt_bias
         _outputs(ins, {"--out": args.out}, args.force)
@@ -106,8 +109,11 @@ def cmd_fit(args):
                 if g in theory:
                     raise ValueError(f"--theory: {p} and {paths[g]} are both for g = {g:g}")
                 theory[g], paths[g] = th.load(), p
-        with _open_merged(args.merged, "--merged") as m:
-            merged = m.load()
+        if args.merged:
+            with _open_merged(args.merged, "--merged") as m:
+                merged = m.load()
+        else:
+            merged = open_published(args.published)
         check_theory_matches(merged, theory, paths)
         pair = None
         if args.dt_bias:
@@ -266,7 +272,10 @@ def _add_run_files(sub):
                        description="Fit Γ^dyn per g and shell (and along the axes and diagonals), form Γ^stat = "
                                    "n²/(2 S(0)), their ratio, κ = Γ^dyn/Γ^SCE and the paper's C, with jackknife "
                                    "errors over the seeds; warn where a fit sits at a bound or is NaN.")
-    p.add_argument("--merged", required=True, metavar="S.nc", help="the merged sweep (fvk merge)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--merged", metavar="S.nc", help="the merged sweep (fvk merge)")
+    src.add_argument("--published", metavar="DIR", help="a published folder (fvk publish: its S.nc and S_xfit_loo.nc): "
+                     "its headline fits re-made without the runs, as committed results are checked")
     p.add_argument("--theory", nargs="+", required=True, metavar="THEORY.nc",
                    help="the lattice SCE of each g (fvk theory)")
     p.add_argument("--out", required=True, metavar="GAMMA.nc", help="the fits file to write")
@@ -280,8 +289,8 @@ def add_commands(sub):
     p = sub.add_parser("publish", help="copy a finished sweep's compact outputs (fits, shell S, figures) for committing",
                        description="Copy a finished sweep's compact outputs into a folder to commit: the fits, the "
                                    "merged shell averages (single precision, no per-mode fields), the figures and a "
-                                   "README with the summary. The published files are their own kind: fit and plot "
-                                   "refuse them as input.")
+                                   "README with the summary. The published files are their own kind: fit --merged and "
+                                   "plot refuse them; fit --published re-makes the headline fits from them.")
     p.add_argument("--results", required=True, help="the sweep's results folder")
     p.add_argument("--out", required=True, help="folder to write (e.g. results/paper)")
     p.set_defaults(func=cmd_publish)

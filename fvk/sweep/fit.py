@@ -62,7 +62,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
         add_dt_correction(ds, merged, r, dt_bias, pair_g, gsce, n, in_window, n_max, n_upper)
     if "S_plain" in merged:
         _add_cv_fits(ds, merged, t, n)
-    if estimator != "S":
+    if estimator != "S" and "S" in merged:          # (a published folder keeps S_xfit alone)
         _add_run_rates(ds, merged, t, n)
     if "S_mode" in merged:
         _add_directional(ds, merged, theory, t, n_upper, jack)
