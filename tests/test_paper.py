@@ -483,3 +483,33 @@ def test_studies_sections_from_the_committed_study_files(tmp_path):
     assert len(slopes) == 6 and all(-0.75 < s < -0.4 for s in slopes), slopes
     rc, _, err = run_fvk("paper", "studies", "--section", "stability", "--studies", tmp_path)
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "fvk study stability" in err, err
+
+
+def test_startbias_table_is_the_text_and_the_window_means_are_of_window_bias():
+    """``fvk paper startbias --table`` (the budget page's embedded table) holds the text output's numbers, and each
+    row's mean over n <= n_max/4 is the mean of fvk.studies.startbias.window_bias over those shells (its error the
+    shells' errors in quadrature over their count), on the committed scaled-start study."""
+    import re
+
+    from fvk.numerics.lattice import Lattice
+    from fvk.paper.constants import measured_constants
+    from fvk.studies.startbias import window_bias
+
+    f = "results/studies/start_bias_scaled.nc"
+    rc, text, _ = run_fvk("paper", "startbias", "--file", f)
+    rc2, table, _ = run_fvk("paper", "startbias", "--file", f, "--table")
+    assert rc == rc2 == 0
+    num = re.compile(r"[+-]\d+\.\d+")              # signed: the biases (the errors are unsigned)
+    rows_t = [num.findall(l) for l in text.splitlines() if "|" in l and num.search(l)]
+    rows_m = [num.findall(l) for l in table.splitlines() if l.startswith("| [")]
+    assert len(rows_t) == len(rows_m) > 0
+    assert rows_t == rows_m                       # the signed values: each shell's bias and the mean, same digits
+    with xr.open_dataset(os.path.join(REPO, f)) as ds:
+        d = ds.sel(g=0.0).load()
+    n_max = Lattice(int(ds.attrs["K"])).n_max
+    w = d.n.values <= n_max / 4 * (1 + 1e-12)
+    mc = measured_constants(os.path.join(REPO, "results/cv_production/g0.nc"), n_max)   # β = S/S_SCE's S
+    b, e = window_bias(d, 0.05, 0.4, "xfit", np.interp(d.n.values, mc["n"], mc[("S0", "mean")]))
+    line = next(l for l in table.splitlines() if l.startswith("| [0.05, 0.45] | xfit"))
+    mean, err = (float(x) for x in re.findall(r"[+-]?\d+\.\d+", line.split("|")[-2]))
+    assert abs(mean - 100 * b[w].mean()) <= 5e-4 and abs(err - 100 * np.sqrt((e[w] ** 2).sum()) / w.sum()) <= 5e-4

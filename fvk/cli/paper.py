@@ -103,6 +103,7 @@ def _startbias(p):
     p.add_argument("--file", default=f"{STUDIES}/start_bias.nc", help="a start-bias study (fvk study startbias)")
     p.add_argument("--measured", default="results/cv_production", help="`fvk paper cv --save` files, one per g")
     p.add_argument("--seed", type=int, help="only the pairs of this seed (a file joined along the pairs)")
+    p.add_argument("--table", action="store_true", help="Markdown tables (as the docs embed them)")
 
 
 def _startscale(p):
