@@ -133,32 +133,53 @@ def form_estimates(S_sel, cols, compact, exact, rate, t, poisson):
 
 
 # ---------------------------------------------------------------------------------------------- slim files
+#: the shell averages a slim file of format 2 leaves out: each is the shell average of a per-mode field the file
+#: keeps or :func:`expand_run` re-makes (S and S_internal of S_internal_mode); S_shadow's shells stay (its
+#: per-mode field is dropped), so do the static ones
+RESHELLED = ("S", "S_plain", "S_shadow_exact", "S_cross", "S_plain_zero", "S_cross_zero", "S_internal")
+
+
 def slim_run(ds):
-    """The run file ``ds`` without what can be re-made: its shells and static fields as they are; with the
-    internal controls S_plain_mode and S_cross_mode in float32 on the ny >= 0 half (S is even in n) and the
-    other per-mode fields dropped (S_shadow_mode included); without them S_mode alone, the same way.  ~1/10 of
-    the full file at K = 20: small enough to commit per run, so that a sweep longer than one session accumulates
-    from what is committed.  Returns (dataset, encoding)."""
+    """The run file ``ds`` without what can be re-made: with the internal controls, S_plain_mode, S_cross_mode and
+    the own-t0 zero lags in float32 on the ny >= 0 half (S is even in n), the other per-mode fields dropped
+    (S_shadow_mode included) and the shell averages of :data:`RESHELLED` too (format 2: ``slim = 2``; they are
+    the kept fields' averages); without them S_mode alone and the shells as they are (format 1).  ~1/10 of the full
+    file at K = 20, 2.6 MB at K = 28 where format 1 took 3.8: small enough to commit per run, so that a sweep longer
+    than one session accumulates from what is committed.  Returns (dataset, encoding)."""
     from fvk.io import encoding
 
     internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
     keep = tuple(v for v in slim_modes("kept") if v in ds) if internal else ("S_mode",)   # (older runs: fewer)
-    drop = ("S_mode",) + slim_modes("remade") + slim_modes("dropped")
+    drop = ("S_mode",) + slim_modes("remade") + slim_modes("dropped") + (RESHELLED if internal else ())
     out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
     half = out["ny"] >= 0
     for v in keep:
         out[v] = out[v].where(half)
-    out.attrs = {**ds.attrs, "slim": 1}
+    out.attrs = {**ds.attrs, "slim": 2 if internal else 1}
     enc = encoding(out)
     for v in keep + tuple(x for x in out.data_vars if x.startswith("S") and "nx" not in out[x].dims):
         enc[v] = {**enc[v], "dtype": "float32"}
     return out, enc
 
 
+def _reshell(ds):
+    """The shell averages of :data:`RESHELLED` re-made from the expanded per-mode fields (format 2)."""
+    from fvk.numerics.lattice import Lattice
+
+    a = ds.attrs
+    lat = Lattice(int(a["K"]), cutoff=a.get("cutoff", "square"),
+                  n_max=float(a["n_max"]) if a.get("cutoff") == "disk" else None)
+    for v in RESHELLED:
+        mode = ds["S_internal_mode" if v == "S" else v + "_mode"]
+        shell = lat.shell_average_centred(np.nan_to_num(np.moveaxis(mode.values, -1, 0)))    # (t, n)
+        ds[v] = (("n", "t"), shell.T, {"units": "1", "long_name": f"shell average of {mode.name} (re-made)"})
+
+
 def expand_run(ds):
     """A slim run file with the per-mode fields the merge and fits use re-made: the ny < 0 half by
     S_{−n} = S_n; S_shadow_exact_mode from shadow_rate (:func:`shadow_exact`); S_mode = S_internal_mode by the
-    run's own formula (:func:`form_estimates`; S_poisson at t = 0).  A full run file is returned unchanged."""
+    run's own formula (:func:`form_estimates`; S_poisson at t = 0); in format 2 the shells of :data:`RESHELLED`
+    as those fields' shell averages.  A full run file is returned unchanged."""
     if not int(ds.attrs.get("slim", 0)):
         return ds
     ds = ds.copy()
@@ -184,6 +205,8 @@ def expand_run(ds):
     ds["S_shadow_exact_mode"] = (dims, exact, {"units": "1", "long_name": "per-mode exact S of the shadow (re-made)"})
     ds["S_mode"] = (dims, S, {"units": "1", "long_name": "per-mode S_internal (re-made from the slim run file)"})
     ds["S_internal_mode"] = ds["S_mode"]
+    if int(ds.attrs["slim"]) >= 2:
+        _reshell(ds)
     return ds
 
 

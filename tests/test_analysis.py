@@ -172,12 +172,12 @@ def test_shell_average_is_mode_count_weighted():
 def test_slim_run_file_round_trip(tmp_path):
     """fvk slim drops what can be re-made and casts to float32; fvk merge re-makes it: every per-mode field
     the merge and fits use agrees with the full run file to float32 round-off (S_mode: by the run's own
-    formula), the merged shells too, and the slim file is smaller (0.5 x here, where shells dominate; 0.15 x
+    formula), so do the shells format 2 re-makes from them and the merged shells, and the slim file is smaller (0.5 x here, where shells dominate; 0.15 x
     at K = 20: 1.25 of 8.2 MB)."""
     import subprocess
     import sys
 
-    from fvk.estimators import expand_run
+    from fvk.estimators import RESHELLED, expand_run
     from fvk.sweep.merge import merge_runs
 
     fvk = [sys.executable, "-m", "fvk.cli"]
@@ -193,7 +193,9 @@ def test_slim_run_file_round_trip(tmp_path):
         slim.append(str(s))
     a = xr.open_dataset(full[0]).load()
     b = expand_run(xr.open_dataset(slim[0]).load())
-    for v in ("S_mode", "S_plain_mode", "S_cross_mode", "S_shadow_exact_mode", "S_poisson_mode", "S"):
+    with xr.open_dataset(slim[0]) as raw:                    # format 2: the re-makeable shells are not stored
+        assert int(raw.attrs["slim"]) == 2 and not set(RESHELLED) & set(raw.data_vars) and "S_shadow" in raw
+    for v in ("S_mode", "S_plain_mode", "S_cross_mode", "S_shadow_exact_mode", "S_poisson_mode") + RESHELLED:
         scale = np.nanmax(np.abs(a[v].values))
         assert np.array_equal(np.isnan(a[v].values), np.isnan(b[v].values)), v
         assert np.nanmax(np.abs(a[v].values - b[v].values)) <= 1e-6 * scale, v
