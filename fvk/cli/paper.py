@@ -13,7 +13,7 @@ from fvk.cli import add_files_option, add_group
 
 STUDIES = "results/studies"
 #: the configurations of ``fvk paper budget --table`` (fvk.paper.budgettable.CONFIGS: not imported, to start fast)
-TABLE_CONFIGS = ("config/paper_long.yaml", "config/paper.yaml", "docs/investigations/scaled_start.yaml")
+TABLE_CONFIGS = ("config/paper_long.yaml", "config/paper.yaml", "config/scaled_start.yaml")
 
 
 def _table(p):

@@ -1,4 +1,4 @@
-# A start nearer the stationary law, tested where it would pay most (docs/investigations/scaled_start.md): the
+# A start nearer the stationary law (docs/investigations/scaled_start.md; a row of `fvk paper budget --table`): the
 # paper's lattice, integrator, dt and estimators with the start scaled to the slow shells' measured S
 # (init_scale_by_g) and no burn-in, T = 0.6, seeds 20-29 (independent of the paper sweep's 0-9); run for g = 0 and
 # 0.1 (--config 'g_values=[0, 0.1]').  The budget with the coupled starts of this start does not let it meet the
