@@ -26,14 +26,15 @@ def kept_path(keep: str, g: str, seed) -> str:
 
 
 def readable_run(path: str) -> bool:
-    """Whether ``path`` is a run file (full or slim) that can be read: NetCDF, an ``S`` variable, an fvk run's
-    title.  False for a truncated or foreign file (the sweep refuses those; ``fvk status --repair`` moves them
-    aside)."""
+    """Whether ``path`` is a run file (full or slim) that can be read: NetCDF, an fvk run's title and its estimate
+    (``S``, or in a slim file of format 2, which re-makes S, the kept ``S_plain_mode``).  False for a truncated or
+    foreign file (the sweep refuses those; ``fvk status --repair`` moves them aside)."""
     try:
         import netCDF4
 
         with netCDF4.Dataset(path) as nc:
-            return "S" in nc.variables and str(getattr(nc, "title", "")).startswith("fvk run")
+            estimate = "S" in nc.variables or (int(getattr(nc, "slim", 0)) >= 2 and "S_plain_mode" in nc.variables)
+            return estimate and str(getattr(nc, "title", "")).startswith("fvk run")
     except Exception:  # noqa: BLE001 - truncated, not NetCDF, unreadable
         return False
 
