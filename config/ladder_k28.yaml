@@ -11,6 +11,8 @@
 #   fvk publish --results results/ladder_run/k28_g0 --out results/ladder/k28_g0
 # (seconds from the kept runs: no simulation).  Published, its runs left the tree (docs/results/data.md: in git
 # history, `git checkout 8f5af11 -- results/ladder/k28/runs/g0` restores them to add seeds).
+# g = 1 has 10 seeds too (6.8 CPU h), published the same way as results/ladder/k28_g1 (its runs: git checkout 097d963 --
+# results/ladder/k28/runs/g1).
 # Figure and table: fvk paper ladder, fvk paper continuum (docs/results/k-ladder.md).
 g: [0, 0.01, 0.1, 1]
 seeds: 3

@@ -76,10 +76,25 @@ def _v(d, key):
     return float(d[key]) if key in d else math.nan
 
 
+#: the shells of the ladder's error target (issue 20: ≤ 2 % on Γ^dyn and Γ^stat at n ≤ 7)
+ERROR_N = 7.0
+
+
+def worst_error(d, var) -> str:
+    """The largest relative error of ``var`` (its jackknife error ⊕ its window systematic, where it has one) over the
+    shells n <= ERROR_N, in %, and the shell it is at."""
+    w = d.n.values <= ERROR_N * (1 + 1e-12)
+    err = np.hypot(d[var + "_err"].values, d[var + "_syst"].values if var + "_syst" in d else 0.0)
+    rel = np.where(w, err / np.abs(d[var].values), -np.inf)
+    i = int(np.nanargmax(rel))
+    return f"{100 * rel[i]:.1f} % ({d.n.values[i]:.3g})"
+
+
 def fit_table(fits) -> str:
     rows = ["| g | cutoff, K | n_max | seeds | C ± stat ± window, χ²/dof (null) | A free ± err (series), C | "
-            "C axes / diagonals, χ²/dof | κ = Γ^dyn/Γ^SCE ± err, χ²/dof | Γ^stat/Γ^dyn (n ≤ n_max/4) |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+            "C axes / diagonals, χ²/dof | κ = Γ^dyn/Γ^SCE ± err, χ²/dof | Γ^stat/Γ^dyn (n ≤ n_max/4) | "
+            f"largest error of Γ^dyn / Γ^stat, n ≤ {ERROR_N:g} (at \\|n\\|) |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     gs = sorted({float(g) for f in fits.values() for g in f.g.values})
     for g in gs:
         for (cut, K), f in fits.items():
@@ -93,7 +108,8 @@ def fit_table(fits) -> str:
                 f"{v('A_freeA_err'):.3f} ({v('A_paper'):.3f}), {v('C_freeA'):.4f} | {v('C_axis'):.4f} / "
                 f"{v('C_diag'):.4f}, {v('C_axis_chi2'):.1f} / {v('C_diag_chi2'):.1f} | {v('sce_scale'):.4f} ± "
                 f"{v('sce_scale_err'):.4f}, {v('sce_scale_chi2'):.0f} | {v('qlin_ratio'):.4f} ± "
-                f"{math.hypot(v('qlin_ratio_err'), v('qlin_ratio_syst')):.4f} |")
+                f"{math.hypot(v('qlin_ratio_err'), v('qlin_ratio_syst')):.4f} | {worst_error(d, 'gamma_dyn')} / "
+                f"{worst_error(d, 'gamma_stat')} |")
     return "\n".join(rows)
 
 
