@@ -150,7 +150,9 @@ def slim_run(ds):
 
     internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
     keep = tuple(v for v in slim_modes("kept") if v in ds) if internal else ("S_mode",)   # (older runs: fewer)
-    drop = ("S_mode",) + slim_modes("remade") + slim_modes("dropped") + (RESHELLED if internal else ())
+    remade = ("S", "S_internal", "S_shadow_exact")            # from expand_run's re-made per-mode fields
+    shells = tuple(v for v in RESHELLED if v in remade or v + "_mode" in keep) if internal else ()
+    drop = ("S_mode",) + slim_modes("remade") + slim_modes("dropped") + shells
     out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
     half = out["ny"] >= 0
     for v in keep:
@@ -170,6 +172,8 @@ def _reshell(ds):
     lat = Lattice(int(a["K"]), cutoff=a.get("cutoff", "square"),
                   n_max=float(a["n_max"]) if a.get("cutoff") == "disk" else None)
     for v in RESHELLED:
+        if v in ds:                            # kept (a field this run's fvk had no per-mode form of)
+            continue
         mode = ds["S_internal_mode" if v == "S" else v + "_mode"]
         shell = lat.shell_average_centred(np.nan_to_num(np.moveaxis(mode.values, -1, 0)))    # (t, n)
         ds[v] = (("n", "t"), shell.T, {"units": "1", "long_name": f"shell average of {mode.name} (re-made)"})
