@@ -513,3 +513,29 @@ def test_startbias_table_is_the_text_and_the_window_means_are_of_window_bias():
     line = next(l for l in table.splitlines() if l.startswith("| [0.05, 0.45] | xfit"))
     mean, err = (float(x) for x in re.findall(r"[+-]?\d+\.\d+", line.split("|")[-2]))
     assert abs(mean - 100 * b[w].mean()) <= 5e-4 and abs(err - 100 * np.sqrt((e[w] ** 2).sum()) / w.sum()) <= 5e-4
+
+
+def test_few_seed_scalar_errors_are_pooled_through_the_shells_gamma_dyn_errors():
+    """κ of a 3-seed K = 28 whose jackknife error is a fluke (1e-6) is raised to the 10-seed reference's κ error
+    (0.001) times the median ratio of the two lattices' relative Γ^dyn errors over their shells (2 here), then
+    Student's t for 2 dof; the same lattice at 10 seeds keeps its own error."""
+    from scipy import stats
+
+    from fvk.paper.continuum import ladder_values
+
+    def with_gamma(fits, ratio_at_28):
+        for K, f in fits.items():
+            rel = 0.01 * (ratio_at_28 if K == 28 else 1.0)
+            f["gamma_dyn"] = (("g", "n"), np.ones((1, f.sizes["n"])) * f.n.values ** 4)
+            f["gamma_dyn_err"] = f["gamma_dyn"] * rel
+        return fits
+
+    t2 = stats.t.ppf(0.5 + 0.6826894921370859 / 2, 2)
+    fits = with_gamma(ladder_fits(1.0, seeds={28: 3}), 2.0)
+    fits[28]["sce_scale_err"] = ("g", [1e-6])
+    vals = dict((K, e) for K, _, e in ladder_values(fits, 0.0, "sce_scale"))
+    assert vals[28] == pytest.approx(0.001 * 2.0 * t2, rel=1e-9)
+    fits = with_gamma(ladder_fits(1.0), 2.0)
+    fits[28]["sce_scale_err"] = ("g", [1e-6])
+    t9 = stats.t.ppf(0.5 + 0.6826894921370859 / 2, 9)
+    assert dict((K, e) for K, _, e in ladder_values(fits, 0.0, "sce_scale"))[28] == pytest.approx(1e-6 * t9)

@@ -7,7 +7,8 @@ Each lattice's value y_K carries the seeds' jackknife error and the fit-window s
 half-width with Student's t for its own N_K − 1 degrees of freedom (e_K = t_68(N_K − 1) · sqrt(stat² + syst²)): a
 lattice of 3 seeds counts 1.32 × its jackknife error, one of 10 seeds 1.06 ×.  A lattice of fewer than 10 seeds has
 its per-shell jackknife error raised to at least its value pooled across shells (:func:`pooled_error`): one shell's
-error from 3 seeds is itself uncertain by ~50 %, a median over tens of shells is not.  The forms, each a weighted least-squares
+error from 3 seeds is itself uncertain by ~50 %, a median over tens of shells is not; its κ and C errors likewise,
+through its shells' Γ^dyn errors (:func:`pooled_scalar_error`).  The forms, each a weighted least-squares
 line y = y_∞ + a·x(K) with weights 1/e_K²: ``1/K`` (a cutoff effect ∝ n/n_max), ``1/lnK`` (a logarithmic one, as the
 SCE's ln(n/n_max)), and ``const`` (no K dependence, the null).  y_∞'s error is the fit's, from the e_K (not scaled by
 χ²); χ² and its p-value say whether the form describes the ladder.  Verdict for Γ^stat/Γ^dyn at a shell: "→ 1" where
@@ -69,14 +70,34 @@ def pooled_error(fits, g, var, K, n):
     return float(e_r[i[0]] * np.median(e_o[io][ok] / e_r[ir][ok]))
 
 
-#: lattices with fewer seeds have their per-shell errors regularised across shells (:func:`pooled_error`)
+def pooled_scalar_error(fits, g, var, K, via="gamma_dyn"):
+    """A few-seed lattice's error of a per-g scalar (κ, C: fits of Γ^dyn over the shells) regularised as its shells'
+    are: the reference lattice's error of it times the median over the shells both have of the two lattices'
+    relative error of ``via`` — 2 or 3 seeds' jackknife of a scalar is itself uncertain by 50-70 %, and with the
+    cross-fitted estimate at 2 seeds degenerate (each seed's controls come from the other alone)."""
+    ref_K = max(fits, key=lambda k: (seed_count(fits[k], g), k))
+    if ref_K == K or f"{via}_err" not in fits[K] or f"{via}_err" not in fits[ref_K]:
+        return 0.0
+    (d_o, d_r) = (fits[k].sel(g=g) for k in (K, ref_K))
+    io, ir = np.nonzero(np.isclose(d_o.n.values[:, None], d_r.n.values[None, :]))
+    rel_o = d_o[f"{via}_err"].values[io] / np.abs(d_o[via].values[io])
+    rel_r = d_r[f"{via}_err"].values[ir] / np.abs(d_r[via].values[ir])
+    ok = np.isfinite(rel_o) & np.isfinite(rel_r) & (rel_o > 0) & (rel_r > 0)
+    if not ok.any():
+        return 0.0
+    return float(d_r[f"{var}_err"]) * float(np.median(rel_o[ok] / rel_r[ok]))
+
+
+#: lattices with fewer seeds have their errors regularised across shells (:func:`pooled_error`,
+#: :func:`pooled_scalar_error`)
 POOL_BELOW = 10
 
 
 def ladder_values(fits, g, var, n=None):
     """[(K, value, its error)] of ``var`` (per shell at |n| = n, or a per-g scalar) over the lattices: the seeds'
-    error, for a lattice of fewer than POOL_BELOW seeds per shell at least its across-shell pooled value, with the
-    window systematic in quadrature, times Student's t for the lattice's seeds."""
+    error, for a lattice of fewer than POOL_BELOW seeds at least its across-shell pooled value (per shell, or for a
+    scalar through the shells' Γ^dyn errors), with the window systematic in quadrature, times Student's t for the
+    lattice's seeds."""
     out = []
     for K, f in sorted(fits.items()):
         if g not in f.g.values:
@@ -88,8 +109,8 @@ def ladder_values(fits, g, var, n=None):
                 continue
             d = d.isel(n=int(i[0]))
         v, stat = float(d[var]), float(d[f"{var}_err"])
-        if n is not None and seed_count(f, g) < POOL_BELOW:
-            stat = max(stat, pooled_error(fits, g, var, K, n))
+        if seed_count(f, g) < POOL_BELOW:
+            stat = max(stat, pooled_error(fits, g, var, K, n) if n is not None else pooled_scalar_error(fits, g, var, K))
         syst = float(d[f"{var}_syst"]) if f"{var}_syst" in d else 0.0
         out.append((K, v, student_error(stat, syst, seed_count(f, g))))
     return out
