@@ -539,3 +539,17 @@ def test_few_seed_scalar_errors_are_pooled_through_the_shells_gamma_dyn_errors()
     fits[28]["sce_scale_err"] = ("g", [1e-6])
     t9 = stats.t.ppf(0.5 + 0.6826894921370859 / 2, 9)
     assert dict((K, e) for K, _, e in ladder_values(fits, 0.0, "sce_scale"))[28] == pytest.approx(1e-6 * t9)
+
+
+def test_summary_says_what_few_seed_errors_are_worth():
+    """The summary of a 3-seed sweep says its errors have 2 degrees of freedom (t_68 = 1.32, ~50 % uncertain);
+    a 10-seed one's does not carry the line."""
+    from fvk.sweep.plots import summary
+
+    with xr.open_dataset(os.path.join(REPO, "results/ladder/k28/gamma.nc")) as few, \
+            xr.open_dataset(os.path.join(REPO, "results/ladder/k28_g0/gamma.nc")) as many:
+        assert int(few.attrs["seeds"]) == 3 and int(many.attrs["seeds"]) == 10
+        text = summary(few.load())
+        assert "(3 seeds: every error here has 2 degrees of freedom, itself uncertain by ~50 % and a 68 % interval " \
+               "1.32 x wide" in text
+        assert "degrees of freedom, itself" not in summary(many.load())

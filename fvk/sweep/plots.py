@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fvk.sweep import analysis
 from fvk.theory import sce
 
 __all__ = ["FIGURES", "FORMATS", "make_figures", "select_g", "footer"]
@@ -302,6 +303,34 @@ def _fig6_anisotropy(ctx):
     return _save(ctx, fig, "fig6_anisotropy")
 
 
+#: below this many seeds the summary says how little its errors are worth (fvk paper continuum pools them)
+FEW_SEEDS = 10
+
+
+def _qlin_lines(fits) -> list[str]:
+    """The summary's quasi-linearity block: the window mean per g with both errors and z; at few seeds a line on
+    what their errors are worth."""
+    if "qlin_ratio" not in fits:
+        return []
+    seeds = int(fits.attrs.get("seeds", 0))
+    lines = [f"Quasi-linearity over n <= n_max/4: error-weighted mean of Gamma_stat/Gamma_dyn +- stat "
+             f"(jackknife, {seeds} seeds) +- window systematic; shells off 1 by > 2 sigma:"]
+    for i, g in enumerate(fits["g"].values):
+        q = {k: float(fits[k].values[i]) for k in ("qlin_ratio", "qlin_ratio_err", "qlin_ratio_syst",
+                                                    "qlin_ratio_outliers")}
+        z = (q["qlin_ratio"] - 1) / math.hypot(q["qlin_ratio_err"], q["qlin_ratio_syst"])
+        lines.append(f"  g = {g:<5g} {q['qlin_ratio']:.4f} +- {q['qlin_ratio_err']:.4f} +- "
+                     f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both; {q['qlin_ratio_outliers']:.0f} shells off)")
+    lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
+                 "mean more, fvk paper systematics)")
+    if 1 < seeds < FEW_SEEDS:
+        lines.append(f"  ({seeds} seeds: every error here has {seeds - 1} degrees of freedom, itself uncertain by "
+                     f"~{100 / math.sqrt(2 * (seeds - 1)):.0f} % and a 68 % interval {analysis.t_quantile(seeds):.2f} x "
+                     "wide; the 1/err^2 weights come from them too: fvk paper continuum pools such errors across "
+                     "shells)")
+    return lines
+
+
 def summary(fits, n_frac=0.5) -> str:
     """A few lines: Γ_stat/Γ_dyn and Γ_dyn/Γ_SCE averaged over |n| <= n_frac·n_max, per g."""
     n = fits["n"].values
@@ -313,19 +342,7 @@ def summary(fits, n_frac=0.5) -> str:
         q = fits["ratio_dyn_sce"].values[i][sel]
         lines.append(f"  g = {g:<5g} Gamma_stat/Gamma_dyn = {np.nanmean(r):.3f} (range {np.nanmin(r):.3f}-"
                      f"{np.nanmax(r):.3f})   Gamma_dyn/Gamma_SCE = {np.nanmean(q):.3f}")
-    seeds = int(fits.attrs.get("seeds", 0))
-    if "qlin_ratio" in fits:
-        lines.append(f"Quasi-linearity over n <= n_max/4: error-weighted mean of Gamma_stat/Gamma_dyn +- stat "
-                     f"(jackknife, {seeds} seeds) +- window systematic; shells off 1 by > 2 sigma:")
-        for i, g in enumerate(fits["g"].values):
-            q = {k: float(fits[k].values[i]) for k in ("qlin_ratio", "qlin_ratio_err", "qlin_ratio_syst",
-                                                        "qlin_ratio_outliers")}
-            z = (q["qlin_ratio"] - 1) / math.hypot(q["qlin_ratio_err"], q["qlin_ratio_syst"])
-            lines.append(f"  g = {g:<5g} {q['qlin_ratio']:.4f} +- {q['qlin_ratio_err']:.4f} +- "
-                         f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both; {q['qlin_ratio_outliers']:.0f} "
-                         "shells off)")
-        lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
-                     "mean more, fvk paper systematics)")
+    lines += _qlin_lines(fits)
     if "gamma_dyn_window_reached" in fits:
         sel4 = n <= 0.25 * n_max * (1 + 1e-12)
         short = [f"{g:g}: {int(np.sum(fits['gamma_dyn_window_reached'].values[i][sel4] > 0.2))}"
