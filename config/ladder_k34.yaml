@@ -2,7 +2,11 @@
 # run options and dt = 0.5 x etd2's predicted stability limit at g = 0, which falls as K^-4
 # (fvk.run.engine.predicted_dt_max: 2.78e-7 against K = 28's 5.98e-7).  Priced before it runs by
 #   fvk paper budget --config config/ladder_k34.yaml --time
-# Runs kept (slim) in results/ladder/k34/runs while its seeds are being made, so the sweep goes on across sessions.
+# Runs kept (slim, 4.3 MB each) in results/ladder/k34/runs while its seeds are being made, so the sweep goes on
+# across sessions: 53 min of stepping a run two at a time beside other work (~41 min alone; 2.1 x a K = 28 run, as
+# priced).  Published from the kept runs (seconds) by
+#   snakemake --cores 2 --configfile config/ladder_k34.yaml --config 'g_values=[0]' seeds=N results=results/ladder_run/k34_g0
+#   fvk publish --results results/ladder_run/k34_g0 --out results/ladder/k34_g0
 g: [0]
 seeds: 3
 K: 34
