@@ -51,23 +51,29 @@ def student_error(stat, syst, seeds):
     return t_quantile(int(seeds)) * math.hypot(stat, syst if np.isfinite(syst) else 0.0)
 
 
-def _shell_errors(d, var):
-    """(|n|, the seeds' error of ``var``) per shell of one g's fits."""
-    return d.n.values, d[f"{var}_err"].values
+def _reference(fits, g):
+    """The lattice few-seed errors are regularised against: the most seeds for g, the largest K among them."""
+    return max(fits, key=lambda k: (seed_count(fits[k], g), k))
+
+
+def _median_ratio(d_o, e_o, d_r, e_r):
+    """The median over the shells both lattices' fits ``d_o``, ``d_r`` have of the ratio of their per-shell values
+    ``e_o`` / ``e_r`` (errors; positive ones only), or None where no shell has both."""
+    io, ir = np.nonzero(np.isclose(d_o.n.values[:, None], d_r.n.values[None, :]))
+    a, b = e_o[io], e_r[ir]
+    ok = (a > 0) & (b > 0)
+    return float(np.median(a[ok] / b[ok])) if ok.any() else None
 
 
 def pooled_error(fits, g, var, K, n):
     """A few-seed lattice's error at shell n regularised across shells: the reference lattice's (the most seeds, the
     largest K among them) error at n times the median over the shells both have of the two lattices' error ratio —
     a median over tens of shells, where one shell's error from 3 seeds is itself uncertain by ~50 %."""
-    ref_K = max(fits, key=lambda k: (seed_count(fits[k], g), k))
-    (n_o, e_o), (n_r, e_r) = (_shell_errors(fits[k].sel(g=g), var) for k in (K, ref_K))
-    io, ir = np.nonzero(np.isclose(n_o[:, None], n_r[None, :]))          # the shells both lattices have
-    ok = (e_o[io] > 0) & (e_r[ir] > 0)
-    i = np.flatnonzero(np.isclose(n_r, n))
-    if not ok.any() or not len(i):
-        return 0.0
-    return float(e_r[i[0]] * np.median(e_o[io][ok] / e_r[ir][ok]))
+    d_o, d_r = fits[K].sel(g=g), fits[_reference(fits, g)].sel(g=g)
+    e_r = d_r[f"{var}_err"].values
+    ratio = _median_ratio(d_o, d_o[f"{var}_err"].values, d_r, e_r)
+    i = np.flatnonzero(np.isclose(d_r.n.values, n))
+    return 0.0 if ratio is None or not len(i) else float(e_r[i[0]] * ratio)
 
 
 def pooled_scalar_error(fits, g, var, K, via="gamma_dyn"):
@@ -75,17 +81,17 @@ def pooled_scalar_error(fits, g, var, K, via="gamma_dyn"):
     are: the reference lattice's error of it times the median over the shells both have of the two lattices'
     relative error of ``via`` — 2 or 3 seeds' jackknife of a scalar is itself uncertain by 50-70 %, and with the
     cross-fitted estimate at 2 seeds degenerate (each seed's controls come from the other alone)."""
-    ref_K = max(fits, key=lambda k: (seed_count(fits[k], g), k))
+    ref_K = _reference(fits, g)
     if ref_K == K or f"{via}_err" not in fits[K] or f"{via}_err" not in fits[ref_K]:
         return 0.0
-    (d_o, d_r) = (fits[k].sel(g=g) for k in (K, ref_K))
-    io, ir = np.nonzero(np.isclose(d_o.n.values[:, None], d_r.n.values[None, :]))
-    rel_o = d_o[f"{via}_err"].values[io] / np.abs(d_o[via].values[io])
-    rel_r = d_r[f"{via}_err"].values[ir] / np.abs(d_r[via].values[ir])
-    ok = np.isfinite(rel_o) & np.isfinite(rel_r) & (rel_o > 0) & (rel_r > 0)
-    if not ok.any():
-        return 0.0
-    return float(d_r[f"{var}_err"]) * float(np.median(rel_o[ok] / rel_r[ok]))
+    d_o, d_r = fits[K].sel(g=g), fits[ref_K].sel(g=g)
+
+    def rel(d):                                # relative errors, NaN where not finite (a rate of 0)
+        r = d[f"{via}_err"].values / np.abs(d[via].values)
+        return np.where(np.isfinite(r), r, np.nan)
+
+    ratio = _median_ratio(d_o, rel(d_o), d_r, rel(d_r))
+    return 0.0 if ratio is None else float(d_r[f"{var}_err"]) * ratio
 
 
 #: lattices with fewer seeds have their errors regularised across shells (:func:`pooled_error`,
