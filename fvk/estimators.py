@@ -134,9 +134,11 @@ def form_estimates(S_sel, cols, compact, exact, rate, t, poisson):
 
 # ---------------------------------------------------------------------------------------------- slim files
 #: the shell averages a slim file of format 2 leaves out: each is the shell average of a per-mode field the file
-#: keeps or :func:`expand_run` re-makes (S and S_internal of S_internal_mode); S_shadow's shells stay (its
-#: per-mode field is dropped), so do the static ones
-RESHELLED = ("S", "S_plain", "S_shadow_exact", "S_cross", "S_plain_zero", "S_cross_zero", "S_internal")
+#: keeps or :func:`expand_run` re-makes (S of S_internal_mode); S_shadow's shells stay (its per-mode field is
+#: dropped), so do the static ones
+RESHELLED = ("S",) + tuple(v.name for v in RUN_VARIABLES if v.lags and v.slim in ("kept", "remade"))
+#: of those, the ones whose per-mode field :func:`expand_run` re-makes for any run with the internal controls
+_REMADE_SHELLS = ("S",) + tuple(v.name for v in RUN_VARIABLES if v.slim == "remade")
 
 
 def slim_run(ds):
@@ -150,8 +152,7 @@ def slim_run(ds):
 
     internal = "S_cross_mode" in ds            # else (no control variate, or static): S_mode is kept itself
     keep = tuple(v for v in slim_modes("kept") if v in ds) if internal else ("S_mode",)   # (older runs: fewer)
-    remade = ("S", "S_internal", "S_shadow_exact")            # from expand_run's re-made per-mode fields
-    shells = tuple(v for v in RESHELLED if v in remade or v + "_mode" in keep) if internal else ()
+    shells = tuple(v for v in RESHELLED if v in _REMADE_SHELLS or v + "_mode" in keep) if internal else ()
     drop = ("S_mode",) + slim_modes("remade") + slim_modes("dropped") + shells
     out = ds.drop_vars([v for v in drop if v in ds and v not in keep])
     half = out["ny"] >= 0

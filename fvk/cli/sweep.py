@@ -93,11 +93,11 @@ def check_theory_matches(merged, theory: dict, paths: dict) -> None:
 def cmd_fit(args):
     from fvk.io import open_input, write_dataset
     from fvk.sweep.fit import fit_sweep, fit_warnings
-    from fvk.sweep.publish import open_published
+    from fvk.sweep.publish import open_published, published_inputs
 
     def body():
         ins = {"--merged": args.merged} if args.merged else \
-            {f"--published ({f})": os.path.join(args.published, f) for f in ("S.nc", "S_xfit_loo.nc")}
+            {f"--published ({f})": f for f in published_inputs(args.published)}
         ins.update({f"--theory ({p})": p for p in args.theory})
         if args.dt_bias:
             ins["--dt-bias"] = args.dt_bias

@@ -92,6 +92,6 @@ def run(a) -> int:
         for (t0, t1), est, shells, (m, me) in lines:
             label = "" if est == "model" else f"[{t0:g}, {t1:g}]"
             print(f"  {label:>12s} {est:>9s} | "
-                  + " ".join(_pm(x, e) if e is not None else _pm(x, e) + " " * 8 for x, e in shells)
+                  + " ".join(_pm(x, e) + ("" if e is not None else " " * 8) for x, e in shells)
                   + f" | {100 * m:+8.3f}" + ("" if me is None else f" ± {100 * me:5.3f}"))
     return 0

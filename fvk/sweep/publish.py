@@ -86,21 +86,25 @@ def published_replicas(merged, head: str):
     return rep, enc
 
 
+def published_inputs(folder: str) -> tuple[str, str]:
+    """The files of a published folder that re-make its fits: S.nc and the replicas (S_xfit_loo.nc)."""
+    return os.path.join(folder, "S.nc"), os.path.join(folder, f"{LOO}.nc")
+
+
 def open_published(folder: str, option: str = "--published"):
     """A published folder's S.nc with its jackknife replicas (S_xfit_loo.nc, where published) joined in: what
     :func:`fvk.sweep.fit.fit_sweep` needs to re-make the folder's headline fits and their errors without the runs
     (the other per-seed estimates are not published, so neither are their fits).  One-line errors."""
-
     from fvk.io import open_input
 
     if not os.path.isdir(folder):
         raise PathError(f"{option}: {folder} is not a folder (give a published folder, e.g. results/paper)")
-    with open_input(os.path.join(folder, "S.nc"), option) as s:
+    shells_path, loo = published_inputs(folder)
+    with open_input(shells_path, option) as s:
         if s.attrs.get("title") != PUBLISHED_TITLE:
             raise PathError(f"{option}: {folder}/S.nc is not a published file (title {s.attrs.get('title', 'none')!r}; "
                             "a sweep's own merged file is given with --merged)")
         shells = s.load()
-    loo = os.path.join(folder, "S_xfit_loo.nc")
     if "S_xfit" in shells and os.path.exists(loo):
         with open_input(loo, option) as r:
             shells[LOO] = r[LOO].load()
