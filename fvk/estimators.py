@@ -146,7 +146,7 @@ def slim_run(ds):
     the own-t0 zero lags in float32 on the ny >= 0 half (S is even in n), the other per-mode fields dropped
     (S_shadow_mode included) and the shell averages of :data:`RESHELLED` too (format 2: ``slim = 2``; they are
     the kept fields' averages); without them S_mode alone and the shells as they are (format 1).  ~1/10 of the full
-    file at K = 20, 2.6 MB at K = 28 where format 1 took 3.8: small enough to commit per run, so that a sweep longer
+    file at K = 20, 2.8 MB at K = 28 where format 1 took 3.8: small enough to commit per run, so that a sweep longer
     than one session accumulates from what is committed.  Returns (dataset, encoding)."""
     from fvk.io import encoding
 
