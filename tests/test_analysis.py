@@ -328,3 +328,37 @@ def test_variance_ratio_interval_covers_the_true_ratio(k):
     assert hits[5.0] / T < 0.5 and hits[80.0] / T < 0.5, hits
     with pytest.raises(ValueError, match="need >= 3"):
         analysis.variance_ratio(plain[:2], resid[:2])
+
+
+@pytest.mark.parametrize("seeds", [3, 4, 6])
+def test_window_mean_error_reads_its_scatter_at_few_seeds(seeds):
+    """fvk fit's window mean over 50 shells whose true errors fall as 1/n, seeds Gaussian about 1: over 400 trials
+    its jackknife error must read the scatter of the mean itself, rms(err)/sd(mean) = 1 within 4 sigma
+    (sigma 0.05: the sd of 400 trials 3.5 %, the rms of 400 errors of N - 1 dof ~2-4 %).  Weights 1/err² from each
+    shell's own N seeds fail it (0.14, 0.28, 0.5 at 3, 4, 6 seeds): they favour the shells whose seeds happen
+    to agree."""
+    from fvk.sweep.rates import window_mean
+
+    rng = np.random.default_rng(20261224)
+    M, R = 50, 400
+    n = np.sqrt(np.arange(1, M + 1.0)) + 0.5
+    sigma = 1e-3 / n
+    got = np.empty((R, 2))
+    for k in range(R):
+        x = 1 + sigma * math.sqrt(seeds) * rng.standard_normal((seeds, M))
+        reps = (x.sum(axis=0) - x) / (seeds - 1)                       # leave-one-seed-out means
+        err = analysis.jackknife_error(reps)
+        out = window_mean(x.mean(axis=0)[None], reps[None], np.zeros((1, M)), err[None], np.ones(M, bool), n)
+        got[k] = out[0, 0], out[1, 0]
+    q = math.sqrt(np.mean(got[:, 1] ** 2)) / got[:, 0].std(ddof=1)
+    assert abs(q - 1) < 4 * 0.05, q
+    assert abs(got[:, 0].mean() - 1) < 4 * got[:, 0].std(ddof=1) / math.sqrt(R)      # and no bias
+
+
+def test_shell_weights_are_one_over_err_squared_from_ten_seeds():
+    err, n = np.array([1e-3, 3e-3, 2e-4, 5e-4]), np.array([1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_array_equal(analysis.shell_weights(err, n, analysis.FEW_SEEDS), 1 / err**2)
+    smooth = analysis.shell_weights(err, n, 4)                          # a power law in n: exactly on the line
+    np.testing.assert_allclose(analysis.shell_weights(2e-3 * n**-1.5, n, 4), n**3 / 4e-6, rtol=1e-12)
+    d = np.diff(smooth)                                                 # a line in ln err: monotone in n
+    assert np.all(d > 0) or np.all(d < 0)

@@ -23,6 +23,7 @@ import numpy as np
 
 from fvk.paper import PaperError
 from fvk.paper.ladder import combine, seed_count, seeds
+from fvk.sweep.analysis import FEW_SEEDS
 
 #: the fixed shells of the extrapolation (issue 35 item 3)
 SHELLS = (1.0, math.sqrt(2), 2.0, math.sqrt(5), 3.0, 4.0, 5.0)
@@ -96,7 +97,7 @@ def pooled_scalar_error(fits, g, var, K, via="gamma_dyn"):
 
 #: lattices with fewer seeds have their errors regularised across shells (:func:`pooled_error`,
 #: :func:`pooled_scalar_error`)
-POOL_BELOW = 10
+POOL_BELOW = FEW_SEEDS
 
 
 def ladder_values(fits, g, var, n=None):

@@ -64,26 +64,28 @@ def fit_from(t, S, t0, floor=math.exp(-2.0)):
     return fit.gamma, fit.reps
 
 
-def window_mean(r, reps, use, weighted=True):
-    """The mean of ``r`` over the shells ``use`` with a finite jackknife error (weights 1/err² of those errors, or
-    equal) and every replica's mean with the same weights: (mean, replica means); NaN where no shell qualifies."""
-    from fvk.sweep.analysis import jackknife_error
+def window_mean(r, reps, use, n, weighted=True):
+    """The mean of ``r`` over the shells ``use`` (radii ``n``) with a finite jackknife error (weights 1/err² of
+    those errors as fvk fit's, :func:`fvk.sweep.analysis.shell_weights`, or equal) and every replica's mean with
+    the same weights: (mean, replica means); NaN where no shell qualifies."""
+    from fvk.sweep.analysis import jackknife_error, shell_weights
+    from fvk.sweep.rates import window_shells
 
     err = jackknife_error(reps)
-    ok = use & np.isfinite(r) & np.isfinite(err) & (err > 0)
+    ok = window_shells(r, err, use)
     if not ok.any():
         return math.nan, np.full(reps.shape[0], np.nan)
-    w = 1 / err[ok] ** 2 if weighted else np.ones(int(ok.sum()))
+    w = shell_weights(err[ok], n[ok], reps.shape[0]) if weighted else np.ones(int(ok.sum()))
     return float(np.sum(w * r[ok]) / w.sum()), np.sum(w * reps[:, ok], axis=1) / w.sum()
 
 
-def ratio_mean(gstat, gstat_reps, gdyn, gdyn_reps, use):
+def ratio_mean(gstat, gstat_reps, gdyn, gdyn_reps, use, n):
     """The error-weighted mean of Γ^stat/Γ^dyn over the shells ``use`` (:func:`window_mean`) and its jackknife
     error (every replica averaged with the same weights)."""
     from fvk.sweep.analysis import jackknife_error
 
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean, rep_means = window_mean(gstat / gdyn, gstat_reps / gdyn_reps, use)
+        mean, rep_means = window_mean(gstat / gdyn, gstat_reps / gdyn_reps, use, n)
     return mean, float(jackknife_error(rep_means[:, None])[0]) if math.isfinite(mean) else math.nan
 
 
@@ -92,7 +94,7 @@ def g_rows(t, n, S, n_max):
     gstat = n ** 2 / (2 * S.mean(axis=0)[:, 0])
     gstat_reps = n[None] ** 2 / (2 * loo_means(S)[:, :, 0])
     use = n <= n_max / 4 * (1 + 1e-12)
-    means = [ratio_mean(gstat, gstat_reps, *fit_from(t, S, t0), use) for t0 in STARTS]
+    means = [ratio_mean(gstat, gstat_reps, *fit_from(t, S, t0), use, n) for t0 in STARTS]
     tm, rate = local_rates(t, S.mean(axis=0))
     idx = [int(np.argmin(np.abs(np.log(tm / x)))) for x in LOCAL_AT]
     local = []

@@ -57,7 +57,7 @@ def variants(t, n, S, n_max, A) -> dict:
     def one(start=0.0, floor=math.exp(-2.0), weighted=True, cweights="1/err²"):
         g, reps = fit_from(t, S, start, floor)
         with np.errstate(invalid="ignore", divide="ignore"):
-            m, m_reps = window_mean(gstat / g, gstat_reps / reps, use, weighted)
+            m, m_reps = window_mean(gstat / g, gstat_reps / reps, use, n, weighted)
         return (m, m_reps, *paper_C(n, g, reps, n_max, A, cweights))
 
     return {"headline": one(), **{label: one(**kw) for label, _, kw in CHOICES}}

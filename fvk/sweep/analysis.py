@@ -411,6 +411,27 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None, P0=N
     return P - beta * (X - es * X0) + et * (target[..., None] - P0)
 
 
+#: below this many seeds an error is itself too uncertain to weight by (fvk fit smooths the window mean's weights,
+#: fvk paper continuum pools a lattice's errors, the summary says what its errors are worth)
+FEW_SEEDS = 10
+
+
+def shell_weights(err, n, seeds):
+    """Weights 1/err² of shells at radii ``n`` with errors ``err`` (finite, positive) for a mean over them.  Below
+    FEW_SEEDS seeds the errors are first smoothed across the shells — a straight line in ln err against ln n,
+    least squares over the shells given (three at least) — because one shell's error from N seeds is uncertain by
+    ~1/sqrt(2(N − 1)) (41 % at 4 seeds): weights from it favour the shells whose few seeds happen to agree, and the
+    jackknife of the weighted mean, with those weights held fixed, then under-reads its scatter (3.6 x at 4 seeds over 50
+    shells, tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
+    0.24 at 10 seeds, the 0.24 that 9 dof give)."""
+    err, n = np.asarray(err, float), np.asarray(n, float)
+    if seeds >= FEW_SEEDS or err.size < 3:
+        return 1 / err**2
+    A = np.stack([np.ones_like(n), np.log(n)], axis=1)
+    coef = np.linalg.lstsq(A, np.log(err), rcond=None)[0]
+    return np.exp(-2 * (A @ coef))
+
+
 def jackknife_error(replicas):
     """Jackknife standard error from leave-one-out replicas along axis 0."""
     import warnings

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from fvk.sweep import analysis
-from fvk.sweep.rates import form_fits, sce_scale_fits, window_mean
+from fvk.sweep.rates import form_fits, sce_scale_fits, window_mean, window_shells
 from fvk.theory import sce
 
 
@@ -69,12 +69,12 @@ def add_dt_correction(ds, merged, r, pair, idx, gsce, n, in_window, n_max, n_upp
                             ("ratio_stat_dyn_dt0", ratio, ratio_e, "ratio_stat_dyn")):
         ds[key] = (("g", "n"), v, {**u, "long_name": f"{what} at dt -> 0", "comment": how})
         ds[key + "_err"] = (("g", "n"), e, {**u, "long_name": f"error of {key}", "comment": how})
-    q = window_mean(ratio, ratio_reps, syst, ratio_e, in_window)
+    q = window_mean(ratio, ratio_reps, syst, ratio_e, in_window, n)
     # the window mean's error: the seeds' jackknife (q[1], with the same weights) and the pair's (shells independent)
     pair_q = np.full(len(gs), np.nan)
     for i in range(len(gs)):
-        ok = in_window & np.isfinite(ratio[i]) & (ratio_e[i] > 0)
-        w = 1 / ratio_e[i, ok] ** 2
+        ok = window_shells(ratio[i], ratio_e[i], in_window)
+        w = analysis.shell_weights(ratio_e[i, ok], n[ok], ratio_reps.shape[1])
         pair_q[i] = math.sqrt(np.sum((w * ratio[i, ok] * rel_pair[i, ok]) ** 2)) / w.sum()
     ds["qlin_ratio_dt0"] = (("g",), q[0], {**u, "long_name": "qlin_ratio at dt -> 0", "comment": how})
     ds["qlin_ratio_dt0_err"] = (("g",), np.hypot(q[1], pair_q), {**u, "long_name": "error of qlin_ratio_dt0"})

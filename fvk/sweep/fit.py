@@ -48,7 +48,7 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     n_upper = n_max * analysis.PAPER_WINDOW
     in_window = n <= n_upper * (1 + 1e-12)
     ratio, ratio_reps, ratio_syst, dyn_sce, ratio_err = _ratios(r, gsce)
-    qlin = window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window)
+    qlin = window_mean(ratio, ratio_reps, ratio_syst, ratio_err, in_window, n)
     t68, t95 = analysis.t_quantile(nseed), analysis.t_quantile(nseed, 0.95)
     jack = (f"jackknife standard error over the {nseed} seeds (leave one seed out, same window and weights): "
             f"{nseed - 1} degrees of freedom, 68 % interval +- t68 x err, 95 % +- t95 x err (dataset attributes)")
@@ -189,8 +189,9 @@ def _add_qlin(ds, qlin, n_upper, jack):
     mean, err, syst, z, nout = qlin
     ds[key] = (("g",), mean, {**u, "long_name": "error-weighted mean of ratio_stat_dyn over n <= n_max/4",
                               "window": f"n <= n_max/4 = {n_upper:.4g}",
-                              "comment": "weights 1/ratio_stat_dyn_err^2; error the jackknife of the weighted "
-                                         "mean with the same weights"})
+                              "comment": "weights 1/ratio_stat_dyn_err^2, below 10 seeds with the errors smoothed "
+                                         "across the window's shells (a line in ln err against ln n); error the "
+                                         "jackknife of the weighted mean with the same weights"})
     ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
     ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})
     ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})

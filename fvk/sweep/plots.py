@@ -303,10 +303,6 @@ def _fig6_anisotropy(ctx):
     return _save(ctx, fig, "fig6_anisotropy")
 
 
-#: below this many seeds the summary says how little its errors are worth (fvk paper continuum pools them)
-FEW_SEEDS = 10
-
-
 def _qlin_lines(fits) -> list[str]:
     """The summary's quasi-linearity block: the window mean per g with both errors and z; at few seeds a line on
     what their errors are worth."""
@@ -323,11 +319,13 @@ def _qlin_lines(fits) -> list[str]:
                      f"{q['qlin_ratio_syst']:.4f}   (z = {z:+.1f} with both; {q['qlin_ratio_outliers']:.0f} shells off)")
     lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
                  "mean more, fvk paper systematics)")
-    if 1 < seeds < FEW_SEEDS:
+    if 1 < seeds < analysis.FEW_SEEDS:
+        # fits from before fvk fit smoothed the few-seed weights (their qlin_ratio's comment says which) said so
+        weights = ("the window mean weights its shells by their errors smoothed across shells, and "
+                   if "smoothed" in fits["qlin_ratio"].attrs.get("comment", "") else "the 1/err^2 weights come from them too: ")
         lines.append(f"  ({seeds} seeds: every error here has {seeds - 1} degrees of freedom, itself uncertain by "
                      f"~{100 / math.sqrt(2 * (seeds - 1)):.0f} % and a 68 % interval {analysis.t_quantile(seeds):.2f} x "
-                     "wide; the 1/err^2 weights come from them too: fvk paper continuum pools such errors across "
-                     "shells)")
+                     f"wide; {weights}fvk paper continuum pools such errors across shells)")
     return lines
 
 

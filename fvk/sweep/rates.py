@@ -44,23 +44,29 @@ def rates(t, radius, S, loo=None) -> Rates:
                   analysis.jackknife_error(np.moveaxis(stat_reps, 1, 0)), stat_reps, N)
 
 
-def window_mean(ratio, reps, syst, err, use):
-    """Per g: the error-weighted mean of ``ratio`` (g, n) over the shells ``use``, its jackknife error (the
-    replicas (g, seed, n) averaged with the same weights), its window systematic, z = (mean − 1)/err and the
-    count of shells more than 2 (err² + syst²)^½ from 1."""
+def window_mean(ratio, reps, syst, err, use, n):
+    """Per g: the error-weighted mean of ``ratio`` (g, n) over the shells ``use`` (weights
+    :func:`analysis.shell_weights`: 1/err², the errors smoothed across shells below FEW_SEEDS seeds), its
+    jackknife error (the replicas (g, seed, n) averaged with the same weights), its window systematic,
+    z = (mean − 1)/err and the count of shells more than 2 (err² + syst²)^½ from 1."""
     G = ratio.shape[0]
     out = np.full((5, G), np.nan)
     for i in range(G):
-        ok = use & np.isfinite(ratio[i]) & np.isfinite(err[i]) & (err[i] > 0)
+        ok = window_shells(ratio[i], err[i], use)
         if not ok.any():
             continue
-        w = 1 / err[i, ok] ** 2
+        w = analysis.shell_weights(err[i, ok], n[ok], reps.shape[1])
         mean = float(np.sum(w * ratio[i, ok]) / w.sum())
         e = float(analysis.jackknife_error(reps[i][:, ok] @ w / w.sum()))
         s = float(np.sum(w * syst[i, ok]) / w.sum())
         tot = np.sqrt(err[i, ok] ** 2 + np.nan_to_num(syst[i, ok]) ** 2)
         out[:, i] = mean, e, s, (mean - 1) / e, np.count_nonzero(np.abs(ratio[i, ok] - 1) > 2 * tot)
     return out
+
+
+def window_shells(ratio, err, use):
+    """The shells of ``use`` a window mean counts: a finite ratio with a finite, positive error."""
+    return use & np.isfinite(ratio) & np.isfinite(err) & (err > 0)
 
 
 def fit_with_syst(fit, gamma, err, by_floor, reps):
