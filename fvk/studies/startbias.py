@@ -30,7 +30,7 @@ from fvk.run.config import ConfigError, RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
-__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "window_bias", "extended_start_bias", "budget_start_bias",
+__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "StudyCache", "window_bias", "extended_start_bias", "budget_start_bias",
            "stationary_variance", "shell_index", "progress_path", "progress_files", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
@@ -201,29 +201,39 @@ def shell_index(ds, n):
     return on
 
 
+class StudyCache:
+    """What the error budget's search asks of one study and one set of shells many times: each window's
+    :func:`window_bias` (``windows``, keyed by its blocks, estimator and S) and the study's lattice (``lattice``:
+    block length, length t_max, the asked shells' indices, the study's shells) for :func:`extended_start_bias`."""
+
+    def __init__(self):
+        self.windows = {}
+        self.lattice = None
+
+
 def window_bias(ds, t_burn, t_meas, estimator="xfit", S=None, cache=None):
     """Relative start bias per shell of ``estimator`` over the window [t_burn, t_burn + t_meas] (rounded to the
     study's blocks) and its jackknife error over the pairs: (bias, err), arrays over ds.n.
 
     ``estimator``: "plain" (the mean of |ξ|²), "poisson" (β = 1: the run files' S_poisson) or "xfit" (β =
     S/S_SCE: fvk merge's S_xfit).  ``S``: the stationary S per shell (default: the B runs' Poisson mean).
-    ``cache``: a dict that keeps each window's result (a search asks for one window of blocks many times); one
-    cache serves one study and one set of shells (extended_start_bias keeps the study's lattice in it too)."""
+    ``cache``: a :class:`StudyCache` that keeps each window's result (a search asks for one window of blocks many
+    times); one cache serves one study and one set of shells."""
     blk = float(ds.attrs["block"])
     i0 = int(round(t_burn / blk))
     i1 = i0 + max(1, int(round(t_meas / blk)))
     if i1 > ds.sizes["block"]:
         raise ValueError(f"window [{t_burn:g}, {t_burn + t_meas:g}] runs past the study's {ds.sizes['block'] * blk:g}")
     key = (i0, i1, estimator, None if S is None else np.asarray(S, float).tobytes())
-    if cache is not None and key in cache:
-        return tuple(x.copy() for x in cache[key])
+    if cache is not None and key in cache.windows:
+        return tuple(x.copy() for x in cache.windows[key])
     S, beta = _coefficient(ds, estimator, S)
     w = slice(i0, i1)
     PA, PB, DA, DB = (ds.variables[k].data[:, w].mean(axis=1) for k in ("P_A", "P_B", "D_A", "D_B"))   # (pair, n)
     d = (PA - PB + beta * (DA - DB)) / S
     out = jackknife(np.array(replicas(d)))
     if cache is not None:
-        cache[key] = tuple(np.array(x, copy=True) for x in out)
+        cache.windows[key] = tuple(np.array(x, copy=True) for x in out)
     return out
 
 
@@ -253,12 +263,13 @@ def extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator="xfit", S=No
     from fvk.studies.budget import burnin_bias
 
     n = np.asarray(n, float)
-    if cache is None or "lattice" not in cache:         # what does not change between calls on one study
+    lattice = None if cache is None else cache.lattice
+    if lattice is None:                                 # what does not change between calls on one study
         blk = float(ds.attrs["block"])
         lattice = (blk, ds.sizes["block"] * blk, shell_index(ds, n), ds.n.values)
         if cache is not None:
-            cache["lattice"] = lattice
-    blk, t_max, on, shells = lattice if cache is None else cache["lattice"]
+            cache.lattice = lattice
+    blk, t_max, on, shells = lattice
     zero = np.zeros(len(n))
     if t_burn > t_max - blk:
         return zero, zero, -burnin_bias(b0, gamma, t_burn, t_meas)
@@ -276,7 +287,7 @@ def budget_start_bias(ds, n, b0, gamma, estimator="xfit", S=None, conservative=T
     per run): the start is random, and what a run keeps of it adds to the stationary variance v/T.  Its size is the
     pairs' spread, err² × pairs (which also holds the stationary run's own window noise: an over-estimate)."""
     P = ds.sizes["pair"]
-    cache = {}
+    cache = StudyCache()
 
     def bias(t_burn, t_meas):
         b, e, model = extended_start_bias(ds, n, b0, gamma, t_burn, t_meas, estimator, S, cache=cache)
