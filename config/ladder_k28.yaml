@@ -6,7 +6,7 @@
 # too.  Seeds 0-2 of g = 0.01, 0.1 were made before the runs carried each lag's own-t0 zero lags (S_plain_zero,
 # S_cross_zero), which fvk merge refuses to mix with newer runs: those six kept runs left the tree (the 3-seed sweep
 # results/ladder/k28 is published from them; `git checkout d52a104 -- results/ladder/k28/runs` restores them) and are re-run
-# (g = 0.01: 0-7 kept in the new format, 8-9 to run; g = 0.1 has its ten, published as results/ladder/k28_g0.1 as g = 0 below, its runs: git checkout
+# (g = 0.01: 0-9 kept in the new format; g = 0.1 has its ten, published as results/ladder/k28_g0.1 as g = 0 below, its runs: git checkout
 # 185d24a -- results/ladder/k28/runs/g0.1).  g = 0 has 10 new-format seeds (35-55 min of stepping each, 7.3 CPU h in all),
 # published as results/ladder/k28_g0 by
 #   snakemake --cores 2 --configfile config/ladder_k28.yaml --config 'g_values=[0]' seeds=10 results=results/ladder_run/k28_g0
