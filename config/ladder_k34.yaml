@@ -6,7 +6,7 @@
 # across sessions: 53 min of stepping a run two at a time beside other work (~41 min alone; 2.1 x a K = 28 run, as
 # priced).  Published from the kept runs (seconds) by
 #   snakemake --cores 2 --configfile config/ladder_k34.yaml --config 'g_values=[0]' seeds=N results=results/ladder_run/k34_g0
-#   fvk publish --results results/ladder_run/k34_g0 --out results/ladder/k34_g0
+#   fvk publish --results results/ladder_run/k34_g0 --out results/ladder/k34/g0
 g: [0]
 seeds: 3
 K: 34

@@ -542,14 +542,16 @@ def test_few_seed_scalar_errors_are_pooled_through_the_shells_gamma_dyn_errors()
 
 
 def test_summary_says_what_few_seed_errors_are_worth():
-    """The summary of a 3-seed sweep says its errors have 2 degrees of freedom (t_68 = 1.32, ~50 % uncertain);
-    a 10-seed one's does not carry the line."""
+    """The summary of a 4-seed sweep says its errors have 3 degrees of freedom (t_68 = 1.20, ~41 % uncertain) and
+    which weights its window mean took (smoothed across shells since fvk fit does so below 10 seeds; the older
+    disk K = 14 fits' own 1/err²); a 10-seed one's does not carry the line."""
     from fvk.sweep.plots import summary
 
-    with xr.open_dataset(os.path.join(REPO, "results/ladder/k28/gamma.nc")) as few, \
-            xr.open_dataset(os.path.join(REPO, "results/ladder/k28_g0/gamma.nc")) as many:
-        assert int(few.attrs["seeds"]) == 3 and int(many.attrs["seeds"]) == 10
-        text = summary(few.load())
-        assert "(3 seeds: every error here has 2 degrees of freedom, itself uncertain by ~50 % and a 68 % interval " \
-               "1.32 x wide" in text
+    with xr.open_dataset(os.path.join(REPO, "results/ladder/k34/g0/gamma.nc")) as few, \
+            xr.open_dataset(os.path.join(REPO, "results/ladder/disk_k14/gamma.nc")) as old, \
+            xr.open_dataset(os.path.join(REPO, "results/ladder/k28/g0/gamma.nc")) as many:
+        assert int(few.attrs["seeds"]) == int(old.attrs["seeds"]) == 4 and int(many.attrs["seeds"]) == 10
+        line = "(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval 1.20 x wide; "
+        assert line + "the window mean weights its shells by their errors smoothed across shells" in summary(few.load())
+        assert line + "the 1/err^2 weights come from them too" in summary(old.load())
         assert "degrees of freedom, itself" not in summary(many.load())

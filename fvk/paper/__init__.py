@@ -25,9 +25,8 @@ class PaperError(ValueError):
 
 #: the K ladder's published fits, square first (K = 20 is the paper's own)
 LADDER_FITS = ["results/ladder/k10/gamma.nc", "results/ladder/k14/gamma.nc", "results/paper/gamma.nc",
-               "results/ladder/k28/gamma.nc", "results/ladder/k28_g0/gamma.nc", "results/ladder/k28_g0.1/gamma.nc",
-               "results/ladder/k28_g1/gamma.nc",
-               "results/ladder/k34_g0/gamma.nc",
+               *(f"results/ladder/k28/g{g}/gamma.nc" for g in ("0", "0.01", "0.1", "1")),
+               "results/ladder/k34/g0/gamma.nc",
                "results/ladder/disk_k10/gamma.nc",
                "results/ladder/disk_k14/gamma.nc"]
 #: the kind of a sweep's fits file (fvk.io.open_input checks the title), as fvk.sweep.fit writes it
