@@ -551,7 +551,8 @@ def test_summary_says_what_few_seed_errors_are_worth():
             xr.open_dataset(os.path.join(REPO, "results/ladder/disk_k14/gamma.nc")) as old, \
             xr.open_dataset(os.path.join(REPO, "results/ladder/k28/g0/gamma.nc")) as many:
         assert int(few.attrs["seeds"]) == int(old.attrs["seeds"]) == 4 and int(many.attrs["seeds"]) == 10
-        line = "(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval 1.20 x wide; "
+        line = ("(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval "
+                "1.20 x wide; ")
         assert line + "the window mean weights its shells by their errors smoothed across shells" in summary(few.load())
         assert line + "the 1/err^2 weights come from them too" in summary(old.load())
         assert "degrees of freedom, itself" not in summary(many.load())

@@ -30,8 +30,8 @@ from fvk.run.config import ConfigError, RunConfig
 from fvk.run.engine import Divergence, Ensemble
 from fvk.studies.common import replicas, jackknife
 
-__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "StudyCache", "window_bias", "extended_start_bias", "budget_start_bias",
-           "stationary_variance", "shell_index", "progress_path", "progress_files", "ESTIMATORS"]
+__all__ = ["start_bias_study", "coupled_starts", "as_dataset", "StudyCache", "window_bias", "extended_start_bias",
+           "budget_start_bias", "stationary_variance", "shell_index", "progress_path", "progress_files", "ESTIMATORS"]
 
 #: the estimators of S(0) whose start bias :func:`window_bias` gives: name -> how β is set
 ESTIMATORS = ("plain", "poisson", "xfit")

@@ -420,10 +420,10 @@ def shell_weights(err, n, seeds):
     """Weights 1/err² of shells at radii ``n`` with errors ``err`` (finite, positive) for a mean over them.  Below
     FEW_SEEDS seeds the errors are first smoothed across the shells — a straight line in ln err against ln n,
     least squares over the shells given (three at least) — because one shell's error from N seeds is uncertain by
-    ~1/sqrt(2(N − 1)) (41 % at 4 seeds): weights from it favour the shells whose few seeds happen to agree, and the
-    jackknife of the weighted mean, with those weights held fixed, then under-reads its scatter (3.6 x at 4 seeds over 50
-    shells, tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
-    0.24 at 10 seeds, the 0.24 that 9 dof give)."""
+    ~1/sqrt(2(N − 1)) (41 % at 4 seeds): weights from it favour the shells whose few seeds happen to agree, and
+    the jackknife of the weighted mean, with those weights held fixed, then under-reads its scatter (3.6 x at 4
+    seeds over 50 shells, tests/test_analysis.py).  The line describes the errors to their own noise (its residual
+    scatter in ln err is 0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give)."""
     err, n = np.asarray(err, float), np.asarray(n, float)
     if seeds >= FEW_SEEDS or err.size < 3:
         return 1 / err**2

@@ -321,8 +321,9 @@ def _qlin_lines(fits) -> list[str]:
                  "mean more, fvk paper systematics)")
     if 1 < seeds < analysis.FEW_SEEDS:
         # fits from before fvk fit smoothed the few-seed weights (their qlin_ratio's comment says which) said so
-        weights = ("the window mean weights its shells by their errors smoothed across shells, and "
-                   if "smoothed" in fits["qlin_ratio"].attrs.get("comment", "") else "the 1/err^2 weights come from them too: ")
+        smoothed = "smoothed" in fits["qlin_ratio"].attrs.get("comment", "")
+        weights = ("the window mean weights its shells by their errors smoothed across shells, and " if smoothed
+                   else "the 1/err^2 weights come from them too: ")
         lines.append(f"  ({seeds} seeds: every error here has {seeds - 1} degrees of freedom, itself uncertain by "
                      f"~{100 / math.sqrt(2 * (seeds - 1)):.0f} % and a 68 % interval {analysis.t_quantile(seeds):.2f} x "
                      f"wide; {weights}fvk paper continuum pools such errors across shells)")
