@@ -414,6 +414,9 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None, P0=N
 #: below this many seeds an error is itself too uncertain to weight by (fvk fit smooths the window mean's weights,
 #: fvk paper continuum pools a lattice's errors, the summary says what its errors are worth)
 FEW_SEEDS = 10
+#: how a fits file's window mean says it took :func:`shell_weights`' smoothed errors (in qlin_ratio's comment; the
+#: summary reads it there, so that fits made before the smoothing still say what they used)
+SMOOTHED_WEIGHTS = "errors smoothed across the window's shells"
 
 
 def shell_weights(err, n, seeds):

@@ -189,8 +189,8 @@ def _add_qlin(ds, qlin, n_upper, jack):
     mean, err, syst, z, nout = qlin
     ds[key] = (("g",), mean, {**u, "long_name": "error-weighted mean of ratio_stat_dyn over n <= n_max/4",
                               "window": f"n <= n_max/4 = {n_upper:.4g}",
-                              "comment": "weights 1/ratio_stat_dyn_err^2, below 10 seeds with the errors smoothed "
-                                         "across the window's shells (a line in ln err against ln n); error the "
+                              "comment": f"weights 1/ratio_stat_dyn_err^2, below {analysis.FEW_SEEDS} seeds with the "
+                                         f"{analysis.SMOOTHED_WEIGHTS} (a line in ln err against ln n); error the "
                                          "jackknife of the weighted mean with the same weights"})
     ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
     ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})

@@ -320,8 +320,8 @@ def _qlin_lines(fits) -> list[str]:
     lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
                  "mean more, fvk paper systematics)")
     if 1 < seeds < analysis.FEW_SEEDS:
-        # fits from before fvk fit smoothed the few-seed weights (their qlin_ratio's comment says which) said so
-        smoothed = "smoothed" in fits["qlin_ratio"].attrs.get("comment", "")
+        # fits from before fvk fit smoothed the few-seed weights say what they took (qlin_ratio's comment)
+        smoothed = analysis.SMOOTHED_WEIGHTS in fits["qlin_ratio"].attrs.get("comment", "")
         weights = ("the window mean weights its shells by their errors smoothed across shells, and " if smoothed
                    else "the 1/err^2 weights come from them too: ")
         lines.append(f"  ({seeds} seeds: every error here has {seeds - 1} degrees of freedom, itself uncertain by "
