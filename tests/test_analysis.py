@@ -355,6 +355,58 @@ def test_window_mean_error_reads_its_scatter_at_few_seeds(seeds):
     assert abs(got[:, 0].mean() - 1) < 4 * got[:, 0].std(ddof=1) / math.sqrt(R)      # and no bias
 
 
+def _few_seed_fits(seeds, trials, n_ref=0, seed=20261225):
+    """C (the paper's form at A = 1.2) and κ (a scale times an anisotropic shape) of 50 shells whose true relative
+    errors grow as n^0.3, seeds Gaussian about the model, each fitted as fvk fit fits them (rates.fit_with_syst:
+    weights from the replicas' seed count, the radii as rates.sce_scale_fits gives them): (trials, 2 fits,
+    C/err/p)."""
+    from fvk.sweep.rates import fit_with_syst
+
+    rng = np.random.default_rng(seed)
+    M = 50
+    n = np.sqrt(np.arange(1, M + 1.0)) + 0.5
+    n_max, A = 4 * n.max(), 1.2
+    f = analysis.paper_form(n / n_max, A) * n_max**4
+    shape = f * (1 + 0.05 * np.where(np.arange(M) % 2 == 0, 1, -1))
+    fits = (lambda y, e, **o: analysis.fit_paper_form(n, y, e, n_max, A=A, n_ref=n_ref, **o),
+            lambda y, e, **o: analysis.fit_scale(y, e, shape, n=n, n_ref=n_ref, **o))
+    out = np.empty((trials, 2, 3))
+    for k in range(trials):
+        for j, truth in enumerate((f, 0.77 * shape)):
+            x = truth * (1 + 2e-3 * n**0.3 * math.sqrt(seeds) * rng.standard_normal((seeds, M)))
+            reps = (x.sum(axis=0) - x) / (seeds - 1)
+            fit, _ = fit_with_syst(fits[j], x.mean(axis=0), analysis.jackknife_error(reps), np.empty((0, M)), reps)
+            out[k, j] = fit.C, fit.C_err, fit.p_value
+    return out
+
+
+@pytest.mark.parametrize("seeds", [3, 4, 6])
+def test_c_and_kappa_errors_read_their_scatter_at_few_seeds(seeds):
+    """fvk fit's C and κ over 50 shells from few seeds, 300 trials: the jackknife error must read the scatter of
+    the estimate, rms(err)/sd = 1 within 4 sigma (sigma 0.06: the sd of 300 trials 4 %, the rms of 300 errors of
+    N - 1 dof 2-4 %), and the estimate must be unbiased.  Weights 1/err² from each shell's own N seeds fail it
+    (C: 0.12, 0.32, 0.52 and κ: 0.13, 0.25, 0.48 at 3, 4, 6 seeds, checked by dropping err_seeds; 0.77 both at
+    10 seeds, where fvk fit keeps them and the smoothed weights read 0.98 and 1.00)."""
+    got = _few_seed_fits(seeds, 300)
+    for j, truth in enumerate((1.0, 0.77)):
+        q = math.sqrt(np.mean(got[:, j, 1] ** 2)) / got[:, j, 0].std(ddof=1)
+        assert abs(q - 1) < 4 * 0.06, (j, q)
+        assert abs(got[:, j, 0].mean() - truth) < 4 * got[:, j, 0].std(ddof=1) / math.sqrt(len(got))
+
+
+def test_c_and_kappa_p_values_hold_with_smoothed_weights():
+    """At 4 seeds with the smoothed weights the χ² reference smooths its own errors the same way, so under the model
+    P(p < 0.1) = 0.1 within 4 sigma (sigma = sqrt(0.09/150) = 0.024) for both fits."""
+    got = _few_seed_fits(4, 150, n_ref=400, seed=7)
+    for j in range(2):
+        assert abs(np.mean(got[:, j, 2] < 0.1) - 0.1) < 4 * math.sqrt(0.09 / 150), (j, np.mean(got[:, j, 2] < 0.1))
+
+
+def test_scale_fit_needs_the_radii_to_smooth():
+    with pytest.raises(ValueError, match="radii"):
+        analysis.fit_scale(np.ones(5), np.ones(5), np.ones(5), err_seeds=4)
+
+
 def test_shell_weights_are_one_over_err_squared_from_ten_seeds():
     err, n = np.array([1e-3, 3e-3, 2e-4, 5e-4]), np.array([1.0, 2.0, 3.0, 4.0])
     np.testing.assert_array_equal(analysis.shell_weights(err, n, analysis.FEW_SEEDS), 1 / err**2)

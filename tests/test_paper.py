@@ -543,16 +543,27 @@ def test_few_seed_scalar_errors_are_pooled_through_the_shells_gamma_dyn_errors()
 
 def test_summary_says_what_few_seed_errors_are_worth():
     """The summary of a few-seed sweep says how many degrees of freedom its errors have (6 seeds: t_68 = 1.11, ~32 %
-    uncertain; 4: 1.20, ~41 %) and which weights its window mean took (smoothed across shells since fvk fit does so
-    below 10 seeds; the older disk K = 14 fits' own 1/err²); a 10-seed one's does not carry the line."""
+    uncertain; 4: 1.20, ~41 %) and which weights its window mean, C and κ took (smoothed across shells where the
+    fit's comment says so, as fvk fit's do below 10 seeds; the older disk K = 14 fits' own 1/err²; a fits file
+    whose window mean alone was smoothed says that); a 10-seed one's does not carry the line."""
+    from fvk.sweep import analysis, fit
     from fvk.sweep.plots import summary
 
-    with xr.open_dataset(os.path.join(REPO, "results/ladder/k34/g0/gamma.nc")) as few, \
-            xr.open_dataset(os.path.join(REPO, "results/ladder/disk_k14/gamma.nc")) as old, \
+    with xr.open_dataset(os.path.join(REPO, "results/ladder/disk_k14/gamma.nc")) as old, \
             xr.open_dataset(os.path.join(REPO, "results/ladder/k28/g0/gamma.nc")) as many:
-        assert int(few.attrs["seeds"]) == 6 and int(old.attrs["seeds"]) == 4 and int(many.attrs["seeds"]) == 10
+        assert int(old.attrs["seeds"]) == 4 and int(many.attrs["seeds"]) == 10
+        few = many.load().copy()
+        few.attrs["seeds"] = 6                          # the comments fvk fit writes at any seed count
         six = "(6 seeds: every error here has 5 degrees of freedom, itself uncertain by ~32 % and a 68 % interval 1.11 x "
         four = "(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval 1.20 x "
-        assert six + "wide; the window mean weights its shells by their errors smoothed across shells" in summary(few.load())
+        few["qlin_ratio"].attrs["comment"] = fit._weights("ratio_stat_dyn_err")          # as fvk fit writes it
+        for key in ("C", "sce_scale"):                  # as fvk fit wrote them before C and κ were smoothed
+            assert analysis.SMOOTHED_WEIGHTS not in few[key].attrs["comment"]
+        assert six + "wide; the window mean weights its shells by their errors smoothed across shells (C and kappa by " \
+                     "their own 1/err^2), and" in summary(few)
+        for key in ("C", "sce_scale"):                  # as fvk fit writes them now
+            few[key].attrs["comment"] = fit._weights("gamma_dyn_err")
+        assert six + "wide; the window mean, C and kappa weight their shells by their errors smoothed across shells, " \
+                     "and fvk paper continuum" in summary(few)
         assert four + "wide; the 1/err^2 weights come from them too" in summary(old.load())
         assert "degrees of freedom, itself" not in summary(many.load())

@@ -135,7 +135,8 @@ def _at(d, n, var):
 def _rates_at_dt0(ds, d, n, w, K):
     """The production Γ^dyn, Γ^stat corrected for the pair's relative time-step biases (X(dt → 0) = X(dt)/(1 + b);
     the correction's error in quadrature), and the paper's form (C, series A) and κ = Γ^dyn/Γ^SCE refitted over
-    the window from them, beside the same fits of the uncorrected rates (weights 1/err², WLS errors)."""
+    the window from them, beside the same fits of the uncorrected rates (weights as fvk fit's: 1/err², the errors
+    smoothed across shells below FEW_SEEDS seeds; WLS errors)."""
     from fvk.sweep import analysis
     from fvk.theory import sce
 
@@ -154,8 +155,9 @@ def _rates_at_dt0(ds, d, n, w, K):
     sce_g = at("gamma_sce")
     # the same weights (the production errors, as fvk fit's C) at dt and at dt -> 0; the bias's own error by
     # redrawing it (shells independent, 400 draws)
-    C = lambda v: analysis.fit_paper_form(n, v, e, n_max, A=A, n_upper=nup, n_ref=0).C          # noqa: E731
-    kap = lambda v: analysis.fit_scale(v[w], e[w], sce_g[w], n_ref=0).C                          # noqa: E731
+    N = int(d.attrs["seeds"])
+    C = lambda v: analysis.fit_paper_form(n, v, e, n_max, A=A, n_upper=nup, n_ref=0, err_seeds=N).C   # noqa: E731
+    kap = lambda v: analysis.fit_scale(v[w], e[w], sce_g[w], n_ref=0, err_seeds=N, n=n[w]).C         # noqa: E731
     rng = np.random.default_rng(0)
     draws = [y / (1 + b + be * rng.standard_normal(b.shape)) for _ in range(400)]
     C1, C0, Ce = C(y), C(y0), float(np.std([C(v) for v in draws]))

@@ -126,7 +126,7 @@ def estimator_table(fits) -> str:
         for g in f.g.values:
             d = f.sel(g=g)
             c = fit_paper_form(d.n.values, d.gamma_dyn_run.values, d.gamma_dyn_run_err.values, nm,
-                               A=float(d.A_paper), n_upper=nm / 4, n_ref=0)
+                               A=float(d.A_paper), n_upper=nm / 4, n_ref=0, err_seeds=int(f.attrs["seeds"]))
             rows.append(f"| {g:g} | {cut} {K} | {_v(d, 'C'):.4f} ± {_v(d, 'C_err'):.4f} | {c.C:.4f} ± {c.C_err:.4f} |")
     return "\n".join(rows)
 

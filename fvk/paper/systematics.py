@@ -42,8 +42,10 @@ def paper_C(n, gamma, reps, n_max, A, weights="1/err²"):
     from fvk.sweep.analysis import fit_paper_form, jackknife_error
 
     err = {"1/err²": jackknife_error(reps), "relative": gamma, "equal": np.ones_like(gamma)}[weights]
-    f = fit_paper_form(n, gamma, err, n_max, A=A, n_upper=n_max / 4, reps=reps, n_ref=0)
-    reps_C = np.array([fit_paper_form(n, r, err, n_max, A=A, n_upper=n_max / 4, n_ref=0).C for r in reps])
+    N = len(reps) if weights == "1/err²" else None            # the headline's weights as fvk fit makes them
+    f = fit_paper_form(n, gamma, err, n_max, A=A, n_upper=n_max / 4, reps=reps, n_ref=0, err_seeds=N)
+    reps_C = np.array([fit_paper_form(n, r, err, n_max, A=A, n_upper=n_max / 4, n_ref=0, err_seeds=N).C
+                       for r in reps])
     return f.C, reps_C
 
 

@@ -221,7 +221,7 @@ def _form_fit(y, w, x, A):
 
 
 def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seeds=None,
-                   n_ref=2000, seed=0) -> FormFit:
+                   n_ref=2000, seed=0, err_seeds=None) -> FormFit:
     """Weighted fit of the paper's form Γ/n_max^4 = C x^4 sqrt(A − ln x) over the shells n <= ``n_upper``
     (all when None) with a finite Γ and error; A given (the series A(g)) or, when None, fitted with C.
 
@@ -233,6 +233,10 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
     re-estimated from them (shells independent); with four seeds the median χ²/dof is ~2, not 1.  ``p_value``
     is the fraction of ``n_ref`` such fits with a larger χ²; infinite seeds gives the χ² law; ``n_ref = 0``
     skips the reference (p_value and chi2_null NaN) where only C is wanted.
+
+    Weights: 1/err² of the errors as given, or, with ``err_seeds`` (the seeds the errors were estimated from),
+    :func:`shell_weights` — below FEW_SEEDS seeds the errors smoothed across the fitted shells first; the χ²
+    reference then smooths its re-estimated errors the same way.
     """
     n, y, e = (np.asarray(v, float) for v in (n, gamma, err))
     x = n / n_max
@@ -244,7 +248,7 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
     if use.sum() < npar:
         return nan
     xs, ys, es = x[use], y[use] / n_max**4, e[use] / n_max**4
-    w = 1 / es**2
+    w, radii = _fit_weights(es, n[use], err_seeds)
     C, Af, chi2 = _form_fit(ys, w, xs, A)
     dof = int(use.sum()) - npar
     if reps is not None:
@@ -259,9 +263,17 @@ def fit_paper_form(n, gamma, err, n_max, A=None, n_upper=None, reps=None, n_seed
         C_err = 1 / math.sqrt(float(np.sum(w * f**2))) if A is not None else math.nan
         A_err = 0.0 if A is not None else math.nan
     p_value, chi2_null = _chi2_law(chi2, dof, n_ref,
-                                   lambda: _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed))
+                                   lambda: _chi2_reference(C * paper_form(xs, Af), es, xs, A, n_seeds, n_ref, seed,
+                                                           w=w, radii=radii))
     return FormFit(C, C_err, Af, A_err, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
                    int(use.sum()))
+
+
+def _fit_weights(err, n, err_seeds):
+    """(weights, radii for the χ² reference's smoothing or None) of a fit over shells at radii ``n``."""
+    if err_seeds is None:
+        return 1 / err**2, None
+    return shell_weights(err, n, err_seeds), n
 
 
 def _chi2_law(chi2, dof, n_ref, reference):
@@ -273,22 +285,29 @@ def _chi2_law(chi2, dof, n_ref, reference):
     return float(np.mean(ref >= chi2 / dof)), float(np.median(ref))
 
 
-def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed, shape=None):
+def _chi2_reference(mu, err, x, A, n_seeds, n_ref, seed, shape=None, w=None, radii=None):
     """χ² sums of ``n_ref`` fits to data drawn from the model ``mu`` with errors ``err`` re-estimated from
-    ``n_seeds`` pseudo-values per shell (None: errors known, the χ² law).  The fit is the paper's form at
-    the given ``A`` (None: A fitted too), or with ``shape`` the one-parameter fit of a scale times it."""
+    ``n_seeds`` pseudo-values per shell (None: errors known, the χ² law, with the fit's weights ``w``, default
+    1/err²); with ``radii`` the data are drawn with the fit's smoothed errors 1/sqrt(w) (the errors the smoothing
+    takes to be true: drawn with the few-seed ``err`` instead, their scatter about the line inflates the reference's
+    χ² and every p-value reads high) and the re-estimated errors are weighted by :func:`shell_weights` at those
+    radii, as the fit weighted its own.  The fit is the paper's form at the given ``A`` (None: A fitted too), or
+    with ``shape`` the one-parameter fit of a scale times it."""
     rng = np.random.default_rng(seed)
     m = len(mu)
+    if radii is not None:
+        err = 1 / np.sqrt(w)
     if n_seeds is None:
         y = mu + err * rng.standard_normal((n_ref, m))
-        w = np.broadcast_to(1 / err**2, y.shape)
+        w = np.broadcast_to(1 / err**2 if w is None else w, y.shape)
     else:
         N = int(n_seeds)
         if N < 2:
             return np.full(n_ref, np.nan)
         p = mu[None, :, None] + err[None, :, None] * math.sqrt(N) * rng.standard_normal((n_ref, m, N))
         y = p.mean(axis=-1)
-        w = N / p.var(axis=-1, ddof=1)
+        e = np.sqrt(p.var(axis=-1, ddof=1) / N)
+        w = 1 / e**2 if radii is None else shell_weights(e, radii, N)
     if shape is not None:
         return _scale_lsq(y, w, shape)[1]
     if A is not None:
@@ -303,19 +322,21 @@ def _scale_lsq(y, w, f):
     return k, np.sum(w * (y - k[..., None] * f) ** 2, axis=-1)
 
 
-def fit_scale(y, err, shape, reps=None, n_seeds=None, n_ref=2000, seed=0) -> FormFit:
+def fit_scale(y, err, shape, reps=None, n_seeds=None, n_ref=2000, seed=0, err_seeds=None, n=None) -> FormFit:
     """Weighted one-parameter fit y = κ · shape over the shells where all three are finite (``err`` > 0):
     e.g. Γ^dyn against the lattice SCE Γ, whose shape carries the lattice's anisotropy.  ``C`` of the result
     is κ (``A`` NaN); its error is the jackknife over the replicas ``reps`` (seed, shell), χ²/dof judged
-    against its law with errors from ``n_seeds`` seeds (default the replicas' count) as in
-    :func:`fit_paper_form`."""
+    against its law with errors from ``n_seeds`` seeds (default the replicas' count), and the weights from
+    ``err_seeds`` with the shells' radii ``n``, as in :func:`fit_paper_form`."""
     y, e, f = (np.asarray(v, float) for v in (y, err, shape))
+    if err_seeds is not None and n is None:
+        raise ValueError("fit_scale: weights from the errors of err_seeds seeds need the shells' radii n")
     use = np.isfinite(y) & np.isfinite(e) & (e > 0) & np.isfinite(f)
     nan = FormFit(*(math.nan,) * 5, 0, math.nan, math.nan, int(use.sum()))
     if not use.any():
         return nan
     ys, es, fs = y[use], e[use], f[use]
-    w = 1 / es**2
+    w, radii = _fit_weights(es, None if n is None else np.asarray(n, float)[use], err_seeds)
     k, chi2 = (float(v) for v in _scale_lsq(ys, w, fs))
     dof = int(use.sum()) - 1
     k_err = math.nan
@@ -326,7 +347,8 @@ def fit_scale(y, err, shape, reps=None, n_seeds=None, n_ref=2000, seed=0) -> For
             k_err = float(jackknife_error(_scale_lsq(R, w, fs)[0]))
         n_seeds = R.shape[0] if n_seeds is None else n_seeds
     p_value, chi2_null = _chi2_law(chi2, dof, n_ref,
-                                   lambda: _chi2_reference(k * fs, es, None, None, n_seeds, n_ref, seed, shape=fs))
+                                   lambda: _chi2_reference(k * fs, es, None, None, n_seeds, n_ref, seed, shape=fs,
+                                                           w=w, radii=radii))
     return FormFit(k, k_err, math.nan, 0.0, chi2 / dof if dof > 0 else math.nan, dof, p_value, chi2_null,
                    int(use.sum()))
 
@@ -420,19 +442,22 @@ SMOOTHED_WEIGHTS = "errors smoothed across the window's shells"
 
 
 def shell_weights(err, n, seeds):
-    """Weights 1/err² of shells at radii ``n`` with errors ``err`` (finite, positive) for a mean over them.  Below
-    FEW_SEEDS seeds the errors are first smoothed across the shells — a straight line in ln err against ln n,
-    least squares over the shells given (three at least) — because one shell's error from N seeds is uncertain by
-    ~1/sqrt(2(N − 1)) (41 % at 4 seeds): weights from it favour the shells whose few seeds happen to agree, and
-    the jackknife of the weighted mean, with those weights held fixed, then under-reads its scatter (3.6 x at 4
-    seeds over 50 shells, tests/test_analysis.py).  The line describes the errors to their own noise (its residual
-    scatter in ln err is 0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give)."""
+    """Weights 1/err² of shells at radii ``n`` with errors ``err`` (finite, positive; (..., shell): each row its own
+    set) for a mean or fit over them.  Below FEW_SEEDS seeds the errors are first smoothed across the shells — a
+    straight line in ln err against ln n, least squares over the shells given (three at least) — because one
+    shell's error from N seeds is uncertain by ~1/sqrt(2(N − 1)) (41 % at 4 seeds): weights from it favour the
+    shells whose few seeds happen to agree, and the jackknife of the weighted mean or fit, with those weights held
+    fixed, then under-reads its scatter (at 4 seeds over 50 shells 3.6 x for a mean, 3.2 x for C, 3.9 x for κ:
+    tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
+    0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give).  From FEW_SEEDS seeds on the weights stay 1/err², as
+    every published 10-seed fit took them; the same test reads 0.77 x the scatter there for the mean, C and κ
+    (smoothed: 0.98-1.00), which their window systematics, ~10 x the statistical error, cover."""
     err, n = np.asarray(err, float), np.asarray(n, float)
-    if seeds >= FEW_SEEDS or err.size < 3:
+    if seeds >= FEW_SEEDS or err.shape[-1] < 3:
         return 1 / err**2
     A = np.stack([np.ones_like(n), np.log(n)], axis=1)
-    coef = np.linalg.lstsq(A, np.log(err), rcond=None)[0]
-    return np.exp(-2 * (A @ coef))
+    coef = np.linalg.lstsq(A, np.log(err).reshape(-1, n.size).T, rcond=None)[0]
+    return np.exp(-2 * (A @ coef)).T.reshape(err.shape)
 
 
 def jackknife_error(replicas):

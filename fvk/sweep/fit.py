@@ -55,9 +55,9 @@ def fit_sweep(merged, theory: dict, dt_bias=None):
     ds = _rate_dataset(merged, r, gsce, (ratio, ratio_err, ratio_syst, dyn_sce), estimator, jack)
     _add_qlin(ds, qlin, n_upper, jack)
     _add_form_fits(ds, form_fits(r, n, gs, n_max, n_upper), n_upper, jack)
-    _put_fit(ds, "sce_scale", sce_scale_fits(r, gsce, in_window), "kappa of Gamma_dyn = kappa Gamma_SCE (lattice)",
+    _put_fit(ds, "sce_scale", sce_scale_fits(r, gsce, in_window, n), "kappa of Gamma_dyn = kappa Gamma_SCE (lattice)",
              {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "one scale times the lattice SCE Gamma's "
-              "shell averages (its shape, the lattice anisotropy included); weights 1/gamma_dyn_err^2"}, jack)
+              "shell averages (its shape, the lattice anisotropy included); " + _weights("gamma_dyn_err")}, jack)
     if dt_bias is not None:
         add_dt_correction(ds, merged, r, dt_bias, pair_g, gsce, n, in_window, n_max, n_upper)
     if "S_plain" in merged:
@@ -182,6 +182,13 @@ def _sce_shells(theory, gs, n):
     return gsce
 
 
+def _weights(err):
+    """What a fit's or mean's comment says of its weights (:func:`analysis.shell_weights`; the summary finds
+    SMOOTHED_WEIGHTS in it)."""
+    return (f"weights 1/{err}^2, below {analysis.FEW_SEEDS} seeds with the {analysis.SMOOTHED_WEIGHTS} (a line in "
+            "ln err against ln n)")
+
+
 def _add_qlin(ds, qlin, n_upper, jack):
     """The quasi-linearity summary per g (:func:`window_mean`'s five rows)."""
     u = {"units": "1"}
@@ -189,9 +196,8 @@ def _add_qlin(ds, qlin, n_upper, jack):
     mean, err, syst, z, nout = qlin
     ds[key] = (("g",), mean, {**u, "long_name": "error-weighted mean of ratio_stat_dyn over n <= n_max/4",
                               "window": f"n <= n_max/4 = {n_upper:.4g}",
-                              "comment": f"weights 1/ratio_stat_dyn_err^2, below {analysis.FEW_SEEDS} seeds with the "
-                                         f"{analysis.SMOOTHED_WEIGHTS} (a line in ln err against ln n); error the "
-                                         "jackknife of the weighted mean with the same weights"})
+                              "comment": _weights("ratio_stat_dyn_err") + "; error the jackknife of the weighted "
+                                         "mean with the same weights"})
     ds[key + "_err"] = (("g",), err, {**u, "long_name": f"statistical error of {key}", "comment": jack})
     ds[key + "_syst"] = (("g",), syst, {**u, "long_name": f"fit-window systematic of {key}"})
     ds[key + "_z"] = (("g",), z, {**u, "long_name": f"({key} - 1) / {key}_err"})
@@ -207,7 +213,7 @@ def _add_form_fits(ds, forms, n_upper, jack):
                              ("C_all", "all shells with a finite gamma_dyn", "A(g) from the paper's series"),
                              ("C_freeA", win, "A and C both fitted")):
         _put_fit(ds, key, forms[key], "C of Gamma_dyn/n_max^4 = C (n/n_max)^4 sqrt(A - ln(n/n_max))",
-                 {"window": window, "comment": how + "; weights 1/gamma_dyn_err^2"}, jack)
+                 {"window": window, "comment": how + "; " + _weights("gamma_dyn_err")}, jack)
         if key == "C_freeA":
             fits = [f for f, _ in forms[key]]
             u = {"units": "1"}
@@ -329,5 +335,5 @@ def _add_directional(ds, merged, theory, t, n_upper, jack):
                                rr.dyn[i], rr.dyn_err[i], rr.by_floor[i], rr.dyn_reps[i])
                 for i, g in enumerate(ds["g"].values)]
         _put_fit(ds, f"C_{name}", fits, f"C of the paper's form fitted to gamma_dyn_{name} alone",
-                 {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "A(g) from the paper's series; weights "
-                  f"1/gamma_dyn_{name}_err^2"}, jack)
+                 {"window": f"n <= n_max/4 = {n_upper:.4g}", "comment": "A(g) from the paper's series; "
+                  + _weights(f"gamma_dyn_{name}_err")}, jack)

@@ -320,14 +320,27 @@ def _qlin_lines(fits) -> list[str]:
     lines.append("  (the window systematic moves the floor only: the fit's start and the shells' weights move the "
                  "mean more, fvk paper systematics)")
     if 1 < seeds < analysis.FEW_SEEDS:
-        # fits from before fvk fit smoothed the few-seed weights say what they took (qlin_ratio's comment)
-        smoothed = analysis.SMOOTHED_WEIGHTS in fits["qlin_ratio"].attrs.get("comment", "")
-        weights = ("the window mean weights its shells by their errors smoothed across shells, and " if smoothed
-                   else "the 1/err^2 weights come from them too: ")
+        # fits from before fvk fit smoothed the few-seed weights say what they took (each fit's comment)
+        weights = _few_seed_weights(fits)
         lines.append(f"  ({seeds} seeds: every error here has {seeds - 1} degrees of freedom, itself uncertain by "
                      f"~{100 / math.sqrt(2 * (seeds - 1)):.0f} % and a 68 % interval {analysis.t_quantile(seeds):.2f} x "
                      f"wide; {weights}fvk paper continuum pools such errors across shells)")
     return lines
+
+
+def _few_seed_weights(fits) -> str:
+    """The summary's clause on which of the window mean, C and κ weighed their shells by the errors smoothed across
+    shells (:data:`analysis.SMOOTHED_WEIGHTS` in the variable's comment) and which by their own few-seed 1/err²."""
+    names = {"qlin_ratio": "the window mean", "C": "C", "sce_scale": "kappa"}
+    smooth = [name for key, name in names.items()
+              if key in fits and analysis.SMOOTHED_WEIGHTS in fits[key].attrs.get("comment", "")]
+    own = [name for key, name in names.items() if key in fits and name not in smooth]
+    if not smooth:
+        return "the 1/err^2 weights come from them too: "
+    join = lambda v: v[0] if len(v) == 1 else ", ".join(v[:-1]) + " and " + v[-1]      # noqa: E731
+    verb = "weights its" if len(smooth) == 1 else "weight their"
+    rest = f" ({join(own)} by {'its' if len(own) == 1 else 'their'} own 1/err^2)" if own else ""
+    return f"{join(smooth)} {verb} shells by their errors smoothed across shells{rest}, and "
 
 
 def summary(fits, n_frac=0.5) -> str:

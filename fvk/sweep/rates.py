@@ -71,9 +71,11 @@ def window_shells(ratio, err, use):
 
 def fit_with_syst(fit, gamma, err, by_floor, reps):
     """(``fit(gamma, err, reps=reps)``, its window systematic: the largest move of C with Γ^dyn at the other
-    floors ``by_floor`` (floor, shell), those fits of C alone, without the χ² reference)."""
-    full = fit(gamma, err, reps=reps)
-    moves = np.abs(np.array([fit(b, err, n_ref=0).C for b in by_floor], float) - full.C)
+    floors ``by_floor`` (floor, shell), those fits of C alone, without the χ² reference).  Both weigh the
+    shells as :func:`analysis.shell_weights` does for errors from the replicas' seeds (``err_seeds``)."""
+    N = np.asarray(reps).shape[0]
+    full = fit(gamma, err, reps=reps, err_seeds=N)
+    moves = np.abs(np.array([fit(b, err, n_ref=0, err_seeds=N).C for b in by_floor], float) - full.C)
     finite = moves[np.isfinite(moves)]
     return full, float(finite.max()) if finite.size else np.nan      # NaN: no other floor could be fitted
 
@@ -90,9 +92,9 @@ def form_fits(r, n, gs, n_max, n_upper):
     return forms
 
 
-def sce_scale_fits(r, gsce, use):
+def sce_scale_fits(r, gsce, use, n):
     """[(FormFit, window systematic) per g] of Γ^dyn = κ Γ_SCE (the lattice SCE's shape, its anisotropy
-    included) over the shells ``use``."""
-    return [fit_with_syst(lambda y, e, i=i, **o: analysis.fit_scale(y, e, gsce[i, use], **o),
+    included) over the shells ``use`` of radii ``n``."""
+    return [fit_with_syst(lambda y, e, i=i, **o: analysis.fit_scale(y, e, gsce[i, use], n=n[use], **o),
                            r.dyn[i, use], r.dyn_err[i, use], r.by_floor[i][:, use], r.dyn_reps[i][:, use])
             for i in range(r.dyn.shape[0])]
