@@ -451,7 +451,8 @@ def shell_weights(err, n, seeds):
     tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
     0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give).  From FEW_SEEDS seeds on the weights stay 1/err², as
     every published 10-seed fit took them; the same test reads 0.77 x the scatter there for the mean, C and κ
-    (smoothed: 0.98-1.00), which their window systematics, ~10 x the statistical error, cover."""
+    (smoothed: 0.98-1.00).  Their window systematics are 9-18 x the statistical errors at K = 20 and 28, where the
+    total barely moves, but 0.3-1.7 x at K = 10 and 14."""
     err, n = np.asarray(err, float), np.asarray(n, float)
     if seeds >= FEW_SEEDS or err.shape[-1] < 3:
         return 1 / err**2
