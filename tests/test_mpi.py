@@ -286,7 +286,46 @@ def test_sigkill_resume_toy(tmp_path):
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
     assert not out.exists()
+    before = _checkpoint_wall(ck)
+    assert before > 0
     r = subprocess.run(FVK + TOY_LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "resumed from" in r.stderr, r.stderr
+    assert same(ref, out)
+    assert xr.open_dataset(out).attrs["wall_time_s"] > before        # the stepping before the kill counts
+
+
+def _checkpoint_wall(path):
+    """The stepping wall time a checkpoint records (None where it records none)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(f["meta/wall_time_s"][()]) if "meta/wall_time_s" in f else None
+
+
+def test_resume_from_a_checkpoint_without_its_wall_time_says_so(tmp_path):
+    """A checkpoint written before fvk kept the stepping time (re-saved here without it, checksum and all): the
+    resumed run warns that its wall_time_s counts from the resume, and still equals the uninterrupted run."""
+    import json
+
+    import h5py
+
+    from fvk.run import checkpoint as ckpt
+    from fvk.run.config import RunConfig
+
+    ref, out = tmp_path / "ref.nc", tmp_path / "run.nc"
+    assert subprocess.run(FVK + TOY_LONG + ["--out", str(ref), "--no-checkpoint"], timeout=120).returncode == 0
+    ck = str(out) + ".ckpt.h5"
+    p = subprocess.Popen(FVK + TOY_LONG + ["--out", str(out), "--checkpoint-every", "0.1"])
+    _wait_for(ck, p, rewritten=True)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    with h5py.File(ck, "r") as f:
+        cfg = RunConfig.from_options(json.loads(f.attrs["config"]))
+    payload = ckpt.load(ck, cfg)
+    assert payload.pop("wall_time_s") > 0
+    ckpt.save(ck, payload, cfg)
+    assert _checkpoint_wall(ck) is None
+    r = subprocess.run(FVK + TOY_LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "does not record the stepping time before it" in r.stderr, r.stderr
     assert same(ref, out)
 

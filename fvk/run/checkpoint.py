@@ -7,6 +7,8 @@ Layout::
     /r{i}/xi     state of realisation i, compact layout
     /r{i}/zeta   its shadow OU state (runs with a control variate)
     /fftw/wisdom{j}  FFTW wisdom the plans were made from (fft_planning: measure)
+    /meta/wall_time_s  the stepping wall time up to this step, every earlier resume included (absent in
+                       checkpoints written before 2026-12-24: the time before them is then not known)
     /r{i}/est/.. its estimator sums and buffers;  attrs rng: JSON of its PCG64 state
 
 Written atomically (temporary file, fsync, rename, fsync of the directory): a kill at
@@ -56,6 +58,8 @@ def _flatten(payload) -> tuple[dict, dict]:
         items[f"shared/{k}"] = np.asarray(v)
     for j, w in enumerate(payload.get("fftw_wisdom") or ()):   # plans of fft_planning: measure
         items[f"fftw/wisdom{j}"] = np.frombuffer(bytes(w), np.uint8)
+    if payload.get("wall_time_s") is not None:
+        items["meta/wall_time_s"] = np.float64(payload["wall_time_s"])
     for i, rec in payload["realisations"].items():
         for k, v in rec.items():            # xi, and zeta with a control variate
             if k not in ("rng", "est"):
@@ -67,7 +71,8 @@ def _flatten(payload) -> tuple[dict, dict]:
 
 
 def save(path: str, payload: dict, cfg) -> None:
-    """Write ``payload`` = {"step", "shared": {...}, "realisations": {i: {"xi", "rng", "est"}}}."""
+    """Write ``payload`` = {"step", "shared": {...}, "realisations": {i: {"xi", "rng", "est"}}, and optionally
+    "fftw_wisdom", "wall_time_s"}."""
     import h5py
 
     items, rng = _flatten(payload)
@@ -152,6 +157,8 @@ def _load(path: str, cfg) -> dict:
             payload["shared"][parts[1]] = a
         elif parts[0] == "fftw":
             continue
+        elif parts[0] == "meta":
+            payload[parts[1]] = float(a)
         else:
             i = int(parts[0][1:])
             rec = payload["realisations"].setdefault(i, {"est": {}})

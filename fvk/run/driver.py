@@ -131,20 +131,21 @@ def run(cfg: RunConfig, out: str | None = None, comm=None, checkpoint: str | Non
                          f"use at most {cfg.realisations} ranks or more --realisations")
     if checkpoint == "auto":
         checkpoint = default_checkpoint(out)
-    ens, wisdom = _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file)
+    ens, wisdom, before = _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file)
     prog = Progress(cfg, ens.step, enabled=progress and rank == 0,
                     every=progress_every_default() if progress_every is None else progress_every)
     wall0, start_step = time.monotonic(), ens.step
+    wall = lambda: before + time.monotonic() - wall0       # noqa: E731 - the stepping time, resumes included
     final = bool(out and checkpoint)        # the end state kept until the output is written
     with _Signals() as sig:
-        _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final)
+        _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final, wall)
         if ens.step > start_step:           # (a run resumed at its end only writes)
             prog(ens.step, force=True)
         if final:
-            final = _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log)
+            final = _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log, wall)
         if out and progress and rank == 0:
             log(f"fvk: writing {out}")
-        reduced = _reduce(cfg, ens, comm, time.monotonic() - wall0)
+        reduced = _reduce(cfg, ens, comm, wall())
         if rank != 0:
             return None
         ds = _write_output(cfg, ens, reduced, out, checkpoint, _run_meta(cfg, ens, size, reduced[-1], wisdom),
@@ -192,12 +193,13 @@ def _identity(path):
     return None if st is None else (st.st_ino, st.st_mtime_ns)
 
 
-def _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log) -> bool:
+def _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log, wall) -> bool:
     """The checkpoint of the finished run (skipped when it holds this step already: a resumed run that only had its
     output to write), so that a signal while the output is formed and written loses no step; then every rank agrees
     on a signal that came meanwhile and stops with it.  False when it could not be saved (a warning: the output is
     then written whatever comes)."""
-    soft = _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, optional=True) if start_step < cfg.n_steps else None
+    soft = (_write_checkpoint(cfg, ens, comm, checkpoint, wisdom, wall(), optional=True) if start_step < cfg.n_steps
+            else None)
     if soft and comm.Get_rank() == 0:
         log(f"fvk: warning: the checkpoint of the finished run {soft}; the output is written even if a signal "
             "comes meanwhile")
@@ -210,7 +212,8 @@ def _final_checkpoint(cfg, ens, comm, checkpoint, wisdom, sig, start_step, log) 
 
 def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
     """The ensemble of this rank's realisations, fresh or resumed from ``checkpoint`` (every rank fails
-    together on a bad checkpoint), and the FFTW wisdom all ranks plan from."""
+    together on a bad checkpoint), the FFTW wisdom all ranks plan from, and the stepping wall time the checkpoint
+    records (0 for a fresh start; 0 with a warning for a checkpoint that does not record it)."""
     rank, size = comm.Get_rank(), comm.Get_size()
     payload = None
     status = None
@@ -259,18 +262,26 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
             raise ckpt.CheckpointError(bad)
         if rank == 0:
             log(f"fvk: resumed from {checkpoint} at step {ens.step}/{cfg.n_steps}")
-    return ens, wisdom
+    before = 0.0
+    if rank == 0 and payload is not None:
+        before = payload.get("wall_time_s")
+        if before is None:
+            log(f"fvk: warning: {checkpoint} does not record the stepping time before it (written before fvk kept "
+                "it): the run file's wall_time_s counts from this resume")
+            before = 0.0
+    return ens, wisdom, float(comm.bcast(before, root=0)) if size > 1 else before
 
 
-def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, optional=False):
-    """Gather every rank's state and save it on rank 0; a full disk stops every rank (the previous
-    checkpoint is untouched).  ``optional``: any other failure to save (a checkpoint that cannot be replaced)
+def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, wall, optional=False):
+    """Gather every rank's state and save it on rank 0 with the stepping wall time ``wall`` (s) so far; a full disk
+    stops every rank (the previous checkpoint is untouched).  ``optional``: any other failure to save (a checkpoint that cannot be replaced)
     is returned as a message on every rank instead of raised (None when saved)."""
     rank, size = comm.Get_rank(), comm.Get_size()
     states = comm.gather(ens.get_state(), root=0)
     failed = soft = None
     if rank == 0:
-        merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom}
+        merged = {"step": ens.step, "shared": states[0]["shared"], "realisations": {}, "fftw_wisdom": wisdom,
+                  "wall_time_s": wall}
         for s in states:
             merged["realisations"].update(s["realisations"])
         try:
@@ -293,7 +304,7 @@ def _next_block(n, seconds):
     return int(min(BLOCK, max(1, BLOCK_SECONDS * n / max(seconds, 1e-9))))
 
 
-def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final):
+def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, sig, final, wall):
     """Advance to the end in blocks; after each block every rank agrees (one Allreduce) on divergence,
     a signal, a due checkpoint and the next block's steps (rank 0's).  Raises Divergence/_Remote or
     Interrupted (checkpoint written).  A signal in the last block is left to the caller: with ``final`` (the
@@ -322,7 +333,7 @@ def _step_loop(cfg, ens, comm, checkpoint, checkpoint_every, wisdom, prog, log, 
                 raise div_msg
             raise _Remote(next(m for m in msgs if m) if rank == 0 else "diverged on another rank")
         if (flags[1] or flags[2]) and checkpoint and ens.step < cfg.n_steps:
-            _write_checkpoint(cfg, ens, comm, checkpoint, wisdom)
+            _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, wall())
             last_ckpt = time.monotonic()
         if flags[1] and ens.step >= cfg.n_steps:   # the work is done: the caller keeps it
             if rank == 0 and not final:
