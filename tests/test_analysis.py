@@ -414,3 +414,15 @@ def test_shell_weights_are_one_over_err_squared_from_ten_seeds():
     np.testing.assert_allclose(analysis.shell_weights(2e-3 * n**-1.5, n, 4), n**3 / 4e-6, rtol=1e-12)
     d = np.diff(smooth)                                                 # a line in ln err: monotone in n
     assert np.all(d > 0) or np.all(d < 0)
+
+
+def test_nanmax_of_a_shell_no_floor_fits_is_nan_without_a_warning():
+    """fvk fit's window systematics over floors: a shell that no floor could fit (g = 1's largest at K = 28) is NaN,
+    and the user is not shown numpy's 'All-NaN slice' RuntimeWarning for it."""
+    import warnings
+
+    a = np.array([[1.0, np.nan], [3.0, np.nan]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = analysis.nanmax(a, axis=0)
+    assert got[0] == 3.0 and np.isnan(got[1])

@@ -156,7 +156,7 @@ def fit_decay_replicas(t, est, reps, floors=WINDOW_FLOORS, central=WINDOW_FLOOR,
                     reps_out[:, k] = _wls_rate(t[:end], log_loo[:, k, :end], w)
     gamma = by_floor[ic]
     with np.errstate(invalid="ignore"):
-        syst = np.nanmax(np.abs(by_floor - gamma[None]), axis=0) if len(floors) > 1 else np.zeros(m)
+        syst = nanmax(np.abs(by_floor - gamma[None]), axis=0) if len(floors) > 1 else np.zeros(m)
     syst = np.where(np.isfinite(gamma), syst, np.nan)
     return DecayFit(gamma, jackknife_error(reps_out), reps_out, by_floor, syst, t_end, reached, N)
 
@@ -459,6 +459,15 @@ def shell_weights(err, n, seeds):
     A = np.stack([np.ones_like(n), np.log(n)], axis=1)
     coef = np.linalg.lstsq(A, np.log(err).reshape(-1, n.size).T, rcond=None)[0]
     return np.exp(-2 * (A @ coef)).T.reshape(err.shape)
+
+
+def nanmax(a, axis):
+    """np.nanmax without its warning for an all-NaN slice (a shell that no floor could fit: NaN, as it should be)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmax(a, axis=axis)
 
 
 def jackknife_error(replicas):

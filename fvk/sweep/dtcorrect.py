@@ -60,7 +60,7 @@ def add_dt_correction(ds, merged, r, pair, idx, gsce, n, in_window, n_max, n_upp
         ratio_seed = analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
         rel_pair = np.hypot(eS / fS, eD / (1 + bD))                      # the pair's relative error of the ratio
         ratio_e = np.hypot(ratio_seed, ratio * rel_pair)
-        syst = np.nanmax(np.abs(r0.stat[:, None] / r0.by_floor - ratio[:, None]), axis=1)
+        syst = analysis.nanmax(np.abs(r0.stat[:, None] / r0.by_floor - ratio[:, None]), axis=1)
     u = {"units": "1"}
     how = (f"corrected to dt -> 0 with the coupled dt pair ({pair.attrs.get('realisations', '?')} realisations, "
            f"order {pair.attrs.get('order', '?')}): error the seeds' jackknife and the pair's in quadrature")

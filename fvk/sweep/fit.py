@@ -111,7 +111,7 @@ def _ratios(r, gsce):
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = r.stat / r.dyn
         ratio_reps = r.stat_reps / r.dyn_reps
-        ratio_syst = np.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
+        ratio_syst = analysis.nanmax(np.abs(r.stat[:, None] / r.by_floor - ratio[:, None]), axis=1)
         dyn_sce = r.dyn / gsce
     return ratio, ratio_reps, ratio_syst, dyn_sce, analysis.jackknife_error(np.moveaxis(ratio_reps, 1, 0))
 
