@@ -92,6 +92,18 @@ def test_ladder_fixed_n_ratio_and_its_error():
     assert float(paper) == pytest.approx(want, abs=5e-5) and float(sce) == pytest.approx(1.1, abs=5e-5)
 
 
+def test_ladder_fixed_n_reference_has_every_g():
+    """The reference lattice is the largest with every g and 10 seeds: a larger one with g = 0 alone (K = 34) is a
+    column (its other g '—'), not the reference, so that every g keeps its rows."""
+    one_g = fits(K=34).sel(g=[0.0])
+    text = ladder.fixed_n_table({("square", 20): fits(K=20), ("square", 28): fits(K=28), ("square", 34): one_g})
+    assert text.startswith("square, against K = 28:")
+    assert "| K = 20: measured / paper / SCE | K = 34: measured / paper / SCE |" in text
+    gs = {line.split("|")[1].strip() for line in text.splitlines()[4:]}
+    assert gs == {f"{g:g}" for g in fits().g.values}
+    assert next(line for line in text.splitlines() if line.startswith("| 1 | 2 |")).rstrip().endswith("| — |")
+
+
 def test_start_scale_is_the_slow_shells_sce_over_stat():
     res = startscale.scales(fits(), shells=3)
     r, e, m = res[0.0]

@@ -142,14 +142,16 @@ def _rel_err(d, n):
 
 
 def fixed_n_table(fits) -> str:
-    """Per cutoff, Γ^dyn(n; K)/Γ^dyn(n; K_ref) at fixed n against the largest K_ref of that cutoff whose
-    seeds are >= 10 (else the largest): measured (± both lattices' errors, stat and window, in quadrature),
-    the paper's form with the series A (C cancels), the lattice SCE."""
+    """Per cutoff, Γ^dyn(n; K)/Γ^dyn(n; K_ref) at fixed n against the largest K_ref of that cutoff that has
+    every g of the cutoff's lattices and >= 10 seeds (else the best of those two it can: a lattice with only some g,
+    such as K = 34 at g = 0, would leave the other g without rows): measured (± both lattices' errors, stat and
+    window, in quadrature), the paper's form with the series A (C cancels), the lattice SCE."""
     blocks = []
     for cut in dict.fromkeys(c for c, _ in fits):
         Ks = [K for c, K in fits if c == cut]
-        full = [K for K in Ks if int(fits[(cut, K)].attrs["seeds"]) >= 10]
-        kref = max(full or Ks)
+        every_g = set().union(*(set(fits[(cut, K)].g.values.tolist()) for K in Ks))
+        kref = max(Ks, key=lambda K: (set(fits[(cut, K)].g.values.tolist()) >= every_g,
+                                      int(fits[(cut, K)].attrs["seeds"]) >= 10, K))
         others = [K for K in Ks if K != kref]
         if not others:
             continue
