@@ -275,9 +275,9 @@ def test_rank_invariance_toy(tmp_path):
     assert same(serial, par)
 
 
-def test_sigkill_resume_toy(tmp_path):
-    """Fast tier: SIGKILL after a checkpoint (waiting for the second checkpoint write, no sleep), resume,
-    and the result equals the uninterrupted run bit for bit (shadow and estimator state included)."""
+def _toy_killed_after_a_checkpoint(tmp_path):
+    """(uninterrupted output, output path, checkpoint path) of TOY_LONG SIGKILLed after its second checkpoint write
+    (waited for, no sleep)."""
     ref, out = tmp_path / "ref.nc", tmp_path / "run.nc"
     assert subprocess.run(FVK + TOY_LONG + ["--out", str(ref), "--no-checkpoint"], timeout=120).returncode == 0
     ck = str(out) + ".ckpt.h5"
@@ -286,12 +286,19 @@ def test_sigkill_resume_toy(tmp_path):
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
     assert not out.exists()
+    return ref, out, ck
+
+
+def test_sigkill_resume_toy(tmp_path):
+    """Fast tier: SIGKILL after a checkpoint, resume, and the result equals the uninterrupted run bit for bit
+    (shadow and estimator state included); its wall_time_s counts the stepping before the kill too."""
+    ref, out, ck = _toy_killed_after_a_checkpoint(tmp_path)
     before = _checkpoint_wall(ck)
     assert before > 0
     r = subprocess.run(FVK + TOY_LONG + ["--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "resumed from" in r.stderr, r.stderr
     assert same(ref, out)
-    assert xr.open_dataset(out).attrs["wall_time_s"] > before        # the stepping before the kill counts
+    assert xr.open_dataset(out).attrs["wall_time_s"] > before
 
 
 def _checkpoint_wall(path):
@@ -312,13 +319,7 @@ def test_resume_from_a_checkpoint_without_its_wall_time_says_so(tmp_path):
     from fvk.run import checkpoint as ckpt
     from fvk.run.config import RunConfig
 
-    ref, out = tmp_path / "ref.nc", tmp_path / "run.nc"
-    assert subprocess.run(FVK + TOY_LONG + ["--out", str(ref), "--no-checkpoint"], timeout=120).returncode == 0
-    ck = str(out) + ".ckpt.h5"
-    p = subprocess.Popen(FVK + TOY_LONG + ["--out", str(out), "--checkpoint-every", "0.1"])
-    _wait_for(ck, p, rewritten=True)
-    p.send_signal(signal.SIGKILL)
-    p.wait(timeout=30)
+    ref, out, ck = _toy_killed_after_a_checkpoint(tmp_path)
     with h5py.File(ck, "r") as f:
         cfg = RunConfig.from_options(json.loads(f.attrs["config"]))
     payload = ckpt.load(ck, cfg)
