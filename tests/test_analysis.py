@@ -355,11 +355,11 @@ def test_window_mean_error_reads_its_scatter_at_few_seeds(seeds):
     assert abs(got[:, 0].mean() - 1) < 4 * got[:, 0].std(ddof=1) / math.sqrt(R)      # and no bias
 
 
-def _few_seed_fits(seeds, trials, n_ref=0, seed=20261225):
+def _few_seed_fits(seeds, trials, n_ref=0, seed=20261225, smooth=False):
     """C (the paper's form at A = 1.2) and κ (a scale times an anisotropic shape) of 50 shells whose true relative
     errors grow as n^0.3, seeds Gaussian about the model, each fitted as fvk fit fits them (rates.fit_with_syst:
-    weights from the replicas' seed count, the radii as rates.sce_scale_fits gives them): (trials, 2 fits,
-    C/err/p)."""
+    weights from the replicas' seed count, the radii as rates.sce_scale_fits gives them; ``smooth``: the weights
+    smoothed whatever the seed count, as below FEW_SEEDS): (trials, 2 fits, C/err/p)."""
     from fvk.sweep.rates import fit_with_syst
 
     rng = np.random.default_rng(seed)
@@ -368,8 +368,11 @@ def _few_seed_fits(seeds, trials, n_ref=0, seed=20261225):
     n_max, A = 4 * n.max(), 1.2
     f = analysis.paper_form(n / n_max, A) * n_max**4
     shape = f * (1 + 0.05 * np.where(np.arange(M) % 2 == 0, 1, -1))
-    fits = (lambda y, e, **o: analysis.fit_paper_form(n, y, e, n_max, A=A, n_ref=n_ref, **o),
-            lambda y, e, **o: analysis.fit_scale(y, e, shape, n=n, n_ref=n_ref, **o))
+    few = (lambda N: min(N, analysis.FEW_SEEDS - 1)) if smooth else (lambda N: N)      # noqa: E731
+    fits = (lambda y, e, err_seeds, **o: analysis.fit_paper_form(n, y, e, n_max, A=A, n_ref=n_ref,
+                                                                 err_seeds=few(err_seeds), **o),
+            lambda y, e, err_seeds, **o: analysis.fit_scale(y, e, shape, n=n, n_ref=n_ref, err_seeds=few(err_seeds),
+                                                            **o))
     out = np.empty((trials, 2, 3))
     for k in range(trials):
         for j, truth in enumerate((f, 0.77 * shape)):
@@ -385,13 +388,25 @@ def test_c_and_kappa_errors_read_their_scatter_at_few_seeds(seeds):
     """fvk fit's C and κ over 50 shells from few seeds, 300 trials: the jackknife error must read the scatter of
     the estimate, rms(err)/sd = 1 within 4 sigma (sigma 0.06: the sd of 300 trials 4 %, the rms of 300 errors of
     N - 1 dof 2-4 %), and the estimate must be unbiased.  Weights 1/err² from each shell's own N seeds fail it
-    (C: 0.12, 0.32, 0.52 and κ: 0.13, 0.25, 0.48 at 3, 4, 6 seeds, checked by dropping err_seeds; 0.77 both at
-    10 seeds, where fvk fit keeps them and the smoothed weights read 0.98 and 1.00)."""
+    (C: 0.12, 0.32, 0.52 and κ: 0.13, 0.25, 0.48 at 3, 4, 6 seeds, checked by dropping err_seeds; at 10 seeds,
+    where fvk fit keeps them: the next test)."""
     got = _few_seed_fits(seeds, 300)
     for j, truth in enumerate((1.0, 0.77)):
         q = math.sqrt(np.mean(got[:, j, 1] ** 2)) / got[:, j, 0].std(ddof=1)
         assert abs(q - 1) < 4 * 0.06, (j, q)
         assert abs(got[:, j, 0].mean() - truth) < 4 * got[:, j, 0].std(ddof=1) / math.sqrt(len(got))
+
+
+def test_own_shell_weights_still_under_read_at_ten_seeds():
+    """What docs/methods/overview.md (Errors) says of fvk fit's weights from FEW_SEEDS = 10 seeds on: with each
+    shell's own 1/err² the jackknife errors of C and κ read their scatter low (0.80 x for both), the smoothed
+    weights read it (1.03).  600 trials: rms(err)/sd within 4 sigma of 1 for the smoothed, below 1 by more than
+    4 sigma for the own-shell weights (sigma 0.045: the sd of 600 trials 2.9 %, the rms of their errors ~3 %)."""
+    for smooth in (False, True):
+        got = _few_seed_fits(10, 600, smooth=smooth, seed=3)
+        for j in range(2):
+            q = math.sqrt(np.mean(got[:, j, 1] ** 2)) / got[:, j, 0].std(ddof=1)
+            assert (abs(q - 1) < 4 * 0.045) if smooth else (q < 1 - 4 * 0.045), (smooth, j, q)
 
 
 def test_c_and_kappa_p_values_hold_with_smoothed_weights():

@@ -450,8 +450,8 @@ def shell_weights(err, n, seeds):
     fixed, then under-reads its scatter (at 4 seeds over 50 shells 3.6 x for a mean, 3.2 x for C, 3.9 x for κ:
     tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
     0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give).  From FEW_SEEDS seeds on the weights stay 1/err², as
-    every published 10-seed fit took them; the same test reads 0.77 x the scatter there for the mean, C and κ
-    (smoothed: 0.98-1.00).  Their window systematics are 9-18 x the statistical errors at K = 20 and 28, where the
+    every published 10-seed fit took them; there the jackknife errors of C and κ still read 0.80 x their scatter
+    (smoothed: 1.03; tests/test_analysis.py::test_own_shell_weights_still_under_read_at_ten_seeds).  Their window systematics are 9-18 x the statistical errors at K = 20 and 28, where the
     total barely moves, but 0.3-1.7 x at K = 10 and 14."""
     err, n = np.asarray(err, float), np.asarray(n, float)
     if seeds >= FEW_SEEDS or err.shape[-1] < 3:
