@@ -301,6 +301,20 @@ def test_sigkill_resume_toy(tmp_path):
     assert xr.open_dataset(out).attrs["wall_time_s"] > before
 
 
+@pytest.mark.mpi
+@needs_mpi
+def test_a_serial_checkpoint_resumed_on_two_ranks_keeps_its_wall_time(tmp_path):
+    """Rank 0 reads the checkpoint and scatters it: the stepping time it records still reaches every rank's total
+    (no 'does not record' warning), and the result is the uninterrupted run's."""
+    ref, out, ck = _toy_killed_after_a_checkpoint(tmp_path)
+    before = _checkpoint_wall(ck)
+    r = mpirun(2, TOY_LONG + ["--out", str(out)])
+    assert r.returncode == 0 and "resumed from" in r.stderr, r.stderr
+    assert "does not record" not in r.stderr
+    assert same(ref, out)
+    assert xr.open_dataset(out).attrs["wall_time_s"] > before
+
+
 def _checkpoint_wall(path):
     """The stepping wall time a checkpoint records (None where it records none)."""
     import h5py

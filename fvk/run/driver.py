@@ -241,6 +241,7 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
     be = as_backend(backend)
     wisdom = shared_wisdom(cfg, comm, payload, be, wisdom_file)
     ens = Ensemble(cfg, split(cfg.realisations, size)[rank], backend=be)
+    before = None if payload is None else payload.get("wall_time_s")     # (rank 0; the scatter below drops it)
     if size > 1 and comm.bcast(payload is not None, root=0):
         parts = None
         if rank == 0:
@@ -262,20 +263,18 @@ def _start(cfg, comm, out, checkpoint, restart, log, backend, wisdom_file):
             raise ckpt.CheckpointError(bad)
         if rank == 0:
             log(f"fvk: resumed from {checkpoint} at step {ens.step}/{cfg.n_steps}")
-    before = 0.0
-    if rank == 0 and payload is not None:
-        before = payload.get("wall_time_s")
-        if before is None:
-            log(f"fvk: warning: {checkpoint} does not record the stepping time before it (written before fvk kept "
-                "it): the run file's wall_time_s counts from this resume")
-            before = 0.0
+    if rank == 0 and payload is not None and before is None:
+        log(f"fvk: warning: {checkpoint} does not record the stepping time before it (written before fvk kept "
+            "it): the run file's wall_time_s counts from this resume")
+    before = float(before or 0.0)
     return ens, wisdom, float(comm.bcast(before, root=0)) if size > 1 else before
 
 
 def _write_checkpoint(cfg, ens, comm, checkpoint, wisdom, wall, optional=False):
-    """Gather every rank's state and save it on rank 0 with the stepping wall time ``wall`` (s) so far; a full disk
-    stops every rank (the previous checkpoint is untouched).  ``optional``: any other failure to save (a checkpoint that cannot be replaced)
-    is returned as a message on every rank instead of raised (None when saved)."""
+    """Gather every rank's state and save it on rank 0 with the stepping wall time ``wall`` (s) so far; a full
+    disk stops every rank (the previous checkpoint is untouched).  ``optional``: any other failure to save (a
+    checkpoint that cannot be replaced) is returned as a message on every rank instead of raised (None when
+    saved)."""
     rank, size = comm.Get_rank(), comm.Get_size()
     states = comm.gather(ens.get_state(), root=0)
     failed = soft = None
