@@ -566,13 +566,15 @@ def test_summary_says_what_few_seed_errors_are_worth():
         assert int(old.attrs["seeds"]) == 4 and int(many.attrs["seeds"]) == 10
         few = many.load().copy()
         few.attrs["seeds"] = 6                          # the comments fvk fit writes at any seed count
-        six = "(6 seeds: every error here has 5 degrees of freedom, itself uncertain by ~32 % and a 68 % interval 1.11 x "
-        four = "(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval 1.20 x "
+        six = ("(6 seeds: every error here has 5 degrees of freedom, itself uncertain by ~32 % and a 68 % interval "
+               "1.11 x ")
+        four = ("(4 seeds: every error here has 3 degrees of freedom, itself uncertain by ~41 % and a 68 % interval "
+                "1.20 x ")
         few["qlin_ratio"].attrs["comment"] = fit._weights("ratio_stat_dyn_err")          # as fvk fit writes it
         for key in ("C", "sce_scale"):                  # as fvk fit wrote them before C and κ were smoothed
             assert analysis.SMOOTHED_WEIGHTS not in few[key].attrs["comment"]
-        assert six + "wide; the window mean weights its shells by their errors smoothed across shells (C and kappa by " \
-                     "their own 1/err^2), and" in summary(few)
+        assert six + "wide; the window mean weights its shells by their errors smoothed across shells (C and kappa " \
+                     "by their own 1/err^2), and" in summary(few)
         for key in ("C", "sce_scale"):                  # as fvk fit writes them now
             few[key].attrs["comment"] = fit._weights("gamma_dyn_err")
         assert six + "wide; the window mean, C and kappa weight their shells by their errors smoothed across shells, " \

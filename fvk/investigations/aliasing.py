@@ -55,7 +55,7 @@ def ratios(t, n, n_max, S, base, A):
         f = analysis.fit_decay_seeds(t, S)
         loo0 = (len(S) * S[:, :, 0].mean(axis=0)[None] - S[:, :, 0]) / (len(S) - 1)
         C = analysis.fit_paper_form(n, f.gamma, f.err, n_max, A=A, n_upper=n_max / 4, reps=f.reps,
-                                      err_seeds=len(S))
+                                    err_seeds=len(S))
         return f, n**2 / (2 * S[:, :, 0].mean(axis=0)), n**2 / (2 * loo0), C
 
     (f, stat, stat_r, C), (fb, statb, statb_r, Cb) = fits(S), fits(base)

@@ -436,8 +436,8 @@ def internal_xfit(S_plain, S_cross, S_poisson, t, rate_shadow, n2, S0=None, P0=N
 #: below this many seeds an error is itself too uncertain to weight by (fvk fit smooths the window mean's weights,
 #: fvk paper continuum pools a lattice's errors, the summary says what its errors are worth)
 FEW_SEEDS = 10
-#: how a fits file's window mean says it took :func:`shell_weights`' smoothed errors (in qlin_ratio's comment; the
-#: summary reads it there, so that fits made before the smoothing still say what they used)
+#: how a fits file's window mean, C and κ say they took :func:`shell_weights`' smoothed errors (in each variable's
+#: comment; the summary reads it there, so that fits made before the smoothing still say what they used)
 SMOOTHED_WEIGHTS = "errors smoothed across the window's shells"
 
 
@@ -451,8 +451,9 @@ def shell_weights(err, n, seeds):
     tests/test_analysis.py).  The line describes the errors to their own noise (its residual scatter in ln err is
     0.24 at K = 28 with 10 seeds, the 0.24 that 9 dof give).  From FEW_SEEDS seeds on the weights stay 1/err², as
     every published 10-seed fit took them; there the jackknife errors of C and κ still read 0.80 x their scatter
-    (smoothed: 1.03; tests/test_analysis.py::test_own_shell_weights_still_under_read_at_ten_seeds).  Their window systematics are 9-18 x the statistical errors at K = 20 and 28, where the
-    total barely moves, but 0.3-1.7 x at K = 10 and 14."""
+    (smoothed: 1.03; tests/test_analysis.py::test_own_shell_weights_still_under_read_at_ten_seeds).  Their window
+    systematics are 9-18 x the statistical errors at K = 20 and 28, where the total barely moves, but 0.3-1.7 x at
+    K = 10 and 14."""
     err, n = np.asarray(err, float), np.asarray(n, float)
     if seeds >= FEW_SEEDS or err.shape[-1] < 3:
         return 1 / err**2

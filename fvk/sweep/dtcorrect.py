@@ -85,9 +85,9 @@ def add_dt_correction(ds, merged, r, pair, idx, gsce, n, in_window, n_max, n_upp
     forms = [f for f, _ in form_fits(r0, n, gs, n_max, n_upper)["C"]]
     kappa = [f for f, _ in sce_scale_fits(r0, gsce, in_window, n)]
     spread = np.zeros((2, len(gs)))
+    N = r0.n_seeds
     for i, g in enumerate(gs):
         A = sce.A_series(float(g))
-        N = r0.n_seeds
         c_of = lambda y: (analysis.fit_paper_form(n, y, r0.dyn_err[i], n_max, A=A, n_upper=n_upper,  # noqa: E731
                                                   n_ref=0, err_seeds=N).C,
                           analysis.fit_scale(y[in_window], r0.dyn_err[i, in_window], gsce[i, in_window], n_ref=0,
